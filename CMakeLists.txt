@@ -1,0 +1,54 @@
+cmake_minimum_required(VERSION 3.25)
+project(vrquad VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Discretization-error analysis of volume rendering integral quadratures")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(VRQUAD_BUILD_STUDIES "Build the vrquad command-line studies" ON)
+option(VRQUAD_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(VRQUAD_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+option(VRQUAD_WERROR "Treat warnings as errors" OFF)
+
+# All dependencies come from Debian 12 packages (see .ci/setup); nothing is downloaded.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)            # Boost.Math is header-only
+
+include(GNUInstallDirs)
+
+# Warnings for our own targets only (never -ffast-math: compensated sums depend on IEEE order).
+add_library(vrquad_warnings INTERFACE)
+target_compile_options(vrquad_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                       $<$<BOOL:${VRQUAD_WERROR}>:-Werror>)
+
+# Headers are included as <vrquad/quadrature/...>; the build tree exposes the flat source folders
+# under that prefix through a symlink, the install tree copies them there.
+set(VRQUAD_BUILD_INCLUDE "${PROJECT_BINARY_DIR}/include")
+file(MAKE_DIRECTORY "${VRQUAD_BUILD_INCLUDE}/vrquad")
+foreach(part quadrature raycast)
+  file(CREATE_LINK "${PROJECT_SOURCE_DIR}/${part}" "${VRQUAD_BUILD_INCLUDE}/vrquad/${part}" SYMBOLIC)
+endforeach()
+
+add_subdirectory(quadrature)
+add_subdirectory(raycast)
+if(VRQUAD_BUILD_STUDIES)
+  add_subdirectory(studies)
+endif()
+if(VRQUAD_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# Package export: find_package(vrquad) then link vrquad::quadrature.
+include(CMakePackageConfigHelpers)
+install(EXPORT vrquadTargets NAMESPACE vrquad:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrquad)
+configure_package_config_file(cmake/vrquadConfig.cmake.in
+  "${PROJECT_BINARY_DIR}/vrquadConfig.cmake" INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrquad)
+write_basic_package_version_file("${PROJECT_BINARY_DIR}/vrquadConfigVersion.cmake"
+  COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+install(FILES "${PROJECT_BINARY_DIR}/vrquadConfig.cmake" "${PROJECT_BINARY_DIR}/vrquadConfigVersion.cmake"
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrquad)

@@ -1,0 +1,51 @@
+#pragma once
+// m-point Gauss-Legendre rule on each step, beyond the paper. Exact for polynomials of degree
+// 2m - 1, so composite use has order 2m (local error ~ d^{2m+1} f^{(2m)}). Nodes are interior:
+// m integrand evaluations per step, none shared with the neighbours.
+//
+// As an inner rule nested under another rule's interior node theta, it integrates tau over
+// [a, a + theta d] with its own m nodes, so GL inside GL costs m^2 tau evaluations per step.
+// Nodes and weights are Boost.Math's (boost::math::quadrature::gauss), mapped from [-1, 1] to [0, 1].
+#include <array>
+#include <boost/math/quadrature/gauss.hpp>
+#include <cstddef>
+#include <string_view>
+
+#include "node_rule.hpp"
+
+namespace vrquad {
+
+namespace detail {
+template <std::size_t M>
+struct GaussLegendreTable {
+  std::array<long double, M> nodes{}, weights{};
+  GaussLegendreTable() {
+    using G = boost::math::quadrature::gauss<long double, M>;
+    const auto& x = G::abscissa();  // non-negative half, x[0] = 0 when M is odd
+    const auto& w = G::weights();
+    std::size_t k = 0;
+    for (std::size_t i = x.size(); i-- > 0;) {  // negative abscissae, ascending
+      if (x[i] == 0) continue;
+      nodes[k] = (1 - x[i]) / 2;
+      weights[k++] = w[i] / 2;
+    }
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      nodes[k] = (1 + x[i]) / 2;
+      weights[k++] = w[i] / 2;
+    }
+  }
+};
+}  // namespace detail
+
+template <std::size_t M>
+struct GaussLegendre : NodeRule<GaussLegendre<M>> {
+  static_assert(M >= 1 && M <= 20);
+  static constexpr std::string_view name = "gauss_legendre";
+  static constexpr double order = 2.0 * M;
+  static constexpr int exact_degree = 2 * int(M) - 1;
+  static inline const detail::GaussLegendreTable<M> table{};
+  static inline const std::array<long double, M>& nodes = table.nodes;
+  static inline const std::array<long double, M>& weights = table.weights;
+};
+
+}  // namespace vrquad

@@ -1,0 +1,4 @@
+find_package(benchmark REQUIRED)
+add_executable(vrquad_bench_rules bench_rules.cpp)
+target_link_libraries(vrquad_bench_rules PRIVATE vrquad::quadrature benchmark::benchmark vrquad_warnings)
+set_target_properties(vrquad_bench_rules PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,31 @@
+// vrquad: the command-line front end of the studies. Exit status: 0 all expectations met,
+// 1 an expected order was missed, 2 bad usage or input, 3 any other failure.
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+#include <stdexcept>
+
+#include "table1.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"vrquad: discretization-error analysis of volume rendering integral quadratures\n"
+               "(Etiene et al., Verifying Volume Rendering Using Discretization Error Analysis)"};
+  app.require_subcommand(1);
+  int result = 0;
+  vrquad::studies::add_table1(app, result);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::Success& e) {  // --help
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "vrquad: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "vrquad: " << e.what() << "\n";
+    return 3;
+  }
+  return result;
+}

@@ -1,0 +1,132 @@
+#include "output.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <ostream>
+#include <sstream>
+#include <stdexcept>
+
+namespace vrquad::studies {
+
+std::string num(double v, int digits) {
+  if (std::isnan(v)) return "";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
+}
+
+void print_table(std::ostream& os, const Row& header, const std::vector<Row>& rows) {
+  std::vector<std::size_t> width(header.size());
+  for (std::size_t c = 0; c < header.size(); ++c) width[c] = header[c].size();
+  for (const auto& r : rows)
+    for (std::size_t c = 0; c < r.size() && c < width.size(); ++c) width[c] = std::max(width[c], r[c].size());
+  const auto line = [&](const Row& r) {
+    for (std::size_t c = 0; c < width.size(); ++c)
+      os << std::left << std::setw(static_cast<int>(width[c])) << (c < r.size() ? r[c] : "")
+         << (c + 1 < width.size() ? "  " : "\n");
+  };
+  line(header);
+  std::size_t total = 0;
+  for (auto w : width) total += w + 2;
+  os << std::string(total - 2, '-') << "\n";
+  for (const auto& r : rows) line(r);
+}
+
+void write_file(const std::filesystem::path& file, const std::string& text) {
+  if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path());
+  const auto tmp = std::filesystem::path(file.string() + ".tmp");
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out << text;
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  std::filesystem::rename(tmp, file);
+}
+
+void write_csv(const std::filesystem::path& file, const Row& header, const std::vector<Row>& rows) {
+  std::ostringstream os;
+  const auto line = [&](const Row& r) {
+    for (std::size_t c = 0; c < r.size(); ++c) {
+      const bool quote = r[c].find_first_of(",\"\n") != std::string::npos;
+      if (quote) {
+        os << '"';
+        for (char ch : r[c]) os << (ch == '"' ? "\"\"" : std::string(1, ch));
+        os << '"';
+      } else {
+        os << r[c];
+      }
+      os << (c + 1 < r.size() ? "," : "\n");
+    }
+  };
+  line(header);
+  for (const auto& r : rows) line(r);
+  write_file(file, os.str());
+}
+
+namespace {
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) out += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
+  return out + "\"";
+}
+}  // namespace
+
+void plot_png(const std::filesystem::path& png, const std::string& title, const std::vector<Panel>& panels,
+              int columns, int width, int height) {
+  const auto stem = png.parent_path() / png.stem();
+  const auto dat = std::filesystem::path(stem.string() + ".dat");
+  const auto gp = std::filesystem::path(stem.string() + ".gp");
+  std::ostringstream data, script;
+  script << "set terminal pngcairo size " << width << "," << height << " font 'Sans,9'\n"
+         << "set output " << quoted(png.filename().string() + ".tmp") << "\n"
+         << "set grid\nset key left top font ',8'\nset format y '10^{%L}'\n";
+  const int rows = (static_cast<int>(panels.size()) + columns - 1) / columns;
+  script << "set multiplot layout " << rows << "," << columns << " title " << quoted(title) << "\n";
+  int block = 0;
+  for (const auto& p : panels) {
+    script << "set title " << quoted(p.title) << "\nset xlabel " << quoted(p.xlabel) << "\nset ylabel "
+           << quoted(p.ylabel) << "\n"
+           << (p.logx ? "set logscale x\nset format x '10^{%L}'\n" : "unset logscale x\nset format x '%g'\n")
+           << (p.logy ? "set logscale y\nset format y '10^{%L}'\n" : "unset logscale y\nset format y '%g'\n");
+    std::vector<std::string> parts;
+    for (const auto& s : p.series) {
+      std::size_t written = 0;
+      for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+        // Log axes cannot show zero errors (an exact rule at rounding level); leave them out.
+        if ((p.logx && !(s.x[i] > 0)) || (p.logy && !(s.y[i] > 0)) || !std::isfinite(s.x[i]) ||
+            !std::isfinite(s.y[i]))
+          continue;
+        data << num(s.x[i], 10) << " " << num(s.y[i], 10) << "\n";
+        ++written;
+      }
+      if (written == 0) data << "nan nan\n";
+      data << "\n\n";
+      parts.push_back(quoted(dat.filename().string()) + " index " + std::to_string(block++) +
+                      " using 1:2 with " + s.style + " title " + quoted(s.title));
+    }
+    script << "plot ";
+    for (std::size_t i = 0; i < parts.size(); ++i) script << parts[i] << (i + 1 < parts.size() ? ", \\\n  " : "\n");
+    if (parts.empty()) script << "NaN notitle\n";
+  }
+  script << "unset multiplot\n";
+  write_file(dat, data.str());
+  write_file(gp, script.str());
+  const std::string cmd = "cd " + quoted(png.parent_path().empty() ? "." : png.parent_path().string()) +
+                          " && gnuplot " + quoted(gp.filename().string()) + " 2>&1";
+  std::FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) throw std::runtime_error("cannot run gnuplot");
+  std::string output;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, pipe)) output += buf;
+  const int status = ::pclose(pipe);
+  if (status != 0)
+    throw std::runtime_error("gnuplot failed on " + gp.string() +
+                             (output.empty() ? std::string(" (is gnuplot installed? run .ci/setup)") : ": " + output));
+  std::filesystem::rename(std::filesystem::path(png.string() + ".tmp"), png);
+}
+
+}  // namespace vrquad::studies

@@ -1,0 +1,42 @@
+#pragma once
+// What every study writes: an aligned table on the terminal, CSV files and gnuplot figures.
+// Files are written to a temporary name and renamed, so a failed run leaves no partial file.
+#include <cstddef>
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+namespace vrquad::studies {
+
+using Row = std::vector<std::string>;
+
+// Formats a number for tables and CSV: %.*g, with "" for NaN.
+std::string num(double v, int digits = 4);
+
+void print_table(std::ostream& os, const Row& header, const std::vector<Row>& rows);
+
+void write_csv(const std::filesystem::path& file, const Row& header, const std::vector<Row>& rows);
+
+// Writes `text` to `file` atomically.
+void write_file(const std::filesystem::path& file, const std::string& text);
+
+struct Series {
+  std::string title;
+  std::vector<double> x, y;
+  std::string style = "linespoints";  // gnuplot "with" clause
+};
+
+struct Panel {
+  std::string title, xlabel, ylabel;
+  bool logx = true, logy = true;
+  std::vector<Series> series;
+};
+
+// Draws the panels on a grid with `columns` columns into a PNG by running gnuplot on a script
+// (kept beside the PNG as NAME.gp with its data as NAME.dat, so the figure can be redrawn).
+// Throws std::runtime_error when gnuplot is missing or fails.
+void plot_png(const std::filesystem::path& png, const std::string& title, const std::vector<Panel>& panels,
+              int columns, int width = 1600, int height = 1000);
+
+}  // namespace vrquad::studies

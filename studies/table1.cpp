@@ -1,0 +1,341 @@
+// vrquad table1: Table 1 of Etiene et al. (section 4.1.3) for every inner x outer rule, the
+// transmittance approximations of section 4.1.1, the resolution of a pre-integration table, and
+// what each extra digit costs in time (work-precision).
+//
+// The ray: s = l on [0, D], tau = cos s, C = sin s, I = 1 - e^{-sin D}(sin D + 1). The paper does not
+// give D; D = 1 keeps tau = cos s >= cos 1 = 0.54 > 0 (a physical, non-vanishing extinction) and
+// makes neither end of the integrand vanish to high order, so no error term cancels by accident.
+// Steps: n = 2^0 .. 2^20 (d = D/n), halving d as the paper does. The order study runs in long
+// double by default: an order-6 rule reaches double's rounding floor (~1e-14) by n = 32, before
+// its local orders settle; long double moves the floor to ~1e-17.
+#include "table1.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <vrquad/quadrature/convergence.hpp>
+#include <vrquad/quadrature/integrand.hpp>
+#include <vrquad/quadrature/rules.hpp>
+
+#include "support/output.hpp"
+
+namespace vrquad::studies {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Options {
+  fs::path out = "results";
+  double length = 1;
+  std::size_t levels = 21;             // deterministic: n = 2^0 .. 2^(levels-1)
+  std::size_t stochastic_levels = 17;  // stochastic: n = 2^0 .. 2^16
+  std::size_t seeds = 64;
+  std::string precision = "long_double";
+  bool quick = false;
+  bool cost = true;
+};
+
+// Table 1 of the paper: observed orders for its six cells.
+std::optional<double> paper_order(std::string_view inner, std::string_view outer) {
+  static const std::map<std::pair<std::string_view, std::string_view>, double> table{
+      {{"monte_carlo", "riemann"}, 0.43}, {{"monte_carlo", "trapezoid"}, 0.58},
+      {{"riemann", "riemann"}, 0.99},     {{"riemann", "trapezoid"}, 0.98},
+      {{"trapezoid", "riemann"}, 1.01},   {{"trapezoid", "trapezoid"}, 2.00}};
+  const auto it = table.find({inner, outer});
+  return it == table.end() ? std::nullopt : std::optional<double>(it->second);
+}
+
+std::string order_text(double k) { return std::isinf(k) ? "exact" : num(k, 3); }
+
+template <class Real>
+class Study {
+ public:
+  explicit Study(const Options& o) : opt_(o), ray_(Real(o.length)), exact_(ray_.exact()) {
+    const double eps = std::numeric_limits<Real>::epsilon();
+    // Rounding of the compensated sums, the transcendental functions and exp(-t): ~20 eps |I| seen
+    // for exact rules (PreIntegrated); 128 eps leaves a margin of ~6.
+    plan_.floor = 128 * eps * std::max(1.0, std::abs(double(exact_)));
+    plan_.levels = o.levels;
+    plan_.fit_window = 4;
+    plan_.seeds = o.seeds;
+    plan_.tolerance = 0.1;
+    plan_.confidence = 0.99;
+    stochastic_plan_ = plan_;
+    stochastic_plan_.levels = o.stochastic_levels;
+    stochastic_plan_.stochastic_skip = o.stochastic_levels > 10 ? o.stochastic_levels - 10 : 2;
+  }
+
+  template <class I, class O, class T>
+  void pair() {
+    const auto& plan = (I::stochastic || O::stochastic) ? stochastic_plan_ : plan_;
+    results_.push_back(step_convergence<I, O, T>(ray_, exact_, plan));
+    const auto& r = results_.back();
+    std::cerr << "  " << r.inner << " x " << r.outer << " (" << r.transmittance << "): "
+              << (r.exact() ? "exact" : num(r.observed, 3)) << (r.pass ? "" : "  MISSED") << "\n";
+  }
+
+  // Pre-integration table of resolution M at fixed d: the error is the table's (s is linear, so
+  // the step contributes none), expected O(h^2) with h = D / (M - 1) (preintegrated.hpp).
+  bool table_resolution(std::ostream& os) {
+    const std::size_t n = 1000;  // d = D/1000: not a multiple of h, so lookups fall between nodes
+    const Real d = ray_.length() / Real(n);
+    std::vector<double> h, err;
+    std::vector<Row> rows;
+    for (std::size_t m : {9, 17, 33, 65, 129, 257}) {
+      PreIntegratedTable<Real> table(ray_, Real(0), ray_.length(), m, d);
+      const auto r = integrate_vri<PreIntegratedTable<Real>, PreIntegratedTable<Real>>(ray_, n, table, table);
+      h.push_back(double(table.spacing()));
+      err.push_back(double(std::abs(r.intensity - exact_)));
+      rows.push_back({std::to_string(m), num(h.back()), num(err.back())});
+    }
+    const auto fit = fit_order(h, err);
+    for (std::size_t i = 1; i < rows.size(); ++i) rows[i].push_back(num(fit.local_orders[i - 1], 3));
+    const bool pass = std::abs(fit.order - 2) <= plan_.tolerance;
+    os << "\nPre-integration table (preintegrated_table x preintegrated_table, d = D/1000): error against table spacing h\n";
+    print_table(os, {"resolution", "h", "error", "local_order"}, rows);
+    os << "order in h: " << num(fit.order, 3) << " (expected 2, bilinear interpolation of the table) "
+       << (pass ? "PASS" : "FAIL") << "\n";
+    std::vector<Row> csv;
+    for (std::size_t i = 0; i < h.size(); ++i)
+      csv.push_back({"preintegrated_table", "preintegrated_table", rows[i][0], num(h[i], 10), num(err[i], 10),
+                     "2", num(fit.order, 4), pass ? "true" : "false"});
+    write_csv(opt_.out / "pretable.csv",
+              {"inner", "outer", "resolution", "spacing", "error", "expected_order", "observed_order", "pass"}, csv);
+    return pass;
+  }
+
+  bool report(std::ostream& os) const {
+    std::vector<Row> rows, csv, curve;
+    bool all = true;
+    for (const auto& r : results_) {
+      const auto paper = paper_order(r.inner, r.outer);
+      const bool paper_cell = paper && r.transmittance == "exp";
+      std::string observed = r.exact() ? "exact" : num(r.observed, 3);
+      if (r.stochastic) observed += " ± " + num(r.ci_half_width, 2);
+      std::string local;
+      if (r.fit)
+        for (std::size_t i = r.fit->local_orders.size() > 3 ? r.fit->local_orders.size() - 3 : 0;
+             i < r.fit->local_orders.size(); ++i)
+          local += (local.empty() ? "" : " ") + num(r.fit->local_orders[i], 3);
+      const std::string fitted = r.exact() ? "" : std::to_string(r.counts[r.fit_begin]) + ".." +
+                                                      std::to_string(r.counts[r.fit_end - 1]);
+      const std::string verdict = r.pass ? (r.exact() ? "exact" : "PASS") : "FAIL";
+      all = all && r.pass;
+      rows.push_back({std::string(r.inner), std::string(r.outer), std::string(r.transmittance), order_text(r.expected),
+                      observed, paper_cell ? num(*paper, 3) : "", fitted, local, num(r.max_error, 2),
+                      verdict + (r.note.empty() || r.note == "exact" ? "" : " (" + r.note + ")")});
+      csv.push_back({std::string(r.inner), std::string(r.outer), std::string(r.transmittance),
+                     r.exact() ? "exact" : num(r.expected, 4), r.exact() ? "" : num(r.observed, 5),
+                     r.stochastic ? num(r.ci_half_width, 4) : "", paper_cell ? num(*paper, 3) : "",
+                     r.pass ? "true" : "false", verdict, r.exact() ? "" : std::to_string(r.counts[r.fit_begin]),
+                     r.exact() ? "" : std::to_string(r.counts[r.fit_end - 1]),
+                     r.fit ? num(r.fit->r_squared, 6) : "", num(r.max_error, 6),
+                     std::to_string(r.stochastic ? r.errors.size() : 1), opt_.precision});
+      for (std::size_t i = 0; i < r.steps.size(); ++i)
+        curve.push_back({std::string(r.inner), std::string(r.outer), std::string(r.transmittance),
+                         std::to_string(r.counts[i]), num(r.steps[i], 10), num(r.level_error[i], 10)});
+    }
+    os << "Table 1: inner x outer rules on s = l, tau = cos s, C = sin s, D = " << opt_.length
+       << " (I = " << num(double(exact_), 17) << "), " << opt_.precision << ", steps n = 2^0.." << "\n"
+       << "expected = min(inner, outer, transmittance) order; stochastic rows: mean over seeds ± "
+       << num(100 * plan_.confidence, 3) << "% CI; pass: |observed - expected| <= " << plan_.tolerance
+       << " (+ CI); exact: every error <= " << num(plan_.floor, 2) << " (rounding floor)\n\n";
+    print_table(os, {"inner", "outer", "T", "expected", "observed", "paper", "fitted n", "local orders", "max error", "verdict"},
+                rows);
+    write_csv(opt_.out / "table1.csv",
+              {"inner", "outer", "transmittance", "expected_order", "observed_order", "ci_half_width", "paper_order",
+               "pass", "verdict", "fit_first_steps", "fit_last_steps", "r_squared", "max_error", "seeds", "precision"},
+              csv);
+    write_csv(opt_.out / "table1_convergence.csv", {"inner", "outer", "transmittance", "steps", "step", "error"}, curve);
+    return all;
+  }
+
+  void plot() const {
+    std::vector<Panel> panels;
+    for (const auto& r : results_) {
+      if (r.transmittance != "exp") continue;
+      auto it = std::find_if(panels.begin(), panels.end(), [&](const Panel& p) { return p.title == "inner: " + std::string(r.inner); });
+      if (it == panels.end()) {
+        panels.push_back({"inner: " + std::string(r.inner), "step d", "|I_d - I|", true, true, {}});
+        it = panels.end() - 1;
+      }
+      it->series.push_back({std::string(r.outer), r.steps, r.level_error});
+    }
+    plot_png(opt_.out / "table1_convergence.png",
+             "Table 1 ray: error against step, a panel per inner rule, a line per outer rule (exact exp)", panels, 4);
+  }
+
+  const std::vector<StepConvergence>& results() const { return results_; }
+
+ private:
+  Options opt_;
+  Table1Ray<Real> ray_;
+  Real exact_;
+  RefinementPlan plan_, stochastic_plan_;
+  std::vector<StepConvergence> results_;
+};
+
+// Work-precision in double, the type a renderer uses: time per ray and error at each n, measured
+// in the same run.
+class Cost {
+ public:
+  explicit Cost(const Options& o) : opt_(o), ray_(o.length), exact_(ray_.exact()) {}
+
+  template <class I, class O>
+  void pair() {
+    Curve c{std::string(I::name), std::string(O::name), {}, {}, {}};
+    const std::size_t seeds = (I::stochastic || O::stochastic) ? 8 : 1;
+    const std::size_t max_level = opt_.quick ? 16 : 20;
+    for (std::size_t level = 0; level <= max_level; ++level) {
+      const std::size_t n = std::size_t(1) << level;
+      double sq = 0, seconds = 0;
+      std::size_t calls = 0;
+      for (std::size_t s = 0; s < seeds; ++s) {
+        const auto t0 = std::chrono::steady_clock::now();
+        double elapsed = 0;
+        double value = 0;
+        std::size_t reps = 0;
+        do {  // repeat cheap rays until the clock resolves them well
+          value = integrate_vri<I, O>(ray_, n, default_rule<I>(s, n), default_rule<O>(s, n)).intensity;
+          ++reps;
+          elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        } while (elapsed < 2e-3);
+        seconds += elapsed;
+        calls += reps;
+        sq += (value - exact_) * (value - exact_);
+      }
+      c.steps.push_back(double(n));
+      c.seconds.push_back(seconds / double(calls));
+      c.error.push_back(std::sqrt(sq / double(seeds)));
+      if (c.error.back() < 1e-10 || c.seconds.back() > 0.25) break;  // every target reached, or too slow
+    }
+    curves_.push_back(std::move(c));
+  }
+
+  void report(std::ostream& os) const {
+    const double targets[] = {1e-3, 1e-6, 1e-9};
+    std::vector<Row> rows;
+    for (const auto& c : curves_) {
+      Row r{c.inner, c.outer};
+      for (double t : targets) {
+        std::string cell;
+        for (std::size_t i = 0; i < c.error.size(); ++i)
+          if (c.error[i] <= t) {
+            cell = num(c.seconds[i], 3);
+            break;
+          }
+        r.push_back(cell);
+      }
+      rows.push_back(r);
+    }
+    os << "\nWhat accuracy costs (double precision, one ray, D = " << opt_.length
+       << "): seconds per ray at the first n = 2^j whose error (RMS over 8 seeds if stochastic)\n"
+       << "is at or below the target; empty: not reached by n = 2^" << (opt_.quick ? 16 : 20) << "\n";
+    print_table(os, {"inner", "outer", "1e-3 [s]", "1e-6 [s]", "1e-9 [s]"}, rows);
+    write_csv(opt_.out / "cost.csv", {"inner", "outer", "seconds_to_1e-3", "seconds_to_1e-6", "seconds_to_1e-9"}, rows);
+    std::vector<Row> curve;
+    for (const auto& c : curves_)
+      for (std::size_t i = 0; i < c.steps.size(); ++i)
+        curve.push_back({c.inner, c.outer, num(c.steps[i], 10), num(c.seconds[i], 6), num(c.error[i], 10)});
+    write_csv(opt_.out / "cost_curve.csv", {"inner", "outer", "steps", "seconds", "error"}, curve);
+  }
+
+  void plot() const {
+    std::vector<Panel> panels;
+    for (const auto& c : curves_) {
+      auto it = std::find_if(panels.begin(), panels.end(), [&](const Panel& p) { return p.title == "inner: " + c.inner; });
+      if (it == panels.end()) {
+        panels.push_back({"inner: " + c.inner, "seconds per ray", "|I_d - I|", true, true, {}});
+        it = panels.end() - 1;
+      }
+      it->series.push_back({c.outer, c.seconds, c.error});
+    }
+    plot_png(opt_.out / "cost.png", "Work-precision on Table 1's ray: error against time per ray (double)", panels, 4);
+  }
+
+ private:
+  struct Curve {
+    std::string inner, outer;
+    std::vector<double> steps, seconds, error;
+  };
+  Options opt_;
+  Table1Ray<double> ray_;
+  double exact_;
+  std::vector<Curve> curves_;
+};
+
+template <class Real>
+int run(const Options& opt) {
+  fs::create_directories(opt.out);
+  Study<Real> study(opt);
+  std::cerr << "table1: " << opt.precision << ", writing to " << opt.out << "\n";
+  for_each_type<StepRules>([&]<class I>(std::type_identity<I>) {
+    for_each_type<StepRules>([&]<class O>(std::type_identity<O>) { study.template pair<I, O, ExactExp>(); });
+  });
+  // Section 4.1.1: the transmittance approximations limit the order to their truncation order p.
+  for_each_type<std::tuple<Riemann, Trapezoid, Simpson, GaussLegendre3, PreIntegrated>>([&]<class R>(std::type_identity<R>) {
+    for_each_type<std::tuple<TaylorProduct<1>, TaylorProduct<2>, TaylorProduct<3>>>(
+        [&]<class T>(std::type_identity<T>) { study.template pair<R, R, T>(); });
+  });
+  bool ok = study.report(std::cout);
+  ok = study.table_resolution(std::cout) && ok;
+  study.plot();
+  if (opt.cost) {
+    std::cerr << "table1: timing the rule pairs\n";
+    Cost cost(opt);
+    for_each_type<StepRules>([&]<class I>(std::type_identity<I>) {
+      for_each_type<StepRules>([&]<class O>(std::type_identity<O>) { cost.template pair<I, O>(); });
+    });
+    cost.report(std::cout);
+    cost.plot();
+  }
+  std::cout << "\n" << (ok ? "All expected orders met." : "Some expected orders were MISSED (see FAIL rows).")
+            << "\nWrote " << (opt.out / "table1.csv").string() << ", table1_convergence.png, pretable.csv"
+            << (opt.cost ? ", cost.csv, cost.png" : "") << "\n";
+  return ok ? 0 : 1;
+}
+
+}  // namespace
+
+void add_table1(CLI::App& app, int& result) {
+  auto opt = std::make_shared<Options>();
+  auto* cmd = app.add_subcommand("table1",
+                                 "Table 1 of the paper for every inner x outer rule, the transmittance "
+                                 "approximations, a pre-integration table's resolution, and the cost of accuracy");
+  cmd->add_option("--out", opt->out, "Directory for table1.csv, cost.csv and the plots")->capture_default_str();
+  cmd->add_option("--length", opt->length, "Ray length D (0 < D <= pi/2 keeps tau = cos s >= 0)")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-3, 1.5707963267948966));
+  cmd->add_option("--levels", opt->levels, "Deterministic rules: steps n = 2^0 .. 2^(levels-1)")
+      ->capture_default_str()
+      ->check(CLI::Range(4, 24));
+  cmd->add_option("--stochastic-levels", opt->stochastic_levels, "Stochastic rules: n = 2^0 .. 2^(levels-1)")
+      ->capture_default_str()
+      ->check(CLI::Range(6, 20));
+  cmd->add_option("--seeds", opt->seeds, "Seeds per level for the stochastic rules (seeds 0 .. S-1)")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 4096));
+  cmd->add_option("--precision", opt->precision, "Floating-point type of the order study")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"double", "long_double"}));
+  cmd->add_flag("--quick", opt->quick, "Fewer levels and seeds (about a minute)");
+  cmd->add_flag("!--no-cost", opt->cost, "Skip the timing (work-precision) part");
+  cmd->callback([opt, &result] {
+    Options o = *opt;
+    if (o.quick) {
+      o.levels = std::min<std::size_t>(o.levels, 17);
+      o.stochastic_levels = std::min<std::size_t>(o.stochastic_levels, 15);
+      o.seeds = std::min<std::size_t>(o.seeds, 32);
+    }
+    result = o.precision == "double" ? run<double>(o) : run<long double>(o);
+  });
+}
+
+}  // namespace vrquad::studies
