@@ -59,11 +59,16 @@ class Study {
  public:
   explicit Study(const Options& o) : opt_(o), ray_(Real(o.length)), exact_(ray_.exact()) {
     const double eps = std::numeric_limits<Real>::epsilon();
-    // Rounding of the compensated sums, the transcendental functions and exp(-t): ~20 eps |I| seen
-    // for exact rules (PreIntegrated); 128 eps leaves a margin of ~6.
-    plan_.floor = 128 * eps * std::max(1.0, std::abs(double(exact_)));
+    // Rounding: the exact pair (pre-integration) stays within 1-2 ulp of I in both double and long
+    // double. A floor of 64 eps keeps that below 3% of every fitted error, i.e. below 0.05 in a
+    // local order. Deterministic errors carry no noise, only pre-asymptotic bias that shrinks with d,
+    // so the fit sits at the fine end: the finest 3 levels above the floor (2 local orders, enough
+    // to expose one anomalous level). With 4 levels gauss_legendre x preintegrated reads 5.90 in
+    // long double: its local orders 5.81, 5.92, 5.96 (n = 4..32) are still settling when the next
+    // level (n = 64, error 9e-19) meets the floor.
+    plan_.floor = 64 * eps * std::max(1.0, std::abs(double(exact_)));
     plan_.levels = o.levels;
-    plan_.fit_window = 4;
+    plan_.fit_window = 3;
     plan_.seeds = o.seeds;
     plan_.tolerance = 0.1;
     plan_.confidence = 0.99;
@@ -274,6 +279,8 @@ class Cost {
 template <class Real>
 int run(const Options& opt) {
   fs::create_directories(opt.out);
+  const auto start = std::chrono::steady_clock::now();
+  const auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
   Study<Real> study(opt);
   std::cerr << "table1: " << opt.precision << ", writing to " << opt.out << "\n";
   for_each_type<StepRules>([&]<class I>(std::type_identity<I>) {
@@ -287,6 +294,7 @@ int run(const Options& opt) {
   bool ok = study.report(std::cout);
   ok = study.table_resolution(std::cout) && ok;
   study.plot();
+  std::cerr << "table1: orders done after " << num(seconds(), 3) << " s\n";
   if (opt.cost) {
     std::cerr << "table1: timing the rule pairs\n";
     Cost cost(opt);
@@ -298,7 +306,7 @@ int run(const Options& opt) {
   }
   std::cout << "\n" << (ok ? "All expected orders met." : "Some expected orders were MISSED (see FAIL rows).")
             << "\nWrote " << (opt.out / "table1.csv").string() << ", table1_convergence.png, pretable.csv"
-            << (opt.cost ? ", cost.csv, cost.png" : "") << "\n";
+            << (opt.cost ? ", cost.csv, cost.png" : "") << " in " << num(seconds(), 3) << " s\n";
   return ok ? 0 : 1;
 }
 
@@ -325,14 +333,14 @@ void add_table1(CLI::App& app, int& result) {
   cmd->add_option("--precision", opt->precision, "Floating-point type of the order study")
       ->capture_default_str()
       ->check(CLI::IsMember({"double", "long_double"}));
-  cmd->add_flag("--quick", opt->quick, "Fewer levels and seeds (about a minute)");
+  cmd->add_flag("--quick", opt->quick, "Fewer levels (15) and seeds (24), and timing up to n = 2^16");
   cmd->add_flag("!--no-cost", opt->cost, "Skip the timing (work-precision) part");
   cmd->callback([opt, &result] {
     Options o = *opt;
     if (o.quick) {
-      o.levels = std::min<std::size_t>(o.levels, 17);
+      o.levels = std::min<std::size_t>(o.levels, 15);
       o.stochastic_levels = std::min<std::size_t>(o.stochastic_levels, 15);
-      o.seeds = std::min<std::size_t>(o.seeds, 32);
+      o.seeds = std::min<std::size_t>(o.seeds, 24);
     }
     result = o.precision == "double" ? run<double>(o) : run<long double>(o);
   });
