@@ -112,8 +112,8 @@ class Step {
   Sample<Real> s0_{}, s1_{}, overflow_{};
   bool has_s0_ = false, has_s1_ = false, has_depth1_ = false, has_T1_ = false;
   Real depth1_ = 0, T1_ = 0;
-  std::array<Sample<Real>, 8> cache_{};
-  std::array<Real, 8> cache_theta_{};
+  std::array<Sample<Real>, 8> cache_;  // entries [0, cached_) are valid; left uninitialized on purpose
+  std::array<Real, 8> cache_theta_;
   std::size_t cached_ = 0;
 };
 

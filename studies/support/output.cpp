@@ -73,6 +73,12 @@ std::string quoted(const std::string& s) {
   for (char c : s) out += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
   return out + "\"";
 }
+// Text for enhanced-mode labels: '_' and '^' would start sub- and superscripts.
+std::string label(const std::string& s) {
+  std::string out;
+  for (char c : s) out += (c == '_' || c == '^') ? std::string("\\") + c : std::string(1, c);
+  return quoted(out);
+}
 }  // namespace
 
 void plot_png(const std::filesystem::path& png, const std::string& title, const std::vector<Panel>& panels,
@@ -85,11 +91,11 @@ void plot_png(const std::filesystem::path& png, const std::string& title, const 
          << "set output " << quoted(png.filename().string() + ".tmp") << "\n"
          << "set grid\nset key left top font ',8'\nset format y '10^{%L}'\n";
   const int rows = (static_cast<int>(panels.size()) + columns - 1) / columns;
-  script << "set multiplot layout " << rows << "," << columns << " title " << quoted(title) << "\n";
+  script << "set multiplot layout " << rows << "," << columns << " title " << label(title) << "\n";
   int block = 0;
   for (const auto& p : panels) {
-    script << "set title " << quoted(p.title) << "\nset xlabel " << quoted(p.xlabel) << "\nset ylabel "
-           << quoted(p.ylabel) << "\n"
+    script << "set title " << label(p.title) << "\nset xlabel " << label(p.xlabel) << "\nset ylabel "
+           << label(p.ylabel) << "\n"
            << (p.logx ? "set logscale x\nset format x '10^{%L}'\n" : "unset logscale x\nset format x '%g'\n")
            << (p.logy ? "set logscale y\nset format y '10^{%L}'\n" : "unset logscale y\nset format y '%g'\n");
     std::vector<std::string> parts;
@@ -106,7 +112,7 @@ void plot_png(const std::filesystem::path& png, const std::string& title, const 
       if (written == 0) data << "nan nan\n";
       data << "\n\n";
       parts.push_back(quoted(dat.filename().string()) + " index " + std::to_string(block++) +
-                      " using 1:2 with " + s.style + " title " + quoted(s.title));
+                      " using 1:2 with " + s.style + " title " + label(s.title));
     }
     script << "plot ";
     for (std::size_t i = 0; i < parts.size(); ++i) script << parts[i] << (i + 1 < parts.size() ? ", \\\n  " : "\n");
