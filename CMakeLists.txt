@@ -46,7 +46,7 @@ endif()
 # Package export: find_package(vrquad) then link vrquad::quadrature.
 include(CMakePackageConfigHelpers)
 install(EXPORT vrquadTargets NAMESPACE vrquad:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrquad)
-configure_package_config_file(cmake/vrquadConfig.cmake.in
+configure_package_config_file(quadrature/vrquadConfig.cmake.in
   "${PROJECT_BINARY_DIR}/vrquadConfig.cmake" INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrquad)
 write_basic_package_version_file("${PROJECT_BINARY_DIR}/vrquadConfigVersion.cmake"
   COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)

@@ -23,6 +23,11 @@
 
 namespace vrquad {
 
+// The interior-sample cache below is read only in [0, cached_); GCC cannot see that through the
+// rules' inlined loops and warns. Zero-filling it instead costs a 256-byte fill per step.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
 // The view of one step that the rules work on; theta in [0, 1] is the position inside the step.
 template <class Path, class Inner, class Trans>
 class Step {
@@ -116,6 +121,8 @@ class Step {
   std::array<Real, 8> cache_theta_;
   std::size_t cached_ = 0;
 };
+
+#pragma GCC diagnostic pop
 
 template <class Real>
 struct VriResult {

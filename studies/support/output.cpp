@@ -68,7 +68,7 @@ void write_csv(const std::filesystem::path& file, const Row& header, const std::
 }
 
 namespace {
-std::string quoted(const std::string& s) {
+std::string gp_string(const std::string& s) {
   std::string out = "\"";
   for (char c : s) out += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
   return out + "\"";
@@ -77,7 +77,7 @@ std::string quoted(const std::string& s) {
 std::string label(const std::string& s) {
   std::string out;
   for (char c : s) out += (c == '_' || c == '^') ? std::string("\\") + c : std::string(1, c);
-  return quoted(out);
+  return gp_string(out);
 }
 }  // namespace
 
@@ -88,7 +88,7 @@ void plot_png(const std::filesystem::path& png, const std::string& title, const 
   const auto gp = std::filesystem::path(stem.string() + ".gp");
   std::ostringstream data, script;
   script << "set terminal pngcairo size " << width << "," << height << " font 'Sans,9'\n"
-         << "set output " << quoted(png.filename().string() + ".tmp") << "\n"
+         << "set output " << gp_string(png.filename().string() + ".tmp") << "\n"
          << "set grid\nset key left top font ',8'\nset format y '10^{%L}'\n";
   const int rows = (static_cast<int>(panels.size()) + columns - 1) / columns;
   script << "set multiplot layout " << rows << "," << columns << " title " << label(title) << "\n";
@@ -111,7 +111,7 @@ void plot_png(const std::filesystem::path& png, const std::string& title, const 
       }
       if (written == 0) data << "nan nan\n";
       data << "\n\n";
-      parts.push_back(quoted(dat.filename().string()) + " index " + std::to_string(block++) +
+      parts.push_back(gp_string(dat.filename().string()) + " index " + std::to_string(block++) +
                       " using 1:2 with " + s.style + " title " + label(s.title));
     }
     script << "plot ";
@@ -121,8 +121,8 @@ void plot_png(const std::filesystem::path& png, const std::string& title, const 
   script << "unset multiplot\n";
   write_file(dat, data.str());
   write_file(gp, script.str());
-  const std::string cmd = "cd " + quoted(png.parent_path().empty() ? "." : png.parent_path().string()) +
-                          " && gnuplot " + quoted(gp.filename().string()) + " 2>&1";
+  const std::string cmd = "cd " + gp_string(png.parent_path().empty() ? "." : png.parent_path().string()) +
+                          " && gnuplot " + gp_string(gp.filename().string()) + " 2>&1";
   std::FILE* pipe = ::popen(cmd.c_str(), "r");
   if (!pipe) throw std::runtime_error("cannot run gnuplot");
   std::string output;
