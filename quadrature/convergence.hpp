@@ -11,7 +11,9 @@
 //
 // Fit window. E = beta d^k (1 + gamma d + ...), so the local order between d and d/2 is
 // k + gamma d / (2 ln 2) + O(d^2): the finest levels are the most asymptotic. Levels whose error is
-// within `floor` of rounding are excluded, and the fit uses the finest `window` levels above it.
+// at or below the rounding floor are excluded, and the fit uses the finest `window` levels above
+// it. The floor of level n is plan.floor plus the rounding a running-product transmittance
+// accumulates over n steps: Trans::rounding_per_step * n * eps * |I| (transmittance.hpp).
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -93,6 +95,12 @@ StepConvergence step_convergence(const Path& path, typename Path::real_type exac
   out.errors.assign(seeds, {});
   const double D = static_cast<double>(path.length());
 
+  using Real = typename Path::real_type;
+  const auto level_floor = [&](std::size_t n) {
+    return plan.floor + Trans::rounding_per_step * double(n) * double(std::numeric_limits<Real>::epsilon()) *
+                            std::abs(double(exact));
+  };
+  std::vector<double> floors;
   std::size_t below_floor = 0;
   for (std::size_t level = 0; level < plan.levels; ++level) {
     const std::size_t n = plan.first_steps << level;
@@ -109,14 +117,16 @@ StepConvergence step_convergence(const Path& path, typename Path::real_type exac
     const double level_error = out.stochastic ? std::sqrt(sq / static_cast<double>(seeds)) : out.errors[0].back();
     out.level_error.push_back(level_error);
     out.max_error = std::max(out.max_error, level_error);
+    floors.push_back(level_floor(n));
     // Past two levels at rounding level a deterministic rule has nothing more to show.
-    below_floor = level_error <= plan.floor ? below_floor + 1 : 0;
+    below_floor = level_error <= floors.back() ? below_floor + 1 : 0;
     if (!out.stochastic && below_floor >= 2) break;
   }
 
   const std::size_t L = out.steps.size();
   if (out.exact()) {
-    out.pass = out.max_error <= plan.floor;
+    out.pass = true;
+    for (std::size_t i = 0; i < L; ++i) out.pass = out.pass && out.level_error[i] <= floors[i];
     out.note = out.pass ? "exact" : "not exact: error above the rounding floor";
     return out;
   }
@@ -135,9 +145,9 @@ StepConvergence step_convergence(const Path& path, typename Path::real_type exac
   }
   // The finest run of levels above the floor.
   std::size_t end = L;
-  while (end > 0 && out.level_error[end - 1] <= plan.floor) --end;
+  while (end > 0 && out.level_error[end - 1] <= floors[end - 1]) --end;
   std::size_t begin = end;
-  while (begin > 0 && end - begin < plan.fit_window && out.level_error[begin - 1] > plan.floor) --begin;
+  while (begin > 0 && end - begin < plan.fit_window && out.level_error[begin - 1] > floors[begin - 1]) --begin;
   out.fit_begin = begin;
   out.fit_end = end;
   if (end - begin < 3) {

@@ -77,6 +77,7 @@ template <class R>
 concept Transmittance = requires(const R& r, double T, double t, double dt) {
   { R::name } -> std::convertible_to<std::string_view>;
   { R::order } -> std::convertible_to<double>;
+  { R::rounding_per_step } -> std::convertible_to<double>;
   { r(T, t, dt) } -> std::same_as<double>;
 };
 

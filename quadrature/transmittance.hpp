@@ -21,9 +21,15 @@
 
 namespace vrquad {
 
+// rounding_per_step: the relative rounding (in units of eps) each step adds to T. ExactExp
+// recomputes T = exp(-t) from the compensated sum t, so its rounding does not grow with n; a
+// running product of n factors, each from p + 1 roundings and a multiply, carries up to
+// ~(p + 2) n eps relative error, which at n = 2^20 in long double (~4e-13) exceeds the O(d^3)
+// truncation error it is meant to show.
 struct ExactExp {
   static constexpr std::string_view name = "exp";
   static constexpr double order = std::numeric_limits<double>::infinity();
+  static constexpr double rounding_per_step = 0;
   template <class Real>
   Real operator()(Real /*T_a*/, Real t_a, Real dt) const {
     return std::exp(-(t_a + dt));
@@ -57,6 +63,7 @@ struct TaylorProduct {
   static constexpr std::string_view name =
       std::array<std::string_view, 5>{"", "taylor1", "taylor2", "taylor3", "taylor4"}[P];
   static constexpr double order = P;
+  static constexpr double rounding_per_step = P + 2;
   static constexpr double turning_point = detail::taylor_turning_point(P);
   template <class Real>
   Real operator()(Real T_a, Real /*t_a*/, Real dt) const {

@@ -7,7 +7,7 @@
 // makes neither end of the integrand vanish to high order, so no error term cancels by accident.
 // Steps: n = 2^0 .. 2^20 (d = D/n), halving d as the paper does. The order study runs in long
 // double by default: an order-6 rule reaches double's rounding floor (~1e-14) by n = 32, before
-// its local orders settle; long double moves the floor to ~1e-17.
+// its local orders settle; long double moves the floor to ~1e-17. Stochastic pairs stay in double.
 #include "table1.hpp"
 
 #include <chrono>
@@ -57,7 +57,8 @@ std::string order_text(double k) { return std::isinf(k) ? "exact" : num(k, 3); }
 template <class Real>
 class Study {
  public:
-  explicit Study(const Options& o) : opt_(o), ray_(Real(o.length)), exact_(ray_.exact()) {
+  explicit Study(const Options& o)
+      : opt_(o), ray_(Real(o.length)), exact_(ray_.exact()), ray_double_(o.length) {
     const double eps = std::numeric_limits<Real>::epsilon();
     // Rounding: the exact pair (pre-integration) stays within 1-2 ulp of I in both double and long
     // double. A floor of 64 eps keeps that below 3% of every fitted error, i.e. below 0.05 in a
@@ -77,10 +78,14 @@ class Study {
     stochastic_plan_.stochastic_skip = o.stochastic_levels > 10 ? o.stochastic_levels - 10 : 2;
   }
 
+  // Stochastic pairs run in double whatever Real is: their errors stay above 1e-9 for n <= 2^16,
+  // far above double's rounding, and double is about 3 times faster than long double.
   template <class I, class O, class T>
   void pair() {
-    const auto& plan = (I::stochastic || O::stochastic) ? stochastic_plan_ : plan_;
-    results_.push_back(step_convergence<I, O, T>(ray_, exact_, plan));
+    if constexpr (I::stochastic || O::stochastic)
+      results_.push_back(step_convergence<I, O, T>(ray_double_, ray_double_.exact(), stochastic_plan_));
+    else
+      results_.push_back(step_convergence<I, O, T>(ray_, exact_, plan_));
     const auto& r = results_.back();
     std::cerr << "  " << r.inner << " x " << r.outer << " (" << r.transmittance << "): "
               << (r.exact() ? "exact" : num(r.observed, 3)) << (r.pass ? "" : "  MISSED") << "\n";
@@ -142,13 +147,15 @@ class Study {
                      r.pass ? "true" : "false", verdict, r.exact() ? "" : std::to_string(r.counts[r.fit_begin]),
                      r.exact() ? "" : std::to_string(r.counts[r.fit_end - 1]),
                      r.fit ? num(r.fit->r_squared, 6) : "", num(r.max_error, 6),
-                     std::to_string(r.stochastic ? r.errors.size() : 1), opt_.precision});
+                     std::to_string(r.stochastic ? r.errors.size() : 1), r.stochastic ? "double" : opt_.precision});
       for (std::size_t i = 0; i < r.steps.size(); ++i)
         curve.push_back({std::string(r.inner), std::string(r.outer), std::string(r.transmittance),
                          std::to_string(r.counts[i]), num(r.steps[i], 10), num(r.level_error[i], 10)});
     }
     os << "Table 1: inner x outer rules on s = l, tau = cos s, C = sin s, D = " << opt_.length
-       << " (I = " << num(double(exact_), 17) << "), " << opt_.precision << ", steps n = 2^0.." << "\n"
+       << " (I = " << num(double(exact_), 17) << "), deterministic rules in " << opt_.precision
+       << " with n = 2^0..2^" << opt_.levels - 1 << ", stochastic rules in double with n = 2^0..2^"
+       << opt_.stochastic_levels - 1 << " and " << opt_.seeds << " seeds\n"
        << "expected = min(inner, outer, transmittance) order; stochastic rows: mean over seeds ± "
        << num(100 * plan_.confidence, 3) << "% CI; pass: |observed - expected| <= " << plan_.tolerance
        << " (+ CI); exact: every error <= " << num(plan_.floor, 2) << " (rounding floor)\n\n";
@@ -183,6 +190,7 @@ class Study {
   Options opt_;
   Table1Ray<Real> ray_;
   Real exact_;
+  Table1Ray<double> ray_double_;
   RefinementPlan plan_, stochastic_plan_;
   std::vector<StepConvergence> results_;
 };
@@ -330,7 +338,7 @@ void add_table1(CLI::App& app, int& result) {
   cmd->add_option("--seeds", opt->seeds, "Seeds per level for the stochastic rules (seeds 0 .. S-1)")
       ->capture_default_str()
       ->check(CLI::Range(2, 4096));
-  cmd->add_option("--precision", opt->precision, "Floating-point type of the order study")
+  cmd->add_option("--precision", opt->precision, "Floating-point type of the deterministic order study (stochastic rules run in double)")
       ->capture_default_str()
       ->check(CLI::IsMember({"double", "long_double"}));
   cmd->add_flag("--quick", opt->quick, "Fewer levels (15) and seeds (24), and timing up to n = 2^16");
