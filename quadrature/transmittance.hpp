@@ -24,8 +24,8 @@ namespace vrquad {
 // rounding_per_step: the relative rounding (in units of eps) each step adds to T. ExactExp
 // recomputes T = exp(-t) from the compensated sum t, so its rounding does not grow with n; a
 // running product of n factors, each from p + 1 roundings and a multiply, carries up to
-// ~(p + 2) n eps relative error, which at n = 2^20 in long double (~4e-13) exceeds the O(d^3)
-// truncation error it is meant to show.
+// ~(p + 2) n eps relative error, which for p = 3 at n = 2^20 in long double (5 * 2^20 * 1.1e-19,
+// ~6e-13) exceeds the O(d^3) truncation error (~1e-18) it is meant to show.
 struct ExactExp {
   static constexpr std::string_view name = "exp";
   static constexpr double order = std::numeric_limits<double>::infinity();
