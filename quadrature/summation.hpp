@@ -14,6 +14,8 @@ namespace vrquad {
 template <std::floating_point Real>
 class CompensatedSum {
  public:
+  CompensatedSum() = default;
+  explicit CompensatedSum(Real start) : sum_(start) {}
   void add(Real x) {
     const Real t = sum_ + x;
     // Neumaier: the lost low part is taken from whichever operand is smaller in magnitude.

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "integrand.hpp"
 #include "random.hpp"
@@ -132,6 +133,12 @@ struct VriResult {
   std::size_t steps;   // n
 };
 
+// Renderer effects hooked into the step loop (raycast/ supplies them). The one hook is optional
+// and an effect set without it compiles to the plain loop:
+//   fx.after_step(T, I) -> bool  may change T and I in place (e.g. fixed-point accumulation) and
+//                                returns false to stop marching (early ray termination).
+struct NoEffects {};
+
 namespace detail {
 template <class R, class Real>
 void start_rule(R& rule, const RayPlan<Real>& plan) {
@@ -141,23 +148,30 @@ template <class R, class S>
 void begin_step(R& rule, S& step) {
   if constexpr (requires { rule.begin_step(step); }) rule.begin_step(step);
 }
-}  // namespace detail
-
-// I of eq. (1) along `path` with n steps of d = D / n. Stochastic rules draw from independent
-// streams derived from `stream` (e.g. a pixel index) and their own seeds.
-template <InnerRule Inner, OuterRule Outer, Transmittance Trans = ExactExp, VriIntegrand Path>
-VriResult<typename Path::real_type> integrate_vri(const Path& path, std::size_t n, Inner inner = {},
-                                                  Outer outer = {}, Trans trans = {},
-                                                  std::uint64_t stream = 0) {
+template <class Path, class Inner, class Outer>
+void start_ray(const Path& path, std::size_t n, Inner& inner, Outer& outer, std::uint64_t stream) {
   using Real = typename Path::real_type;
   const Real D = path.length();
   if (n == 0) throw std::invalid_argument("vrquad::integrate_vri: the number of steps n must be >= 1");
   if (!(std::isfinite(D) && D >= 0))
     throw std::invalid_argument("vrquad::integrate_vri: the ray length must be finite and >= 0, got " +
                                 std::to_string(static_cast<double>(D)));
+  start_rule(inner, RayPlan<Real>{D, n, mix_seed(stream, 1)});
+  start_rule(outer, RayPlan<Real>{D, n, mix_seed(stream, 2)});
+}
+}  // namespace detail
 
-  detail::start_rule(inner, RayPlan<Real>{D, n, mix_seed(stream, 1)});
-  detail::start_rule(outer, RayPlan<Real>{D, n, mix_seed(stream, 2)});
+// I of eq. (1) along `path` with n steps of d = D / n. Stochastic rules draw from independent
+// streams derived from `stream` (e.g. a pixel index) and their own seeds.
+// The result's `steps` is the number of steps taken (fewer than n when an effect stopped the ray).
+template <InnerRule Inner, OuterRule Outer, Transmittance Trans = ExactExp, VriIntegrand Path,
+          class Effects = NoEffects>
+VriResult<typename Path::real_type> integrate_vri(const Path& path, std::size_t n, Inner inner = {},
+                                                  Outer outer = {}, Trans trans = {},
+                                                  std::uint64_t stream = 0, Effects effects = {}) {
+  using Real = typename Path::real_type;
+  const Real D = path.length();
+  detail::start_ray(path, n, inner, outer, stream);
 
   CompensatedSum<Real> t, I;
   Real T = 1;
@@ -180,8 +194,46 @@ VriResult<typename Path::real_type> integrate_vri(const Path& path, std::size_t 
       has_carried = false;
     }
     a = b;
+    if constexpr (requires(Real& x) { { effects.after_step(x, x) } -> std::convertible_to<bool>; }) {
+      Real value = I.value();
+      const bool go_on = effects.after_step(T, value);
+      if (value != I.value()) I = CompensatedSum<Real>(value);
+      if (!go_on) return {I.value(), T, t.value(), i + 1};
+    }
   }
   return {I.value(), T, t.value(), n};
+}
+
+// The same quadrature composited back to front, I <- E_i + F_i I from the last step to the first,
+// where E_i is step i's emission and F_i its transmittance, both relative to the step's start (the
+// order of the FP and RCM mappers of section 6.1). It must agree with integrate_vri to rounding;
+// the tests hold it to that. Needs O(n) memory for the per-step pairs.
+template <InnerRule Inner, OuterRule Outer, Transmittance Trans = ExactExp, VriIntegrand Path>
+VriResult<typename Path::real_type> integrate_vri_back_to_front(const Path& path, std::size_t n,
+                                                                Inner inner = {}, Outer outer = {},
+                                                                Trans trans = {}, std::uint64_t stream = 0) {
+  using Real = typename Path::real_type;
+  const Real D = path.length();
+  detail::start_ray(path, n, inner, outer, stream);
+  std::vector<Real> emission(n), factor(n);
+  CompensatedSum<Real> t;
+  Real a = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Real b = (i + 1 == n) ? D : Real(i + 1) * D / Real(n);
+    Step<Path, Inner, Trans> step(path, inner, trans, a, b, Real(0), Real(1), nullptr);
+    detail::begin_step(inner, step);
+    detail::begin_step(outer, step);
+    emission[i] = outer.emission(step);
+    factor[i] = step.transmittance(Real(1));
+    t.add(step.depth(Real(1)));
+    a = b;
+  }
+  Real I = 0, T = 1;
+  for (std::size_t i = n; i-- > 0;) {
+    I = emission[i] + factor[i] * I;
+    T *= factor[i];
+  }
+  return {I, T, t.value(), n};
 }
 
 }  // namespace vrquad

@@ -1,3 +1,25 @@
-# vrquad::raycast (fields, transfer functions, cameras, casters, OpenEXR images) arrives with the
-# casters issue; it will use quadrature/ and nothing in quadrature/ will use it.
+# vrquad::raycast: fields, transfer functions, cameras, casters (headers), and the file formats
+# (OpenEXR and PNG images, NRRD volumes, JSON scenes) compiled into one library.
+# It uses quadrature/; nothing in quadrature/ uses it.
 find_package(OpenEXR 3 CONFIG REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(PNG REQUIRED)
+find_package(Teem REQUIRED CONFIG)
+# Debian's Teem export points the imported target at the package's build tree (/build/teem-*/...);
+# where that path is missing, use the installed library instead.
+get_target_property(_vrquad_teem_location teem IMPORTED_LOCATION_RELWITHDEBINFO)
+if(NOT EXISTS "${_vrquad_teem_location}")
+  find_library(VRQUAD_TEEM_LIBRARY teem HINTS "${Teem_ROOT_DIR}/lib" REQUIRED)
+  set_target_properties(teem PROPERTIES IMPORTED_LOCATION "${VRQUAD_TEEM_LIBRARY}"
+                        IMPORTED_LOCATION_RELWITHDEBINFO "${VRQUAD_TEEM_LIBRARY}")
+endif()
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_library(vrquad_raycast STATIC image_io.cpp volume_io.cpp scene.cpp render.cpp verify.cpp)
+add_library(vrquad::raycast ALIAS vrquad_raycast)
+target_include_directories(vrquad_raycast PUBLIC $<BUILD_INTERFACE:${VRQUAD_BUILD_INCLUDE}>
+)
+target_link_libraries(vrquad_raycast
+  PUBLIC vrquad::quadrature nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE OpenEXR::OpenEXR PNG::PNG teem vrquad_warnings)

@@ -5,6 +5,7 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "render_verify.hpp"
 #include "table1.hpp"
 
 int main(int argc, char** argv) {
@@ -13,6 +14,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   int result = 0;
   vrquad::studies::add_table1(app, result);
+  vrquad::studies::add_render_verify(app, result);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {  // --help

@@ -8,8 +8,9 @@ add_executable(vrquad_tests
   quadrature/test_rules.cpp
   quadrature/test_order_fit.cpp
   quadrature/test_table1.cpp
-  quadrature/test_stability.cpp)
-target_link_libraries(vrquad_tests PRIVATE vrquad_test_main vrquad::quadrature vrquad_warnings)
+  quadrature/test_stability.cpp
+  raycast/test_io.cpp)
+target_link_libraries(vrquad_tests PRIVATE vrquad_test_main vrquad::quadrature vrquad::raycast vrquad_warnings)
 catch_discover_tests(vrquad_tests)
 
 # The installed package works from another project: install to a scratch prefix, then configure,

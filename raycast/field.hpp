@@ -1,0 +1,197 @@
+#pragma once
+// Scalar fields s(x, y, z): the manufactured analytic fields of the paper and trilinear grids.
+//
+// A field is callable as s(p) for p in its box. Fields that are polynomial along straight rays say
+// so through along(ray), which returns s(x(l)) as a cubic in l; the exact solutions (exact.hpp) use
+// it. A trilinear polynomial restricted to a line is a cubic: each of x, y, z is linear in l.
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <vrquad/quadrature/random.hpp>
+
+#include "geometry.hpp"
+
+namespace vrquad {
+
+// c[0] + c[1] l + c[2] l^2 + c[3] l^3.
+struct Cubic {
+  std::array<double, 4> c{0, 0, 0, 0};
+  double operator()(double l) const { return ((c[3] * l + c[2]) * l + c[1]) * l + c[0]; }
+  int degree() const {
+    for (int k = 3; k > 0; --k)
+      if (c[k] != 0) return k;
+    return 0;
+  }
+};
+
+// s = a + b x + c y + d z + e xy + f xz + g yz + h xyz, coefficients in that order (section 6's
+// manufactured solutions: s = xyz is {0,0,0,0,0,0,0,1}; Table 3's S = xyz + xy + ... + 1 is all ones).
+struct TrilinearPolynomial {
+  std::array<double, 8> coef{0, 0, 0, 0, 0, 0, 0, 1};
+
+  double operator()(const Vec3& p) const {
+    const double x = p.x(), y = p.y(), z = p.z();
+    const auto& k = coef;
+    return k[0] + k[1] * x + k[2] * y + k[3] * z + k[4] * x * y + k[5] * x * z + k[6] * y * z + k[7] * x * y * z;
+  }
+  std::optional<Cubic> along(const Ray& r) const {
+    // Products of the linear factors x = ox + ux l, ... as coefficient arrays in l.
+    using P = std::array<double, 4>;
+    const auto lin = [&](int k) { return P{r.origin[k], r.direction[k], 0, 0}; };
+    const auto mul = [](const P& a, const P& b) {
+      P out{0, 0, 0, 0};
+      for (int i = 0; i < 4; ++i)
+        for (int j = 0; i + j < 4; ++j) out[i + j] += a[i] * b[j];
+      return out;
+    };
+    const P x = lin(0), y = lin(1), z = lin(2), xy = mul(x, y);
+    const std::array<P, 8> basis{P{1, 0, 0, 0}, x, y, z, xy, mul(x, z), mul(y, z), mul(xy, z)};
+    Cubic s;
+    for (int b = 0; b < 8; ++b)
+      for (int i = 0; i < 4; ++i) s.c[i] += coef[b] * basis[b][i];
+    return s;
+  }
+};
+
+// s = z cos(xy), the field of eq. (50). Along a ray parallel to z it is linear in l.
+struct ZCosXY {
+  double operator()(const Vec3& p) const { return p.z() * std::cos(p.x() * p.y()); }
+  std::optional<Cubic> along(const Ray& r) const {
+    if (r.direction.x() != 0 || r.direction.y() != 0) return std::nullopt;
+    const double c = std::cos(r.origin.x() * r.origin.y());
+    return Cubic{{c * r.origin.z(), c * r.direction.z(), 0, 0}};
+  }
+};
+
+// Where a grid's samples sit. node: n samples per axis at lo + i (hi - lo)/(n - 1), the corners
+// included (the linear B-spline of section 4.2). cell: n samples at the centres of n equal cells,
+// lo + (i + 1/2)(hi - lo)/n, clamped to the edge value within half a cell of a face (OpenGL's
+// texture convention, the one section 6.3 found Voreen mixing up with node-centred data).
+enum class Centering { node, cell };
+
+inline const char* to_string(Centering c) { return c == Centering::node ? "node" : "cell"; }
+
+// A trilinear grid field on a box; values x fastest: (k * ny + j) * nx + i.
+class Grid {
+ public:
+  using Sizes = std::array<std::size_t, 3>;
+
+  Grid(Box box, Sizes sizes, std::vector<double> values, Centering centering = Centering::node)
+      : box_(box), sizes_(sizes), values_(std::move(values)), centering_(centering) {
+    std::size_t count = 1;
+    for (int k = 0; k < 3; ++k) {
+      if (sizes_[k] < 2)
+        throw std::invalid_argument("vrquad::Grid: every axis needs >= 2 samples, axis " + std::to_string(k) +
+                                    " has " + std::to_string(sizes_[k]));
+      if (!(box_.hi[k] > box_.lo[k])) throw std::invalid_argument("vrquad::Grid: the box must have hi > lo on every axis");
+      count *= sizes_[k];
+      const double cells = double(centering_ == Centering::node ? sizes_[k] - 1 : sizes_[k]);
+      spacing_[k] = (box_.hi[k] - box_.lo[k]) / cells;
+      inv_spacing_[k] = cells / (box_.hi[k] - box_.lo[k]);
+    }
+    if (values_.size() != count)
+      throw std::invalid_argument("vrquad::Grid: " + std::to_string(values_.size()) + " values for " +
+                                  std::to_string(sizes_[0]) + " x " + std::to_string(sizes_[1]) + " x " +
+                                  std::to_string(sizes_[2]) + " samples");
+    for (std::size_t i = 0; i < count; ++i)
+      if (!std::isfinite(values_[i]))
+        throw std::invalid_argument("vrquad::Grid: sample " + std::to_string(i) + " is not finite");
+  }
+
+  // Any field (or callable) sampled at this layout's sample positions. Exact for a trilinear
+  // polynomial on a node-centred grid (trilinear interpolation reproduces it in every cell).
+  template <class F>
+  static Grid sample(const F& field, Box box, Sizes sizes, Centering centering = Centering::node) {
+    std::vector<double> v(sizes[0] * sizes[1] * sizes[2]);
+    const auto pos = [&](int axis, std::size_t i) {
+      const double lo = box.lo[axis], hi = box.hi[axis];
+      return centering == Centering::node ? lo + (hi - lo) * double(i) / double(sizes[axis] - 1)
+                                          : lo + (hi - lo) * (double(i) + 0.5) / double(sizes[axis]);
+    };
+    std::size_t at = 0;
+    for (std::size_t k = 0; k < sizes[2]; ++k)
+      for (std::size_t j = 0; j < sizes[1]; ++j)
+        for (std::size_t i = 0; i < sizes[0]; ++i) v[at++] = field(Vec3(pos(0, i), pos(1, j), pos(2, k)));
+    return Grid(box, sizes, std::move(v), centering);
+  }
+
+  // Uniform random samples in [lo, hi] from a seed (the paper's 2^3 random grids).
+  static Grid random(Box box, Sizes sizes, std::uint64_t seed, double lo = 0, double hi = 1,
+                     Centering centering = Centering::node) {
+    Xoshiro256 rng(seed);
+    std::vector<double> v(sizes[0] * sizes[1] * sizes[2]);
+    for (double& x : v) x = lo + (hi - lo) * rng.uniform();
+    return Grid(box, sizes, std::move(v), centering);
+  }
+
+  // The same piecewise-trilinear function on a finer grid (section 4.2). Node-centred grids refine
+  // by 2 (n -> 2n - 1: the old nodes stay, each new node is the average of its old neighbours, the
+  // two-scale relation of the linear B-spline). Cell-centred grids refine by 3: a factor of 2 would
+  // move every sample off the old centres, where the function has its kinks, and change it; with 3
+  // each old centre stays a centre, and the edge clamp is reproduced too.
+  Grid refined() const {
+    Sizes s = sizes_;
+    for (auto& n : s) n = centering_ == Centering::node ? 2 * n - 1 : 3 * n;
+    return sample(*this, box_, s, centering_);
+  }
+
+  double operator()(const Vec3& p) const {
+    std::size_t i[3];
+    double f[3];
+    for (int k = 0; k < 3; ++k) {
+      double u = (p[k] - box_.lo[k]) * inv_spacing_[k];
+      if (centering_ == Centering::cell) u -= 0.5;
+      const double top = double(sizes_[k] - 1);
+      u = u < 0 ? 0 : (u > top ? top : u);  // clamp to the data: edge values outside
+      const double cell = std::floor(u);
+      i[k] = cell >= top ? sizes_[k] - 2 : std::size_t(cell);
+      f[k] = u - double(i[k]);
+    }
+    const std::size_t nx = sizes_[0], nxy = nx * sizes_[1];
+    const double* c = values_.data() + i[2] * nxy + i[1] * nx + i[0];
+    const double c00 = c[0] + f[0] * (c[1] - c[0]);
+    const double c10 = c[nx] + f[0] * (c[nx + 1] - c[nx]);
+    const double c01 = c[nxy] + f[0] * (c[nxy + 1] - c[nxy]);
+    const double c11 = c[nxy + nx] + f[0] * (c[nxy + nx + 1] - c[nxy + nx]);
+    const double c0 = c00 + f[1] * (c10 - c00), c1 = c01 + f[1] * (c11 - c01);
+    return c0 + f[2] * (c1 - c0);
+  }
+
+  // Ray parameters in (enter, exit) where the ray crosses a plane of samples; between two of
+  // them the field is a cubic in l (exact.hpp integrates it piece by piece).
+  std::vector<double> breakpoints(const Ray& r, Segment seg) const {
+    std::vector<double> out;
+    for (int k = 0; k < 3; ++k) {
+      if (r.direction[k] == 0) continue;
+      for (std::size_t i = 0; i < sizes_[k]; ++i) {
+        const double x = centering_ == Centering::node ? box_.lo[k] + spacing_[k] * double(i)
+                                                       : box_.lo[k] + spacing_[k] * (double(i) + 0.5);
+        const double l = (x - r.origin[k]) / r.direction[k];
+        if (l > seg.enter && l < seg.exit) out.push_back(l);
+      }
+    }
+    return out;
+  }
+
+  const Box& box() const { return box_; }
+  const Sizes& sizes() const { return sizes_; }
+  Centering centering() const { return centering_; }
+  const std::vector<double>& values() const { return values_; }
+  // Distance between neighbouring samples along each axis (the paper's cell size l).
+  const std::array<double, 3>& cell_size() const { return spacing_; }
+
+ private:
+  Box box_;
+  Sizes sizes_;
+  std::vector<double> values_;
+  Centering centering_;
+  std::array<double, 3> spacing_{}, inv_spacing_{};
+};
+
+}  // namespace vrquad

@@ -1,0 +1,71 @@
+#pragma once
+// Rays, boxes, and how a ray segment is cut into steps. Everything geometric is in double.
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Core>
+
+namespace vrquad {
+
+using Vec3 = Eigen::Vector3d;
+
+struct Box {
+  Vec3 lo{0, 0, 0}, hi{1, 1, 1};
+};
+
+// x(l) = origin + l * direction; direction has unit length, so l is arc length.
+struct Ray {
+  Vec3 origin, direction;
+  Vec3 at(double l) const { return origin + l * direction; }
+};
+
+// The part of a ray inside a box, l in [enter, exit], enter >= 0 (a camera inside the box starts
+// at l = 0).
+struct Segment {
+  double enter = 0, exit = 0;
+  double length() const { return exit - enter; }
+};
+
+// Slab test. A direction component of exactly 0 is handled without dividing by it (the ray lies in
+// a slab plane or misses it), so axis-aligned rays through faces, edges and corners are hits;
+// a ray grazing a face (enter == exit) is a hit of length 0, which contributes nothing.
+inline std::optional<Segment> intersect(const Ray& ray, const Box& box) {
+  double enter = 0, exit = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    const double o = ray.origin[k], u = ray.direction[k];
+    if (u == 0) {
+      if (o < box.lo[k] || o > box.hi[k]) return std::nullopt;
+      continue;
+    }
+    double t0 = (box.lo[k] - o) / u, t1 = (box.hi[k] - o) / u;
+    if (t0 > t1) std::swap(t0, t1);
+    enter = std::max(enter, t0);
+    exit = std::min(exit, t1);
+  }
+  if (!(enter <= exit)) return std::nullopt;
+  return Segment{enter, exit};
+}
+
+// The number of equal steps for a segment of length D at nominal step d: n = ceil(D / d), so every
+// step D / n is at most d and the steps add up to D exactly (the whole segment is traversed; the
+// RCM and FP defects of section 6.3 were step counts a few short). D / d is computed in double; a
+// quotient within 1e-9 relative of an integer m counts as m, so D = m d that rounds to m(1 + eps)
+// is m steps, not m + 1. A segment of length 0 takes one step of length 0.
+inline std::size_t step_count(double D, double d) {
+  if (!(d > 0) || !std::isfinite(d))
+    throw std::invalid_argument("vrquad::step_count: the step d must be finite and > 0, got " + std::to_string(d));
+  if (!(D >= 0) || !std::isfinite(D))
+    throw std::invalid_argument("vrquad::step_count: the length D must be finite and >= 0, got " + std::to_string(D));
+  const double q = D / d;
+  if (q > 1e12) throw std::invalid_argument("vrquad::step_count: D / d = " + std::to_string(q) + " steps is too many");
+  const double m = std::round(q);
+  const double n = (std::abs(q - m) <= 1e-9 * std::max(1.0, m)) ? m : std::ceil(q);
+  return std::max<std::size_t>(1, static_cast<std::size_t>(n));
+}
+
+}  // namespace vrquad

@@ -1,0 +1,95 @@
+#include "render.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <stdexcept>
+
+#include <vrquad/quadrature/rules.hpp>
+
+#include "exact.hpp"
+
+namespace vrquad {
+namespace {
+
+using Transmittances = std::tuple<ExactExp, ProductTransmittance>;
+
+std::string_view trans_name(std::string_view policy_name) { return policy_name == "taylor1" ? "product" : policy_name; }
+
+template <class List>
+std::vector<RuleInfo> infos() {
+  std::vector<RuleInfo> out;
+  for_each_type<List>([&]<class R>(std::type_identity<R>) {
+    if constexpr (Rule<R>)
+      out.push_back({std::string(R::name), R::order, R::stochastic, R::exact_for_linear_scalar});
+    else
+      out.push_back({std::string(trans_name(R::name)), R::order, false, false});
+  });
+  return out;
+}
+
+RuleInfo find(const std::vector<RuleInfo>& all, std::string_view name, const char* what) {
+  for (const auto& r : all)
+    if (r.name == name) return r;
+  std::string known;
+  for (const auto& r : all) known += (known.empty() ? "" : ", ") + r.name;
+  throw std::invalid_argument("unknown " + std::string(what) + " '" + std::string(name) + "' (known: " + known + ")");
+}
+
+template <class R>
+R make_rule(const Scene& scene) {
+  if constexpr (R::stochastic)
+    return R(scene.seed);
+  else
+    return R{};
+}
+
+// Calls f(inner, outer, Trans{}) with the policies the scene names.
+template <class F>
+auto with_rules(const Scene& scene, F&& f) {
+  step_rule(scene.inner);
+  step_rule(scene.outer);
+  transmittance_rule(scene.transmittance);
+  std::optional<std::invoke_result_t<F, Riemann, Riemann, ExactExp>> result;
+  for_each_type<StepRules>([&]<class I>(std::type_identity<I>) {
+    if (I::name != scene.inner) return;
+    for_each_type<StepRules>([&]<class O>(std::type_identity<O>) {
+      if (O::name != scene.outer) return;
+      for_each_type<Transmittances>([&]<class T>(std::type_identity<T>) {
+        if (trans_name(T::name) == scene.transmittance) result.emplace(f(make_rule<I>(scene), make_rule<O>(scene), T{}));
+      });
+    });
+  });
+  return std::move(*result);
+}
+
+}  // namespace
+
+std::vector<RuleInfo> step_rules() { return infos<StepRules>(); }
+std::vector<RuleInfo> transmittance_rules() { return infos<Transmittances>(); }
+RuleInfo step_rule(std::string_view name) { return find(step_rules(), name, "rule"); }
+RuleInfo transmittance_rule(std::string_view name) { return find(transmittance_rules(), name, "transmittance"); }
+
+double expected_step_order(const Scene& scene, bool scalar_linear) {
+  const auto effective = [&](const RuleInfo& r) {
+    return r.exact_for_linear_scalar && scalar_linear ? std::numeric_limits<double>::infinity() : r.order;
+  };
+  return std::min({effective(step_rule(scene.inner)), effective(step_rule(scene.outer)),
+                   transmittance_rule(scene.transmittance).order, smoothness_order(scene)});
+}
+
+Image render(const Scene& scene) {
+  if (scene.exact_rays) return exact_image(scene);
+  return with_rules(scene, [&]<class I, class O, class T>(I inner, O outer, T) {
+    return render_image<I, O, T>(scene, inner, outer);
+  });
+}
+
+Rgba cast(const Scene& scene, const Ray& ray, std::uint64_t stream) {
+  if (scene.exact_rays) return exact_ray(scene, ray);
+  return with_rules(scene, [&]<class I, class O, class T>(I inner, O outer, T) {
+    return scene.effects.loop_effects() ? cast_ray<I, O, T, true>(scene, ray, stream, inner, outer)
+                                        : cast_ray<I, O, T, false>(scene, ray, stream, inner, outer);
+  });
+}
+
+}  // namespace vrquad

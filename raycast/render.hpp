@@ -1,0 +1,37 @@
+#pragma once
+// Rendering a Scene whose rules are named at run time (scene files, the command line): the names
+// are mapped once per image to the compile-time policies of caster.hpp.
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "caster.hpp"
+#include "image.hpp"
+#include "scene.hpp"
+
+namespace vrquad {
+
+// The facts of a named rule (quadrature/rule.hpp): order k, stochastic, exact for linear s.
+struct RuleInfo {
+  std::string name;
+  double order;
+  bool stochastic;
+  bool exact_for_linear_scalar;
+};
+
+std::vector<RuleInfo> step_rules();           // inner and outer rules a scene may name
+std::vector<RuleInfo> transmittance_rules();  // "exp" and "product" (T *= 1 - tau d, eq. 25)
+RuleInfo step_rule(std::string_view name);    // throws std::invalid_argument listing the names
+RuleInfo transmittance_rule(std::string_view name);
+
+// k = min(k_inner, k_outer, k_trans, smoothness) (quadrature/convergence.hpp, scene.hpp); a rule
+// exact for linear s drops out when `scalar_linear`.
+double expected_step_order(const Scene& scene, bool scalar_linear);
+
+// The image by the scene's rules and effects, or its exact image when scene.exact_rays.
+Image render(const Scene& scene);
+
+// One ray by the scene's rules (stream: the pixel index, for stochastic rules).
+Rgba cast(const Scene& scene, const Ray& ray, std::uint64_t stream);
+
+}  // namespace vrquad

@@ -1,0 +1,353 @@
+#include "scene.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "render.hpp"
+#include "volume_io.hpp"
+
+namespace vrquad {
+namespace {
+
+using nlohmann::json;
+
+// Reads one JSON object, remembering which keys were read, so that unknown keys (a typo is the
+// usual cause) are reported instead of silently ignored. Every message names the key's path.
+class Reader {
+ public:
+  Reader(const json& j, std::string path) : j_(j), path_(std::move(path)) {
+    if (!j_.is_object()) fail("", "expected an object");
+  }
+  bool has(const std::string& key) const { return j_.contains(key); }
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw std::invalid_argument(where(key) + ": " + what);
+  }
+  std::string where(const std::string& key) const { return key.empty() ? path_ : path_ + "." + key; }
+
+  const json& raw(const std::string& key) {
+    used_.insert(key);
+    if (!j_.contains(key)) fail(key, "missing");
+    return j_.at(key);
+  }
+  double number(const std::string& key, std::optional<double> fallback = std::nullopt) {
+    if (!has(key) && fallback) return used_.insert(key), *fallback;
+    const json& v = raw(key);
+    if (!v.is_number()) fail(key, "expected a number, got " + std::string(v.type_name()));
+    const double x = v.get<double>();
+    if (!std::isfinite(x)) fail(key, "must be finite");
+    return x;
+  }
+  std::uint64_t integer(const std::string& key, std::optional<std::uint64_t> fallback = std::nullopt) {
+    if (!has(key) && fallback) return used_.insert(key), *fallback;
+    const json& v = raw(key);
+    if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<long long>() >= 0))
+      fail(key, "expected a non-negative integer, got " + v.dump());
+    return v.get<std::uint64_t>();
+  }
+  bool boolean(const std::string& key, bool fallback) {
+    if (!has(key)) return used_.insert(key), fallback;
+    const json& v = raw(key);
+    if (!v.is_boolean()) fail(key, "expected true or false, got " + v.dump());
+    return v.get<bool>();
+  }
+  std::string text(const std::string& key, std::optional<std::string> fallback = std::nullopt) {
+    if (!has(key) && fallback) return used_.insert(key), *fallback;
+    const json& v = raw(key);
+    if (!v.is_string()) fail(key, "expected a string, got " + v.dump());
+    return v.get<std::string>();
+  }
+  std::vector<double> numbers(const std::string& key, std::size_t count = 0) {
+    const json& v = raw(key);
+    if (!v.is_array() || (count && v.size() != count))
+      fail(key, "expected an array of " + (count ? std::to_string(count) + " " : std::string()) + "numbers");
+    std::vector<double> out;
+    for (const auto& x : v) {
+      if (!x.is_number() || !std::isfinite(x.get<double>())) fail(key, "expected finite numbers, got " + x.dump());
+      out.push_back(x.get<double>());
+    }
+    return out;
+  }
+  Vec3 vec3(const std::string& key, const Vec3& fallback) {
+    if (!has(key)) return used_.insert(key), fallback;
+    const auto v = numbers(key, 3);
+    return {v[0], v[1], v[2]};
+  }
+  Reader child(const std::string& key) { return Reader(raw(key), where(key)); }
+  void done() const {
+    for (const auto& [key, value] : j_.items())
+      if (!used_.count(key)) fail(key, "unknown key");
+  }
+
+ private:
+  const json& j_;
+  std::string path_;
+  std::set<std::string> used_;
+};
+
+TransferFunction read_tf(Reader r) {
+  const std::string type = r.text("type");
+  TransferFunction tf = TransferFunction::identity();
+  if (type == "opacity") {
+    const double d_ref = r.number("reference_step");
+    if (!(d_ref > 0)) r.fail("reference_step", "must be > 0");
+    tf = TransferFunction::opacity_corrected(read_tf(r.child("alpha")), d_ref);
+  } else {
+    const double scale = r.number("scale", 1.0);
+    if (type == "identity") tf = TransferFunction::identity(scale);
+    else if (type == "constant") tf = TransferFunction::constant(r.number("value"));
+    else if (type == "sin") tf = TransferFunction::sine(scale);
+    else if (type == "cos") tf = TransferFunction::cosine(scale);
+    else if (type == "ramp") {
+      const double lo = r.number("lo"), hi = r.number("hi");
+      if (!(hi > lo)) r.fail("hi", "must be greater than lo");
+      tf = TransferFunction::ramp(lo, hi, scale);
+    } else if (type == "piecewise_linear" || type == "piecewise_constant") {
+      auto x = r.numbers("x"), y = r.numbers("y");
+      try {
+        tf = type == "piecewise_linear" ? TransferFunction::piecewise_linear(x, y, scale)
+                                        : TransferFunction::piecewise_constant(x, y, scale);
+      } catch (const std::invalid_argument& e) {
+        r.fail("", e.what());
+      }
+    } else {
+      r.fail("type", "unknown transfer function '" + type +
+                         "' (known: identity, constant, ramp, sin, cos, piecewise_linear, piecewise_constant, opacity)");
+    }
+    if (type == "constant" && r.has("scale")) r.fail("scale", "a constant takes 'value', not 'scale'");
+  }
+  r.done();
+  return tf;
+}
+
+Centering read_centering(Reader& r) {
+  const std::string c = r.text("centering", "node");
+  if (c == "node") return Centering::node;
+  if (c == "cell") return Centering::cell;
+  r.fail("centering", "expected \"node\" or \"cell\", got \"" + c + "\"");
+}
+
+Grid::Sizes read_sizes(Reader& r) {
+  const json& v = r.raw("size");
+  if (!v.is_array() || v.size() != 3) r.fail("size", "expected [nx, ny, nz]");
+  Grid::Sizes s{};
+  double total = 1;
+  for (int k = 0; k < 3; ++k) {
+    if (!v[k].is_number_unsigned() || v[k].get<std::uint64_t>() < 2)
+      r.fail("size", "every size must be an integer >= 2, got " + v[k].dump());
+    s[k] = v[k].get<std::size_t>();
+    total *= double(s[k]);
+  }
+  if (total > 1.5e9) r.fail("size", "a grid of " + std::to_string(total) + " samples needs more than 12 GB; refused");
+  return s;
+}
+
+TrilinearPolynomial read_polynomial(Reader& r, const std::string& key) {
+  const auto c = r.numbers(key, 8);
+  TrilinearPolynomial p;
+  std::copy(c.begin(), c.end(), p.coef.begin());
+  return p;
+}
+
+Field read_field(Reader r, const Box& box, const std::filesystem::path& base_dir) {
+  const std::string type = r.text("type");
+  Field field;
+  if (type == "xyz") field = TrilinearPolynomial{};
+  else if (type == "zcosxy") field = ZCosXY{};
+  else if (type == "trilinear") field = read_polynomial(r, "coefficients");
+  else if (type == "grid") {
+    const Centering centering = read_centering(r);
+    const std::string source = r.text("source");
+    if (source == "random") {
+      const auto sizes = read_sizes(r);
+      const auto range = r.has("range") ? r.numbers("range", 2) : std::vector<double>{0, 1};
+      if (!(range[1] >= range[0])) r.fail("range", "expected [lo, hi] with hi >= lo");
+      field = Grid::random(box, sizes, r.integer("seed", 0), range[0], range[1], centering);
+    } else if (source == "sampled") {
+      const auto sizes = read_sizes(r);
+      field = Grid::sample(read_polynomial(r, "polynomial"), box, sizes, centering);
+    } else if (source == "nrrd") {
+      const std::filesystem::path file = base_dir / r.text("file");
+      Volume v;
+      try {
+        v = read_nrrd(file);
+      } catch (const std::exception& e) {
+        r.fail("file", e.what());
+      }
+      field = Grid(box, v.size, std::move(v.values), centering);
+    } else {
+      r.fail("source", "unknown grid source '" + source + "' (known: random, sampled, nrrd)");
+    }
+  } else {
+    r.fail("type", "unknown field '" + type + "' (known: xyz, zcosxy, trilinear, grid)");
+  }
+  r.done();
+  return field;
+}
+
+Camera read_camera(Reader r) {
+  Camera c;
+  const std::string p = r.text("projection", "parallel");
+  if (p == "parallel") c.projection = Projection::parallel;
+  else if (p == "perspective") c.projection = Projection::perspective;
+  else r.fail("projection", "expected \"parallel\" or \"perspective\", got \"" + p + "\"");
+  c.center = r.vec3("center", c.center);
+  c.right = r.vec3("right", c.right);
+  c.up = r.vec3("up", c.up);
+  c.forward = r.vec3("forward", c.forward);
+  if (r.has("window")) {
+    const auto w = r.numbers("window", 4);
+    c.u_lo = w[0], c.u_hi = w[1], c.v_lo = w[2], c.v_hi = w[3];
+  }
+  c.focal = r.number("focal", c.focal);
+  try {
+    c.validate();
+  } catch (const std::invalid_argument& e) {
+    r.fail("", e.what());
+  }
+  r.done();
+  return c;
+}
+
+}  // namespace
+
+void Scene::validate() const {
+  const auto bad = [](const std::string& what) { throw std::invalid_argument("scene: " + what); };
+  if (!(step > 0) || !std::isfinite(step)) bad("step must be finite and > 0, got " + std::to_string(step));
+  if (width == 0 || height == 0) bad("the image must be at least 1 x 1 pixels");
+  if (double(width) * double(height) > double(1 << 28)) bad("an image of more than 2^28 pixels is refused");
+  for (int k = 0; k < 3; ++k)
+    if (!(box.hi[k] > box.lo[k])) bad("box.hi must exceed box.lo on every axis");
+  if (!(effects.early_termination >= 0 && effects.early_termination <= 1))
+    bad("effects.early_termination must lie in [0, 1]");
+  if (effects.quantize_bits < 0 || effects.quantize_bits > 52) bad("effects.quantize_bits must lie in 0..52");
+  if (compositing == Compositing::back_to_front && effects.loop_effects())
+    bad("early termination and quantization need front-to-back compositing");
+  camera.validate();
+  step_rule(inner);
+  step_rule(outer);
+  transmittance_rule(transmittance);
+}
+
+Scene scene_from_json(const json& j, const std::filesystem::path& base_dir) {
+  Scene s;
+  Reader r(j, "scene");
+  if (r.has("box")) {
+    Reader b = r.child("box");
+    s.box.lo = b.vec3("lo", s.box.lo);
+    s.box.hi = b.vec3("hi", s.box.hi);
+    b.done();
+  }
+  s.field = read_field(r.child("field"), s.box, base_dir);
+  if (r.has("tau")) s.tau = read_tf(r.child("tau"));
+  if (r.has("color")) {
+    Reader c = r.child("color");
+    if (c.has("r") || c.has("g") || c.has("b")) {
+      s.color.rgb = {read_tf(c.child("r")), read_tf(c.child("g")), read_tf(c.child("b"))};
+      c.done();
+    } else {
+      const TransferFunction tf = read_tf(c);
+      s.color.rgb = {tf, tf, tf};
+    }
+  }
+  if (r.has("camera")) s.camera = read_camera(r.child("camera"));
+  if (r.has("image")) {
+    Reader im = r.child("image");
+    s.width = im.integer("width");
+    s.height = im.integer("height", s.width);
+    if (s.width == 0 || s.height == 0) im.fail("width", "the image must be at least 1 x 1 pixels");
+    im.done();
+  }
+  s.step = r.number("step", s.step);
+  if (!(s.step > 0)) r.fail("step", "must be > 0");
+  if (r.has("rules")) {
+    Reader ru = r.child("rules");
+    s.inner = ru.text("inner", s.inner);
+    s.outer = ru.text("outer", s.outer);
+    s.transmittance = ru.text("transmittance", s.transmittance);
+    try {
+      step_rule(s.inner), step_rule(s.outer), transmittance_rule(s.transmittance);
+    } catch (const std::invalid_argument& e) {
+      ru.fail("", e.what());
+    }
+    ru.done();
+  }
+  const std::string comp = r.text("compositing", "front_to_back");
+  if (comp == "front_to_back") s.compositing = Compositing::front_to_back;
+  else if (comp == "back_to_front") s.compositing = Compositing::back_to_front;
+  else r.fail("compositing", "expected \"front_to_back\" or \"back_to_front\"");
+  if (r.has("effects")) {
+    Reader e = r.child("effects");
+    s.effects.early_termination = e.number("early_termination", 0.0);
+    s.effects.quantize_bits = int(e.integer("quantize_bits", 0));
+    s.effects.jitter_start = e.boolean("jitter_start", false);
+    s.effects.sample_offset = e.vec3("sample_offset", s.effects.sample_offset);
+    e.done();
+  }
+  s.exact_rays = r.boolean("exact_rays", false);
+  s.seed = r.integer("seed", 0);
+  s.threads = unsigned(r.integer("threads", 0));
+  r.done();
+  s.validate();
+  return s;
+}
+
+Scene load_scene(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw std::invalid_argument(file.string() + ": cannot open the scene file");
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw std::invalid_argument(file.string() + ": malformed JSON: " + e.what());
+  }
+  try {
+    return scene_from_json(j, file.parent_path());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(file.string() + ": " + e.what());
+  }
+}
+
+json scene_to_json(const Scene& s) {
+  json field;
+  std::visit(
+      [&](const auto& f) {
+        using F = std::decay_t<decltype(f)>;
+        if constexpr (std::is_same_v<F, TrilinearPolynomial>) field = {{"type", "trilinear"}, {"coefficients", f.coef}};
+        else if constexpr (std::is_same_v<F, ZCosXY>) field = {{"type", "zcosxy"}};
+        else field = {{"type", "grid"}, {"size", f.sizes()}, {"centering", to_string(f.centering())}};
+      },
+      s.field);
+  return {{"field", field},
+          {"box", {{"lo", {s.box.lo.x(), s.box.lo.y(), s.box.lo.z()}}, {"hi", {s.box.hi.x(), s.box.hi.y(), s.box.hi.z()}}}},
+          {"camera", {{"projection", to_string(s.camera.projection)}, {"focal", s.camera.focal},
+                      {"window", {s.camera.u_lo, s.camera.u_hi, s.camera.v_lo, s.camera.v_hi}}}},
+          {"image", {{"width", s.width}, {"height", s.height}}},
+          {"step", s.step},
+          {"rules", {{"inner", s.inner}, {"outer", s.outer}, {"transmittance", s.transmittance}}},
+          {"compositing", s.compositing == Compositing::front_to_back ? "front_to_back" : "back_to_front"},
+          {"effects", {{"early_termination", s.effects.early_termination}, {"quantize_bits", s.effects.quantize_bits},
+                       {"jitter_start", s.effects.jitter_start}}},
+          {"exact_rays", s.exact_rays},
+          {"seed", s.seed}};
+}
+
+double smoothness_order(const Scene& scene) {
+  using K = TransferFunction::Kind;
+  double k = std::numeric_limits<double>::infinity();
+  if (std::holds_alternative<Grid>(scene.field)) k = 2;
+  const auto tf = [&](const TransferFunction& f) {
+    if (f.kind() == K::piecewise_constant) k = std::min(k, 1.0);
+    if (f.kind() == K::piecewise_linear || f.kind() == K::ramp) k = std::min(k, 2.0);
+  };
+  tf(scene.tau);
+  for (const auto& c : scene.color.rgb) tf(c);
+  if (scene.effects.jitter_start) k = std::min(k, 1.0);  // the skipped fraction of a step is O(d)
+  return k;
+}
+
+}  // namespace vrquad

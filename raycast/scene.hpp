@@ -1,0 +1,64 @@
+#pragma once
+// A scene: everything one image depends on. Built in code or read from JSON (scene.cpp; the keys
+// are documented in README.md, "Scene files").
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <variant>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "camera.hpp"
+#include "field.hpp"
+#include "geometry.hpp"
+#include "transfer.hpp"
+
+namespace vrquad {
+
+using Field = std::variant<TrilinearPolynomial, ZCosXY, Grid>;
+
+enum class Compositing { front_to_back, back_to_front };
+
+// Renderer effects; each is off unless set, and an unset effect is not in the per-sample loop.
+struct Effects {
+  double early_termination = 0;  // stop a ray once its opacity 1 - T reaches this (0: off)
+  int quantize_bits = 0;         // round T and I to this many fractional bits after every step (0: off);
+                                 // VTK's FP mapper works in 15-bit fixed point
+  bool jitter_start = false;     // start each ray at a uniform random fraction of a step
+  Vec3 sample_offset{0, 0, 0};   // added to every sample position (not to the ray-box test)
+  bool loop_effects() const { return early_termination > 0 || quantize_bits > 0; }
+};
+
+struct Scene {
+  Field field = TrilinearPolynomial{};
+  Box box;                                            // the volume: rays are clipped to it
+  TransferFunction tau = TransferFunction::identity();  // extinction per unit length
+  ColorTransfer color;                                // emission per channel
+  Camera camera;
+  std::size_t width = 32, height = 32;
+  double step = 1.0 / 64;                             // d, nominal: each ray takes ceil(D / d) equal steps
+  std::string inner = "riemann", outer = "riemann", transmittance = "exp";
+  Compositing compositing = Compositing::front_to_back;
+  Effects effects;
+  bool exact_rays = false;  // each pixel gets the exact ray integral (exact.hpp) instead of a cast
+  std::uint64_t seed = 0;   // stochastic rules and jitter
+  unsigned threads = 0;     // 0: all hardware threads
+
+  void validate() const;    // throws std::invalid_argument naming the bad member
+};
+
+// Reads a scene file. Errors (std::invalid_argument) name the file and the key: malformed JSON,
+// unknown keys, wrong types, out-of-range values, missing or bad volume files.
+Scene load_scene(const std::filesystem::path& file);
+Scene scene_from_json(const nlohmann::json& j, const std::filesystem::path& base_dir = ".");
+nlohmann::json scene_to_json(const Scene& scene);  // volumes are summarized, not embedded
+
+// A field's smoothness along rays bounds what a rule can reach: a grid's s has kinks at cell faces
+// (continuous, derivative jumps), a piecewise-linear transfer function adds kinks and a
+// piecewise-constant one jumps. A kink inside a step costs O(d^2) there, a jump O(d); a ray crosses
+// O(1) of them, so the step error is at best O(d^2) with kinks and O(d) with jumps.
+double smoothness_order(const Scene& scene);
+
+}  // namespace vrquad

@@ -1,0 +1,131 @@
+#pragma once
+// Transfer functions: tau(s) (extinction per unit length) and C(s) (emission, one per RGB channel).
+//
+// One runtime type, so that a scene file can name any of them; each is scale * f(s):
+//   identity           f = s                       (the paper's tau(s) = s)
+//   constant           f = 1
+//   ramp lo hi         f = clamp((s - lo) / (hi - lo), 0, 1)
+//   sin, cos           f = sin s, cos s            (eq. 50 uses tau = sin s)
+//   piecewise_linear   f interpolates the points (x_k, y_k), constant beyond the ends
+//   piecewise_constant f = y_k on [x_k, x_{k+1}), the sample-and-hold lookup of the paper's bug #4
+//   opacity            tau = -ln(1 - alpha(s)) / d_ref for a table alpha of opacity per reference
+//                      step d_ref: opacity correction, exact for any step with exp transmittance
+// A transfer function with a kink or a jump lowers the order a rule can reach; the studies use the
+// smooth kinds unless they study exactly that.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace vrquad {
+
+class TransferFunction {
+ public:
+  enum class Kind { identity, constant, ramp, sin, cos, piecewise_linear, piecewise_constant, opacity };
+
+  static TransferFunction identity(double scale = 1) { return {Kind::identity, scale}; }
+  static TransferFunction constant(double value) { return {Kind::constant, value}; }
+  static TransferFunction sine(double scale = 1) { return {Kind::sin, scale}; }
+  static TransferFunction cosine(double scale = 1) { return {Kind::cos, scale}; }
+  static TransferFunction ramp(double lo, double hi, double scale = 1) {
+    if (!(hi > lo)) throw std::invalid_argument("vrquad::TransferFunction: a ramp needs hi > lo");
+    TransferFunction tf{Kind::ramp, scale};
+    tf.x_ = {lo, hi};
+    return tf;
+  }
+  static TransferFunction piecewise_linear(std::vector<double> x, std::vector<double> y, double scale = 1) {
+    return table(Kind::piecewise_linear, std::move(x), std::move(y), scale);
+  }
+  static TransferFunction piecewise_constant(std::vector<double> x, std::vector<double> y, double scale = 1) {
+    return table(Kind::piecewise_constant, std::move(x), std::move(y), scale);
+  }
+  // alpha(s) is `opacity` (any kind), the opacity of one step of length reference_step.
+  static TransferFunction opacity_corrected(const TransferFunction& opacity, double reference_step) {
+    if (!(reference_step > 0)) throw std::invalid_argument("vrquad::TransferFunction: the reference step must be > 0");
+    TransferFunction tf{Kind::opacity, 1 / reference_step};
+    tf.inner_ = std::make_shared<const TransferFunction>(opacity);
+    return tf;
+  }
+
+  double operator()(double s) const {
+    switch (kind_) {
+      case Kind::identity: return scale_ * s;
+      case Kind::constant: return scale_;
+      case Kind::ramp: return scale_ * std::clamp((s - x_[0]) / (x_[1] - x_[0]), 0.0, 1.0);
+      case Kind::sin: return scale_ * std::sin(s);
+      case Kind::cos: return scale_ * std::cos(s);
+      case Kind::piecewise_linear: return scale_ * linear(s);
+      case Kind::piecewise_constant: return scale_ * step(s);
+      case Kind::opacity: {
+        const double a = (*inner_)(s);
+        if (!(a >= 0 && a <= 1))
+          throw std::domain_error("vrquad::TransferFunction: an opacity " + std::to_string(a) + " outside [0, 1]");
+        return a == 1 ? HUGE_VAL : -std::log1p(-a) * scale_;
+      }
+    }
+    return 0;
+  }
+
+  bool operator==(const TransferFunction&) const = default;
+  Kind kind() const { return kind_; }
+  double scale() const { return scale_; }
+  // True when f is affine in s on [lo, hi] (the exact solutions use it).
+  bool affine_on(double lo, double hi) const {
+    switch (kind_) {
+      case Kind::identity:
+      case Kind::constant: return true;
+      case Kind::ramp: return lo >= x_[0] && hi <= x_[1];
+      default: return false;
+    }
+  }
+
+ private:
+  TransferFunction(Kind k, double scale) : kind_(k), scale_(scale) {
+    if (!std::isfinite(scale)) throw std::invalid_argument("vrquad::TransferFunction: the scale must be finite");
+  }
+  static TransferFunction table(Kind k, std::vector<double> x, std::vector<double> y, double scale) {
+    if (x.size() != y.size() || x.empty())
+      throw std::invalid_argument("vrquad::TransferFunction: a table needs as many y as x values, at least one");
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (!std::isfinite(x[i]) || !std::isfinite(y[i]))
+        throw std::invalid_argument("vrquad::TransferFunction: table entry " + std::to_string(i) + " is not finite");
+      if (i > 0 && !(x[i] > x[i - 1]))
+        throw std::invalid_argument("vrquad::TransferFunction: table x values must increase (entry " +
+                                    std::to_string(i) + ")");
+    }
+    TransferFunction tf{k, scale};
+    tf.x_ = std::move(x);
+    tf.y_ = std::move(y);
+    return tf;
+  }
+  // Index of the last x_k <= s (0 below the table).
+  std::size_t segment(double s) const {
+    const auto it = std::upper_bound(x_.begin(), x_.end(), s);
+    return it == x_.begin() ? 0 : std::size_t(it - x_.begin()) - 1;
+  }
+  double linear(double s) const {
+    if (s <= x_.front()) return y_.front();
+    if (s >= x_.back()) return y_.back();
+    const std::size_t k = segment(s);
+    const double w = (s - x_[k]) / (x_[k + 1] - x_[k]);
+    return y_[k] + w * (y_[k + 1] - y_[k]);
+  }
+  double step(double s) const { return y_[segment(s)]; }
+
+  Kind kind_;
+  double scale_;
+  std::vector<double> x_, y_;
+  std::shared_ptr<const TransferFunction> inner_;
+};
+
+// Emission per channel; the paper's bug #10 lived in the G and B lookups only, so each has its own.
+struct ColorTransfer {
+  std::array<TransferFunction, 3> rgb{TransferFunction::constant(1), TransferFunction::constant(1),
+                                      TransferFunction::constant(1)};
+  const TransferFunction& operator[](int c) const { return rgb[c]; }
+};
+
+}  // namespace vrquad

@@ -1,0 +1,182 @@
+#include "verify.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "exact.hpp"
+#include "render.hpp"
+
+namespace vrquad {
+
+const char* to_string(Refine r) { return r == Refine::step ? "step" : r == Refine::grid ? "grid" : "pixel"; }
+
+Refine parse_refine(const std::string& s) {
+  if (s == "step") return Refine::step;
+  if (s == "grid") return Refine::grid;
+  if (s == "pixel") return Refine::pixel;
+  throw std::invalid_argument("--refine: expected step, grid or pixel, got '" + s + "'");
+}
+
+double max_difference(const Image& a, const Image& b, bool all_channels) {
+  if (a.width != b.width || a.height != b.height) throw std::invalid_argument("max_difference: image sizes differ");
+  double m = 0;
+  for (std::size_t p = 0; p < a.width * a.height; ++p)
+    for (int c = 0; c < (all_channels ? 4 : 1); ++c) m = std::max(m, std::abs(a.data[p * 4 + c] - b.data[p * 4 + c]));
+  return m;
+}
+
+namespace {
+
+// True when s is (at most) linear along every pixel ray: pre-integration is then exact.
+bool scalar_linear_along_rays(const Scene& s) {
+  for (std::size_t j = 0; j < s.height; ++j)
+    for (std::size_t i = 0; i < s.width; ++i) {
+      const Ray ray = s.camera.pixel_ray(i, j, s.width, s.height);
+      const auto cubic = std::visit(
+          [&](const auto& f) -> std::optional<Cubic> {
+            if constexpr (requires { f.along(ray); }) return f.along(ray);
+            else return std::nullopt;
+          },
+          s.field);
+      if (!cubic || cubic->degree() > 1) return false;
+    }
+  return true;
+}
+
+// Eq. (38) for pixel refinement: the exact solution at the pixel corners against the centre value.
+double pixel_error_known(const Scene& s, const Image& image, bool all_channels) {
+  const Camera& cam = s.camera;
+  const double du = (cam.u_hi - cam.u_lo) / double(s.width), dv = (cam.v_hi - cam.v_lo) / double(s.height);
+  const Image corners = for_each_pixel(s.width + 1, s.height + 1, s.threads, [&](std::size_t i, std::size_t j) {
+    return exact_ray(s, cam.ray(cam.u_lo + double(i) * du, cam.v_hi - double(j) * dv));
+  });
+  double m = 0;
+  for (std::size_t j = 0; j < s.height; ++j)
+    for (std::size_t i = 0; i < s.width; ++i)
+      for (int c = 0; c < (all_channels ? 4 : 1); ++c)
+        for (std::size_t cj = j; cj <= j + 1; ++cj)
+          for (std::size_t ci = i; ci <= i + 1; ++ci) m = std::max(m, std::abs(corners.at(ci, cj, c) - image.at(i, j, c)));
+  return m;
+}
+
+// Eq. (46) for pixel refinement: each coarse pixel against the 2 x 2 fine pixels it covers.
+double pixel_difference(const Image& coarse, const Image& fine, bool all_channels) {
+  double m = 0;
+  for (std::size_t j = 0; j < fine.height; ++j)
+    for (std::size_t i = 0; i < fine.width; ++i)
+      for (int c = 0; c < (all_channels ? 4 : 1); ++c)
+        m = std::max(m, std::abs(fine.at(i, j, c) - coarse.at(i / 2, j / 2, c)));
+  return m;
+}
+
+}  // namespace
+
+VerifyResult verify(const Scene& scene, const VerifyOptions& o) {
+  scene.validate();
+  if (o.levels < 3) throw std::invalid_argument("verify: --levels must be >= 3, got " + std::to_string(o.levels));
+  if (o.refine == Refine::grid && !std::holds_alternative<Grid>(scene.field))
+    throw std::invalid_argument("verify: grid refinement needs a gridded field (field.type \"grid\")");
+  if (o.refine == Refine::pixel) {
+    const double pixels = double(scene.width) * double(scene.height) * std::pow(4.0, double(o.levels - 1));
+    if (pixels > double(1 << 26))
+      throw std::invalid_argument("verify: the finest image would have " + std::to_string(pixels) +
+                                  " pixels (more than 2^26); use fewer --levels or a smaller start");
+  }
+  if (o.refine == Refine::grid) {
+    const auto& g = std::get<Grid>(scene.field);
+    double nodes = 1;
+    for (auto n : g.sizes()) nodes *= std::pow(2.0, double(o.levels - 1)) * double(n);
+    if (nodes > 1.5e9)
+      throw std::invalid_argument("verify: the finest grid would have " + std::to_string(nodes) +
+                                  " samples (more than 12 GB); use fewer --levels");
+  }
+
+  VerifyResult out;
+  out.expected = o.expected ? *o.expected
+                 : o.refine == Refine::step ? expected_step_order(scene, scalar_linear_along_rays(scene))
+                 : o.refine == Refine::grid ? 0.0
+                                            : 1.0;
+  Scene s = scene;
+  std::optional<Image> truth;  // step and grid: the exact image does not change with the level
+  for (std::size_t i = 0; i < o.levels; ++i) {
+    if (i > 0) {
+      if (o.refine == Refine::step) s.step /= 2;
+      if (o.refine == Refine::grid) s.field = std::get<Grid>(s.field).refined();
+      if (o.refine == Refine::pixel) s.width *= 2, s.height *= 2;
+    }
+    VerifyLevel level;
+    level.width = s.width;
+    level.height = s.height;
+    if (const auto* g = std::get_if<Grid>(&s.field)) level.grid_nodes = g->sizes()[0];
+    level.r = o.refine == Refine::step ? s.step
+              : o.refine == Refine::grid ? std::get<Grid>(s.field).cell_size()[0]
+                                         : s.camera.half_pixel(s.width);
+    const auto t0 = std::chrono::steady_clock::now();
+    level.image = render(s);
+    level.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (o.known_solution) {
+      if (o.refine == Refine::pixel) {
+        level.error = pixel_error_known(s, level.image, o.all_channels);
+      } else {
+        if (!truth) truth = exact_image(s);
+        level.error = max_difference(level.image, *truth, o.all_channels);
+      }
+    } else {
+      level.error = std::numeric_limits<double>::quiet_NaN();
+      if (i > 0) {
+        VerifyLevel& prev = out.levels.back();
+        prev.error = o.refine == Refine::pixel ? pixel_difference(prev.image, level.image, o.all_channels)
+                                               : max_difference(prev.image, level.image, o.all_channels);
+      }
+    }
+    out.levels.push_back(std::move(level));
+  }
+
+  // The fit: the finest `fit_window` levels with an error above the floor.
+  const std::size_t measured = o.known_solution ? out.levels.size() : out.levels.size() - 1;
+  std::vector<std::size_t> above;
+  for (std::size_t i = 0; i < measured; ++i)
+    if (out.levels[i].error > o.floor) above.push_back(i);
+  const bool exact_expected = std::isinf(out.expected);
+  if (exact_expected) {
+    out.pass = above.empty();
+    out.verdict = out.pass ? "exact: every error at or below the floor " + std::to_string(o.floor)
+                           : "expected exact, but errors above the floor remain";
+    return out;
+  }
+  if (o.refine == Refine::grid && !o.known_solution && above.empty()) {
+    out.pass = true;  // the refined grids hold the same function: images agree to rounding
+    out.verdict = "constant: consecutive images agree to the floor " + std::to_string(o.floor);
+    return out;
+  }
+  if (above.size() < 2) {
+    out.pass = false;
+    out.verdict = "too few levels above the floor " + std::to_string(o.floor) + " to fit an order";
+    return out;
+  }
+  std::size_t first = above.size() > o.fit_window ? above.size() - o.fit_window : 0;
+  // Fit only a run of consecutive levels: a level at the floor in between breaks the sequence.
+  while (first + 1 < above.size() && above.back() - above[first] != above.size() - 1 - first) ++first;
+  std::vector<double> r, e;
+  for (std::size_t k = first; k < above.size(); ++k) {
+    r.push_back(out.levels[above[k]].r);
+    e.push_back(out.levels[above[k]].error);
+  }
+  out.fit_first = above[first];
+  out.fit_count = r.size();
+  if (o.known_solution) {
+    out.fit = fit_order(r, e);
+  } else {
+    r.push_back(out.levels[above.back() + 1].r);
+    out.fit = fit_order_unknown_solution(r, e);
+  }
+  out.pass = std::abs(out.fit.order - out.expected) <= o.tolerance;
+  out.verdict = std::string(o.known_solution ? "against the known solution (eq. 38)" : "consecutive levels (eq. 46)") +
+                ", fitted over levels " + std::to_string(out.fit_first) + ".." +
+                std::to_string(out.fit_first + out.fit_count - 1);
+  return out;
+}
+
+}  // namespace vrquad

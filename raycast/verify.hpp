@@ -1,0 +1,67 @@
+#pragma once
+// Algorithm 1 of Etiene et al.: render a sequence of images with one discretization parameter
+// refined by half, measure E_i, fit the observed order k, compare it with the expected one.
+//
+//   step   r = d, halved; expected k from the rules and the scene's smoothness (render.hpp)
+//   grid   r = cell size, the grid refined by the two-scale relation (field.hpp); the function does
+//          not change, so the expected error is constant: k = 0 (section 4.2, eq. 30)
+//   pixel  r = h, half the pixel width; the image size doubles; expected k = 1 (eqs. 31-35)
+//
+// E_i with the known solution (eq. 38): max over pixels of |I_i - F|. For pixel refinement F is the
+// exact image at the pixel corners against the pixel's centre value: sup over the pixel of the
+// nearest-neighbour reconstruction's error, which for smooth F is attained at a corner to first
+// order (eq. 33). Without a known solution (eq. 46): max |I_{i+1} - I_i|, where for pixel
+// refinement each pixel of image i is compared with the four pixels of image i+1 it covers.
+// The fit (eqs. 39, 49) is over the finest `fit_window` levels whose error is above the noise floor.
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <vrquad/quadrature/order_fit.hpp>
+
+#include "image.hpp"
+#include "scene.hpp"
+
+namespace vrquad {
+
+enum class Refine { step, grid, pixel };
+const char* to_string(Refine r);
+Refine parse_refine(const std::string& s);
+
+struct VerifyOptions {
+  Refine refine = Refine::step;
+  std::size_t levels = 8;
+  bool known_solution = true;   // --reference exact (eq. 38) or none (eq. 46)
+  bool all_channels = false;    // check R, G, B and A, not only R
+  std::size_t fit_window = 4;   // finest levels above the floor that are fitted
+  double floor = 1e-12;         // errors at or below are rounding, not discretization
+  double tolerance = 0.1;       // |k - k_expected| allowed
+  std::optional<double> expected;  // overrides the derived expectation
+};
+
+struct VerifyLevel {
+  double r = 0;          // d, cell size or h
+  std::size_t width = 0, height = 0, grid_nodes = 0;
+  double error = 0;      // E_i (for eq. 46: the difference to the next level; NaN on the last)
+  double seconds = 0;    // render time of this level
+  Image image;
+};
+
+struct VerifyResult {
+  std::vector<VerifyLevel> levels;
+  OrderFit fit;           // over the fitted levels
+  std::size_t fit_first = 0, fit_count = 0;
+  double expected = 0;
+  bool pass = false;
+  std::string verdict;    // one line: what was compared with what
+};
+
+// Throws std::invalid_argument when the refinement does not apply (grid refinement of an analytic
+// field) or the options are inconsistent.
+VerifyResult verify(const Scene& scene, const VerifyOptions& options);
+
+// max over pixels (and the checked channels) of |a - b|; images of equal size.
+double max_difference(const Image& a, const Image& b, bool all_channels);
+
+}  // namespace vrquad

@@ -1,0 +1,123 @@
+#include "volume_io.hpp"
+
+#include <teem/nrrd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+#include <system_error>
+
+namespace vrquad {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A wrapped Nrrd points at memory it does not own, so it must be nixed, not nuked.
+class NrrdGuard {
+ public:
+  explicit NrrdGuard(bool owns_data = true) : nrrd_(nrrdNew()), owns_data_(owns_data) {
+    if (!nrrd_) throw std::bad_alloc();
+  }
+  ~NrrdGuard() { owns_data_ ? nrrdNuke(nrrd_) : nrrdNix(nrrd_); }
+  NrrdGuard(const NrrdGuard&) = delete;
+  NrrdGuard& operator=(const NrrdGuard&) = delete;
+  Nrrd* get() const { return nrrd_; }
+
+ private:
+  Nrrd* nrrd_;
+  bool owns_data_;
+};
+
+// Teem accumulates a chain of messages in a global biff buffer, outermost first; the last line
+// says what actually went wrong. Taking the messages also clears the buffer for the next call.
+std::string teem_error() {
+  char* raw = biffGetDone(NRRD);
+  std::string chain = raw ? raw : "";
+  std::free(raw);
+  while (!chain.empty() && (chain.back() == '\n' || chain.back() == ' ')) chain.pop_back();
+  std::string line = chain.substr(chain.find_last_of('\n') + 1);  // npos + 1 == 0
+  if (const auto tag = line.find("] "); line.starts_with('[') && tag != std::string::npos)
+    if (const auto colon = line.find(": ", tag); colon != std::string::npos) line.erase(0, colon + 2);
+  return line.empty() ? "unknown Teem error" : line;
+}
+
+std::string where(const char* who, const fs::path& file) {
+  return std::string("vrquad::") + who + ": '" + file.string() + "': ";
+}
+
+}  // namespace
+
+Volume read_nrrd(const fs::path& file) {
+  const auto io_error = [&](const std::string& why) { return std::runtime_error(where("read_nrrd", file) + why); };
+  const auto bad = [&](const std::string& why) { return std::invalid_argument(where("read_nrrd", file) + why); };
+  std::error_code ec;
+  if (!fs::exists(file, ec)) throw io_error("no such file");
+  if (!fs::is_regular_file(file, ec)) throw io_error("not a regular file");
+  errno = 0;
+  if (!std::ifstream(file, std::ios::binary)) throw io_error(std::string("cannot open: ") + std::strerror(errno));
+  NrrdGuard in;
+  // The file opens, so a failure here is a header or data problem. A data section shorter than the
+  // header's sizes is one: Teem's raw reader fails on the short fread (other encodings likewise).
+  if (nrrdLoad(in.get(), file.c_str(), nullptr)) throw bad(teem_error());
+  const Nrrd* n = in.get();
+  if (n->dim != 3) throw bad("dimension " + std::to_string(n->dim) + ", expected 3");
+  if (n->type == nrrdTypeBlock || !n->data) throw bad("no scalar data");
+  Volume volume;
+  for (unsigned a = 0; a < 3; ++a) {
+    if (nrrdKindSize(n->axis[a].kind) > 1)
+      throw bad("axis " + std::to_string(a) + " is a " + airEnumStr(nrrdKind, n->axis[a].kind) + " axis, not scalar");
+    if (n->axis[a].size == 0) throw bad("zero size on axis " + std::to_string(a));
+    volume.size[a] = n->axis[a].size;
+  }
+  const auto [nx, ny, nz] = volume.size;
+  volume.values.resize(nx * ny * nz);
+  for (std::size_t s = 0; s < volume.values.size(); ++s) {
+    volume.values[s] = nrrdDLookup[n->type](n->data, s);
+    if (!std::isfinite(volume.values[s]))
+      throw bad("non-finite sample " + std::to_string(volume.values[s]) + " at index " + std::to_string(s) +
+                " (i, j, k) = (" + std::to_string(s % nx) + ", " + std::to_string(s / nx % ny) + ", " +
+                std::to_string(s / nx / ny) + ")");
+  }
+  return volume;
+}
+
+void write_nrrd(const fs::path& file, const Volume& volume) {
+  const auto& [nx, ny, nz] = volume.size;
+  if (nx == 0 || ny == 0 || nz == 0 || volume.values.size() != nx * ny * nz)
+    throw std::invalid_argument(where("write_nrrd", file) + "volume of " + std::to_string(nx) + " x " +
+                                std::to_string(ny) + " x " + std::to_string(nz) + " holds " +
+                                std::to_string(volume.values.size()) + " values");
+  fs::path tmp = file;
+  tmp += ".tmp";
+  NrrdGuard out(false);
+  std::size_t sizes[3] = {nx, ny, nz};
+  // Teem only reads through this pointer while saving; wrapping avoids copying a large volume.
+  if (nrrdWrap_nva(out.get(), const_cast<double*>(volume.values.data()), nrrdTypeDouble, 3, sizes))
+    throw std::runtime_error(where("write_nrrd", file) + teem_error());
+  NrrdIoState* io = nrrdIoStateNew();
+  if (!io) throw std::bad_alloc();
+  // Set explicitly, since Teem otherwise picks the format from the (".tmp") file name.
+  io->format = nrrdFormatNRRD;
+  io->encoding = nrrdEncodingRaw;
+  io->detachedHeader = AIR_FALSE;
+  const bool failed = nrrdSave(tmp.c_str(), out.get(), io) != 0;
+  nrrdIoStateNix(io);
+  std::error_code ec;
+  if (failed) {
+    const std::string reason = teem_error();
+    fs::remove(tmp, ec);
+    throw std::runtime_error(where("write_nrrd", file) + reason);
+  }
+  fs::rename(tmp, file, ec);
+  if (ec) {
+    const std::string reason = ec.message();
+    fs::remove(tmp, ec);
+    throw std::runtime_error(where("write_nrrd", file) + "cannot rename the temporary: " + reason);
+  }
+}
+
+}  // namespace vrquad

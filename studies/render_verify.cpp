@@ -1,0 +1,150 @@
+// vrquad render SCENE.json -o OUT.exr: one image.
+// vrquad verify SCENE.json --refine step|grid|pixel: Algorithm 1 on that scene.
+#include "render_verify.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+#include <vrquad/raycast/image_io.hpp>
+#include <vrquad/raycast/render.hpp>
+
+namespace vrquad::studies {
+
+namespace fs = std::filesystem;
+
+std::map<std::string, std::string> image_attributes(const Scene& scene, double seconds) {
+  std::map<std::string, std::string> a{{"vrquad.scene", scene_to_json(scene).dump()},
+                                       {"vrquad.step", num(scene.step, 17)},
+                                       {"vrquad.inner", scene.inner},
+                                       {"vrquad.outer", scene.outer},
+                                       {"vrquad.transmittance", scene.transmittance},
+                                       {"vrquad.render_seconds", num(seconds, 6)}};
+  if (const auto* g = std::get_if<Grid>(&scene.field))
+    a["vrquad.grid_size"] = std::to_string(g->sizes()[0]) + "x" + std::to_string(g->sizes()[1]) + "x" +
+                            std::to_string(g->sizes()[2]);
+  return a;
+}
+
+void write_image(const fs::path& dir, const std::string& name, const Image& image, const Scene& scene,
+                 double seconds) {
+  write_exr(dir / (name + ".exr"), image, image_attributes(scene, seconds));
+  write_png(dir / (name + ".png"), image);
+}
+
+std::vector<Row> verification_rows(const VerifyResult& v) {
+  std::vector<Row> rows;
+  for (std::size_t i = 0; i < v.levels.size(); ++i) {
+    const auto& l = v.levels[i];
+    std::string local;
+    if (i + 1 < v.levels.size() && l.error > 0 && v.levels[i + 1].error > 0)
+      local = num(std::log(v.levels[i + 1].error / l.error) / std::log(v.levels[i + 1].r / l.r), 3);
+    const bool fitted = i >= v.fit_first && i < v.fit_first + v.fit_count;
+    rows.push_back({std::to_string(i), num(l.r, 6), std::to_string(l.width) + "x" + std::to_string(l.height),
+                    l.grid_nodes ? std::to_string(l.grid_nodes) : "", num(l.error, 6), local, num(l.seconds, 3),
+                    fitted ? "*" : ""});
+  }
+  return rows;
+}
+
+void print_verification(std::ostream& os, const VerifyResult& v, Refine refine) {
+  print_table(os, {"level", refine == Refine::step ? "d" : refine == Refine::grid ? "cell" : "h", "image", "nodes",
+                   "E_i", "local k", "seconds", "fit"},
+              verification_rows(v));
+  os << "observed k = " << (v.fit_count ? num(v.fit.order, 3) : std::string("-")) << ", expected k = "
+     << (std::isinf(v.expected) ? std::string("exact") : num(v.expected, 3)) << ": " << (v.pass ? "PASS" : "FAIL")
+     << " (" << v.verdict << ")\n";
+}
+
+namespace {
+
+struct RenderOptions {
+  fs::path scene, output = "out.exr";
+  unsigned threads = 0;
+};
+
+struct VerifyCli {
+  fs::path scene, out = "verify";
+  std::string refine = "step", reference = "exact", channels = "r";
+  std::size_t levels = 8;
+  bool images = true;
+};
+
+int run_render(const RenderOptions& o) {
+  Scene scene = load_scene(o.scene);
+  if (o.threads) scene.threads = o.threads;
+  const auto t0 = std::chrono::steady_clock::now();
+  const Image image = render(scene);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!o.output.parent_path().empty()) fs::create_directories(o.output.parent_path());
+  write_exr(o.output, image, image_attributes(scene, seconds));
+  fs::path png = o.output;
+  write_png(png.replace_extension(".png"), image);
+  std::cout << "rendered " << scene.width << "x" << scene.height << " in " << num(seconds, 3) << " s: " << o.output.string()
+            << " and " << png.string() << "\n";
+  return 0;
+}
+
+int run_verify(const VerifyCli& c) {
+  const Scene scene = load_scene(c.scene);
+  VerifyOptions o;
+  o.refine = parse_refine(c.refine);
+  o.levels = c.levels;
+  o.known_solution = c.reference == "exact";
+  o.all_channels = c.channels == "rgba";
+  const VerifyResult v = verify(scene, o);
+  fs::create_directories(c.out);
+  std::cout << "vrquad verify " << c.scene.string() << ": " << c.refine << " refinement, "
+            << (o.known_solution ? "known solution" : "no known solution") << ", channels " << c.channels << "\n";
+  print_verification(std::cout, v, o.refine);
+  write_csv(c.out / "verify.csv", {"level", "r", "image", "grid_nodes", "error", "local_order", "seconds", "fitted"},
+            verification_rows(v));
+  Series measured{"measured", {}, {}}, slope{"expected slope k = " + num(v.expected, 3), {}, {}, "lines dashtype 2"};
+  for (const auto& l : v.levels)
+    if (l.error > 0 && std::isfinite(l.error)) measured.x.push_back(l.r), measured.y.push_back(l.error);
+  if (!measured.x.empty() && std::isfinite(v.expected)) {
+    const double x0 = measured.x.front(), y0 = measured.y.front();
+    for (double x : measured.x) slope.x.push_back(x), slope.y.push_back(y0 * std::pow(x / x0, v.expected));
+  }
+  plot_png(c.out / "verify.png", "vrquad verify: " + c.refine + " refinement",
+           {Panel{c.scene.filename().string(), c.refine == "step" ? "d" : c.refine == "grid" ? "cell size" : "h",
+                  "E_i", true, true, {measured, slope}}},
+           1, 900, 650);
+  if (c.images)
+    for (std::size_t i = 0; i < v.levels.size(); ++i) {
+      Scene s = scene;
+      write_image(c.out, "level_" + std::to_string(i), v.levels[i].image, s, v.levels[i].seconds);
+    }
+  std::cout << "wrote " << (c.out / "verify.csv").string() << ", verify.png and the images of every level\n";
+  return v.pass ? 0 : 1;
+}
+
+}  // namespace
+
+void add_render_verify(CLI::App& app, int& result) {
+  auto ro = std::make_shared<RenderOptions>();
+  auto* r = app.add_subcommand("render", "Render one scene to an OpenEXR image (float32 RGBA) and a PNG preview");
+  r->add_option("scene", ro->scene, "Scene file (JSON, see README)")->required();
+  r->add_option("-o,--output", ro->output, "Output .exr; the .png preview goes beside it")->capture_default_str();
+  r->add_option("--threads", ro->threads, "Threads (0: the scene's setting)");
+  r->callback([ro, &result] { result = run_render(*ro); });
+
+  auto vo = std::make_shared<VerifyCli>();
+  auto* v = app.add_subcommand("verify", "Algorithm 1 on one scene: refine, measure E_i, fit k, PASS or FAIL");
+  v->add_option("scene", vo->scene, "Scene file (JSON, see README)")->required();
+  v->add_option("--refine", vo->refine, "What to refine")->check(CLI::IsMember({"step", "grid", "pixel"}))->capture_default_str();
+  v->add_option("--levels", vo->levels, "Number of images")->check(CLI::Range(3, 24))->capture_default_str();
+  v->add_option("--reference", vo->reference, "exact: against the known solution (eq. 38); none: consecutive images (eq. 46)")
+      ->check(CLI::IsMember({"exact", "none"}))
+      ->capture_default_str();
+  v->add_option("--channels", vo->channels, "r: the red channel; rgba: every channel")
+      ->check(CLI::IsMember({"r", "rgba"}))
+      ->capture_default_str();
+  v->add_option("--out", vo->out, "Directory for verify.csv, verify.png and the images")->capture_default_str();
+  v->add_flag("!--no-images", vo->images, "Do not write the image of every level");
+  v->callback([vo, &result] { result = run_verify(*vo); });
+}
+
+}  // namespace vrquad::studies
