@@ -9,7 +9,13 @@ add_executable(vrquad_tests
   quadrature/test_order_fit.cpp
   quadrature/test_table1.cpp
   quadrature/test_stability.cpp
-  raycast/test_io.cpp)
+  raycast/test_io.cpp
+  raycast/test_fields.cpp
+  raycast/test_camera.cpp
+  raycast/test_caster.cpp
+  raycast/test_scene.cpp
+  raycast/test_verify.cpp
+  raycast/test_packet.cpp)
 target_link_libraries(vrquad_tests PRIVATE vrquad_test_main vrquad::quadrature vrquad::raycast vrquad_warnings)
 catch_discover_tests(vrquad_tests)
 
