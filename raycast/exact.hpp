@@ -8,7 +8,9 @@
 //     tau(s(l)) is a cubic and 2-point Gauss-Legendre per piece is exact: a closed form;
 //   * where s is linear in l and tau = sin or cos, t has the closed form
 //     int sin(a + b l) dl = 2 sin(b D / 2) sin(a + b D / 2) / b  (cos likewise);
-//   * otherwise adaptive Gauss-Kronrod (Boost.Math) per piece, to a relative 1e-14.
+//   * otherwise adaptive Gauss-Kronrod (Boost.Math) per piece, to a relative 1e-12. (A tolerance
+//     near eps is never met on short pieces, where Boost's error estimate does not fall below
+//     ~1e-13 relative, and the bisection then runs to its depth limit: 2e6 calls for one ray.)
 // Emission: with every colour constant, I_c = C_c (1 - exp(-t)) exactly (the integrand C tau T is
 // -C dT/dl). Otherwise the nested adaptive reference of quadrature/reference.hpp per channel.
 // Alpha is 1 - exp(-t) in every case.
@@ -26,6 +28,11 @@ namespace vrquad {
 
 namespace detail {
 
+template <class F>
+double adaptive_integral(const F& f, double a, double b) {
+  return boost::math::quadrature::gauss_kronrod<double, 31>::integrate(f, a, b, 10, 1e-12);
+}
+
 // int_a^b tau(s(l)) dl for s a cubic in l on [a, b].
 inline double depth_of_cubic(const TransferFunction& tau, const Cubic& s, double a, double b) {
   using K = TransferFunction::Kind;
@@ -40,8 +47,7 @@ inline double depth_of_cubic(const TransferFunction& tau, const Cubic& s, double
     const double mean = half == 0 ? 1 : std::sin(half) / half;  // int over [a, b] = w mean f(s_mid)
     return tau.scale() * w * mean * (tau.kind() == K::sin ? std::sin(s_mid) : std::cos(s_mid));
   }
-  return boost::math::quadrature::gauss_kronrod<double, 31>::integrate(
-      [&](double l) { return tau(s(l)); }, a, b, 15, 1e-14);
+  return adaptive_integral([&](double l) { return tau(s(l)); }, a, b);
 }
 
 // Ray pieces [l_k, l_k+1] (segment-relative) on which the field is smooth.
@@ -84,7 +90,7 @@ inline double exact_optical_depth(const Scene& scene, const Ray& ray, Segment se
       const double m = (a + b) / 2, r = (b - a) / (2 * std::sqrt(3.0));
       t += (b - a) / 2 * (f(m - r) + f(m + r));
     } else {
-      t += boost::math::quadrature::gauss_kronrod<double, 31>::integrate(f, a, b, 15, 1e-14);
+      t += detail::adaptive_integral(f, a, b);
     }
   }
   return t;
@@ -104,7 +110,7 @@ inline Rgba exact_ray(const Scene& scene, const Ray& ray) {
     } else if (c > 0 && C == scene.color[c - 1]) {
       out[c] = out[c - 1];
     } else {
-      out[c] = reference_vri(RayPath(scene, ray, *seg, c), 1e-13).value;
+      out[c] = reference_vri(RayPath(scene, ray, *seg, c), 1e-12).value;
     }
   }
   return out;

@@ -19,10 +19,13 @@ template <class List>
 std::vector<RuleInfo> infos() {
   std::vector<RuleInfo> out;
   for_each_type<List>([&]<class R>(std::type_identity<R>) {
-    if constexpr (Rule<R>)
-      out.push_back({std::string(R::name), R::order, R::stochastic, R::exact_for_linear_scalar});
-    else
-      out.push_back({std::string(trans_name(R::name)), R::order, false, false});
+    if constexpr (Rule<R>) {
+      int degree = -1;
+      if constexpr (requires { R::exact_degree; }) degree = R::exact_degree;
+      out.push_back({std::string(R::name), R::order, R::stochastic, R::exact_for_linear_scalar, degree});
+    } else {
+      out.push_back({std::string(trans_name(R::name)), R::order, false, false, -1});
+    }
   });
   return out;
 }
@@ -69,11 +72,15 @@ std::vector<RuleInfo> transmittance_rules() { return infos<Transmittances>(); }
 RuleInfo step_rule(std::string_view name) { return find(step_rules(), name, "rule"); }
 RuleInfo transmittance_rule(std::string_view name) { return find(transmittance_rules(), name, "transmittance"); }
 
-double expected_step_order(const Scene& scene, bool scalar_linear) {
-  const auto effective = [&](const RuleInfo& r) {
-    return r.exact_for_linear_scalar && scalar_linear ? std::numeric_limits<double>::infinity() : r.order;
-  };
-  return std::min({effective(step_rule(scene.inner)), effective(step_rule(scene.outer)),
+double expected_step_order(const Scene& scene, int scalar_degree) {
+  constexpr double exact = std::numeric_limits<double>::infinity();
+  using K = TransferFunction::Kind;
+  const bool linear = scalar_degree >= 0 && scalar_degree <= 1;
+  const int tau_degree = scene.tau.kind() == K::constant ? 0 : scene.tau.kind() == K::identity ? scalar_degree : -1;
+  const RuleInfo inner = step_rule(scene.inner), outer = step_rule(scene.outer);
+  const bool inner_exact = (inner.exact_for_linear_scalar && linear) || (tau_degree >= 0 && tau_degree <= inner.exact_degree);
+  const bool outer_exact = outer.exact_for_linear_scalar && linear;
+  return std::min({inner_exact ? exact : inner.order, outer_exact ? exact : outer.order,
                    transmittance_rule(scene.transmittance).order, smoothness_order(scene)});
 }
 

@@ -17,6 +17,7 @@ struct RuleInfo {
   double order;
   bool stochastic;
   bool exact_for_linear_scalar;
+  int exact_degree;  // node rules: exact for polynomial integrands up to this degree; -1: none
 };
 
 std::vector<RuleInfo> step_rules();           // inner and outer rules a scene may name
@@ -24,9 +25,14 @@ std::vector<RuleInfo> transmittance_rules();  // "exp" and "product" (T *= 1 - t
 RuleInfo step_rule(std::string_view name);    // throws std::invalid_argument listing the names
 RuleInfo transmittance_rule(std::string_view name);
 
-// k = min(k_inner, k_outer, k_trans, smoothness) (quadrature/convergence.hpp, scene.hpp); a rule
-// exact for linear s drops out when `scalar_linear`.
-double expected_step_order(const Scene& scene, bool scalar_linear);
+// k = min(k_inner, k_outer, k_trans, smoothness) (quadrature/convergence.hpp, scene.hpp), where a
+// rule drops out of the minimum when it is exact for the integrand at hand: the inner rule
+// integrates tau(s(l)), which is a polynomial of degree q along every pixel ray when s is one of
+// degree q (`scalar_degree`, -1 if not polynomial) and tau is affine, so a node rule of exact
+// degree >= q computes the optical depth, hence T, without error (e.g. trapezoid for s = xyz along
+// parallel rays, q = 1; Simpson in perspective, q = 3); pre-integration is exact when q <= 1. The
+// outer integrand C tau T contains exp(-t) and no node rule is exact for it.
+double expected_step_order(const Scene& scene, int scalar_degree);
 
 // The image by the scene's rules and effects, or its exact image when scene.exact_rays.
 Image render(const Scene& scene);

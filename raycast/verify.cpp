@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <span>
 #include <stdexcept>
 
 #include "exact.hpp"
@@ -29,8 +30,9 @@ double max_difference(const Image& a, const Image& b, bool all_channels) {
 
 namespace {
 
-// True when s is (at most) linear along every pixel ray: pre-integration is then exact.
-bool scalar_linear_along_rays(const Scene& s) {
+// The largest degree of s as a polynomial along the pixel rays, -1 if it is not one on some ray.
+int scalar_degree_along_rays(const Scene& s) {
+  int degree = 0;
   for (std::size_t j = 0; j < s.height; ++j)
     for (std::size_t i = 0; i < s.width; ++i) {
       const Ray ray = s.camera.pixel_ray(i, j, s.width, s.height);
@@ -40,9 +42,10 @@ bool scalar_linear_along_rays(const Scene& s) {
             else return std::nullopt;
           },
           s.field);
-      if (!cubic || cubic->degree() > 1) return false;
+      if (!cubic) return -1;
+      degree = std::max(degree, cubic->degree());
     }
-  return true;
+  return degree;
 }
 
 // Eq. (38) for pixel refinement: the exact solution at the pixel corners against the centre value.
@@ -71,33 +74,9 @@ double pixel_difference(const Image& coarse, const Image& fine, bool all_channel
   return m;
 }
 
-}  // namespace
-
-VerifyResult verify(const Scene& scene, const VerifyOptions& o) {
-  scene.validate();
-  if (o.levels < 3) throw std::invalid_argument("verify: --levels must be >= 3, got " + std::to_string(o.levels));
-  if (o.refine == Refine::grid && !std::holds_alternative<Grid>(scene.field))
-    throw std::invalid_argument("verify: grid refinement needs a gridded field (field.type \"grid\")");
-  if (o.refine == Refine::pixel) {
-    const double pixels = double(scene.width) * double(scene.height) * std::pow(4.0, double(o.levels - 1));
-    if (pixels > double(1 << 26))
-      throw std::invalid_argument("verify: the finest image would have " + std::to_string(pixels) +
-                                  " pixels (more than 2^26); use fewer --levels or a smaller start");
-  }
-  if (o.refine == Refine::grid) {
-    const auto& g = std::get<Grid>(scene.field);
-    double nodes = 1;
-    for (auto n : g.sizes()) nodes *= std::pow(2.0, double(o.levels - 1)) * double(n);
-    if (nodes > 1.5e9)
-      throw std::invalid_argument("verify: the finest grid would have " + std::to_string(nodes) +
-                                  " samples (more than 12 GB); use fewer --levels");
-  }
-
-  VerifyResult out;
-  out.expected = o.expected ? *o.expected
-                 : o.refine == Refine::step ? expected_step_order(scene, scalar_linear_along_rays(scene))
-                 : o.refine == Refine::grid ? 0.0
-                                            : 1.0;
+// Renders the sequence of Algorithm 1 and measures E_i at every level.
+std::vector<VerifyLevel> render_levels(const Scene& scene, const VerifyOptions& o) {
+  std::vector<VerifyLevel> levels;
   Scene s = scene;
   std::optional<Image> truth;  // step and grid: the exact image does not change with the level
   for (std::size_t i = 0; i < o.levels; ++i) {
@@ -126,13 +105,74 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o) {
     } else {
       level.error = std::numeric_limits<double>::quiet_NaN();
       if (i > 0) {
-        VerifyLevel& prev = out.levels.back();
+        VerifyLevel& prev = levels.back();
         prev.error = o.refine == Refine::pixel ? pixel_difference(prev.image, level.image, o.all_channels)
                                                : max_difference(prev.image, level.image, o.all_channels);
       }
     }
-    out.levels.push_back(std::move(level));
+    levels.push_back(std::move(level));
   }
+  return levels;
+}
+
+
+// The fit over seeds: the same fit window at every seed (the finest fit_window levels).
+VerifyResult fit_over_seeds(const Scene& scene, const VerifyOptions& o, VerifyResult out) {
+  const std::size_t measured = o.known_solution ? out.levels.size() : out.levels.size() - 1;
+  const std::size_t window = std::min(o.fit_window, measured);
+  out.fit_first = measured - window;
+  out.fit_count = window;
+  std::vector<double> r;
+  for (std::size_t i = out.fit_first; i < measured; ++i) r.push_back(out.levels[i].r);
+  std::vector<std::vector<double>> errors;
+  for (std::size_t seed = 0; seed < o.seeds; ++seed) {
+    Scene s = scene;
+    s.seed = scene.seed + seed;
+    const auto levels = seed == 0 ? out.levels : render_levels(s, o);
+    auto& e = errors.emplace_back();
+    for (std::size_t i = out.fit_first; i < measured; ++i) e.push_back(levels[i].error);
+  }
+  if (!o.known_solution) r.push_back(out.levels[measured].r);
+  const std::span<const double> fit_r(r.data(), window);
+  out.over_seeds = fit_order_over_seeds(fit_r, errors, o.confidence);
+  out.fit = out.over_seeds->per_seed.front();
+  out.fit.order = out.over_seeds->mean_order;
+  out.pass = std::abs(out.over_seeds->mean_order - out.expected) <= o.tolerance + out.over_seeds->half_width;
+  out.verdict = "mean over " + std::to_string(o.seeds) + " seeds, " + std::to_string(int(o.confidence * 100)) +
+                "% interval +-" + std::to_string(out.over_seeds->half_width) + ", levels " +
+                std::to_string(out.fit_first) + ".." + std::to_string(measured - 1);
+  return out;
+}
+
+}  // namespace
+
+VerifyResult verify(const Scene& scene, const VerifyOptions& o) {
+  scene.validate();
+  if (o.levels < 3) throw std::invalid_argument("verify: --levels must be >= 3, got " + std::to_string(o.levels));
+  if (o.refine == Refine::grid && !std::holds_alternative<Grid>(scene.field))
+    throw std::invalid_argument("verify: grid refinement needs a gridded field (field.type \"grid\")");
+  if (o.refine == Refine::pixel) {
+    const double pixels = double(scene.width) * double(scene.height) * std::pow(4.0, double(o.levels - 1));
+    if (pixels > double(1 << 26))
+      throw std::invalid_argument("verify: the finest image would have " + std::to_string(pixels) +
+                                  " pixels (more than 2^26); use fewer --levels or a smaller start");
+  }
+  if (o.refine == Refine::grid) {
+    const auto& g = std::get<Grid>(scene.field);
+    double nodes = 1;
+    for (auto n : g.sizes()) nodes *= std::pow(2.0, double(o.levels - 1)) * double(n);
+    if (nodes > 1.5e9)
+      throw std::invalid_argument("verify: the finest grid would have " + std::to_string(nodes) +
+                                  " samples (more than 12 GB); use fewer --levels");
+  }
+
+  VerifyResult out;
+  out.expected = o.expected ? *o.expected
+                 : o.refine == Refine::step ? expected_step_order(scene, scalar_degree_along_rays(scene))
+                 : o.refine == Refine::grid ? 0.0
+                                            : 1.0;
+  out.levels = render_levels(scene, o);
+  if (o.seeds > 1) return fit_over_seeds(scene, o, std::move(out));
 
   // The fit: the finest `fit_window` levels with an error above the floor.
   const std::size_t measured = o.known_solution ? out.levels.size() : out.levels.size() - 1;

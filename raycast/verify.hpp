@@ -38,6 +38,12 @@ struct VerifyOptions {
   double floor = 1e-12;         // errors at or below are rounding, not discretization
   double tolerance = 0.1;       // |k - k_expected| allowed
   std::optional<double> expected;  // overrides the derived expectation
+  // Stochastic rules: the sequence is rendered with this many seeds (scene.seed, +1, ...), k is
+  // fitted per seed and the run passes when |mean k - k_expected| <= tolerance + the half-width of
+  // the mean's Student-t interval at `confidence`. One seed's sup-norm errors scatter by tens of
+  // percent from level to level (a maximum over a few pixels of random errors).
+  std::size_t seeds = 1;
+  double confidence = 0.99;
 };
 
 struct VerifyLevel {
@@ -52,6 +58,7 @@ struct VerifyResult {
   std::vector<VerifyLevel> levels;
   OrderFit fit;           // over the fitted levels
   std::size_t fit_first = 0, fit_count = 0;
+  std::optional<StochasticOrderFit> over_seeds;  // when options.seeds > 1; levels then hold seed 0
   double expected = 0;
   bool pass = false;
   std::string verdict;    // one line: what was compared with what

@@ -5,6 +5,7 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "refinement.hpp"
 #include "render_verify.hpp"
 #include "table1.hpp"
 
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   int result = 0;
   vrquad::studies::add_table1(app, result);
   vrquad::studies::add_render_verify(app, result);
+  vrquad::studies::add_refinement(app, result);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {  // --help

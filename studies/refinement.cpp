@@ -1,0 +1,327 @@
+// vrquad refinement: Fig. 7 of Etiene et al. for vrquad's own renderer, the renderer-level orders
+// of every rule pair of Table 1, and what accuracy costs per image.
+//
+// Scenes (section 6.2: the volume is the unit cube, the camera looks along +z):
+//   random   the paper's 2^3 random node grid (seed 1), tau = s, C = 1
+//   xyz      s = xyz, tau = s, C = 1: along z, t = xy/2 and I = 1 - exp(-xy/2)
+//   eq50     s = z cos(xy), tau = sin s, C = 1: eq. (50) along z
+// Cameras: parallel rays x(l) = (x, y, l) over [0,1]^2; perspective from the eye (0.5, 0.5, -2)
+// through the image plane z = 0 over [0,1]^2 (rays diverge and leave through the sides near the
+// edges, so ray lengths vary per pixel).
+// Expected orders: step k = 1 for the paper's Riemann pair (eq. 29), min over the rules and the
+// scene's smoothness for other pairs (render.hpp); grid: constant error, k = 0 (eq. 30); pixel k = 1
+// (eq. 35). A run passes when |k - k_expected| <= 0.1 over its fit window (verify.hpp).
+#include "refinement.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <vrquad/raycast/exact.hpp>
+#include <vrquad/raycast/image_io.hpp>
+#include <vrquad/raycast/render.hpp>
+#include <vrquad/raycast/verify.hpp>
+
+#include "render_verify.hpp"
+#include "support/output.hpp"
+
+namespace vrquad::studies {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Options {
+  fs::path out = "results/refinement";
+  bool quick = false;
+  bool rules = true;
+  unsigned threads = 0;
+};
+
+Scene base_scene(const std::string& name, Projection projection) {
+  Scene s;
+  if (name == "random") s.field = Grid::random(Box{}, {2, 2, 2}, 1);
+  if (name == "xyz") s.field = TrilinearPolynomial{};
+  if (name == "eq50") {
+    s.field = ZCosXY{};
+    s.tau = TransferFunction::sine();
+  }
+  s.color.rgb = {TransferFunction::constant(1), TransferFunction::constant(1), TransferFunction::constant(1)};
+  if (projection == Projection::perspective) {
+    s.camera.projection = Projection::perspective;
+    s.camera.center = Vec3(0.5, 0.5, 0);
+    s.camera.u_lo = s.camera.v_lo = -0.5;
+    s.camera.u_hi = s.camera.v_hi = 0.5;
+    s.camera.focal = 2;
+  }
+  return s;
+}
+
+struct Run {
+  std::string refine, projection, scene, reference;
+  Scene sc;
+  VerifyOptions vo;
+  VerifyResult v;
+};
+
+class Study {
+ public:
+  explicit Study(const Options& o) : o_(o) {}
+
+  void add(Refine refine, Projection p, const std::string& scene, bool known, std::size_t levels,
+           const std::function<void(Scene&)>& setup = {}) {
+    Run r{to_string(refine), to_string(p), scene, known ? "exact" : "none", base_scene(scene, p), {}, {}};
+    r.sc.threads = o_.threads;
+    if (setup) setup(r.sc);
+    r.vo.refine = refine;
+    r.vo.levels = levels;
+    r.vo.known_solution = known;
+    r.vo.floor = 1e-13;  // images in double: rounding of a pixel is a few eps of I <= 1 times n
+    runs_.push_back(std::move(r));
+  }
+
+  bool run_all(std::ostream& os) {
+    bool all = true;
+    for (auto& r : runs_) {
+      const auto t0 = std::chrono::steady_clock::now();
+      r.v = verify(r.sc, r.vo);
+      const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      all = all && r.v.pass;
+      std::cerr << "  " << r.refine << " " << r.projection << " " << r.scene << " " << r.sc.inner << " x "
+                << r.sc.outer << " (" << r.reference << "): k = " << (r.v.fit_count ? num(r.v.fit.order, 3) : "-")
+                << " expected " << expected_text(r.v.expected) << (r.v.pass ? "" : "  MISSED") << " [" << num(sec, 3)
+                << " s]\n";
+    }
+    (void)os;
+    return all;
+  }
+
+  static std::string expected_text(double k) { return std::isinf(k) ? "exact" : num(k, 3); }
+
+  std::vector<Run>& runs() { return runs_; }
+
+ private:
+  const Options& o_;
+  std::vector<Run> runs_;
+};
+
+Row summary_row(const Run& r) {
+  return {r.refine, r.projection, r.scene, r.sc.inner, r.sc.outer, r.sc.transmittance, r.reference,
+          Study::expected_text(r.v.expected), r.v.fit_count ? num(r.v.fit.order, 3) : "",
+          r.v.fit_count ? std::to_string(r.v.fit_first) + ".." + std::to_string(r.v.fit_first + r.v.fit_count - 1) : "",
+          r.v.pass ? "true" : "false"};
+}
+
+const Row summary_header{"refine", "projection", "scene", "inner", "outer", "transmittance", "reference",
+                         "expected_order", "observed_order", "fit_levels", "pass"};
+
+// Seconds per image to reach each target error, from a run's levels (empty: not reached).
+Row cost_row(const Run& r) {
+  Row row{r.projection, r.sc.inner, r.sc.outer};
+  for (double target : {1e-2, 1e-4, 1e-6, 1e-8}) {
+    std::string cell;
+    for (const auto& l : r.v.levels)
+      if (l.error <= target) {
+        cell = num(l.seconds, 3);
+        break;
+      }
+    row.push_back(cell);
+  }
+  return row;
+}
+
+std::string markdown(const Row& header, const std::vector<Row>& rows) {
+  std::string md = "|";
+  for (const auto& h : header) md += " " + h + " |";
+  md += "\n|";
+  for (std::size_t i = 0; i < header.size(); ++i) md += "---|";
+  md += "\n";
+  for (const auto& r : rows) {
+    md += "|";
+    for (const auto& c : r) md += " " + c + " |";
+    md += "\n";
+  }
+  return md;
+}
+
+int run(const Options& o) {
+  fs::create_directories(o.out);
+  const auto t_start = std::chrono::steady_clock::now();
+  Study fig7(o), rules(o);
+  const std::size_t step_levels = o.quick ? 7 : 11, grid_levels = o.quick ? 5 : 9, pixel_levels = o.quick ? 4 : 6;
+  for (Projection p : {Projection::parallel, Projection::perspective}) {
+    const auto small = [&](Scene& s) { s.width = s.height = o.quick ? 16 : 32; s.step = 0.5; };
+    fig7.add(Refine::step, p, "random", false, step_levels, small);
+    fig7.add(Refine::step, p, "xyz", true, step_levels, small);
+    // Grid: d fixed at 1e-2 as in section 6.2, 2^3 nodes refined up to 257^3 (quick: 33^3).
+    const auto grid = [&](Scene& s) { s.width = s.height = o.quick ? 16 : 32; s.step = 1e-2; };
+    fig7.add(Refine::grid, p, "random", true, grid_levels, grid);
+    fig7.add(Refine::grid, p, "xyz", true, grid_levels, [&](Scene& s) {
+      grid(s);
+      s.field = Grid::sample(TrilinearPolynomial{}, Box{}, {2, 2, 2});  // the same function, gridded
+    });
+    // Pixel: 32^2 .. 1024^2 (quick: 16^2 .. 128^2) against eq. (50); the rays are exact so only the
+    // pixel error is measured, and a second run casts them with Gauss-Legendre at d = 1/32, whose
+    // step error (~1e-10) stays far below the finest pixel error (~5e-4).
+    fig7.add(Refine::pixel, p, "eq50", true, pixel_levels, [&](Scene& s) {
+      s.width = s.height = o.quick ? 16 : 32;
+      s.exact_rays = true;
+    });
+    fig7.add(Refine::pixel, p, "eq50", true, pixel_levels, [&](Scene& s) {
+      s.width = s.height = o.quick ? 16 : 32;
+      s.inner = s.outer = "gauss_legendre";
+      s.step = 1.0 / 32;
+    });
+  }
+  std::cerr << "Fig. 7 for vrquad (" << fig7.runs().size() << " refinement runs)\n";
+  bool pass = fig7.run_all(std::cerr);
+
+  // Every rule pair of Table 1 through the full renderer: step refinement on s = xyz with tau = 16 s
+  // (optical depths up to 8, so that high-order rules reach their asymptotic range above the rounding floor:
+  // with tau = 4 s Gauss-Legendre meets the floor while its local orders are still 5.1, 5.5, 5.7). Stochastic pairs need finer steps to leave the pre-asymptotic range, where a
+  // deterministic O(d) term or the O(d) bias of the other rule still dominates their noise.
+  if (o.rules) {
+    for (Projection p : {Projection::parallel, Projection::perspective})
+      for (const auto& in : step_rules())
+        for (const auto& out : step_rules()) {
+          const bool stochastic = in.stochastic || out.stochastic;
+          const std::size_t levels = stochastic ? (o.quick ? 12 : 16) : (o.quick ? 9 : 12);
+          rules.add(Refine::step, p, "xyz", true, levels, [&](Scene& s) {
+            s.width = s.height = (o.quick && stochastic) ? 8 : 16;
+            s.step = 0.5;
+            s.tau = TransferFunction::identity(16);
+            s.inner = in.name;
+            s.outer = out.name;
+            s.seed = 1;
+          });
+          if (stochastic) {
+            rules.runs().back().vo.fit_window = 8;
+            rules.runs().back().vo.seeds = o.quick ? 8 : 16;
+          }
+        }
+    std::cerr << "Rule pairs through the renderer (" << rules.runs().size() << " runs)\n";
+    pass = rules.run_all(std::cerr) && pass;
+  }
+
+  // Tables and files.
+  std::vector<Row> summary, levels;
+  for (auto* study : {&fig7, &rules})
+    for (const auto& r : study->runs()) {
+      summary.push_back(summary_row(r));
+      for (std::size_t i = 0; i < r.v.levels.size(); ++i) {
+        const auto& l = r.v.levels[i];
+        levels.push_back({r.refine, r.projection, r.scene, r.sc.inner, r.sc.outer, r.reference, std::to_string(i),
+                          num(l.r, 10), std::to_string(l.width), std::to_string(l.grid_nodes), num(l.error, 10),
+                          num(l.seconds, 6)});
+      }
+    }
+  std::cout << "\nRefinement studies (Fig. 7 for vrquad, then every rule pair of Table 1 through the renderer)\n";
+  print_table(std::cout, summary_header, summary);
+  write_csv(o.out / "refinement.csv", summary_header, summary);
+  write_csv(o.out / "refinement_levels.csv",
+            {"refine", "projection", "scene", "inner", "outer", "reference", "level", "r", "width", "grid_nodes",
+             "error", "seconds"},
+            levels);
+
+  // Fig. 7 style: a panel per refinement, a line per projection and scene, the expected slopes.
+  std::vector<Panel> panels;
+  for (const char* refine : {"step", "grid", "pixel"}) {
+    Panel p{std::string(refine) + " refinement", refine == std::string("step") ? "d" : refine == std::string("grid") ? "cell size" : "h",
+            "E_i (L-infinity)", true, true, {}};
+    std::optional<std::pair<double, double>> anchor;
+    double expected = 0;
+    for (const auto& r : fig7.runs()) {
+      if (r.refine != refine) continue;
+      Series s{r.projection + " " + r.scene + (r.sc.exact_rays ? " exact rays" : " " + r.sc.inner) + " (" + r.reference + ")", {}, {}};
+      for (const auto& l : r.v.levels)
+        if (l.error > 0 && std::isfinite(l.error)) s.x.push_back(l.r), s.y.push_back(l.error);
+      if (!anchor && !s.x.empty()) anchor = {s.x.front(), s.y.front()}, expected = r.v.expected;
+      p.series.push_back(std::move(s));
+    }
+    if (anchor) {
+      Series slope{"expected slope k = " + num(expected, 2), {}, {}, "lines dashtype 2 lw 2 lc rgb 'black'"};
+      for (const auto& s : p.series)
+        for (double x : s.x) slope.x.push_back(x);
+      std::sort(slope.x.begin(), slope.x.end());
+      slope.x.erase(std::unique(slope.x.begin(), slope.x.end()), slope.x.end());
+      for (double x : slope.x) slope.y.push_back(anchor->second * 2 * std::pow(x / anchor->first, expected));
+      p.series.push_back(std::move(slope));
+    }
+    panels.push_back(std::move(p));
+  }
+  plot_png(o.out / "refinement.png", "vrquad's renderer under step, grid and pixel refinement (cf. Fig. 7)", panels, 3,
+           1800, 600);
+
+  // The finest image of each Fig. 7 run beside its error against the exact image (x 1000).
+  for (const auto& r : fig7.runs()) {
+    const auto& last = r.v.levels.back();
+    const std::string name = r.refine + "_" + r.projection + "_" + r.scene + (r.sc.exact_rays ? "_exact" : "");
+    Scene s = r.sc;
+    s.width = last.width, s.height = last.height;
+    if (r.refine == "step") s.step = last.r;
+    write_image(o.out, name, last.image, s, last.seconds);
+    if (r.refine != "grid") {
+      Scene exact = s;
+      exact.exact_rays = true;
+      Image err = render(exact);
+      for (std::size_t k = 0; k < err.data.size(); ++k) err.data[k] = std::abs(err.data[k] - last.image.data[k]);
+      for (std::size_t k = 3; k < err.data.size(); k += 4) err.data[k] = 1;
+      write_png(o.out / (name + "_error_x1000.png"), err, 1000);
+    }
+  }
+
+  std::string md = "# vrquad refinement\n\n## Fig. 7 for vrquad\n\n";
+  std::vector<Row> fig_rows, rule_rows, cost_rows;
+  for (const auto& r : fig7.runs()) fig_rows.push_back(summary_row(r));
+  for (const auto& r : rules.runs()) rule_rows.push_back(summary_row(r)), cost_rows.push_back(cost_row(r));
+  md += markdown(summary_header, fig_rows) + "\n![refinement](refinement.png)\n";
+  if (o.rules) {
+    md += "\n## Every rule pair through the renderer (step refinement, s = xyz)\n\n" + markdown(summary_header, rule_rows);
+    const Row cost_header{"projection", "inner", "outer", "s to 1e-2", "s to 1e-4", "s to 1e-6", "s to 1e-8"};
+    md += "\n## What accuracy costs per image\n\nSeconds per image (" + std::to_string(rules.runs().front().sc.width) +
+          "^2 pixels) at the first step of the sequence d = 1/2, 1/4, ... whose L-infinity error is at or below the target.\n\n" +
+          markdown(cost_header, cost_rows) + "\n![cost](cost.png)\n";
+    std::cout << "\nWhat accuracy costs: seconds per image at the first d = 2^-j reaching the error\n";
+    print_table(std::cout, cost_header, cost_rows);
+    write_csv(o.out / "cost.csv", cost_header, cost_rows);
+    std::vector<Panel> cost_panels;
+    for (const auto& r : rules.runs()) {
+      if (r.projection != "parallel") continue;
+      Panel* panel = nullptr;
+      for (auto& p : cost_panels)
+        if (p.title == "inner: " + r.sc.inner) panel = &p;
+      if (!panel) panel = &cost_panels.emplace_back(Panel{"inner: " + r.sc.inner, "seconds per image", "E (L-infinity)", true, true, {}});
+      Series s{r.sc.outer, {}, {}};
+      for (const auto& l : r.v.levels)
+        if (l.error > 0 && l.seconds > 0) s.x.push_back(l.seconds), s.y.push_back(l.error);
+      panel->series.push_back(std::move(s));
+    }
+    plot_png(o.out / "cost.png", "Work-precision per image: L-infinity error against render time (parallel, s = xyz)",
+             cost_panels, 4);
+  }
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  md += "\nRun time: " + num(total, 3) + " s. Verdict: " + std::string(pass ? "every expected order met" : "an expected order was MISSED") + ".\n";
+  write_file(o.out / "refinement.md", md);
+  std::cout << "\n" << (pass ? "every expected order met" : "an expected order was MISSED") << " (" << num(total, 3)
+            << " s); wrote " << (o.out / "refinement.csv").string() << ", refinement_levels.csv, refinement.png, cost.csv, cost.png, refinement.md and images\n";
+  return pass ? 0 : 1;
+}
+
+}  // namespace
+
+void add_refinement(CLI::App& app, int& result) {
+  auto opt = std::make_shared<Options>();
+  auto* cmd = app.add_subcommand("refinement",
+                                 "Fig. 7 for vrquad: step, grid and pixel refinement in parallel and perspective, "
+                                 "every rule pair through the renderer, and the cost of accuracy per image");
+  cmd->add_option("--out", opt->out, "Directory for refinement.csv, the plots, images and refinement.md")->capture_default_str();
+  cmd->add_flag("--quick", opt->quick, "Smaller images, fewer levels (under a minute)");
+  cmd->add_flag("!--no-rules", opt->rules, "Skip the rule-pair runs");
+  cmd->add_option("--threads", opt->threads, "Render threads (0: all)");
+  cmd->callback([opt, &result] { result = run(*opt); });
+}
+
+}  // namespace vrquad::studies
