@@ -39,3 +39,14 @@ if(VRQUAD_BUILD_STUDIES)
            COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DOUT=${PROJECT_BINARY_DIR}/test-results/table1
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/table1_quick.cmake)
 endif()
+
+if(VRQUAD_BUILD_STUDIES)
+  set(_scenes ${PROJECT_SOURCE_DIR}/studies/scenes)
+  add_test(NAME cli_render_verify
+           COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSCENES=${_scenes}
+                   -DOUT=${PROJECT_BINARY_DIR}/test-results/render_verify -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/render_verify.cmake)
+  # Fig. 7 for vrquad, small: every expected order met in both projections, every file written.
+  add_test(NAME study_refinement_quick
+           COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DOUT=${PROJECT_BINARY_DIR}/test-results/refinement
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/refinement_quick.cmake)
+endif()

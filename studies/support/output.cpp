@@ -1,5 +1,7 @@
 #include "output.hpp"
 
+#include <vrquad/raycast/image_io.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -38,13 +40,7 @@ void print_table(std::ostream& os, const Row& header, const std::vector<Row>& ro
 
 void write_file(const std::filesystem::path& file, const std::string& text) {
   if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path());
-  const auto tmp = std::filesystem::path(file.string() + ".tmp");
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  std::filesystem::rename(tmp, file);
+  write_file_atomic(file, text);
 }
 
 void write_csv(const std::filesystem::path& file, const Row& header, const std::vector<Row>& rows) {
