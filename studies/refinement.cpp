@@ -67,6 +67,11 @@ struct Run {
   VerifyResult v;
 };
 
+// Runs whose rays are exact name "exact_ray" as their rules: no quadrature was involved.
+std::string rules_of(const Run& r) {
+  return r.sc.exact_rays ? "exact_ray x exact_ray" : r.sc.inner + " x " + r.sc.outer;
+}
+
 class Study {
  public:
   explicit Study(const Options& o) : o_(o) {}
@@ -90,8 +95,7 @@ class Study {
       r.v = verify(r.sc, r.vo);
       const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       all = all && r.v.pass;
-      std::cerr << "  " << r.refine << " " << r.projection << " " << r.scene << " " << r.sc.inner << " x "
-                << r.sc.outer << " (" << r.reference << "): k = " << (r.v.fit_count ? num(r.v.fit.order, 3) : "-")
+      std::cerr << "  " << r.refine << " " << r.projection << " " << r.scene << " " << rules_of(r) << " (" << r.reference << "): k = " << (r.v.fit_count ? num(r.v.fit.order, 3) : "-")
                 << " expected " << expected_text(r.v.expected) << (r.v.pass ? "" : "  MISSED") << " [" << num(sec, 3)
                 << " s]\n";
     }
@@ -109,7 +113,8 @@ class Study {
 };
 
 Row summary_row(const Run& r) {
-  return {r.refine, r.projection, r.scene, r.sc.inner, r.sc.outer, r.sc.transmittance, r.reference,
+  const std::string inner = r.sc.exact_rays ? "exact_ray" : r.sc.inner, outer = r.sc.exact_rays ? "exact_ray" : r.sc.outer;
+  return {r.refine, r.projection, r.scene, inner, outer, r.sc.transmittance, r.reference,
           Study::expected_text(r.v.expected), r.v.fit_count ? num(r.v.fit.order, 3) : "",
           r.v.fit_count ? std::to_string(r.v.fit_first) + ".." + std::to_string(r.v.fit_first + r.v.fit_count - 1) : "",
           r.v.pass ? "true" : "false"};
