@@ -137,7 +137,7 @@ Grid::Sizes read_sizes(Reader& r) {
   Grid::Sizes s{};
   double total = 1;
   for (int k = 0; k < 3; ++k) {
-    if (!v[k].is_number_unsigned() || v[k].get<std::uint64_t>() < 2)
+    if (!v[k].is_number_integer() || v[k].get<long long>() < 2)
       r.fail("size", "every size must be an integer >= 2, got " + v[k].dump());
     s[k] = v[k].get<std::size_t>();
     total *= double(s[k]);
@@ -283,14 +283,18 @@ Scene scene_from_json(const json& j, const std::filesystem::path& base_dir) {
   if (r.has("effects")) {
     Reader e = r.child("effects");
     s.effects.early_termination = e.number("early_termination", 0.0);
-    s.effects.quantize_bits = int(e.integer("quantize_bits", 0));
+    const std::uint64_t bits = e.integer("quantize_bits", 0);
+    if (bits > 52) e.fail("quantize_bits", "must lie in 0..52 (a double has 52 fraction bits), got " + std::to_string(bits));
+    s.effects.quantize_bits = int(bits);
     s.effects.jitter_start = e.boolean("jitter_start", false);
     s.effects.sample_offset = e.vec3("sample_offset", s.effects.sample_offset);
     e.done();
   }
   s.exact_rays = r.boolean("exact_rays", false);
   s.seed = r.integer("seed", 0);
-  s.threads = unsigned(r.integer("threads", 0));
+  const std::uint64_t threads = r.integer("threads", 0);
+  if (threads > 4096) r.fail("threads", "at most 4096, got " + std::to_string(threads));
+  s.threads = unsigned(threads);
   r.done();
   s.validate();
   return s;
@@ -312,6 +316,30 @@ Scene load_scene(const std::filesystem::path& file) {
   }
 }
 
+namespace {
+
+json tf_to_json(const TransferFunction& f) {
+  using K = TransferFunction::Kind;
+  switch (f.kind()) {
+    case K::identity: return {{"type", "identity"}, {"scale", f.scale()}};
+    case K::constant: return {{"type", "constant"}, {"value", f.scale()}};
+    case K::sin: return {{"type", "sin"}, {"scale", f.scale()}};
+    case K::cos: return {{"type", "cos"}, {"scale", f.scale()}};
+    case K::ramp: return {{"type", "ramp"}, {"lo", f.table_x()[0]}, {"hi", f.table_x()[1]}, {"scale", f.scale()}};
+    case K::piecewise_linear:
+    case K::piecewise_constant:
+      return {{"type", f.kind() == K::piecewise_linear ? "piecewise_linear" : "piecewise_constant"},
+              {"x", f.table_x()}, {"y", f.table_y()}, {"scale", f.scale()}};
+    case K::opacity: return {{"type", "opacity"}, {"reference_step", 1 / f.scale()}, {"alpha", tf_to_json(*f.opacity())}};
+  }
+  return {};
+}
+
+json vec_to_json(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+}  // namespace
+
+// The scene as a scene file would give it; a grid is described by its layout, not its values.
 json scene_to_json(const Scene& s) {
   json field;
   std::visit(
@@ -322,30 +350,30 @@ json scene_to_json(const Scene& s) {
         else field = {{"type", "grid"}, {"size", f.sizes()}, {"centering", to_string(f.centering())}};
       },
       s.field);
+  const Camera& c = s.camera;
   return {{"field", field},
-          {"box", {{"lo", {s.box.lo.x(), s.box.lo.y(), s.box.lo.z()}}, {"hi", {s.box.hi.x(), s.box.hi.y(), s.box.hi.z()}}}},
-          {"camera", {{"projection", to_string(s.camera.projection)}, {"focal", s.camera.focal},
-                      {"window", {s.camera.u_lo, s.camera.u_hi, s.camera.v_lo, s.camera.v_hi}}}},
+          {"box", {{"lo", vec_to_json(s.box.lo)}, {"hi", vec_to_json(s.box.hi)}}},
+          {"tau", tf_to_json(s.tau)},
+          {"color", {{"r", tf_to_json(s.color[0])}, {"g", tf_to_json(s.color[1])}, {"b", tf_to_json(s.color[2])}}},
+          {"camera", {{"projection", to_string(c.projection)}, {"center", vec_to_json(c.center)},
+                      {"right", vec_to_json(c.right)}, {"up", vec_to_json(c.up)}, {"forward", vec_to_json(c.forward)},
+                      {"window", {c.u_lo, c.u_hi, c.v_lo, c.v_hi}}, {"focal", c.focal}}},
           {"image", {{"width", s.width}, {"height", s.height}}},
           {"step", s.step},
           {"rules", {{"inner", s.inner}, {"outer", s.outer}, {"transmittance", s.transmittance}}},
           {"compositing", s.compositing == Compositing::front_to_back ? "front_to_back" : "back_to_front"},
           {"effects", {{"early_termination", s.effects.early_termination}, {"quantize_bits", s.effects.quantize_bits},
-                       {"jitter_start", s.effects.jitter_start}}},
+                       {"jitter_start", s.effects.jitter_start}, {"sample_offset", vec_to_json(s.effects.sample_offset)}}},
           {"exact_rays", s.exact_rays},
-          {"seed", s.seed}};
+          {"seed", s.seed},
+          {"threads", s.threads}};
 }
 
 double smoothness_order(const Scene& scene) {
-  using K = TransferFunction::Kind;
   double k = std::numeric_limits<double>::infinity();
   if (std::holds_alternative<Grid>(scene.field)) k = 2;
-  const auto tf = [&](const TransferFunction& f) {
-    if (f.kind() == K::piecewise_constant) k = std::min(k, 1.0);
-    if (f.kind() == K::piecewise_linear || f.kind() == K::ramp) k = std::min(k, 2.0);
-  };
-  tf(scene.tau);
-  for (const auto& c : scene.color.rgb) tf(c);
+  k = std::min(k, scene.tau.smoothness_order());
+  for (const auto& c : scene.color.rgb) k = std::min(k, c.smoothness_order());
   if (scene.effects.jitter_start) k = std::min(k, 1.0);  // the skipped fraction of a step is O(d)
   return k;
 }

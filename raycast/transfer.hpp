@@ -70,6 +70,27 @@ class TransferFunction {
   }
 
   bool operator==(const TransferFunction&) const = default;
+
+  // The values of s where f has a kink or a jump: ramp ends, table nodes (those of alpha for an
+  // opacity-corrected table). The exact solutions cut rays there.
+  std::vector<double> breakpoints() const {
+    if (kind_ == Kind::opacity) return inner_->breakpoints();
+    if (kind_ == Kind::ramp || kind_ == Kind::piecewise_linear || kind_ == Kind::piecewise_constant) return x_;
+    return {};
+  }
+  // The best step order a rule can reach through f (scene.hpp, smoothness_order): infinite for a
+  // smooth f, 2 with kinks, 1 with jumps.
+  double smoothness_order() const {
+    if (kind_ == Kind::opacity) return inner_->smoothness_order();
+    if (x_.size() < 2 && kind_ != Kind::ramp) return HUGE_VAL;  // a one-entry table is constant
+    if (kind_ == Kind::piecewise_constant) return 1;
+    if (kind_ == Kind::ramp || kind_ == Kind::piecewise_linear) return 2;
+    return HUGE_VAL;
+  }
+  // Tables and the opacity's alpha, for writing a scene back (scene.cpp).
+  const std::vector<double>& table_x() const { return x_; }
+  const std::vector<double>& table_y() const { return y_; }
+  const TransferFunction* opacity() const { return inner_.get(); }
   Kind kind() const { return kind_; }
   double scale() const { return scale_; }
   // True when f is affine in s on [lo, hi] (the exact solutions use it).

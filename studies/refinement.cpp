@@ -193,9 +193,9 @@ int run(const Options& o) {
       for (const auto& in : step_rules())
         for (const auto& out : step_rules()) {
           const bool stochastic = in.stochastic || out.stochastic;
-          const std::size_t levels = stochastic ? (o.quick ? 12 : 16) : (o.quick ? 9 : 12);
+          const std::size_t levels = stochastic ? (o.quick ? 12 : 14) : (o.quick ? 9 : 12);
           rules.add(Refine::step, p, "xyz", true, levels, [&](Scene& s) {
-            s.width = s.height = (o.quick && stochastic) ? 8 : 16;
+            s.width = s.height = stochastic ? 8 : 16;  // stochastic: seeds, not pixels, give the statistics
             s.step = 0.5;
             s.tau = TransferFunction::identity(16);
             s.inner = in.name;

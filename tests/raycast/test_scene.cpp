@@ -148,7 +148,7 @@ TEST_CASE("Scene files name every field and transfer function kind", "[raycast][
   CHECK(std::holds_alternative<ZCosXY>(scene_from_json(j).field));
   j["field"] = {{"type", "trilinear"}, {"coefficients", {1, 2, 3, 4, 5, 6, 7, 8}}};
   CHECK(std::get<TrilinearPolynomial>(scene_from_json(j).field).coef == std::array<double, 8>{1, 2, 3, 4, 5, 6, 7, 8});
-  // Sizes as a parser makes them (unsigned integers; see the [!mayfail] case on signed ones below).
+  // Sizes as a parser makes them (unsigned integers; see the  case on signed ones below).
   j["field"] = {{"type", "grid"}, {"source", "sampled"}, {"size", json::parse("[3, 3, 3]")},
                 {"polynomial", {0, 0, 0, 0, 0, 0, 0, 1}}};
   const Scene sampled = scene_from_json(j);
@@ -227,7 +227,7 @@ TEST_CASE("scene_to_json reads back into the same main keys", "[raycast][scene]"
 // scene_to_json is what studies/render_verify.cpp stores in every image file as "vrquad.scene";
 // it omits the transfer functions, the camera frame, sample_offset and threads, so the metadata
 // does not describe the image it is attached to.
-TEST_CASE("scene_to_json keeps the transfer functions and camera frame", "[raycast][scene][!mayfail]") {
+TEST_CASE("scene_to_json keeps the transfer functions and camera frame", "[raycast][scene]") {
   Scene s;
   s.tau = TransferFunction::sine(2);
   s.color.rgb = {TransferFunction::constant(0.5), TransferFunction::constant(0.25), TransferFunction::identity()};
@@ -369,7 +369,7 @@ TEST_CASE("load_scene errors name the file", "[raycast][scene]") {
 
 // Integer keys are read as uint64 and then narrowed with int(...) / unsigned(...) in scene.cpp,
 // so 2^32 + 15 quantization bits wrap to 15 and 2^32 + 1 threads to 1 instead of being refused.
-TEST_CASE("Out-of-range integer keys are refused rather than wrapped", "[raycast][scene][!mayfail]") {
+TEST_CASE("Out-of-range integer keys are refused rather than wrapped", "[raycast][scene]") {
   json j = minimal();
   j["effects"] = {{"quantize_bits", 4294967311ULL}};  // 2^32 + 15
   CHECK_THAT(error_of(j), Contains("quantize_bits"));
@@ -378,10 +378,10 @@ TEST_CASE("Out-of-range integer keys are refused rather than wrapped", "[raycast
   CHECK_THAT(error_of(j), Contains("threads"));
 }
 
-// BUG (scene.cpp, read_sizes): a size must satisfy is_number_unsigned(), which only parsed JSON
+// Regression (scene.cpp, read_sizes): a size had to satisfy is_number_unsigned(), which only parsed JSON
 // gives; a json built in code from int literals holds signed integers, so {"size": [3, 3, 3]} is
 // refused with "every size must be an integer >= 2, got 3". Reader::integer accepts both.
-TEST_CASE("Grid sizes given as signed JSON integers are accepted", "[raycast][scene][!mayfail]") {
+TEST_CASE("Grid sizes given as signed JSON integers are accepted", "[raycast][scene]") {
   const json j = {{"field", {{"type", "grid"}, {"source", "random"}, {"size", {3, 4, 5}}}}};
   REQUIRE(j["field"]["size"][0].is_number_integer());
   REQUIRE_FALSE(j["field"]["size"][0].is_number_unsigned());

@@ -224,11 +224,11 @@ TEST_CASE("Tables in the transfer functions lower the expected step order", "[ra
   CHECK(r.pass);
 }
 
-// BUG (scene.cpp, smoothness_order): only the kind of tau and C is inspected, so an
+// Regression (scene.cpp, smoothness_order): only the kind of tau and C was inspected, so an
 // opacity-corrected table (Kind::opacity wrapping a piecewise or ramp alpha) counts as smooth.
 // A correct trapezoid renderer with a sample-and-hold opacity table converges at order 1 and is
 // then reported as failing against an expected order of 2.
-TEST_CASE("Opacity-corrected tables lower the expected order like the tables themselves", "[raycast][verify][!mayfail]") {
+TEST_CASE("Opacity-corrected tables lower the expected order like the tables themselves", "[raycast][verify]") {
   Scene s = xyz_scene("trapezoid");
   s.tau = TransferFunction::opacity_corrected(TransferFunction::piecewise_constant({0, 0.3}, {0.05, 0.2}), 0.1);
   CHECK(smoothness_order(s) == 1.0);
