@@ -1,6 +1,8 @@
 // File formats: OpenEXR and PNG images, NRRD volumes, the atomic writer.
 #include <catch2/catch.hpp>
 
+#include "../support/scratch.hpp"
+
 #include <vrquad/raycast/image_io.hpp>
 #include <vrquad/raycast/volume_io.hpp>
 
@@ -22,20 +24,8 @@ using Catch::Contains;
 
 namespace {
 
-// Each test case gets its own directory, so parallel ctest runs do not collide.
-struct Scratch {
-  fs::path dir;
-  Scratch() {
-    static int count = 0;
-    const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-    dir = fs::temp_directory_path() / ("vrquad_test_io_" + std::to_string(stamp) + "_" + std::to_string(++count));
-    fs::create_directories(dir);
-  }
-  ~Scratch() {
-    std::error_code ignored;
-    fs::remove_all(dir, ignored);
-  }
-  fs::path operator/(const std::string& name) const { return dir / name; }
+struct Scratch : vrquad::testing::Scratch {
+  Scratch() : vrquad::testing::Scratch("vrquad_test_io") {}
 };
 
 std::string slurp(const fs::path& file) {

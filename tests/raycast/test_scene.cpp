@@ -1,6 +1,8 @@
 // Scene files: every key read, every error naming its key path (and the file, for load_scene).
 #include <catch2/catch.hpp>
 
+#include "../support/scratch.hpp"
+
 #include <vrquad/raycast/render.hpp>
 #include <vrquad/raycast/scene.hpp>
 #include <vrquad/raycast/volume_io.hpp>
@@ -24,23 +26,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Each test case gets its own directory, so parallel ctest runs do not collide.
-struct Scratch {
-  fs::path dir;
-  Scratch() {
-    static int count = 0;
-    const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-    dir = fs::temp_directory_path() / ("vrquad_test_scene_" + std::to_string(stamp) + "_" + std::to_string(++count));
-    fs::create_directories(dir);
-  }
-  ~Scratch() {
-    std::error_code ignored;
-    fs::remove_all(dir, ignored);
-  }
-  fs::path write(const std::string& name, const std::string& text) const {
-    std::ofstream(dir / name) << text;
-    return dir / name;
-  }
+struct Scratch : vrquad::testing::Scratch {
+  Scratch() : vrquad::testing::Scratch("vrquad_test_scene") {}
 };
 
 json minimal() { return {{"field", {{"type", "xyz"}}}}; }
