@@ -123,6 +123,18 @@ Row summary_row(const Run& r) {
 const Row summary_header{"refine", "projection", "scene", "inner", "outer", "transmittance", "reference",
                          "expected_order", "observed_order", "fit_levels", "pass"};
 
+double seconds_per_image(const Scene& s, double at_least) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::size_t renders = 0;
+  double elapsed = 0;
+  do {
+    render(s);
+    ++renders;
+    elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  } while (elapsed < at_least);
+  return elapsed / double(renders);
+}
+
 // Seconds per image to reach each target error, from a run's levels (empty: not reached).
 Row cost_row(const Run& r) {
   Row row{r.projection, r.sc.inner, r.sc.outer};
@@ -156,12 +168,12 @@ int run(const Options& o) {
   fs::create_directories(o.out);
   const auto t_start = std::chrono::steady_clock::now();
   Study fig7(o), rules(o);
-  const std::size_t step_levels = o.quick ? 7 : 11, grid_levels = o.quick ? 5 : 9, pixel_levels = o.quick ? 4 : 6;
+  const std::size_t step_levels = o.quick ? 7 : 11, grid_levels = o.quick ? 5 : 10, pixel_levels = o.quick ? 4 : 6;
   for (Projection p : {Projection::parallel, Projection::perspective}) {
     const auto small = [&](Scene& s) { s.width = s.height = o.quick ? 16 : 32; s.step = 0.5; };
     fig7.add(Refine::step, p, "random", false, step_levels, small);
     fig7.add(Refine::step, p, "xyz", true, step_levels, small);
-    // Grid: d fixed at 1e-2 as in section 6.2, 2^3 nodes refined up to 257^3 (quick: 33^3).
+    // Grid: d fixed at 1e-2 as in section 6.2, 2^3 nodes refined up to 513^3 as in the paper (quick: 33^3).
     const auto grid = [&](Scene& s) { s.width = s.height = o.quick ? 16 : 32; s.step = 1e-2; };
     fig7.add(Refine::grid, p, "random", true, grid_levels, grid);
     fig7.add(Refine::grid, p, "xyz", true, grid_levels, [&](Scene& s) {
@@ -209,6 +221,17 @@ int run(const Options& o) {
         }
     std::cerr << "Rule pairs through the renderer (" << rules.runs().size() << " runs)\n";
     pass = rules.run_all(std::cerr) && pass;
+    // Work-precision: one render of a small image is a few ms, where the clock and the start of
+    // the threads dominate; so each level is re-rendered on one thread until 20 ms have passed
+    // (5 ms with --quick), and the time per image is the mean.
+    std::cerr << "Timing every level on one thread\n";
+    for (auto& r : rules.runs())
+      for (auto& l : r.v.levels) {
+        Scene s = r.sc;
+        s.threads = 1;
+        s.step = l.r;
+        l.seconds = seconds_per_image(s, o.quick ? 5e-3 : 2e-2);
+      }
   }
 
   // Tables and files.
@@ -286,10 +309,10 @@ int run(const Options& o) {
   if (o.rules) {
     md += "\n## Every rule pair through the renderer (step refinement, s = xyz)\n\n" + markdown(summary_header, rule_rows);
     const Row cost_header{"projection", "inner", "outer", "s to 1e-2", "s to 1e-4", "s to 1e-6", "s to 1e-8"};
-    md += "\n## What accuracy costs per image\n\nSeconds per image (" + std::to_string(rules.runs().front().sc.width) +
-          "^2 pixels) at the first step of the sequence d = 1/2, 1/4, ... whose L-infinity error is at or below the target.\n\n" +
+    md += "\n## What accuracy costs per image\n\nSeconds per image on one thread (" + std::to_string(rules.runs().front().sc.width) +
+          "^2 pixels; 8^2 for stochastic pairs) at the first step of the sequence d = 1/2, 1/4, ... whose L-infinity error is at or below the target.\n\n" +
           markdown(cost_header, cost_rows) + "\n![cost](cost.png)\n";
-    std::cout << "\nWhat accuracy costs: seconds per image at the first d = 2^-j reaching the error\n";
+    std::cout << "\nWhat accuracy costs: seconds per image (one thread) at the first d = 2^-j reaching the error\n";
     print_table(std::cout, cost_header, cost_rows);
     write_csv(o.out / "cost.csv", cost_header, cost_rows);
     std::vector<Panel> cost_panels;
