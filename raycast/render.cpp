@@ -7,6 +7,7 @@
 #include <vrquad/quadrature/rules.hpp>
 
 #include "exact.hpp"
+#include "packet.hpp"
 
 namespace vrquad {
 namespace {
@@ -86,6 +87,9 @@ double expected_step_order(const Scene& scene, int scalar_degree) {
 
 Image render(const Scene& scene) {
   if (scene.exact_rays) return exact_image(scene);
+  // Grids with the node-end rule pairs take the packet caster (16 rays at a time, packet.hpp); it
+  // computes the same quadrature as the generic caster, to a few eps (tests/raycast/test_packet.cpp).
+  if (packet_unsupported(scene).empty()) return render_packet(scene);
   return with_rules(scene, [&]<class I, class O, class T>(I inner, O outer, T) {
     return render_image<I, O, T>(scene, inner, outer);
   });

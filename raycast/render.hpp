@@ -34,7 +34,8 @@ RuleInfo transmittance_rule(std::string_view name);
 // outer integrand C tau T contains exp(-t) and no node rule is exact for it.
 double expected_step_order(const Scene& scene, int scalar_degree);
 
-// The image by the scene's rules and effects, or its exact image when scene.exact_rays.
+// The image by the scene's rules and effects, or its exact image when scene.exact_rays. Grid scenes
+// with riemann or trapezoid pairs run on the packet caster (packet.hpp), the rest on caster.hpp's.
 Image render(const Scene& scene);
 
 // One ray by the scene's rules (stream: the pixel index, for stochastic rules).

@@ -1,1 +1,139 @@
 #include <catch2/catch.hpp>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <string>
+#include <vrquad/raycast/caster.hpp>
+#include <vrquad/raycast/packet.hpp>
+
+using namespace vrquad;
+
+namespace {
+
+// 16 x 13 pixels: two full packets per row, the second of them ragged (lanes 13..15 unused).
+Scene small_scene(const std::string& camera, Centering centering) {
+  Scene s;
+  s.field = Grid::random(Box{}, {5, 5, 5}, 7, 0, 1, centering);
+  s.tau = TransferFunction::identity(3);
+  s.color.rgb = {TransferFunction::constant(0.8), TransferFunction::constant(0.8), TransferFunction::constant(0.8)};
+  s.width = 16;
+  s.height = 13;
+  s.step = 1.0 / 40;
+  s.threads = 1;
+  if (camera == "oblique") {  // parallel, but D and n differ between rays and corner rays miss
+    s.camera.forward = Vec3(0.3, 0.2, 1).normalized();
+    s.camera.right = (Vec3(1, 0, 0) - s.camera.forward.x() * s.camera.forward).normalized();
+    s.camera.up = s.camera.forward.cross(s.camera.right);
+    s.camera.center = Vec3(0.5, 0.5, 0.5) - 2 * s.camera.forward;
+    s.camera.u_lo = s.camera.v_lo = -0.65;
+    s.camera.u_hi = s.camera.v_hi = 0.65;
+  } else if (camera == "perspective") {
+    s.camera.projection = Projection::perspective;
+    s.camera.center = Vec3(0.5, 0.5, -0.2);
+    s.camera.u_lo = s.camera.v_lo = -0.7;
+    s.camera.u_hi = s.camera.v_hi = 0.7;
+    s.camera.focal = 1;
+  }
+  return s;
+}
+
+Image generic(const Scene& s) {
+  const bool exp = s.transmittance == "exp";
+  if (s.inner == "trapezoid")
+    return exp ? render_image<Trapezoid, Trapezoid, ExactExp>(s) : render_image<Trapezoid, Trapezoid, ProductTransmittance>(s);
+  return exp ? render_image<Riemann, Riemann, ExactExp>(s) : render_image<Riemann, Riemann, ProductTransmittance>(s);
+}
+
+// The bound packet.hpp derives: 1e-12 relative plus 1e-15 absolute (alpha = 1 - T near 0).
+void require_close(const Image& packet, const Image& reference, int first_channel = 0) {
+  REQUIRE(packet.width == reference.width);
+  REQUIRE(packet.height == reference.height);
+  double worst = 0;
+  for (std::size_t p = 0; p < reference.data.size(); ++p) {
+    if (int(p % 4) < first_channel) continue;
+    const double g = reference.data[p], e = std::abs(packet.data[p] - g);
+    worst = std::max(worst, e / (1e-12 * std::abs(g) + 1e-15));
+  }
+  CHECK(worst <= 1);
+}
+
+}  // namespace
+
+TEST_CASE("packet caster equals the generic caster on small grids", "[raycast][packet]") {
+  int hits = 0, misses = 0;
+  for (const std::string camera : {"parallel", "oblique", "perspective"})
+    for (const Centering centering : {Centering::node, Centering::cell})
+      for (const std::string rule : {"riemann", "trapezoid"})
+        for (const std::string trans : {"exp", "product"})
+          for (const double termination : {0.0, 0.7}) {
+            Scene s = small_scene(camera, centering);
+            s.inner = s.outer = rule;
+            s.transmittance = trans;
+            s.effects.early_termination = termination;
+            INFO(camera << " " << to_string(centering) << " " << rule << " " << trans << " termination " << termination);
+            const Image reference = generic(s);
+            require_close(render_packet(s), reference);
+            for (std::size_t p = 3; p < reference.data.size(); p += 4) (reference.data[p] > 0 ? hits : misses)++;
+          }
+  CHECK(misses > 0);  // the oblique and perspective corners miss the box
+  CHECK(hits > 0);
+}
+
+TEST_CASE("packet caster agreement does not grow with the number of steps", "[raycast][packet]") {
+  // 1e5 steps per ray: plain sums would drift by ~n eps; the compensated ones stay at a few eps.
+  Scene s = small_scene("perspective", Centering::node);
+  s.height = 1;  // the middle row
+  s.step = 1e-5;
+  const Image reference = generic(s);
+  CHECK(reference.at(8, 0, 3) > 0.5);  // a central ray, ~1e5 steps through the cube
+  require_close(render_packet(s), reference);
+}
+
+TEST_CASE("packet caster evaluates other transfer functions lane by lane", "[raycast][packet]") {
+  for (const std::string camera : {"parallel", "perspective"}) {
+    Scene s = small_scene(camera, Centering::node);
+    s.tau = TransferFunction::ramp(0.2, 0.9, 4);
+    s.color.rgb = {TransferFunction::sine(1), TransferFunction::piecewise_linear({0, 0.5, 1}, {0.1, 1, 0.3}),
+                   TransferFunction::constant(0.5)};
+    s.effects.jitter_start = true;
+    s.effects.sample_offset = Vec3(0.01, -0.02, 0.005);
+    s.effects.early_termination = 0.8;
+    INFO(camera);
+    require_close(render_packet(s), generic(s));
+  }
+}
+
+TEST_CASE("packet caster absorption only gives the generic alpha", "[raycast][packet]") {
+  for (const std::string camera : {"parallel", "perspective"}) {
+    INFO(camera);
+    Scene s = small_scene(camera, Centering::cell);
+    const Image reference = generic(s);
+    const Image alpha = render_packet<Riemann, ExactExp, Emission::none, false>(s);
+    require_close(alpha, reference, 3);
+    for (std::size_t p = 0; p < alpha.data.size(); ++p)
+      if (p % 4 != 3) REQUIRE(alpha.data[p] == 0);
+    // A scene whose colours are all 0 takes the absorption-only kernel by itself.
+    s.color.rgb = {TransferFunction::constant(0), TransferFunction::constant(0), TransferFunction::constant(0)};
+    require_close(render_packet(s), generic(s));
+  }
+}
+
+TEST_CASE("packet caster gives the same image on any number of threads", "[raycast][packet]") {
+  Scene s = small_scene("perspective", Centering::node);
+  const Image one = render_packet(s);
+  s.threads = 3;
+  CHECK(render_packet(s).data == one.data);
+}
+
+TEST_CASE("packet caster refuses what it does not implement", "[raycast][packet]") {
+  Scene s = small_scene("parallel", Centering::node);
+  CHECK(packet_unsupported(s).empty());
+  s.outer = "trapezoid";
+  CHECK_THROWS_AS(render_packet(s), std::invalid_argument);
+  s = small_scene("parallel", Centering::node);
+  s.field = TrilinearPolynomial{};
+  CHECK(!packet_unsupported(s).empty());
+  s = small_scene("parallel", Centering::node);
+  s.effects.quantize_bits = 15;
+  CHECK_THROWS_AS(render_packet(s), std::invalid_argument);
+}
