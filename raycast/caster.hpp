@@ -124,10 +124,11 @@ Image for_each_pixel(std::size_t width, std::size_t height, unsigned threads, co
       next_row = height;
     }
   };
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
+  {
+    std::vector<std::jthread> pool;  // joined on every exit, also if starting a thread throws
+    for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
+    work();
+  }
   if (failure) std::rethrow_exception(failure);
   return image;
 }

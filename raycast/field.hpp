@@ -135,10 +135,10 @@ class Grid {
   // two-scale relation of the linear B-spline). Cell-centred grids refine by 3: a factor of 2 would
   // move every sample off the old centres, where the function has its kinks, and change it; with 3
   // each old centre stays a centre, and the edge clamp is reproduced too.
-  Grid refined() const {
-    Sizes s = sizes_;
-    for (auto& n : s) n = centering_ == Centering::node ? 2 * n - 1 : 3 * n;
-    return sample(*this, box_, s, centering_);
+  Grid refined() const { return sample(*this, box_, refined_sizes(sizes_, centering_), centering_); }
+  static Sizes refined_sizes(Sizes s, Centering centering) {
+    for (auto& n : s) n = centering == Centering::node ? 2 * n - 1 : 3 * n;
+    return s;
   }
 
   double operator()(const Vec3& p) const {

@@ -4,6 +4,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include <vrquad/quadrature/convergence.hpp>
 #include <vrquad/quadrature/rules.hpp>
 
 #include "exact.hpp"
@@ -39,14 +40,6 @@ RuleInfo find(const std::vector<RuleInfo>& all, std::string_view name, const cha
   throw std::invalid_argument("unknown " + std::string(what) + " '" + std::string(name) + "' (known: " + known + ")");
 }
 
-template <class R>
-R make_rule(const Scene& scene) {
-  if constexpr (R::stochastic)
-    return R(scene.seed);
-  else
-    return R{};
-}
-
 // Calls f(inner, outer, Trans{}) with the policies the scene names.
 template <class F>
 auto with_rules(const Scene& scene, F&& f) {
@@ -59,7 +52,7 @@ auto with_rules(const Scene& scene, F&& f) {
     for_each_type<StepRules>([&]<class O>(std::type_identity<O>) {
       if (O::name != scene.outer) return;
       for_each_type<Transmittances>([&]<class T>(std::type_identity<T>) {
-        if (trans_name(T::name) == scene.transmittance) result.emplace(f(make_rule<I>(scene), make_rule<O>(scene), T{}));
+        if (trans_name(T::name) == scene.transmittance) result.emplace(f(default_rule<I>(scene.seed, 0), default_rule<O>(scene.seed, 0), T{}));
       });
     });
   });

@@ -225,6 +225,10 @@ void Scene::validate() const {
   if (!(effects.early_termination >= 0 && effects.early_termination <= 1))
     bad("effects.early_termination must lie in [0, 1]");
   if (effects.quantize_bits < 0 || effects.quantize_bits > 52) bad("effects.quantize_bits must lie in 0..52");
+  // Fixed-point accumulation rounds the running T; exp transmittance recomputes T = exp(-t) from
+  // the optical depth each step and would silently drop the rounding.
+  if (effects.quantize_bits > 0 && transmittance != "product")
+    bad("effects.quantize_bits models a fixed-point running product: it needs rules.transmittance \"product\"");
   if (compositing == Compositing::back_to_front && effects.loop_effects())
     bad("early termination and quantization need front-to-back compositing");
   camera.validate();

@@ -25,7 +25,8 @@ enum class Compositing { front_to_back, back_to_front };
 struct Effects {
   double early_termination = 0;  // stop a ray once its opacity 1 - T reaches this (0: off)
   int quantize_bits = 0;         // round T and I to this many fractional bits after every step (0: off);
-                                 // VTK's FP mapper works in 15-bit fixed point
+                                 // VTK's FP mapper works in 15-bit fixed point. Needs the product
+                                 // transmittance (exp recomputes T from t and would ignore it)
   bool jitter_start = false;     // start each ray at a uniform random fraction of a step
   Vec3 sample_offset{0, 0, 0};   // added to every sample position (not to the ray-box test)
   bool loop_effects() const { return early_termination > 0 || quantize_bits > 0; }

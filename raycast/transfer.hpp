@@ -69,7 +69,11 @@ class TransferFunction {
     return 0;
   }
 
-  bool operator==(const TransferFunction&) const = default;
+  // Equal functions, compared by value (an opacity's alpha too, not its pointer).
+  bool operator==(const TransferFunction& o) const {
+    if (kind_ != o.kind_ || scale_ != o.scale_ || x_ != o.x_ || y_ != o.y_) return false;
+    return inner_ == o.inner_ || (inner_ && o.inner_ && *inner_ == *o.inner_);
+  }
 
   // The values of s where f has a kink or a jump: ramp ends, table nodes (those of alpha for an
   // opacity-corrected table). The exact solutions cut rays there.

@@ -88,7 +88,8 @@ std::vector<VerifyLevel> render_levels(const Scene& scene, const VerifyOptions& 
     VerifyLevel level;
     level.width = s.width;
     level.height = s.height;
-    if (const auto* g = std::get_if<Grid>(&s.field)) level.grid_nodes = g->sizes()[0];
+    level.step = s.step;
+    if (const auto* g = std::get_if<Grid>(&s.field)) level.grid_nodes = g->sizes()[0], level.grid_sizes = g->sizes();
     level.r = o.refine == Refine::step ? s.step
               : o.refine == Refine::grid ? std::get<Grid>(s.field).cell_size()[0]
                                          : s.camera.half_pixel(s.width);
@@ -132,9 +133,8 @@ VerifyResult fit_over_seeds(const Scene& scene, const VerifyOptions& o, VerifyRe
     auto& e = errors.emplace_back();
     for (std::size_t i = out.fit_first; i < measured; ++i) e.push_back(levels[i].error);
   }
-  if (!o.known_solution) r.push_back(out.levels[measured].r);
-  const std::span<const double> fit_r(r.data(), window);
-  out.over_seeds = fit_order_over_seeds(fit_r, errors, o.confidence);
+  // Without a known solution E_i is the difference to level i + 1; the slope is fitted on r_i alike.
+  out.over_seeds = fit_order_over_seeds(r, errors, o.confidence);
   out.fit = out.over_seeds->per_seed.front();
   out.fit.order = out.over_seeds->mean_order;
   out.pass = std::abs(out.over_seeds->mean_order - out.expected) <= o.tolerance + out.over_seeds->half_width;
@@ -159,8 +159,9 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o) {
   }
   if (o.refine == Refine::grid) {
     const auto& g = std::get<Grid>(scene.field);
-    double nodes = 1;
-    for (auto n : g.sizes()) nodes *= std::pow(2.0, double(o.levels - 1)) * double(n);
+    Grid::Sizes sizes = g.sizes();
+    for (std::size_t i = 1; i < o.levels; ++i) sizes = Grid::refined_sizes(sizes, g.centering());
+    const double nodes = double(sizes[0]) * double(sizes[1]) * double(sizes[2]);
     if (nodes > 1.5e9)
       throw std::invalid_argument("verify: the finest grid would have " + std::to_string(nodes) +
                                   " samples (more than 12 GB); use fewer --levels");

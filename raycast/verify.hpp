@@ -13,6 +13,7 @@
 // order (eq. 33). Without a known solution (eq. 46): max |I_{i+1} - I_i|, where for pixel
 // refinement each pixel of image i is compared with the four pixels of image i+1 it covers.
 // The fit (eqs. 39, 49) is over the finest `fit_window` levels whose error is above the noise floor.
+#include <array>
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -48,7 +49,9 @@ struct VerifyOptions {
 
 struct VerifyLevel {
   double r = 0;          // d, cell size or h
+  double step = 0;       // d of this level
   std::size_t width = 0, height = 0, grid_nodes = 0;
+  std::array<std::size_t, 3> grid_sizes{0, 0, 0};  // of a gridded field, else 0
   double error = 0;      // E_i (for eq. 46: the difference to the next level; NaN on the last)
   double seconds = 0;    // render time of this level
   Image image;

@@ -95,11 +95,10 @@ class Study {
       r.v = verify(r.sc, r.vo);
       const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       all = all && r.v.pass;
-      std::cerr << "  " << r.refine << " " << r.projection << " " << r.scene << " " << rules_of(r) << " (" << r.reference << "): k = " << (r.v.fit_count ? num(r.v.fit.order, 3) : "-")
+      os << "  " << r.refine << " " << r.projection << " " << r.scene << " " << rules_of(r) << " (" << r.reference << "): k = " << (r.v.fit_count ? num(r.v.fit.order, 3) : "-")
                 << " expected " << expected_text(r.v.expected) << (r.v.pass ? "" : "  MISSED") << " [" << num(sec, 3)
                 << " s]\n";
     }
-    (void)os;
     return all;
   }
 
@@ -173,7 +172,7 @@ int run(const Options& o) {
     const auto small = [&](Scene& s) { s.width = s.height = o.quick ? 16 : 32; s.step = 0.5; };
     fig7.add(Refine::step, p, "random", false, step_levels, small);
     fig7.add(Refine::step, p, "xyz", true, step_levels, small);
-    // Grid: d fixed at 1e-2 as in section 6.2, 2^3 nodes refined up to 513^3 as in the paper (quick: 33^3).
+    // Grid: d fixed at 1e-2 as in section 6.2, 2^3 nodes refined up to 513^3 as in the paper (quick: 17^3).
     const auto grid = [&](Scene& s) { s.width = s.height = o.quick ? 16 : 32; s.step = 1e-2; };
     fig7.add(Refine::grid, p, "random", true, grid_levels, grid);
     fig7.add(Refine::grid, p, "xyz", true, grid_levels, [&](Scene& s) {
@@ -287,10 +286,9 @@ int run(const Options& o) {
   for (const auto& r : fig7.runs()) {
     const auto& last = r.v.levels.back();
     const std::string name = r.refine + "_" + r.projection + "_" + r.scene + (r.sc.exact_rays ? "_exact" : "");
+    write_level_image(o.out, name, r.sc, last);
     Scene s = r.sc;
-    s.width = last.width, s.height = last.height;
-    if (r.refine == "step") s.step = last.r;
-    write_image(o.out, name, last.image, s, last.seconds);
+    s.width = last.width, s.height = last.height, s.step = last.step;
     if (r.refine != "grid") {
       Scene exact = s;
       exact.exact_rays = true;

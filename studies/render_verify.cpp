@@ -34,6 +34,23 @@ void write_image(const fs::path& dir, const std::string& name, const Image& imag
   write_png(dir / (name + ".png"), image);
 }
 
+void write_level_image(const fs::path& dir, const std::string& name, const Scene& scene, const VerifyLevel& level) {
+  Scene s = scene;  // a grid's values are not copied into the attributes, only its sizes
+  s.step = level.step;
+  s.width = level.width;
+  s.height = level.height;
+  auto attributes = image_attributes(s, level.seconds);
+  if (level.grid_nodes) {
+    const auto& g = level.grid_sizes;
+    attributes["vrquad.grid_size"] = std::to_string(g[0]) + "x" + std::to_string(g[1]) + "x" + std::to_string(g[2]);
+    auto j = nlohmann::json::parse(attributes["vrquad.scene"]);
+    j["field"]["size"] = g;
+    attributes["vrquad.scene"] = j.dump();
+  }
+  write_exr(dir / (name + ".exr"), level.image, attributes);
+  write_png(dir / (name + ".png"), level.image);
+}
+
 std::vector<Row> verification_rows(const VerifyResult& v) {
   std::vector<Row> rows;
   for (std::size_t i = 0; i < v.levels.size(); ++i) {
@@ -73,6 +90,9 @@ struct VerifyCli {
 };
 
 int run_render(const RenderOptions& o) {
+  if (o.output.extension() != ".exr")
+    throw std::invalid_argument("-o: the output must be an .exr file (the .png preview goes beside it), got " +
+                                o.output.string());
   Scene scene = load_scene(o.scene);
   if (o.threads) scene.threads = o.threads;
   const auto t0 = std::chrono::steady_clock::now();
@@ -113,10 +133,7 @@ int run_verify(const VerifyCli& c) {
                   "E_i", true, true, {measured, slope}}},
            1, 900, 650);
   if (c.images)
-    for (std::size_t i = 0; i < v.levels.size(); ++i) {
-      Scene s = scene;
-      write_image(c.out, "level_" + std::to_string(i), v.levels[i].image, s, v.levels[i].seconds);
-    }
+    for (std::size_t i = 0; i < v.levels.size(); ++i) write_level_image(c.out, "level_" + std::to_string(i), scene, v.levels[i]);
   std::cout << "wrote " << (c.out / "verify.csv").string() << ", verify.png and the images of every level\n";
   return v.pass ? 0 : 1;
 }

@@ -21,6 +21,10 @@ std::map<std::string, std::string> image_attributes(const Scene& scene, double s
 void write_image(const std::filesystem::path& dir, const std::string& name, const Image& image,
                  const Scene& scene, double seconds);
 
+// The same for level `level` of a verification of `scene`: the level's step, image size and grid.
+void write_level_image(const std::filesystem::path& dir, const std::string& name, const Scene& scene,
+                       const VerifyLevel& level);
+
 // The verification table (level, r, size, E_i, local order, time) and the fitted order.
 void print_verification(std::ostream& os, const VerifyResult& v, Refine refine);
 std::vector<Row> verification_rows(const VerifyResult& v);

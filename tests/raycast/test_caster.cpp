@@ -185,6 +185,11 @@ TEST_CASE("Early termination at opacity 0.5 stops rays once alpha reaches 0.5", 
 
 TEST_CASE("Quantized accumulation gives multiples of 2^-15", "[raycast][caster]") {
   Scene s = small_scene();
+  s.effects.quantize_bits = 15;
+  // exp transmittance recomputes T = exp(-t) each step and would drop a rounded T: refused.
+  CHECK_THROWS_WITH(render(s), Catch::Contains("transmittance"));
+  s.effects.quantize_bits = 0;
+  s.transmittance = "product";
   s.tau = TransferFunction::identity(3);
   s.color.rgb = {TransferFunction::constant(1), TransferFunction::identity(), TransferFunction::constant(0.3)};
   const Image plain = render(s);

@@ -331,6 +331,7 @@ TEST_CASE("Back-to-front compositing with loop effects is refused", "[raycast][s
   j["effects"] = {{"early_termination", 0.9}};
   CHECK_THAT(error_of(j), Contains("early termination") && Contains("front-to-back"));
   j["effects"] = {{"quantize_bits", 15}};
+  j["rules"] = {{"transmittance", "product"}};  // fixed point rounds a running product
   CHECK_THAT(error_of(j), Contains("quantization") && Contains("front-to-back"));
 }
 
