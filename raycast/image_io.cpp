@@ -34,9 +34,10 @@ void check_image(const char* who, const fs::path& file, const Image& image) {
                                     " values)");
 }
 
+}  // namespace
+
 // Readers of `file` never see a half-written file: either the rename happens or nothing changes.
-template <class Write>
-void through_temporary(const char* who, const fs::path& file, Write&& write) {
+void write_through_temporary(const char* who, const fs::path& file, const std::function<void(const fs::path&)>& write) {
   fs::path tmp = file;
   tmp += ".tmp";
   try {
@@ -48,6 +49,8 @@ void through_temporary(const char* who, const fs::path& file, Write&& write) {
     throw file_error(who, file, e.what());
   }
 }
+
+namespace {
 
 // libpng reports errors by longjmp, which must not cross a frame with live C++ objects; so the
 // message is copied into a plain buffer and png_encode keeps only trivially destructible locals.
@@ -98,7 +101,7 @@ void write_exr(const fs::path& file, const Image& image, const std::map<std::str
   check_image("write_exr", file, image);
   if (image.width > INT_MAX || image.height > INT_MAX) throw file_error("write_exr", file, "image too large");
   const std::vector<float> pixels(image.data.begin(), image.data.end());
-  through_temporary("write_exr", file, [&](const fs::path& tmp) {
+  write_through_temporary("write_exr", file, [&](const fs::path& tmp) {
     Imf::Header header(static_cast<int>(image.width), static_cast<int>(image.height));
     header.compression() = Imf::ZIP_COMPRESSION;  // lossless: the files carry numbers, not looks
     Imf::FrameBuffer frame;
@@ -151,7 +154,7 @@ void write_png(const fs::path& file, const Image& image, double gain) {
     bytes[n] = to_byte(n % 4 == 3 ? image.data[n] : gain * image.data[n]);
   std::vector<png_bytep> rows(image.height);
   for (std::size_t j = 0; j < image.height; ++j) rows[j] = bytes.data() + j * image.width * 4;
-  through_temporary("write_png", file, [&](const fs::path& tmp) {
+  write_through_temporary("write_png", file, [&](const fs::path& tmp) {
     std::FILE* out = std::fopen(tmp.c_str(), "wb");
     if (!out) throw std::runtime_error(std::string("cannot open for writing: ") + std::strerror(errno));
     PngErrors errors;
@@ -164,7 +167,7 @@ void write_png(const fs::path& file, const Image& image, double gain) {
 }
 
 void write_file_atomic(const fs::path& file, const std::string& bytes) {
-  through_temporary("write_file_atomic", file, [&](const fs::path& tmp) {
+  write_through_temporary("write_file_atomic", file, [&](const fs::path& tmp) {
     errno = 0;
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error(std::string("cannot open for writing: ") + std::strerror(errno));

@@ -3,6 +3,7 @@
 // (8-bit RGBA) for a look. Writers go through a temporary file and a rename, so a failure leaves no
 // partial output; readers and writers throw std::runtime_error naming the file.
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
 
@@ -21,7 +22,12 @@ Image read_exr(const std::filesystem::path& file, std::map<std::string, std::str
 // error images), alpha written as is.
 void write_png(const std::filesystem::path& file, const Image& image, double gain = 1.0);
 
-// Writes `bytes` to `file` through `file`.tmp and a rename (the one atomic writer of the project).
+// The one atomic writer of the project: write(tmp) fills `file`.tmp, which is then renamed to
+// `file`; on any failure the temporary is removed and std::runtime_error names `who` and `file`.
+void write_through_temporary(const char* who, const std::filesystem::path& file,
+                             const std::function<void(const std::filesystem::path& tmp)>& write);
+
+// Writes `bytes` to `file` through write_through_temporary.
 void write_file_atomic(const std::filesystem::path& file, const std::string& bytes);
 
 }  // namespace vrquad

@@ -1,5 +1,7 @@
 #include "volume_io.hpp"
 
+#include "image_io.hpp"
+
 #include <teem/nrrd.h>
 
 #include <cerrno>
@@ -91,8 +93,6 @@ void write_nrrd(const fs::path& file, const Volume& volume) {
     throw std::invalid_argument(where("write_nrrd", file) + "volume of " + std::to_string(nx) + " x " +
                                 std::to_string(ny) + " x " + std::to_string(nz) + " holds " +
                                 std::to_string(volume.values.size()) + " values");
-  fs::path tmp = file;
-  tmp += ".tmp";
   NrrdGuard out(false);
   std::size_t sizes[3] = {nx, ny, nz};
   // Teem only reads through this pointer while saving; wrapping avoids copying a large volume.
@@ -104,20 +104,11 @@ void write_nrrd(const fs::path& file, const Volume& volume) {
   io->format = nrrdFormatNRRD;
   io->encoding = nrrdEncodingRaw;
   io->detachedHeader = AIR_FALSE;
-  const bool failed = nrrdSave(tmp.c_str(), out.get(), io) != 0;
-  nrrdIoStateNix(io);
-  std::error_code ec;
-  if (failed) {
-    const std::string reason = teem_error();
-    fs::remove(tmp, ec);
-    throw std::runtime_error(where("write_nrrd", file) + reason);
-  }
-  fs::rename(tmp, file, ec);
-  if (ec) {
-    const std::string reason = ec.message();
-    fs::remove(tmp, ec);
-    throw std::runtime_error(where("write_nrrd", file) + "cannot rename the temporary: " + reason);
-  }
+  write_through_temporary("write_nrrd", file, [&](const fs::path& tmp) {
+    const bool failed = nrrdSave(tmp.c_str(), out.get(), io) != 0;
+    nrrdIoStateNix(io);
+    if (failed) throw std::runtime_error(teem_error());
+  });
 }
 
 }  // namespace vrquad
