@@ -316,14 +316,11 @@ int run(const Options& o) {
     std::vector<Panel> cost_panels;
     for (const auto& r : rules.runs()) {
       if (r.projection != "parallel") continue;
-      Panel* panel = nullptr;
-      for (auto& p : cost_panels)
-        if (p.title == "inner: " + r.sc.inner) panel = &p;
-      if (!panel) panel = &cost_panels.emplace_back(Panel{"inner: " + r.sc.inner, "seconds per image", "E (L-infinity)", true, true, {}});
+      Panel& panel = panel_for(cost_panels, "inner: " + r.sc.inner, "seconds per image", "E (L-infinity)");
       Series s{r.sc.outer, {}, {}};
       for (const auto& l : r.v.levels)
         if (l.error > 0 && l.seconds > 0) s.x.push_back(l.seconds), s.y.push_back(l.error);
-      panel->series.push_back(std::move(s));
+      panel.series.push_back(std::move(s));
     }
     plot_png(o.out / "cost.png", "Work-precision per image: L-infinity error against render time (parallel, s = xyz)",
              cost_panels, 4);

@@ -54,12 +54,6 @@ std::optional<double> paper_order(std::string_view inner, std::string_view outer
 
 std::string order_text(double k) { return std::isinf(k) ? "exact" : num(k, 3); }
 
-// The log-log error panel titled `title` (a panel per inner rule), created on first use.
-Panel& panel_for(std::vector<Panel>& panels, const std::string& title, const std::string& xlabel) {
-  for (auto& p : panels)
-    if (p.title == title) return p;
-  return panels.emplace_back(Panel{title, xlabel, "|I_d - I|", true, true, {}});
-}
 
 template <class Real>
 class Study {
@@ -180,7 +174,7 @@ class Study {
     std::vector<Panel> panels;
     for (const auto& r : results_) {
       if (r.transmittance != "exp") continue;
-      panel_for(panels, "inner: " + std::string(r.inner), "step d")
+      panel_for(panels, "inner: " + std::string(r.inner), "step d", "|I_d - I|")
           .series.push_back({std::string(r.outer), r.steps, r.level_error});
     }
     plot_png(opt_.out / "table1_convergence.png",
@@ -266,7 +260,7 @@ class Cost {
   void plot() const {
     std::vector<Panel> panels;
     for (const auto& c : curves_) {
-      panel_for(panels, "inner: " + c.inner, "seconds per ray").series.push_back({c.outer, c.seconds, c.error});
+      panel_for(panels, "inner: " + c.inner, "seconds per ray", "|I_d - I|").series.push_back({c.outer, c.seconds, c.error});
     }
     plot_png(opt_.out / "cost.png", "Work-precision on Table 1's ray: error against time per ray (double)", panels, 4);
   }

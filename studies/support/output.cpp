@@ -43,6 +43,13 @@ void write_file(const std::filesystem::path& file, const std::string& text) {
   write_file_atomic(file, text);
 }
 
+Panel& panel_for(std::vector<Panel>& panels, const std::string& title, const std::string& xlabel,
+                 const std::string& ylabel) {
+  for (auto& p : panels)
+    if (p.title == title) return p;
+  return panels.emplace_back(Panel{title, xlabel, ylabel, true, true, {}});
+}
+
 void write_csv(const std::filesystem::path& file, const Row& header, const std::vector<Row>& rows) {
   std::ostringstream os;
   const auto line = [&](const Row& r) {

@@ -33,6 +33,10 @@ struct Panel {
   std::vector<Series> series;
 };
 
+// The log-log panel titled `title`, created with these labels on first use.
+Panel& panel_for(std::vector<Panel>& panels, const std::string& title, const std::string& xlabel,
+                 const std::string& ylabel);
+
 // Draws the panels on a grid with `columns` columns into a PNG by running gnuplot on a script
 // (kept beside the PNG as NAME.gp with its data as NAME.dat, so the figure can be redrawn).
 // Throws std::runtime_error when gnuplot is missing or fails.
