@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <exception>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <variant>
 #include <vector>
@@ -27,25 +28,52 @@ namespace vrquad {
 
 using Rgba = std::array<double, 4>;
 
+// The stages of a ray caster around the quadrature, Table 3's right column: find the pixel's ray
+// in volume space (#5, #7, #11), choose how many steps to march over what length (#2, #12),
+// interpolate the scalar (#6, #8, #9), look up the transfer functions (#4, #10). Compositing (#1)
+// is the Transmittance policy and early termination (#3) an effect. The caster takes the stages as
+// a policy; this is the correct one, and studies/mutations derives defective ones from it, so the
+// library carries no defect switches.
+struct Marching {
+  std::size_t steps;   // n
+  double length;       // the parameter range [0, length] integrated, with steps of length / n
+  double stride = 1;   // the sample at parameter l is taken at distance stride * l along the ray
+};
+
+struct StandardStages {
+  Ray pixel_ray(const Scene& s, std::size_t i, std::size_t j) const { return s.camera.pixel_ray(i, j, s.width, s.height); }
+  Marching march(const Scene& s, const Ray&, const Segment& seg) const {
+    return {step_count(seg.length(), s.step), seg.length()};
+  }
+  double scalar(const Scene& s, const Vec3& p) const {
+    return std::visit([&](const auto& f) { return f(p); }, s.field);
+  }
+  double tau(const Scene& s, double v) const { return s.tau(v); }
+  double color(const Scene& s, int channel, double v) const { return s.color[channel](v); }
+  // Channels whose lookups agree have the same integral, computed once.
+  bool same_color(const Scene& s, int a, int b) const { return s.color[a] == s.color[b]; }
+};
+
 // The VRI integrand along one clipped ray, for one colour channel: s(l) = field(x(enter + l)).
+template <class Stages = StandardStages>
 class RayPath {
  public:
   using real_type = double;
-  RayPath(const Scene& scene, const Ray& ray, Segment seg, int channel)
-      : field_(scene.field), tau_(scene.tau), color_(scene.color[channel]),
-        start_(ray.at(seg.enter) + scene.effects.sample_offset), direction_(ray.direction), length_(seg.length()) {}
+  RayPath(const Scene& scene, const Ray& ray, Segment seg, int channel, const Stages& stages = {},
+          std::optional<Marching> march = std::nullopt)
+      : scene_(scene), stages_(stages), channel_(channel),
+        start_(ray.at(seg.enter) + scene.effects.sample_offset),
+        direction_(march ? march->stride * ray.direction : ray.direction),
+        length_(march ? march->length : seg.length()) {}
   double length() const { return length_; }
-  double scalar(double l) const {
-    const Vec3 p = start_ + l * direction_;
-    return std::visit([&](const auto& f) { return f(p); }, field_);
-  }
-  double tau(double s) const { return tau_(s); }
-  double color(double s) const { return color_(s); }
+  double scalar(double l) const { return stages_.scalar(scene_, start_ + l * direction_); }
+  double tau(double s) const { return stages_.tau(scene_, s); }
+  double color(double s) const { return stages_.color(scene_, channel_, s); }
 
  private:
-  const Field& field_;
-  const TransferFunction& tau_;
-  const TransferFunction& color_;
+  const Scene& scene_;
+  const Stages& stages_;
+  int channel_;
   Vec3 start_, direction_;
   double length_;
 };
@@ -76,26 +104,37 @@ inline std::optional<Segment> ray_segment(const Scene& scene, const Ray& ray, st
   return seg;
 }
 
-// Colour and alpha of one ray. `stream` identifies the ray (the pixel index) for stochastic rules.
-template <InnerRule Inner, OuterRule Outer, Transmittance Trans, bool WithEffects = false>
-Rgba cast_ray(const Scene& scene, const Ray& ray, std::uint64_t stream, Inner inner = {}, Outer outer = {}) {
+// Both effect sets, the scene's and a stage policy's, after every step.
+template <class A, class B>
+struct BothEffects {
+  A a;
+  B b;
+  bool after_step(double& T, double& I) const {
+    bool go_on = true;
+    if constexpr (requires { a.after_step(T, I); }) go_on = a.after_step(T, I) && go_on;
+    if constexpr (requires { b.after_step(T, I); }) go_on = b.after_step(T, I) && go_on;
+    return go_on;
+  }
+};
+
+// Colour and alpha of one ray. `stream` identifies the ray (the pixel index) for stochastic rules;
+// `fx` are the loop effects (NoEffects: the plain loop).
+template <InnerRule Inner, OuterRule Outer, Transmittance Trans, class Stages = StandardStages, class Fx = NoEffects>
+Rgba cast_ray(const Scene& scene, const Ray& ray, std::uint64_t stream, Inner inner = {}, Outer outer = {},
+              const Stages& stages = {}, const Fx& fx = {}) {
   const auto seg = ray_segment(scene, ray, stream);
   if (!seg) return {0, 0, 0, 0};
-  const std::size_t n = step_count(seg->length(), scene.step);
+  const Marching march = stages.march(scene, ray, *seg);
   Rgba out{0, 0, 0, 0};
   for (int c = 0; c < 3; ++c) {
-    if (c > 0 && scene.color[c] == scene.color[c - 1]) {  // same lookup: same integral
+    if (c > 0 && stages.same_color(scene, c, c - 1)) {
       out[c] = out[c - 1];
       continue;
     }
-    const RayPath path(scene, ray, *seg, c);
-    VriResult<double> r;
-    if (scene.compositing == Compositing::back_to_front)
-      r = integrate_vri_back_to_front(path, n, inner, outer, Trans{}, stream);
-    else if constexpr (WithEffects)
-      r = integrate_vri(path, n, inner, outer, Trans{}, stream, RendererEffects(scene.effects));
-    else
-      r = integrate_vri(path, n, inner, outer, Trans{}, stream);
+    const RayPath<Stages> path(scene, ray, *seg, c, stages, march);
+    const VriResult<double> r = scene.compositing == Compositing::back_to_front
+                                    ? integrate_vri_back_to_front(path, march.steps, inner, outer, Trans{}, stream)
+                                    : integrate_vri(path, march.steps, inner, outer, Trans{}, stream, fx);
     out[c] = r.intensity;
     out[3] = 1 - r.transmittance;
   }
@@ -133,16 +172,24 @@ Image for_each_pixel(std::size_t width, std::size_t height, unsigned threads, co
   return image;
 }
 
-template <InnerRule Inner, OuterRule Outer, Transmittance Trans>
-Image render_image(const Scene& scene, Inner inner = {}, Outer outer = {}) {
+// The image by the caster. The scene's loop effects are compiled in only when it sets one; a stage
+// policy with its own after_step (a defect's termination test) adds it to them.
+template <InnerRule Inner, OuterRule Outer, Transmittance Trans, class Stages = StandardStages>
+Image render_image(const Scene& scene, Inner inner = {}, Outer outer = {}, const Stages& stages = {}) {
   scene.validate();
-  const bool fx = scene.effects.loop_effects();
-  return for_each_pixel(scene.width, scene.height, scene.threads, [&](std::size_t i, std::size_t j) {
-    const Ray ray = scene.camera.pixel_ray(i, j, scene.width, scene.height);
-    const std::uint64_t stream = j * scene.width + i;
-    return fx ? cast_ray<Inner, Outer, Trans, true>(scene, ray, stream, inner, outer)
-              : cast_ray<Inner, Outer, Trans, false>(scene, ray, stream, inner, outer);
-  });
+  const auto shade_with = [&](const auto& fx) {
+    return for_each_pixel(scene.width, scene.height, scene.threads, [&](std::size_t i, std::size_t j) {
+      return cast_ray<Inner, Outer, Trans>(scene, stages.pixel_ray(scene, i, j), j * scene.width + i, inner, outer,
+                                           stages, fx);
+    });
+  };
+  constexpr bool stage_effects = requires(const Stages& st, double& x) { st.after_step(x, x); };
+  if (scene.effects.loop_effects()) {
+    if constexpr (stage_effects) return shade_with(BothEffects<RendererEffects, const Stages&>{RendererEffects(scene.effects), stages});
+    else return shade_with(RendererEffects(scene.effects));
+  }
+  if constexpr (stage_effects) return shade_with(BothEffects<NoEffects, const Stages&>{{}, stages});
+  else return shade_with(NoEffects{});
 }
 
 }  // namespace vrquad

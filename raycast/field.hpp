@@ -141,27 +141,46 @@ class Grid {
     return s;
   }
 
-  double operator()(const Vec3& p) const {
+  // World point to voxel space: continuous sample indices, sample i at u = i on each axis.
+  Vec3 to_voxel(const Vec3& p) const {
+    Vec3 u;
+    for (int k = 0; k < 3; ++k) u[k] = (p[k] - box_.lo[k]) * inv_spacing_[k] - (centering_ == Centering::cell ? 0.5 : 0);
+    return u;
+  }
+
+  // The cell holding voxel-space point u, clamped to the data (edge values outside), and u's
+  // position in it: corner[a + 2b + 4c] is the sample at offset (a, b, c), f in [0, 1]^3.
+  struct Cell {
+    std::array<double, 8> corner;
+    std::array<double, 3> f;
+  };
+  Cell cell(const Vec3& u) const {
     std::size_t i[3];
-    double f[3];
+    Cell out;
     for (int k = 0; k < 3; ++k) {
-      double u = (p[k] - box_.lo[k]) * inv_spacing_[k];
-      if (centering_ == Centering::cell) u -= 0.5;
       const double top = double(sizes_[k] - 1);
-      u = u < 0 ? 0 : (u > top ? top : u);  // clamp to the data: edge values outside
-      const double cell = std::floor(u);
-      i[k] = cell >= top ? sizes_[k] - 2 : std::size_t(cell);
-      f[k] = u - double(i[k]);
+      const double v = u[k] < 0 ? 0 : (u[k] > top ? top : u[k]);
+      const double c = std::floor(v);
+      i[k] = c >= top ? sizes_[k] - 2 : std::size_t(c);
+      out.f[k] = v - double(i[k]);
     }
     const std::size_t nx = sizes_[0], nxy = nx * sizes_[1];
     const double* c = values_.data() + i[2] * nxy + i[1] * nx + i[0];
-    const double c00 = c[0] + f[0] * (c[1] - c[0]);
-    const double c10 = c[nx] + f[0] * (c[nx + 1] - c[nx]);
-    const double c01 = c[nxy] + f[0] * (c[nxy + 1] - c[nxy]);
-    const double c11 = c[nxy + nx] + f[0] * (c[nxy + nx + 1] - c[nxy + nx]);
-    const double c0 = c00 + f[1] * (c10 - c00), c1 = c01 + f[1] * (c11 - c01);
-    return c0 + f[2] * (c1 - c0);
+    out.corner = {c[0], c[1], c[nx], c[nx + 1], c[nxy], c[nxy + 1], c[nxy + nx], c[nxy + nx + 1]};
+    return out;
   }
+
+  // Trilinear interpolation, as three nested lerps.
+  static double interpolate(const Cell& c) {
+    const auto& v = c.corner;
+    const double x = c.f[0], y = c.f[1], z = c.f[2];
+    const double c00 = v[0] + x * (v[1] - v[0]), c10 = v[2] + x * (v[3] - v[2]);
+    const double c01 = v[4] + x * (v[5] - v[4]), c11 = v[6] + x * (v[7] - v[6]);
+    const double c0 = c00 + y * (c10 - c00), c1 = c01 + y * (c11 - c01);
+    return c0 + z * (c1 - c0);
+  }
+
+  double operator()(const Vec3& p) const { return interpolate(cell(to_voxel(p))); }
 
   // Ray parameters in (enter, exit) where the ray crosses a plane of samples; between two of
   // them the field is a cubic in l (exact.hpp integrates it piece by piece).

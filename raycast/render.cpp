@@ -91,8 +91,9 @@ Image render(const Scene& scene) {
 Rgba cast(const Scene& scene, const Ray& ray, std::uint64_t stream) {
   if (scene.exact_rays) return exact_ray(scene, ray);
   return with_rules(scene, [&]<class I, class O, class T>(I inner, O outer, T) {
-    return scene.effects.loop_effects() ? cast_ray<I, O, T, true>(scene, ray, stream, inner, outer)
-                                        : cast_ray<I, O, T, false>(scene, ray, stream, inner, outer);
+    if (scene.effects.loop_effects())
+      return cast_ray<I, O, T>(scene, ray, stream, inner, outer, StandardStages{}, RendererEffects(scene.effects));
+    return cast_ray<I, O, T>(scene, ray, stream, inner, outer);
   });
 }
 

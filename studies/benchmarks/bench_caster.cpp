@@ -21,6 +21,7 @@
 #include <string_view>
 #include <vector>
 #include <vrquad/raycast/caster.hpp>
+#include <vrquad/raycast/render.hpp>
 #include <vrquad/raycast/packet.hpp>
 
 namespace {
@@ -105,23 +106,16 @@ Image scalar_reference(const Scene& s) {
   return image;
 }
 
-// Largest relative difference from cast_ray (the generic caster) over a spread of pixels.
-template <class Trans, bool Effects>
-double check_as(const Scene& s, const Image& image) {
+// Largest relative difference from the generic caster (render.hpp's cast) over a spread of pixels.
+double check(const Scene& s, const Image& image) {
   double worst = 0;
   for (std::size_t k = 0; k < 97; ++k) {
     const std::size_t i = (k * 137) % s.width, j = (k * 61) % s.height;
-    const Rgba g = cast_ray<Riemann, Riemann, Trans, Effects>(s, s.camera.pixel_ray(i, j, s.width, s.height), j * s.width + i);
+    const Rgba g = cast(s, s.camera.pixel_ray(i, j, s.width, s.height), j * s.width + i);
     for (int c = 0; c < 4; ++c)
       worst = std::max(worst, std::abs(image.at(i, j, c) - g[c]) / std::max(std::abs(g[c]), 1e-300));
   }
   return worst;
-}
-double check(const Scene& s, const Image& image) {
-  const bool fx = s.effects.loop_effects();
-  if (s.transmittance == "product")
-    return fx ? check_as<ProductTransmittance, true>(s, image) : check_as<ProductTransmittance, false>(s, image);
-  return fx ? check_as<ExactExp, true>(s, image) : check_as<ExactExp, false>(s, image);
 }
 
 double process_cpu_seconds() {

@@ -548,3 +548,51 @@ TEST_CASE("exact_ray with a non-constant colour on a kinked grid is accurate", "
   CHECK(std::abs(ex[0] - I) <= 1e-12);
   CHECK(std::abs(ex[3] - alpha) <= 1e-14);  // the optical depth is split at the kink: exact
 }
+
+// ---------------------------------------------------------------------------------------------
+// Stage policies (caster.hpp): the caster's non-quadrature stages are a template parameter
+
+namespace {
+// Marches one step fewer than ceil(D / d) over the correspondingly shorter length.
+struct OneStepFewer : StandardStages {
+  Marching march(const Scene& s, const Ray& r, const Segment& seg) const {
+    const Marching m = StandardStages::march(s, r, seg);
+    return {m.steps - 1, m.length * double(m.steps - 1) / double(m.steps)};
+  }
+};
+// Samples at twice the distance along the ray (stride 2).
+struct DoubleStride : StandardStages {
+  Marching march(const Scene& s, const Ray& r, const Segment& seg) const {
+    return {StandardStages::march(s, r, seg).steps, seg.length() / 2, 2};
+  }
+};
+// Stops every ray after its first step, through the stage's own after_step.
+struct FirstStepOnly : StandardStages {
+  bool after_step(double&, double&) const { return false; }
+};
+}  // namespace
+
+TEST_CASE("The standard stages reproduce render() and a stage policy changes only its stage", "[raycast][caster]") {
+  Scene s = small_scene();
+  s.tau = TransferFunction::constant(2);  // constant tau and C: T after m steps of d is (1 - 2d)^m
+  s.transmittance = "product";
+  const Image standard = render_image<Riemann, Riemann, ProductTransmittance>(s);
+  CHECK(max_diff(standard, render(s)) <= 16 * eps);
+  const double d = s.step;  // the unit cube along z: n = 16 steps of exactly 1/16
+  const Image fewer = render_image<Riemann, Riemann, ProductTransmittance>(s, {}, {}, OneStepFewer{});
+  const Image first = render_image<Riemann, Riemann, ProductTransmittance>(s, {}, {}, FirstStepOnly{});
+  for (std::size_t p = 0; p < 64; ++p) {
+    CHECK(1 - fewer.data[p * 4 + 3] == Approx(std::pow(1 - 2 * d, 15)).epsilon(1e-13));
+    CHECK(1 - first.data[p * 4 + 3] == Approx(1 - 2 * d).epsilon(1e-15));
+    CHECK(1 - standard.data[p * 4 + 3] == Approx(std::pow(1 - 2 * d, 16)).epsilon(1e-13));
+  }
+  // Stride 2 over half the length: n steps of d / 2 in the parameter, sampled at 0, d, 2d, ... along
+  // the ray, i.e. Riemann's left-end samples of the whole ray, each weighted d / 2: half its depth.
+  const Scene xyz = small_scene();
+  const Image strided = render_image<Riemann, Riemann, ExactExp>(xyz, {}, {}, DoubleStride{});
+  const Image full = render_image<Riemann, Riemann, ExactExp>(xyz);
+  for (std::size_t p = 0; p < 64; ++p) {
+    const double t_strided = -std::log(1 - strided.data[p * 4 + 3]), t_full = -std::log(1 - full.data[p * 4 + 3]);
+    CHECK(t_strided == Approx(t_full / 2).margin(1e-14));
+  }
+}

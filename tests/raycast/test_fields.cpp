@@ -462,3 +462,28 @@ TEST_CASE("affine_on and equality of transfer functions", "[raycast][fields]") {
   CHECK(TF::piecewise_linear({0, 1}, {0, 1}) == TF::piecewise_linear({0, 1}, {0, 1}));
   CHECK_FALSE(TF::piecewise_linear({0, 1}, {0, 1}) == TF::piecewise_linear({0, 1}, {0, 2}));
 }
+
+TEST_CASE("Grid cells: voxel coordinates, corners, fractions and the clamp", "[raycast][field]") {
+  const Box box{Vec3(1, 2, 3), Vec3(2, 4, 7)};
+  const TrilinearPolynomial f{{1, 2, 3, 4, 5, 6, 7, 8}};
+  const Grid node = Grid::sample(f, box, {3, 5, 2});
+  const Vec3 u = node.to_voxel(Vec3(1.25, 2.5, 5));  // spacing 0.5, 0.5, 4
+  CHECK(u.x() == Approx(0.5));
+  CHECK(u.y() == Approx(1));
+  CHECK(u.z() == Approx(0.5));
+  const Grid::Cell c = node.cell(u);
+  CHECK(c.f[0] == Approx(0.5));
+  CHECK(c.f[1] == Approx(0));  // on a sample plane: the lower cell, fraction 0
+  CHECK(c.corner[0] == Approx(f(Vec3(1, 2.5, 3))));
+  CHECK(c.corner[7] == Approx(f(Vec3(1.5, 3, 7))));
+  CHECK(Grid::interpolate(c) == Approx(f(Vec3(1.25, 2.5, 5))));
+  // Outside the data the clamp gives the edge values; the last sample belongs to the last cell.
+  const Grid::Cell top = node.cell(Vec3(9, 4, 1));
+  CHECK(top.f[0] == 1);
+  CHECK(top.f[1] == 1);
+  CHECK(top.corner[7] == Approx(f(Vec3(2, 4, 7))));
+  // Cell-centred: sample i sits at u = i, half a spacing inside the box.
+  const Grid cell = Grid::sample(f, box, {2, 2, 2}, Centering::cell);
+  CHECK(cell.to_voxel(Vec3(1.25, 2.5, 4)).x() == Approx(0));
+  CHECK(cell.to_voxel(Vec3(1.75, 3.5, 6)).z() == Approx(1));
+}
