@@ -75,10 +75,10 @@ double pixel_difference(const Image& coarse, const Image& fine, bool all_channel
 }
 
 // Renders the sequence of Algorithm 1 and measures E_i at every level.
-std::vector<VerifyLevel> render_levels(const Scene& scene, const VerifyOptions& o) {
+std::vector<VerifyLevel> render_levels(const Scene& scene, const VerifyOptions& o, const Renderer& renderer) {
   std::vector<VerifyLevel> levels;
   Scene s = scene;
-  std::optional<Image> truth;  // step and grid: the exact image does not change with the level
+  std::shared_ptr<const Image> truth = o.truth;  // step and grid: the same at every level
   for (std::size_t i = 0; i < o.levels; ++i) {
     if (i > 0) {
       if (o.refine == Refine::step) s.step /= 2;
@@ -94,13 +94,15 @@ std::vector<VerifyLevel> render_levels(const Scene& scene, const VerifyOptions& 
               : o.refine == Refine::grid ? std::get<Grid>(s.field).cell_size()[0]
                                          : s.camera.half_pixel(s.width);
     const auto t0 = std::chrono::steady_clock::now();
-    level.image = render(s);
+    level.image = renderer ? renderer(s) : render(s);
     level.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (o.known_solution) {
       if (o.refine == Refine::pixel) {
         level.error = pixel_error_known(s, level.image, o.all_channels);
       } else {
-        if (!truth) truth = exact_image(s);
+        if (!truth) truth = std::make_shared<const Image>(exact_image(s));
+        if (truth->width != s.width || truth->height != s.height)
+          throw std::invalid_argument("verify: the given known-solution image does not match the image size");
         level.error = max_difference(level.image, *truth, o.all_channels);
       }
     } else {
@@ -118,7 +120,7 @@ std::vector<VerifyLevel> render_levels(const Scene& scene, const VerifyOptions& 
 
 
 // The fit over seeds: the same fit window at every seed (the finest fit_window levels).
-VerifyResult fit_over_seeds(const Scene& scene, const VerifyOptions& o, VerifyResult out) {
+VerifyResult fit_over_seeds(const Scene& scene, const VerifyOptions& o, const Renderer& renderer, VerifyResult out) {
   const std::size_t measured = o.known_solution ? out.levels.size() : out.levels.size() - 1;
   const std::size_t window = std::min(o.fit_window, measured);
   out.fit_first = measured - window;
@@ -129,7 +131,7 @@ VerifyResult fit_over_seeds(const Scene& scene, const VerifyOptions& o, VerifyRe
   for (std::size_t seed = 0; seed < o.seeds; ++seed) {
     Scene s = scene;
     s.seed = scene.seed + seed;
-    const auto levels = seed == 0 ? out.levels : render_levels(s, o);
+    const auto levels = seed == 0 ? out.levels : render_levels(s, o, renderer);
     auto& e = errors.emplace_back();
     for (std::size_t i = out.fit_first; i < measured; ++i) e.push_back(levels[i].error);
   }
@@ -146,7 +148,7 @@ VerifyResult fit_over_seeds(const Scene& scene, const VerifyOptions& o, VerifyRe
 
 }  // namespace
 
-VerifyResult verify(const Scene& scene, const VerifyOptions& o) {
+VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& renderer) {
   scene.validate();
   if (o.levels < 3) throw std::invalid_argument("verify: --levels must be >= 3, got " + std::to_string(o.levels));
   if (o.refine == Refine::grid && !std::holds_alternative<Grid>(scene.field))
@@ -172,8 +174,8 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o) {
                  : o.refine == Refine::step ? expected_step_order(scene, scalar_degree_along_rays(scene))
                  : o.refine == Refine::grid ? 0.0
                                             : 1.0;
-  out.levels = render_levels(scene, o);
-  if (o.seeds > 1) return fit_over_seeds(scene, o, std::move(out));
+  out.levels = render_levels(scene, o, renderer);
+  if (o.seeds > 1) return fit_over_seeds(scene, o, renderer, std::move(out));
 
   // The fit: the finest `fit_window` levels with an error above the floor.
   const std::size_t measured = o.known_solution ? out.levels.size() : out.levels.size() - 1;

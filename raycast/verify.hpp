@@ -15,6 +15,8 @@
 // The fit (eqs. 39, 49) is over the finest `fit_window` levels whose error is above the noise floor.
 #include <array>
 #include <cstddef>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,6 +47,9 @@ struct VerifyOptions {
   // percent from level to level (a maximum over a few pixels of random errors).
   std::size_t seeds = 1;
   double confidence = 0.99;
+  // The known solution's image for step and grid refinement (the same at every level), when the
+  // caller has it already, e.g. a study verifying many renderers on one scene; else exact_image.
+  std::shared_ptr<const Image> truth;
 };
 
 struct VerifyLevel {
@@ -67,9 +72,13 @@ struct VerifyResult {
   std::string verdict;    // one line: what was compared with what
 };
 
+// What renders each level: render() (render.hpp) by default; studies/mutations passes defective
+// casters and an external renderer can be wrapped the same way.
+using Renderer = std::function<Image(const Scene&)>;
+
 // Throws std::invalid_argument when the refinement does not apply (grid refinement of an analytic
 // field) or the options are inconsistent.
-VerifyResult verify(const Scene& scene, const VerifyOptions& options);
+VerifyResult verify(const Scene& scene, const VerifyOptions& options, const Renderer& renderer = {});
 
 // max over pixels (and the checked channels) of |a - b|; images of equal size.
 double max_difference(const Image& a, const Image& b, bool all_channels);

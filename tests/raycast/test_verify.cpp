@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -239,4 +240,27 @@ TEST_CASE("Opacity-corrected tables lower the expected order like the tables the
   CHECK(r.pass);
   s.tau = TransferFunction::opacity_corrected(TransferFunction::piecewise_linear({0, 0.3, 1}, {0.05, 0.3, 0.1}), 0.1);
   CHECK(smoothness_order(s) == 2.0);
+}
+
+TEST_CASE("verify takes any renderer: a biased one is caught and the given known solution is used", "[raycast][verify]") {
+  Scene s = xyz_scene("riemann");
+  VerifyOptions o;
+  o.levels = 6;
+  const VerifyResult correct = verify(s, o, [](const Scene& level) { return render(level); });
+  CHECK(correct.pass);
+  // A constant bias of 1e-2 in R: the Riemann error here is E_d ~ 0.19 d, 3e-3 to 4e-4 over the
+  // fitted levels d = 1/64 .. 1/512, so the bias dominates them and the fitted k falls far below 1.
+  const auto biased = [](const Scene& level) {
+    Image im = render(level);
+    for (std::size_t p = 0; p < im.width * im.height; ++p) im.data[p * 4] += 1e-2;
+    return im;
+  };
+  const VerifyResult wrong = verify(s, o, biased);
+  CHECK_FALSE(wrong.pass);
+  CHECK(wrong.fit.order < 0.5);
+  // The known solution given by the caller replaces exact_image; one of the wrong size is refused.
+  o.truth = std::make_shared<const Image>(exact_image(s));
+  CHECK(verify(s, o).levels.back().error == correct.levels.back().error);
+  o.truth = std::make_shared<const Image>(Image(s.width + 1, s.height));
+  CHECK_THROWS_AS(verify(s, o), std::invalid_argument);
 }
