@@ -149,20 +149,6 @@ Row cost_row(const Run& r) {
   return row;
 }
 
-std::string markdown(const Row& header, const std::vector<Row>& rows) {
-  std::string md = "|";
-  for (const auto& h : header) md += " " + h + " |";
-  md += "\n|";
-  for (std::size_t i = 0; i < header.size(); ++i) md += "---|";
-  md += "\n";
-  for (const auto& r : rows) {
-    md += "|";
-    for (const auto& c : r) md += " " + c + " |";
-    md += "\n";
-  }
-  return md;
-}
-
 int run(const Options& o) {
   fs::create_directories(o.out);
   const auto t_start = std::chrono::steady_clock::now();
@@ -303,13 +289,13 @@ int run(const Options& o) {
   std::vector<Row> fig_rows, rule_rows, cost_rows;
   for (const auto& r : fig7.runs()) fig_rows.push_back(summary_row(r));
   for (const auto& r : rules.runs()) rule_rows.push_back(summary_row(r)), cost_rows.push_back(cost_row(r));
-  md += markdown(summary_header, fig_rows) + "\n![refinement](refinement.png)\n";
+  md += markdown_table(summary_header, fig_rows) + "\n![refinement](refinement.png)\n";
   if (o.rules) {
-    md += "\n## Every rule pair through the renderer (step refinement, s = xyz)\n\n" + markdown(summary_header, rule_rows);
+    md += "\n## Every rule pair through the renderer (step refinement, s = xyz)\n\n" + markdown_table(summary_header, rule_rows);
     const Row cost_header{"projection", "inner", "outer", "s to 1e-2", "s to 1e-4", "s to 1e-6", "s to 1e-8"};
     md += "\n## What accuracy costs per image\n\nSeconds per image on one thread (" + std::to_string(rules.runs().front().sc.width) +
           "^2 pixels; 8^2 for stochastic pairs) at the first step of the sequence d = 1/2, 1/4, ... whose L-infinity error is at or below the target.\n\n" +
-          markdown(cost_header, cost_rows) + "\n![cost](cost.png)\n";
+          markdown_table(cost_header, cost_rows) + "\n![cost](cost.png)\n";
     std::cout << "\nWhat accuracy costs: seconds per image (one thread) at the first d = 2^-j reaching the error\n";
     print_table(std::cout, cost_header, cost_rows);
     write_csv(o.out / "cost.csv", cost_header, cost_rows);

@@ -70,6 +70,44 @@ void write_csv(const std::filesystem::path& file, const Row& header, const std::
   write_file(file, os.str());
 }
 
+std::vector<Row> read_csv(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error("cannot read " + file.string());
+  std::vector<Row> rows;
+  for (std::string line; std::getline(in, line);) {
+    Row r(1);
+    bool quoted = false;
+    for (std::size_t i = 0; i < line.size(); ++i) {
+      const char c = line[i];
+      if (quoted && c == '"' && i + 1 < line.size() && line[i + 1] == '"') r.back() += '"', ++i;
+      else if (c == '"') quoted = !quoted;
+      else if (c == ',' && !quoted) r.emplace_back();
+      else r.back() += c;
+    }
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+std::string markdown_table(const Row& header, const std::vector<Row>& rows) {
+  const auto cell = [](const std::string& c) {
+    std::string e;
+    for (char ch : c) e += (ch == '|' || ch == '*') ? std::string("\\") + ch : std::string(1, ch);
+    return " " + e + " |";
+  };
+  std::string md = "|";
+  for (const auto& h : header) md += cell(h);
+  md += "\n|";
+  for (std::size_t i = 0; i < header.size(); ++i) md += "---|";
+  md += "\n";
+  for (const auto& r : rows) {
+    md += "|";
+    for (const auto& c : r) md += cell(c);
+    md += "\n";
+  }
+  return md;
+}
+
 namespace {
 std::string gp_string(const std::string& s) {
   std::string out = "\"";
@@ -81,6 +119,22 @@ std::string label(const std::string& s) {
   std::string out;
   for (char c : s) out += (c == '_' || c == '^') ? std::string("\\") + c : std::string(1, c);
   return gp_string(out);
+}
+
+// Runs gnuplot on `gp` in its directory; the script writes PNG.tmp, renamed to `png` on success.
+void run_gnuplot(const std::filesystem::path& gp, const std::filesystem::path& png) {
+  const std::string cmd = "cd " + gp_string(png.parent_path().empty() ? "." : png.parent_path().string()) +
+                          " && gnuplot " + gp_string(gp.filename().string()) + " 2>&1";
+  std::FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) throw std::runtime_error("cannot run gnuplot");
+  std::string output;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, pipe)) output += buf;
+  const int status = ::pclose(pipe);
+  if (status != 0)
+    throw std::runtime_error("gnuplot failed on " + gp.string() +
+                             (output.empty() ? std::string(" (is gnuplot installed? run .ci/setup)") : ": " + output));
+  std::filesystem::rename(std::filesystem::path(png.string() + ".tmp"), png);
 }
 }  // namespace
 
@@ -124,18 +178,41 @@ void plot_png(const std::filesystem::path& png, const std::string& title, const 
   script << "unset multiplot\n";
   write_file(dat, data.str());
   write_file(gp, script.str());
-  const std::string cmd = "cd " + gp_string(png.parent_path().empty() ? "." : png.parent_path().string()) +
-                          " && gnuplot " + gp_string(gp.filename().string()) + " 2>&1";
-  std::FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (!pipe) throw std::runtime_error("cannot run gnuplot");
-  std::string output;
-  char buf[512];
-  while (std::fgets(buf, sizeof buf, pipe)) output += buf;
-  const int status = ::pclose(pipe);
-  if (status != 0)
-    throw std::runtime_error("gnuplot failed on " + gp.string() +
-                             (output.empty() ? std::string(" (is gnuplot installed? run .ci/setup)") : ": " + output));
-  std::filesystem::rename(std::filesystem::path(png.string() + ".tmp"), png);
+  run_gnuplot(gp, png);
+}
+
+void image_sheet_png(const std::filesystem::path& png, const std::string& title, const std::vector<Tile>& tiles,
+                     int columns, int tile_pixels) {
+  const auto stem = png.parent_path() / png.stem();
+  const auto dat = std::filesystem::path(stem.string() + ".dat");
+  const auto gp = std::filesystem::path(stem.string() + ".gp");
+  const int rows = (static_cast<int>(tiles.size()) + columns - 1) / columns;
+  std::ostringstream data, script;
+  script << "set terminal pngcairo size " << columns * tile_pixels << "," << rows * (tile_pixels + 24) + 40
+         << " font 'Sans,9'\nset output " << gp_string(png.filename().string() + ".tmp") << "\n"
+         << "unset key\nunset tics\nunset border\nunset colorbox\nset size ratio -1\n"
+         << "set multiplot layout " << rows << "," << columns << " title " << label(title) << "\n";
+  int block = 0;
+  for (const auto& t : tiles) {
+    const Image& im = t.image;
+    for (std::size_t j = 0; j < im.height; ++j) {
+      for (std::size_t i = 0; i < im.width; ++i) {
+        data << i << " " << (im.height - 1 - j);  // row 0 is the top
+        for (int c = 0; c < 3; ++c) {
+          const double v = t.gain * im.at(i, j, c);
+          data << " " << std::lround(255 * std::clamp(std::isfinite(v) ? v : 1.0, 0.0, 1.0));
+        }
+        data << "\n";
+      }
+    }
+    data << "\n\n";
+    script << "set title " << label(t.title) << " font ',8'\nplot " << gp_string(dat.filename().string())
+           << " index " << block++ << " using 1:2:3:4:5 with rgbimage\n";
+  }
+  script << "unset multiplot\n";
+  write_file(dat, data.str());
+  write_file(gp, script.str());
+  run_gnuplot(gp, png);
 }
 
 }  // namespace vrquad::studies

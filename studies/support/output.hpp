@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <vrquad/raycast/image.hpp>
+
 namespace vrquad::studies {
 
 using Row = std::vector<std::string>;
@@ -17,6 +19,13 @@ std::string num(double v, int digits = 4);
 void print_table(std::ostream& os, const Row& header, const std::vector<Row>& rows);
 
 void write_csv(const std::filesystem::path& file, const Row& header, const std::vector<Row>& rows);
+
+// The rows of a CSV file as write_csv writes it (quoted fields may hold commas and ""), header
+// first. Throws std::runtime_error when the file cannot be read.
+std::vector<Row> read_csv(const std::filesystem::path& file);
+
+// A Markdown pipe table; '|' and '*' in cells are escaped.
+std::string markdown_table(const Row& header, const std::vector<Row>& rows);
 
 // Writes `text` to `file` atomically.
 void write_file(const std::filesystem::path& file, const std::string& text);
@@ -42,5 +51,14 @@ Panel& panel_for(std::vector<Panel>& panels, const std::string& title, const std
 // Throws std::runtime_error when gnuplot is missing or fails.
 void plot_png(const std::filesystem::path& png, const std::string& title, const std::vector<Panel>& panels,
               int columns, int width = 1600, int height = 1000);
+
+// Images side by side with titles (a contact sheet), RGB scaled by `gain` and clipped to [0, 1].
+struct Tile {
+  std::string title;
+  Image image;
+  double gain = 1;
+};
+void image_sheet_png(const std::filesystem::path& png, const std::string& title, const std::vector<Tile>& tiles,
+                     int columns, int tile_pixels = 160);
 
 }  // namespace vrquad::studies
