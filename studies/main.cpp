@@ -5,8 +5,10 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "mutations.hpp"
 #include "refinement.hpp"
 #include "render_verify.hpp"
+#include "reproduce.hpp"
 #include "table1.hpp"
 
 int main(int argc, char** argv) {
@@ -17,6 +19,8 @@ int main(int argc, char** argv) {
   vrquad::studies::add_table1(app, result);
   vrquad::studies::add_render_verify(app, result);
   vrquad::studies::add_refinement(app, result);
+  vrquad::studies::add_mutations(app, result);
+  vrquad::studies::add_reproduce(app, result);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {  // --help

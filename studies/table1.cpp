@@ -94,7 +94,7 @@ class Study {
 
   // Pre-integration table of resolution M at fixed d: the error is the table's (s is linear, so
   // the step contributes none), expected O(h^2) with h = D / (M - 1) (preintegrated.hpp).
-  bool table_resolution(std::ostream& os) {
+  bool table_resolution(std::ostream& os, std::string& md) {
     const std::size_t n = 1000;  // d = D/1000: not a multiple of h, so lookups fall between nodes
     const Real d = ray_.length() / Real(n);
     std::vector<double> h, err;
@@ -113,6 +113,9 @@ class Study {
     print_table(os, {"resolution", "h", "error", "local_order"}, rows);
     os << "order in h: " << num(fit.order, 3) << " (expected 2, bilinear interpolation of the table) "
        << (pass ? "PASS" : "FAIL") << "\n";
+    md += "\n## Pre-integration table resolution\n\nError against the table spacing h (d = D/1000): order " +
+          num(fit.order, 3) + ", expected 2 (bilinear interpolation of the table): " + (pass ? "met" : "MISSED") + ".\n\n" +
+          markdown_table({"resolution", "h", "error", "local_order"}, rows);
     std::vector<Row> csv;
     for (std::size_t i = 0; i < h.size(); ++i)
       csv.push_back({"preintegrated_table", "preintegrated_table", rows[i][0], num(h[i], 10), num(err[i], 10),
@@ -122,7 +125,7 @@ class Study {
     return pass;
   }
 
-  bool report(std::ostream& os) const {
+  bool report(std::ostream& os, std::string& md) const {
     std::vector<Row> rows, csv, curve;
     bool all = true;
     for (const auto& r : results_) {
@@ -160,8 +163,13 @@ class Study {
        << "expected = min(inner, outer, transmittance) order; stochastic rows: mean over seeds ± "
        << num(100 * plan_.confidence, 3) << "% CI; pass: |observed - expected| <= " << plan_.tolerance
        << " (+ CI); exact: every error <= " << num(plan_.floor, 2) << " (rounding floor)\n\n";
-    print_table(os, {"inner", "outer", "T", "expected", "observed", "paper", "fitted n", "local orders", "max error", "verdict"},
-                rows);
+    const Row header{"inner", "outer", "T", "expected", "observed", "paper", "fitted n", "local orders", "max error", "verdict"};
+    print_table(os, header, rows);
+    md += "## Table 1: inner x outer rules on one ray\n\ns = l, tau = cos s, C = sin s, D = " + num(opt_.length) +
+          "; deterministic rules in " + opt_.precision + ", stochastic rules in double over " + std::to_string(opt_.seeds) +
+          " seeds (mean ± " + num(100 * plan_.confidence, 3) + "% CI). Expected k = min(inner, outer, transmittance); " +
+          "a row is met when |observed - expected| <= " + num(plan_.tolerance) + " (+ CI). The paper column is " +
+          "Table 1 of Etiene et al.\n\n" + markdown_table(header, rows) + "\n![convergence](table1_convergence.png)\n";
     write_csv(opt_.out / "table1.csv",
               {"inner", "outer", "transmittance", "expected_order", "observed_order", "ci_half_width", "paper_order",
                "pass", "verdict", "fit_first_steps", "fit_last_steps", "r_squared", "max_error", "seeds", "precision"},
@@ -229,7 +237,7 @@ class Cost {
     curves_.push_back(std::move(c));
   }
 
-  void report(std::ostream& os) const {
+  void report(std::ostream& os, std::string& md) const {
     const double targets[] = {1e-3, 1e-6, 1e-9};
     std::vector<Row> rows;
     for (const auto& c : curves_) {
@@ -248,7 +256,11 @@ class Cost {
     os << "\nWhat accuracy costs (double precision, one ray, D = " << opt_.length
        << "): seconds per ray at the first n = 2^j whose error (RMS over 8 seeds if stochastic)\n"
        << "is at or below the target; empty: not reached by n = 2^" << (opt_.quick ? 16 : 20) << "\n";
-    print_table(os, {"inner", "outer", "1e-3 [s]", "1e-6 [s]", "1e-9 [s]"}, rows);
+    const Row header{"inner", "outer", "1e-3 [s]", "1e-6 [s]", "1e-9 [s]"};
+    print_table(os, header, rows);
+    md += "\n## What accuracy costs on one ray\n\nSeconds per ray (double) at the first n = 2^j whose error is at or "
+          "below the target (RMS over 8 seeds for stochastic rules); empty: not reached by n = 2^" +
+          std::to_string(opt_.quick ? 16 : 20) + ".\n\n" + markdown_table(header, rows) + "\n![cost](cost.png)\n";
     write_csv(opt_.out / "cost.csv", {"inner", "outer", "seconds_to_1e-3", "seconds_to_1e-6", "seconds_to_1e-9"}, rows);
     std::vector<Row> curve;
     for (const auto& c : curves_)
@@ -291,8 +303,9 @@ int run(const Options& opt) {
     for_each_type<std::tuple<TaylorProduct<1>, TaylorProduct<2>, TaylorProduct<3>>>(
         [&]<class T>(std::type_identity<T>) { study.template pair<R, R, T>(); });
   });
-  bool ok = study.report(std::cout);
-  ok = study.table_resolution(std::cout) && ok;
+  std::string md = "# vrquad table1 (Table 1)\n\n";
+  bool ok = study.report(std::cout, md);
+  ok = study.table_resolution(std::cout, md) && ok;
   study.plot();
   std::cerr << "table1: orders done after " << num(seconds(), 3) << " s\n";
   if (opt.cost) {
@@ -301,11 +314,14 @@ int run(const Options& opt) {
     for_each_type<StepRules>([&]<class I>(std::type_identity<I>) {
       for_each_type<StepRules>([&]<class O>(std::type_identity<O>) { cost.template pair<I, O>(); });
     });
-    cost.report(std::cout);
+    cost.report(std::cout, md);
     cost.plot();
   }
+  md += "\nRun time: " + num(seconds(), 3) + " s. Verdict: " +
+        (ok ? "every expected order met" : "an expected order was MISSED") + ".\n";
+  write_file(opt.out / "table1.md", md);
   std::cout << "\n" << (ok ? "All expected orders met." : "Some expected orders were MISSED (see FAIL rows).")
-            << "\nWrote " << (opt.out / "table1.csv").string() << ", table1_convergence.png, pretable.csv"
+            << "\nWrote " << (opt.out / "table1.csv").string() << ", table1_convergence.png, pretable.csv, table1.md"
             << (opt.cost ? ", cost.csv, cost.png" : "") << " in " << num(seconds(), 3) << " s\n";
   return ok ? 0 : 1;
 }

@@ -36,8 +36,10 @@ if(VRQUAD_BUILD_STUDIES)
            -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/usage_status.cmake)
   # The quick study end to end: every row passes and every file is written.
   add_test(NAME study_table1_quick
-           COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DOUT=${PROJECT_BINARY_DIR}/test-results/table1
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/table1_quick.cmake)
+           COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=table1 -DOUT=${PROJECT_BINARY_DIR}/test-results/table1
+                   "-DFILES=table1.csv|table1_convergence.csv|table1_convergence.png|pretable.csv|cost.csv|cost_curve.csv|cost.png|table1.md"
+                   "-DLINES=table1.csv=^inner,outer,.*expected_order,observed_order,.*paper_order.*,pass|cost.csv=^inner,outer,seconds_to_1e-3,seconds_to_1e-6,seconds_to_1e-9$"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
 endif()
 
 if(VRQUAD_BUILD_STUDIES)
@@ -47,6 +49,17 @@ if(VRQUAD_BUILD_STUDIES)
                    -DOUT=${PROJECT_BINARY_DIR}/test-results/render_verify -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/render_verify.cmake)
   # Fig. 7 for vrquad, small: every expected order met in both projections, every file written.
   add_test(NAME study_refinement_quick
-           COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DOUT=${PROJECT_BINARY_DIR}/test-results/refinement
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/refinement_quick.cmake)
+           COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=refinement -DOUT=${PROJECT_BINARY_DIR}/test-results/refinement
+                   "-DFILES=refinement.csv|refinement_levels.csv|refinement.png|cost.csv|cost.png|refinement.md"
+                   "-DLINES=refinement.csv=^refine,projection,scene,inner,outer,.*expected_order,observed_order,.*pass|refinement.csv=^step,parallel,|refinement.csv=^step,perspective,|refinement.csv=^grid,parallel,|refinement.csv=^grid,perspective,|refinement.csv=^pixel,parallel,|refinement.csv=^pixel,perspective,"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
+  # Table 3: every defect detected by vrquad's protocol, and no false alarm on the correct caster
+  # (the study exits 1 otherwise); Table 3's own protocol misses exactly #9 to #12, as in the paper.
+  set(_detected "[^,]*,[^,]*,[^,]*,[^,]*,[^,]*,[^,]*,yes,")
+  set(_missed_by_paper "[^,]*,[^,]*,[^,]*,[^,]*,no,[^,]*,yes,")
+  add_test(NAME study_mutations_quick
+           COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=mutations -DOUT=${PROJECT_BINARY_DIR}/test-results/mutations
+                   "-DFILES=mutations.csv|mutations.md|mutations.png"
+                   "-DLINES=mutations.csv=^defect,.*detected,.*k_paper_protocol,.*k_full_protocol|mutations.csv=^1,${_detected}|mutations.csv=^2,${_detected}|mutations.csv=^3,${_detected}|mutations.csv=^4,${_detected}|mutations.csv=^5,${_detected}|mutations.csv=^6,${_detected}|mutations.csv=^7,${_detected}|mutations.csv=^8,${_detected}|mutations.csv=^9,${_missed_by_paper}|mutations.csv=^10,${_missed_by_paper}|mutations.csv=^11,${_missed_by_paper}|mutations.csv=^12,${_missed_by_paper}|mutations.csv=^FP,${_missed_by_paper}|mutations.csv=^RCM,${_detected}|mutations.csv=^ERT,${_missed_by_paper}|mutations.csv=^TEX,${_detected}"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
 endif()

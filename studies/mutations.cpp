@@ -1,0 +1,349 @@
+// vrquad mutations: the sensitivity study of Etiene et al. (section 7.1, Table 3) for vrquad's caster.
+// Every defect of Table 3 and of section 6.3 (mutations/defects.hpp) is plugged into the same
+// templated caster as the correct stages, and two verification protocols are run on each:
+//
+//   paper  Table 3's own: step refinement against the known solution, S = xyz + xy + xz + yz + x + y
+//          + z + 1 on the one-cell grid over [0,1]^3, tau rising linearly from 0 to 1 over [0, max S],
+//          C = 1, parallel rays along z, the red channel, Riemann x Riemann with T = prod(1 - tau d).
+//   full   vrquad's: step, grid and pixel refinement, parallel and perspective, every channel, on a
+//          field with distinct coefficients S = 1xyz + 2xy + 3xz + 4yz + 5x + 6y + 7z + 8 over a box
+//          away from the origin, colours that vary with s and differ per channel, and opacity up to
+//          ~0.99; the step tests also run trapezoid x trapezoid (k = 2).
+//
+// Detection rule, fixed before any run: a test detects a defect when Algorithm 1 fails it, i.e. the
+// order fitted over the finest 4 levels (errors against the known solution, eq. 38) misses the
+// expected order by more than 0.15. Expected orders come from the analysis, as in `vrquad verify`:
+// step k = 1 for Riemann with either transmittance (eqs. 24-29), k = 2 for trapezoid x trapezoid
+// with exp (its inner rule is exact along parallel rays, where tau(s) is linear); grid: constant
+// error (k = 0, eq. 30); pixel: k = 1 (eq. 35). The correct caster must pass every test.
+//
+// Why the full protocol has what it has (each addition is the analysis of a Table 3 miss):
+//   - all channels: a defect in the G and B lookups (#10) leaves R exact;
+//   - distinct coefficients: swapping the x and y coefficients (#9) is invisible when they are equal;
+//   - a box away from the origin: a transform that drops the translation (#11) is exact at 0;
+//   - perspective: the viewpoint (#11) and the ray-dependent step counts of section 6.3 matter only there;
+//   - trapezoid x trapezoid: a defect with an O(d) error (#12: one step of d missing) hides under
+//     Riemann's own O(d) error and shows only against a rule of higher order;
+//   - opacity near 1: early termination at 0.95 (Voreen) changes nothing on rays that never get there.
+#include "mutations.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <vrquad/quadrature/riemann.hpp>
+#include <vrquad/quadrature/trapezoid.hpp>
+#include <vrquad/raycast/exact.hpp>
+#include <vrquad/raycast/render.hpp>
+#include <vrquad/raycast/verify.hpp>
+
+#include "mutations/defects.hpp"
+#include "support/output.hpp"
+
+namespace vrquad::studies {
+namespace {
+
+namespace fs = std::filesystem;
+namespace mu = mutations;
+
+constexpr double detection_tolerance = 0.15;
+
+struct Options {
+  fs::path out = "results/mutations";
+  bool quick = false;
+};
+
+// The caster with defective stages (and optionally a defective compositing) for the protocol's
+// rule pairs, chosen by the scene's names like render().
+template <class Stages, class Trans = void>
+Image render_with(const Scene& s) {
+  Stages stages = [&] {
+    if constexpr (std::is_constructible_v<Stages, const Scene&>) return Stages(s);
+    else return Stages{};
+  }();
+  const auto go = [&]<class I, class O>(I, O) -> Image {
+    if constexpr (!std::is_void_v<Trans>) return render_image<I, O, Trans>(s, {}, {}, stages);
+    else if (s.transmittance == "product") return render_image<I, O, ProductTransmittance>(s, {}, {}, stages);
+    else return render_image<I, O, ExactExp>(s, {}, {}, stages);
+  };
+  if (s.inner == "riemann" && s.outer == "riemann") return go(Riemann{}, Riemann{});
+  if (s.inner == "trapezoid" && s.outer == "trapezoid") return go(Trapezoid{}, Trapezoid{});
+  throw std::invalid_argument("mutations: the protocol uses riemann x riemann and trapezoid x trapezoid");
+}
+
+struct Defect {
+  std::string id, name, stage;
+  std::string paper_detected, paper_k;  // Table 3; empty for the issues of section 6.3
+  std::string blind_spot;               // why Table 3's protocol can miss it (the analysis, before the run)
+  Renderer render;
+};
+
+std::vector<Defect> defects() {
+  return {
+      {"ok", "correct caster (no defect)", "-", "", "", "", render_with<StandardStages>},
+      {"1", "Incorrect opacity accumulation", "compositing", "Yes", "0.0", "", render_with<StandardStages, mu::AdditiveOpacity>},
+      {"2", "Incorrect ray increment", "sample position", "Yes", "0.0", "", render_with<mu::DoubleIncrement>},
+      {"3", "Small changes to early ray termination", "termination", "Yes", "0.1", "", render_with<mu::TerminationOnTransmittance>},
+      {"4", "Piecewise constant tau", "tau lookup", "Yes", "0.0", "", render_with<mu::TruncatedTauTable>},
+      {"5", "Incorrect matrix-point multiplication", "ray to voxels", "Yes", "0.0", "", render_with<mu::PointTransformTypo>},
+      {"6", "Incorrect evaluation of trilinear interpolant", "interpolation", "Yes", "0.0", "", render_with<mu::CornerWeightTypo>},
+      {"7", "Uninitialized pixel center offset", "pixel centre", "Yes", "0.0", "", render_with<mu::PixelCornerRays>},
+      {"8", "Incorrect coefficients computation 1", "coefficients", "Yes", "0.0", "", render_with<mu::CoefficientTypo<1>>},
+      {"9", "Incorrect coefficients computation 2", "coefficients", "No", "1.0",
+       "S has equal x and y coefficients, so swapping them changes nothing", render_with<mu::CoefficientTypo<2>>},
+      {"10", "Incorrect color lookup (G and B)", "colour lookup", "No", "1.0", "only R is checked",
+       render_with<mu::RedTableForGreenBlue>},
+      {"11", "Incorrect matrix-viewpoint multiplication", "ray to voxels", "No", "1.0",
+       "parallel rays have no viewpoint, and the volume starts at the origin", render_with<mu::ViewpointAsVector>},
+      {"12", "Incorrect loop range (one step short)", "loop range", "No", "0.95",
+       "the missing step is an O(d) error, the same order as Riemann's", render_with<mu::OneStepShort>},
+      {"FP", "Rays traverse half the volume in perspective (VTK FP)", "step count", "", "", "only perspective rays are affected",
+       render_with<mu::HalfTraversal>},
+      {"RCM", "Step count a few short from an epsilon (VTK RCM)", "step count", "", "", "", render_with<mu::StepCountEpsilon>},
+      {"ERT", "Early termination at opacity 0.95 (Voreen)", "termination", "", "", "opacity stays below 0.53 in Table 3's scene",
+       render_with<mu::TerminationThreshold>},
+      {"TEX", "Cell-centred texture coordinates without eq. 51 (Voreen)", "texture coordinates", "", "", "", render_with<mu::CellCentredTexcoords>},
+  };
+}
+
+struct Test {
+  std::string name;
+  Scene scene;
+  VerifyOptions options;
+};
+
+// Table 3's scene: S = xyz + xy + xz + yz + x + y + z + 1 on one cell, tau from 0 to 1 over [0, 8].
+Scene paper_scene(bool quick) {
+  Scene s;
+  s.field = Grid::sample(TrilinearPolynomial{{1, 1, 1, 1, 1, 1, 1, 1}}, Box{}, {2, 2, 2});
+  s.tau = TransferFunction::identity(1.0 / 8);
+  s.color.rgb = {TransferFunction::constant(1), TransferFunction::constant(1), TransferFunction::constant(1)};
+  s.width = s.height = quick ? 8 : 16;
+  s.step = 0.25;
+  s.transmittance = "product";
+  return s;
+}
+
+// The full protocol's scene: distinct coefficients over [0.5,1.5] x [0.25,1.25] x [0.25,1.25],
+// tau = s / 10 (optical depth 2.2 to 4.7 along z, opacity up to 0.99), colours rising, falling and
+// flat in s; `flat_colors` gives per-channel constants instead (closed-form exact rays for the
+// pixel tests, which need exact values at every corner of every level).
+Scene distinct_scene(Projection projection, bool flat_colors, bool quick) {
+  Scene s;
+  s.box = Box{Vec3(0.5, 0.25, 0.25), Vec3(1.5, 1.25, 1.25)};
+  s.field = Grid::sample(TrilinearPolynomial{{8, 5, 6, 7, 2, 3, 4, 1}}, s.box, {2, 2, 2});
+  s.tau = TransferFunction::identity(0.1);
+  if (flat_colors)
+    s.color.rgb = {TransferFunction::constant(1), TransferFunction::constant(0.6), TransferFunction::constant(0.3)};
+  else
+    s.color.rgb = {TransferFunction::ramp(5, 50), TransferFunction::piecewise_linear({5, 50}, {1, 0.2}),
+                   TransferFunction::constant(0.5)};
+  // Parallel: the window is the box's front face. Perspective: the eye 1.75 before the front face,
+  // the window small enough that every ray enters through it (no silhouette in the image, where I
+  // would fall steeply to 0); rays near the edges leave through the sides.
+  s.camera.center = Vec3(1, 0.75, 0);
+  const double half = projection == Projection::parallel ? 0.5 : 0.4;
+  s.camera.u_lo = s.camera.v_lo = -half;
+  s.camera.u_hi = s.camera.v_hi = half;
+  if (projection == Projection::perspective) {
+    s.camera.projection = Projection::perspective;
+    s.camera.focal = 1.5;
+  }
+  s.width = s.height = quick ? 8 : 16;
+  s.step = 0.25;
+  s.transmittance = "product";
+  return s;
+}
+
+VerifyOptions options(Refine refine, std::size_t levels, bool all_channels) {
+  VerifyOptions o;
+  o.refine = refine;
+  o.levels = levels;
+  o.all_channels = all_channels;
+  o.tolerance = detection_tolerance;
+  return o;
+}
+
+std::vector<Test> paper_protocol(bool quick) {
+  return {{"paper step", paper_scene(quick), options(Refine::step, quick ? 7 : 8, false)}};
+}
+
+std::vector<Test> full_protocol(bool quick) {
+  std::vector<Test> tests;
+  const std::size_t step_levels = quick ? 7 : 8;
+  for (const Projection p : {Projection::parallel, Projection::perspective}) {
+    const std::string view = p == Projection::parallel ? "par" : "persp";
+    tests.push_back({"step " + view + " R", distinct_scene(p, false, quick), options(Refine::step, step_levels, true)});
+    Scene trap = distinct_scene(p, false, quick);
+    trap.inner = trap.outer = "trapezoid";
+    trap.transmittance = "exp";
+    tests.push_back({"step " + view + " T", trap, options(Refine::step, step_levels, true)});
+    Scene grid = distinct_scene(p, false, quick);
+    grid.step = 1.0 / 64;
+    tests.push_back({"grid " + view, grid, options(Refine::grid, quick ? 4 : 5, true)});
+    Scene pixel = distinct_scene(p, true, quick);
+    pixel.inner = pixel.outer = "trapezoid";
+    pixel.transmittance = "exp";
+    pixel.width = pixel.height = 4;
+    pixel.step = quick ? 1.0 / 128 : 1.0 / 256;
+    tests.push_back({"pixel " + view, pixel, options(Refine::pixel, 6, true)});
+  }
+  return tests;
+}
+
+struct Outcome {
+  bool pass = false;
+  double k = 0, expected = 0;
+};
+
+Outcome run_test(const Test& t, const Defect& d) {
+  const VerifyResult v = verify(t.scene, t.options, d.render);
+  return {v.pass, v.fit.order, v.expected};
+}
+
+// Every renderer of a test is compared with the same known solution: computed once per test.
+std::vector<Test> with_truth(std::vector<Test> tests) {
+  for (auto& t : tests)
+    if (t.options.refine != Refine::pixel) t.options.truth = std::make_shared<const Image>(exact_image(t.scene));
+  return tests;
+}
+
+int run(const Options& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  fs::create_directories(o.out);
+  const auto all = defects();
+  const auto paper = with_truth(paper_protocol(o.quick));
+  const auto full = with_truth(full_protocol(o.quick));
+  std::cout << "vrquad mutations: " << all.size() - 1 << " defects, Table 3's protocol (1 test) and vrquad's ("
+            << full.size() << " tests); a test detects a defect when |k - k_expected| > " << detection_tolerance << "\n";
+
+  std::vector<std::vector<Outcome>> paper_out, full_out;  // [defect][test]
+  for (const auto& d : all) {
+    auto& po = paper_out.emplace_back();
+    for (const auto& t : paper) po.push_back(run_test(t, d));
+    auto& fo = full_out.emplace_back();
+    for (const auto& t : full) fo.push_back(run_test(t, d));
+    std::cout << "  " << d.id << " done\n" << std::flush;
+  }
+
+  // The table: one row per defect, Table 3's columns beside both protocols.
+  Row header{"#", "defect", "Table 3", "k Table 3", "paper protocol", "k paper"};
+  for (const auto& t : full) header.push_back("k " + t.name);
+  header.push_back("detected by");
+  Row csv_header{"defect", "name", "stage", "paper_detected", "paper_k", "detected_paper_protocol", "k_paper_protocol",
+                 "detected", "k_full_protocol", "detected_by"};
+  for (const auto& t : full) {
+    std::string column = "k_" + t.name;
+    std::replace(column.begin(), column.end(), ' ', '_');
+    csv_header.push_back(column);
+  }
+  std::vector<Row> rows, csv;
+  bool false_alarm = false, missed = false;
+  std::vector<std::string> misses;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const auto& d = all[i];
+    const bool correct = i == 0;
+    const Outcome& p = paper_out[i][0];
+    std::string by;
+    std::size_t first = full.size();
+    for (std::size_t t = 0; t < full.size(); ++t)
+      if (!full_out[i][t].pass) {
+        by += (by.empty() ? "" : "; ") + full[t].name;
+        if (first == full.size()) first = t;
+      }
+    const bool detected = first < full.size();
+    if (correct && (detected || !p.pass)) false_alarm = true;
+    if (!correct && !detected) {
+      missed = true;
+      misses.push_back(d.id);
+    }
+    const double k_full = full_out[i][detected ? first : 0].k;
+    Row r{d.id, d.name, d.paper_detected.empty() ? "-" : d.paper_detected, d.paper_k.empty() ? "-" : d.paper_k,
+          correct ? (p.pass ? "pass" : "FALSE ALARM") : (p.pass ? "missed" : "detected"), num(p.k, 3)};
+    for (const auto& f : full_out[i]) r.push_back(num(f.k, 3) + (f.pass ? "" : "*"));
+    r.push_back(correct ? (detected ? "FALSE ALARM: " + by : "passes every test") : (detected ? by : "NOT DETECTED"));
+    rows.push_back(r);
+    Row c{d.id, d.name, d.stage, d.paper_detected, d.paper_k, correct ? "" : (p.pass ? "no" : "yes"), num(p.k, 4),
+          correct ? (detected ? "false alarm" : "") : (detected ? "yes" : "no"), num(k_full, 4), by};
+    for (const auto& f : full_out[i]) c.push_back(num(f.k, 4));
+    csv.push_back(c);
+  }
+  std::cout << "\nExpected k per test:";
+  for (std::size_t t = 0; t < full.size(); ++t) std::cout << " " << full[t].name << " " << num(full_out[0][t].expected, 3) << ";";
+  std::cout << " paper step " << num(paper_out[0][0].expected, 3) << ". * = failed (detected).\n";
+  print_table(std::cout, header, rows);
+  write_csv(o.out / "mutations.csv", csv_header, csv);
+
+  // Contact sheet (Table 3's bottom rows): each renderer's image of the full protocol's
+  // perspective scene at d = 1/64, and its error against the exact image, x10.
+  Scene sheet = distinct_scene(Projection::perspective, false, false);
+  sheet.width = sheet.height = o.quick ? 32 : 64;
+  sheet.step = 1.0 / 64;
+  const Image exact = exact_image(sheet);
+  std::vector<Tile> images{{"exact", exact, 1}}, errors{{"exact - exact", Image(exact.width, exact.height), 10}};
+  for (const auto& d : all) {
+    Image im = d.render(sheet), err(im.width, im.height);
+    for (std::size_t k = 0; k < im.data.size(); ++k) err.data[k] = std::abs(im.data[k] - exact.data[k]);
+    images.push_back({d.id, im, 1});
+    errors.push_back({"error " + d.id + " x10", err, 10});
+  }
+  const std::size_t columns = 9;
+  std::vector<Tile> tiles;
+  for (std::size_t band = 0; band < images.size(); band += columns)
+    for (const auto* v : {&images, &errors})
+      for (std::size_t k = band; k < band + columns; ++k)
+        tiles.push_back(k < v->size() ? (*v)[k] : Tile{"", Image(exact.width, exact.height), 1});
+  image_sheet_png(o.out / "mutations.png", "Images and errors x10 (perspective, distinct coefficients, d = 1/64)", tiles,
+                  int(columns));
+
+  // The report section.
+  std::string md = "# vrquad mutations (Table 3)\n\nDetection rule (stated before the run): a test detects a defect when "
+                   "Algorithm 1's fitted order misses the expected one by more than " + num(detection_tolerance, 3) +
+                   ". Table 3's protocol: step refinement, known solution, S = xyz + xy + xz + yz + x + y + z + 1, "
+                   "tau linear from 0 to 1, parallel, red channel. vrquad's protocol: step (Riemann R and trapezoid T), "
+                   "grid and pixel refinement, parallel and perspective, every channel, distinct coefficients, "
+                   "a box away from the origin, opacity up to 0.99.\n\nExpected k:";
+  for (std::size_t t = 0; t < full.size(); ++t) md += " " + full[t].name + " " + num(full_out[0][t].expected, 3) + ";";
+  md += " paper step " + num(paper_out[0][0].expected, 3) + ". A `*` marks a failed test (a detection).\n\n" +
+        markdown_table(header, rows);
+  md += "\nWhy Table 3's protocol misses what it misses (the analysis behind each addition to vrquad's protocol):\n\n";
+  for (std::size_t i = 1; i < all.size(); ++i)
+    if (paper_out[i][0].pass)
+      md += "- " + all[i].id + " (" + all[i].name + "): " +
+            (all[i].blind_spot.empty() ? std::string("not analysed before the run") : all[i].blind_spot) + ".\n";
+  md += "\n![images and errors](mutations.png)\n\n";
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  md += "Verdict: " + std::string(false_alarm ? "the correct caster FAILED a test (false alarm)"
+                                  : missed     ? "NOT every defect was detected"
+                                               : "the correct caster passes every test and every defect is detected") +
+        ". Run time " + num(seconds, 3) + " s.\n";
+  write_file(o.out / "mutations.md", md);
+
+  std::cout << "\n";
+  if (false_alarm) std::cout << "FAIL: the correct caster failed a test of the protocol (false alarm)\n";
+  for (const auto& id : misses) std::cout << "FAIL: defect " << id << " was not detected by vrquad's protocol\n";
+  if (!false_alarm && !missed)
+    std::cout << "PASS: no false alarm; every one of the " << all.size() - 1 << " defects detected by vrquad's protocol\n";
+  std::cout << "(" << num(seconds, 3) << " s); wrote " << (o.out / "mutations.csv").string()
+            << ", mutations.md and mutations.png\n";
+  return false_alarm || missed ? 1 : 0;
+}
+
+}  // namespace
+
+void add_mutations(CLI::App& app, int& result) {
+  auto opt = std::make_shared<Options>();
+  auto* cmd = app.add_subcommand("mutations",
+                                 "Table 3: inject every defect class into the caster and report which test detects it");
+  cmd->add_option("--out", opt->out, "Directory for mutations.csv, mutations.md and mutations.png")->capture_default_str();
+  cmd->add_flag("--quick", opt->quick, "Smaller images and fewer levels (seconds)");
+  cmd->callback([opt, &result] { result = run(*opt); });
+}
+
+}  // namespace vrquad::studies

@@ -1,0 +1,214 @@
+#pragma once
+// The defects of the mutation study: Table 3 of Etiene et al. (section 7.1) and the issues the
+// paper found in real renderers (section 6.3), each written as a defective stage policy (or
+// transmittance policy) for the caster of raycast/caster.hpp. Each derives from StandardStages and
+// replaces the one stage it breaks, so a defect is a type the production code never sees.
+//
+// Voxel space is the grid's sample-index space (Grid::to_voxel); the stages that the paper puts in
+// voxel space (#5, #6, #8, #9, #11, eq. 51) go through it explicitly.
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include <vrquad/raycast/caster.hpp>
+#include <vrquad/raycast/render.hpp>
+
+namespace vrquad::studies::mutations {
+
+inline const Grid& grid_of(const Scene& s) {
+  const auto* g = std::get_if<Grid>(&s.field);
+  if (!g) throw std::invalid_argument("mutations: the defective interpolation stages need a gridded field");
+  return *g;
+}
+
+// The grid cell around world point p, found the correct way (the interpolation defects break what
+// happens inside the cell, not how it is found).
+inline Grid::Cell cell_around(const Scene& s, const Vec3& p) {
+  const Grid& g = grid_of(s);
+  return g.cell(g.to_voxel(p));
+}
+
+// World -> voxel as the 4 x 4 affine matrix a renderer keeps, read off Grid::to_voxel.
+inline Eigen::Affine3d voxel_matrix(const Grid& g) {
+  const Vec3 o = g.to_voxel(Vec3::Zero());
+  Eigen::Affine3d m = Eigen::Affine3d::Identity();
+  for (int k = 0; k < 3; ++k) m.linear().col(k) = g.to_voxel(Vec3::Unit(k)) - o;
+  m.translation() = o;
+  return m;
+}
+
+// #1 Incorrect opacity accumulation: alpha_i is added without the (1 - A) weight of
+// front-to-back compositing, A += alpha_i, i.e. T_{i+1} = T_i - alpha_i instead of T_i (1 - alpha_i).
+struct AdditiveOpacity {
+  static constexpr std::string_view name = "additive_opacity";
+  static constexpr double order = 1;
+  static constexpr double rounding_per_step = 3;
+  double operator()(double T_a, double, double dt) const { return std::max(0.0, T_a - std::min(dt, 1.0)); }
+};
+
+// #2 Incorrect ray increment: the sample position is advanced twice per step (in the loop body and
+// in the loop header), so samples are 2d apart, each still weighted by d, until the ray leaves.
+struct DoubleIncrement : StandardStages {
+  Marching march(const Scene& s, const Ray& r, const Segment& seg) const {
+    const Marching m = StandardStages::march(s, r, seg);
+    const std::size_t n = (m.steps + 1) / 2;
+    return {n, m.length * double(n) / double(m.steps), 2};
+  }
+};
+
+// #3 Small change to early ray termination: the test reads T where it means the opacity,
+// stopping once T <= 0.95 (opacity >= 0.05) instead of once 1 - T >= 0.95.
+struct TerminationOnTransmittance : StandardStages {
+  bool after_step(double& T, double&) const { return !(T <= 0.95); }
+};
+
+// #4 Piecewise-constant tau: tau read from a 128-entry table by truncation (nearest lower entry)
+// instead of interpolated, over the data range [0, max s].
+struct TruncatedTauTable : StandardStages {
+  double s_max;
+  explicit TruncatedTauTable(const Scene& s) {
+    const auto& v = grid_of(s).values();
+    s_max = *std::max_element(v.begin(), v.end());
+  }
+  double tau(const Scene& s, double v) const {
+    const double entry = std::floor(std::clamp(v / s_max, 0.0, 1.0) * 127);
+    return s.tau(entry / 127 * s_max);
+  }
+};
+
+// #5 Incorrect matrix-point multiplication: the world-to-voxel product of the sample point has a
+// typo in its third term, m(k,0) x + m(k,1) y + m(k,2) y + m(k,3).
+struct PointTransformTypo : StandardStages {
+  double scalar(const Scene& s, const Vec3& p) const {
+    const Grid& g = grid_of(s);
+    const Eigen::Matrix4d m = voxel_matrix(g).matrix();
+    Vec3 u;
+    for (int k = 0; k < 3; ++k) u[k] = m(k, 0) * p.x() + m(k, 1) * p.y() + m(k, 2) * p.y() + m(k, 3);
+    return Grid::interpolate(g.cell(u));
+  }
+};
+
+// #6 Incorrect evaluation of the trilinear interpolant, section 3's example: the corner-weight form
+// A xyz + B xy(1-z) + ... with B replaced by A.
+struct CornerWeightTypo : StandardStages {
+  double scalar(const Scene& s, const Vec3& p) const {
+    const Grid::Cell c = cell_around(s, p);
+    const auto& v = c.corner;  // v[a + 2b + 4c] at corner (a, b, c): A = v[7], B = v[3]
+    const double x = c.f[0], y = c.f[1], z = c.f[2];
+    return v[7] * x * y * z + v[7] * x * y * (1 - z) + v[5] * x * (1 - y) * z + v[1] * x * (1 - y) * (1 - z) +
+           v[6] * (1 - x) * y * z + v[2] * (1 - x) * y * (1 - z) + v[4] * (1 - x) * (1 - y) * z +
+           v[0] * (1 - x) * (1 - y) * (1 - z);
+  }
+};
+
+// #8 and #9: the interpolant in coefficient form s = a0 + a1 x + a2 y + a3 z + a4 xy + a5 xz + a6 yz
+// + a7 xyz, with one coefficient computation wrong. Bug 1 (#8): a4 takes - v000 for + v000.
+// Bug 2 (#9): a1 and a2 are swapped, which no field with equal x and y coefficients can show.
+template <int Bug>
+struct CoefficientTypo : StandardStages {
+  double scalar(const Scene& s, const Vec3& p) const {
+    const Grid::Cell c = cell_around(s, p);
+    const auto& v = c.corner;
+    const double x = c.f[0], y = c.f[1], z = c.f[2];
+    double a1 = v[1] - v[0], a2 = v[2] - v[0];
+    const double a3 = v[4] - v[0];
+    const double a4 = v[3] - v[1] - v[2] + (Bug == 1 ? -v[0] : v[0]);
+    const double a5 = v[5] - v[1] - v[4] + v[0], a6 = v[6] - v[2] - v[4] + v[0];
+    const double a7 = v[7] - v[3] - v[5] - v[6] + v[1] + v[2] + v[4] - v[0];
+    if (Bug == 2) std::swap(a1, a2);
+    return v[0] + a1 * x + a2 * y + a3 * z + a4 * x * y + a5 * x * z + a6 * y * z + a7 * x * y * z;
+  }
+};
+
+// #7 Uninitialized pixel centre offset: the offset that should be 1/2 is 0, so every ray passes
+// through its pixel's top-left corner.
+struct PixelCornerRays : StandardStages {
+  Ray pixel_ray(const Scene& s, std::size_t i, std::size_t j) const {
+    const Camera& c = s.camera;
+    return c.ray(c.u_lo + double(i) * (c.u_hi - c.u_lo) / double(s.width),
+                 c.v_hi - double(j) * (c.v_hi - c.v_lo) / double(s.height));
+  }
+};
+
+// #10 Incorrect colour lookup in G and B: both read the red channel's table.
+struct RedTableForGreenBlue : StandardStages {
+  double color(const Scene& s, int, double v) const { return s.color[0](v); }
+  bool same_color(const Scene&, int, int) const { return false; }
+};
+
+// #11 Incorrect matrix-viewpoint multiplication (live code here, unlike the paper's): the
+// perspective eye is taken to voxel space as a vector (no translation), m.linear() * eye, so the
+// rays start from the eye shifted by the volume's origin. Invisible when the box starts at 0.
+struct ViewpointAsVector : StandardStages {
+  Ray pixel_ray(const Scene& s, std::size_t i, std::size_t j) const {
+    const Ray r = StandardStages::pixel_ray(s, i, j);
+    if (s.camera.projection == Projection::parallel) return r;
+    const Eigen::Affine3d m = voxel_matrix(grid_of(s));
+    const Vec3 eye = m.inverse() * Vec3(m.linear() * s.camera.eye());
+    const Vec3 through = s.camera.center + s.camera.pixel_u(i, s.width) * s.camera.right +
+                         s.camera.pixel_v(j, s.height) * s.camera.up;
+    return {eye, (through - eye).normalized()};
+  }
+};
+
+// #12 Incorrect loop range: one step too few (i < n - 1), the last step of d is never taken.
+struct OneStepShort : StandardStages {
+  Marching march(const Scene& s, const Ray& r, const Segment& seg) const {
+    const Marching m = StandardStages::march(s, r, seg);
+    if (m.steps < 2) return m;
+    return {m.steps - 1, m.length * double(m.steps - 1) / double(m.steps)};
+  }
+};
+
+// Section 6.3, VTK FP: in perspective, rays near the image's centre lines (a direction component
+// under 5% of the axial one, the '+' of Fig. 8) are sampled n/2 times and cover half the volume.
+struct HalfTraversal : StandardStages {
+  Marching march(const Scene& s, const Ray& r, const Segment& seg) const {
+    const Marching m = StandardStages::march(s, r, seg);
+    if (s.camera.projection == Projection::parallel) return m;
+    const Vec3 d = r.direction;
+    const double axial = std::abs(d.dot(s.camera.forward));
+    if (std::min(std::abs(d.dot(s.camera.right)), std::abs(d.dot(s.camera.up))) >= 0.05 * axial) return m;
+    const std::size_t n = std::max<std::size_t>(1, m.steps / 2);
+    return {n, m.length * double(n) / double(m.steps)};
+  }
+};
+
+// Section 6.3, VTK RCM: the step count comes from the segment shortened by an epsilon of 1% of a
+// voxel at each end, so a ray takes a few steps fewer than ceil(D / d) (196 for 200 at d = 1/200
+// on a one-cell grid), by an amount that shrinks with the cell size.
+struct StepCountEpsilon : StandardStages {
+  Marching march(const Scene& s, const Ray& r, const Segment& seg) const {
+    const Marching m = StandardStages::march(s, r, seg);
+    const auto& h = grid_of(s).cell_size();
+    const double eps = 0.01 * std::min({h[0], h[1], h[2]});
+    const std::size_t n = std::max<std::size_t>(1, step_count(std::max(seg.length() - 2 * eps, 0.0), s.step));
+    if (n >= m.steps) return m;
+    return {n, m.length * double(n) / double(m.steps)};
+  }
+};
+
+// Section 6.3, Voreen: early ray termination at opacity 0.95, which the scene did not ask for.
+struct TerminationThreshold : StandardStages {
+  bool after_step(double& T, double&) const { return !(1 - T >= 0.95); }
+};
+
+// Section 6.3, Voreen: node-centred data sampled with OpenGL's cell-centred texture coordinates,
+// without eq. 51's correction p' = 1/(2R) + p (1 - 1/R): the renderer reads sample i at
+// (i + 1/2) / R of the box where it lies at i / (R - 1).
+struct CellCentredTexcoords : StandardStages {
+  double scalar(const Scene& s, const Vec3& p) const {
+    const Grid& g = grid_of(s);
+    Vec3 u;
+    for (int k = 0; k < 3; ++k) {
+      const double R = double(g.sizes()[k]);
+      u[k] = (p[k] - g.box().lo[k]) / (g.box().hi[k] - g.box().lo[k]) * R - 0.5;
+    }
+    return Grid::interpolate(g.cell(u));
+  }
+};
+
+}  // namespace vrquad::studies::mutations

@@ -1,0 +1,218 @@
+// vrquad reproduce: every study of the paper in one run, and one report of it.
+//
+// Each study runs as its own process (this executable with the study's subcommand), so a study
+// that fails or crashes is reported and the others still run; its terminal output goes to
+// DIR/STUDY.log and its files to DIR/STUDY/. The report (DIR/report.md and the standalone
+// DIR/report.html) puts the machine and the run times first, then one line per expectation read
+// back from the studies' CSV files (met or missed), then each study's own section.
+#include "reproduce.hpp"
+
+#include <sys/utsname.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "support/output.hpp"
+#include "support/report.hpp"
+
+namespace vrquad::studies {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Options {
+  fs::path out = "results";
+  bool quick = false;
+};
+
+struct Stage {
+  std::string study, what;
+  int status = -1;
+  double seconds = 0;
+};
+
+std::string read_text(const fs::path& f) {
+  std::ifstream in(f);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string last_line(const fs::path& log) {
+  std::string text = read_text(log), line;
+  while (!text.empty() && text.back() == '\n') text.pop_back();
+  const auto at = text.find_last_of('\n');
+  line = at == std::string::npos ? text : text.substr(at + 1);
+  return line.size() > 70 ? line.substr(0, 70) : line;
+}
+
+// Runs `vrquad STUDY [--quick] --out DIR/STUDY`, output to DIR/STUDY.log, with a progress line.
+void run_stage(Stage& s, const Options& o, std::size_t index, std::size_t count) {
+  const fs::path log = o.out / (s.study + ".log");
+  std::vector<std::string> args{"/proc/self/exe", s.study, "--out", (o.out / s.study).string()};
+  if (o.quick) args.push_back("--quick");
+  const auto t0 = std::chrono::steady_clock::now();
+  std::cout.flush();  // the child would inherit, and print again, anything still buffered
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error("reproduce: cannot start " + s.study);
+  if (pid == 0) {
+    std::FILE* f = std::freopen(log.c_str(), "w", stdout);
+    if (!f || ::dup2(::fileno(stdout), STDERR_FILENO) < 0) ::_exit(127);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  const bool tty = ::isatty(STDOUT_FILENO);
+  const std::string head = "[" + std::to_string(index) + "/" + std::to_string(count) + "] " + s.study + " (" + s.what + ")";
+  int status = 0;
+  for (;;) {
+    const pid_t done = ::waitpid(pid, &status, WNOHANG);
+    s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (done == pid) break;
+    if (tty) std::cout << "\r\033[K" << head << " " << int(s.seconds) << " s: " << last_line(log) << std::flush;
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+  s.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  const std::string verdict = s.status == 0 ? "every expectation met" : s.status == 1 ? "an expectation MISSED" : "FAILED to run";
+  std::cout << (tty ? "\r\033[K" : "") << head << ": " << verdict << " (" << num(s.seconds, 3) << " s, log "
+            << log.string() << ")\n" << std::flush;
+}
+
+std::string machine() {
+  std::string cpu;
+  std::ifstream info("/proc/cpuinfo");
+  for (std::string line; std::getline(info, line);)
+    if (line.rfind("model name", 0) == 0) {
+      cpu = line.substr(line.find(':') + 2);
+      break;
+    }
+  utsname u{};
+  ::uname(&u);
+  std::ostringstream s;
+  s << cpu << ", " << std::thread::hardware_concurrency() << " hardware threads; " << u.sysname << " " << u.release
+    << " " << u.machine << "; compiled by g++ " << __VERSION__;
+  return s.str();
+}
+
+// Each study's section: headings one level down, image paths relative to the report.
+std::string section_of(const std::string& study, const fs::path& dir) {
+  const fs::path md = dir / study / (study + ".md");
+  if (!fs::exists(md)) return "## " + study + "\n\nThe study wrote no report (see " + study + ".log).\n";
+  std::string text = std::regex_replace(read_text(md), std::regex(R"(!\[([^\]]*)\]\(([^)]+)\))"), "![$1](" + study + "/$2)");
+  return std::regex_replace(text, std::regex("^#", std::regex::multiline), "##");
+}
+
+// One line per expectation, read back from what the studies wrote.
+std::vector<std::string> expectations(const fs::path& dir) {
+  std::vector<std::string> out;
+  const auto rows_of = [&](const fs::path& f) {
+    return fs::exists(f) ? read_csv(f) : std::vector<Row>{};
+  };
+  const auto column = [](const std::vector<Row>& rows, const std::string& name) {
+    for (std::size_t i = 0; i < rows.front().size(); ++i)
+      if (rows.front()[i] == name) return i;
+    throw std::runtime_error("reproduce: no column " + name);
+  };
+  const auto met = [](bool ok) { return std::string(ok ? "met" : "**MISSED**"); };
+  if (auto t = rows_of(dir / "table1" / "table1.csv"); !t.empty()) {
+    const auto in = column(t, "inner"), ou = column(t, "outer"), tr = column(t, "transmittance"),
+               ex = column(t, "expected_order"), ob = column(t, "observed_order"), pa = column(t, "paper_order"),
+               ok = column(t, "pass");
+    for (std::size_t r = 1; r < t.size(); ++r)
+      out.push_back(met(t[r][ok] == "true") + ": Table 1, " + t[r][in] + " x " + t[r][ou] + " (" + t[r][tr] +
+                    "): expected k " + t[r][ex] + ", observed " + (t[r][ob].empty() ? "exact" : t[r][ob]) +
+                    (t[r][pa].empty() ? "" : " (paper " + t[r][pa] + ")"));
+  }
+  if (auto t = rows_of(dir / "refinement" / "refinement.csv"); !t.empty()) {
+    const auto rf = column(t, "refine"), pr = column(t, "projection"), sc = column(t, "scene"), in = column(t, "inner"),
+               ou = column(t, "outer"), ex = column(t, "expected_order"), ob = column(t, "observed_order"),
+               ok = column(t, "pass");
+    for (std::size_t r = 1; r < t.size(); ++r)
+      out.push_back(met(t[r][ok] == "true") + ": Fig. 7 " + t[r][rf] + " refinement, " + t[r][pr] + ", " + t[r][sc] +
+                    ", " + t[r][in] + " x " + t[r][ou] + ": expected k " + t[r][ex] + ", observed " + t[r][ob]);
+  }
+  if (auto t = rows_of(dir / "mutations" / "mutations.csv"); !t.empty()) {
+    const auto id = column(t, "defect"), nm = column(t, "name"), de = column(t, "detected"), by = column(t, "detected_by");
+    for (std::size_t r = 1; r < t.size(); ++r) {
+      if (t[r][id] == "ok")
+        out.push_back(met(t[r][de].empty()) + ": Table 3, the correct caster passes every test (no false alarm)");
+      else
+        out.push_back(met(t[r][de] == "yes") + ": Table 3, defect " + t[r][id] + " (" + t[r][nm] + ") detected" +
+                      (t[r][by].empty() ? "" : " by " + t[r][by]));
+    }
+  }
+  return out;
+}
+
+int run(const Options& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  fs::create_directories(o.out);
+  std::vector<Stage> stages{{"table1", "Table 1: inner x outer rules, cost of accuracy on one ray"},
+                            {"refinement", "Fig. 7: step, grid and pixel refinement; rule pairs; cost per image"},
+                            {"mutations", "Table 3: defects injected and detected"}};
+  std::cout << "vrquad reproduce" << (o.quick ? " --quick" : "") << ": " << stages.size() << " studies into "
+            << o.out.string() << "\n";
+  for (std::size_t i = 0; i < stages.size(); ++i) run_stage(stages[i], o, i + 1, stages.size());
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  const std::time_t now = std::time(nullptr);
+  char date[64];
+  std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+  std::string md = "# vrquad: Etiene et al., *Verifying Volume Rendering Using Discretization Error Analysis*, reproduced\n\n";
+  md += "- Date: " + std::string(date) + (o.quick ? " (`--quick`: smaller sizes and fewer levels)" : "") + "\n";
+  md += "- Machine: " + machine() + "\n";
+  md += "- Run time: " + num(total, 4) + " s in all\n\n";
+  md += "| study | what | verdict | seconds |\n|---|---|---|---|\n";
+  bool ok = true;
+  for (const auto& s : stages) {
+    ok = ok && s.status == 0;
+    md += "| " + s.study + " | " + s.what + " | " +
+          (s.status == 0 ? "every expectation met" : s.status == 1 ? "**an expectation MISSED**" : "**failed to run** (see " + s.study + ".log)") +
+          " | " + num(s.seconds, 4) + " |\n";
+  }
+  md += "\nNot in this report yet: the numerical-stability study and the VTK studies (their issues have not landed).\n";
+  const auto lines = expectations(o.out);
+  std::size_t missed = 0;
+  for (const auto& l : lines) missed += l.rfind("**MISSED**", 0) == 0;
+  md += "\n" + std::to_string(lines.size() - missed) + " of " + std::to_string(lines.size()) +
+        " expectations met; each is listed under [Every expectation](#every-expectation) at the end. The sections "
+        "follow the paper: Table 1 (section 5, the inner and outer rules), Fig. 7 (section 6, refinement of step, "
+        "grid and pixel size, here for vrquad's renderer) and Table 3 (section 7.1, the mutation study).\n";
+  for (const auto& s : stages) md += "\n" + section_of(s.study, o.out);
+  md += "\n## Every expectation\n\n";
+  for (const auto& l : lines) md += "- " + l + "\n";
+  write_file(o.out / "report.md", md);
+  write_file(o.out / "report.html", markdown_to_html(md, o.out, "vrquad: the paper reproduced"));
+  std::cout << (ok ? "Every expectation met" : "Some expectations were MISSED or a study failed") << " (" << lines.size() - missed
+            << " of " << lines.size() << " lines met, " << num(total, 4) << " s). Wrote " << (o.out / "report.md").string()
+            << " and report.html\n";
+  return ok ? 0 : 1;
+}
+
+}  // namespace
+
+void add_reproduce(CLI::App& app, int& result) {
+  auto opt = std::make_shared<Options>();
+  auto* cmd = app.add_subcommand("reproduce", "Run every study and write DIR/report.md and DIR/report.html");
+  cmd->add_option("--out", opt->out, "Directory for the report and every study's files")->capture_default_str();
+  cmd->add_flag("--quick", opt->quick, "Every study in its --quick form (a few minutes)");
+  cmd->callback([opt, &result] { result = run(*opt); });
+}
+
+}  // namespace vrquad::studies

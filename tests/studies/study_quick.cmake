@@ -1,0 +1,27 @@
+# Runs `vrquad STUDY --quick --out OUT` and checks what it wrote. Arguments (lists separated by |):
+#   FILES   files that must exist in OUT
+#   LINES   FILE=REGEX entries: some line of OUT/FILE matches REGEX
+# The study's own exit status says whether its expectations were met; it must be 0.
+string(REPLACE "|" ";" FILES "${FILES}")
+string(REPLACE "|" ";" LINES "${LINES}")
+file(REMOVE_RECURSE "${OUT}")
+execute_process(COMMAND ${VRQUAD} ${STUDY} --quick --out ${OUT} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+message("${out}")
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "vrquad ${STUDY} --quick exited with ${rc}\n${err}")
+endif()
+foreach(f ${FILES})
+  if(NOT EXISTS "${OUT}/${f}")
+    message(FATAL_ERROR "missing ${OUT}/${f}")
+  endif()
+endforeach()
+foreach(check ${LINES})
+  string(FIND "${check}" "=" at)
+  string(SUBSTRING "${check}" 0 ${at} f)
+  math(EXPR at "${at} + 1")
+  string(SUBSTRING "${check}" ${at} -1 regex)
+  file(STRINGS "${OUT}/${f}" lines REGEX "${regex}")
+  if(NOT lines)
+    message(FATAL_ERROR "${OUT}/${f} has no line matching ${regex}")
+  endif()
+endforeach()
