@@ -164,8 +164,11 @@ void start_ray(const Path& path, std::size_t n, Inner& inner, Outer& outer, std:
 // I of eq. (1) along `path` with n steps of d = D / n. Stochastic rules draw from independent
 // streams derived from `stream` (e.g. a pixel index) and their own seeds.
 // The result's `steps` is the number of steps taken (fewer than n when an effect stopped the ray).
-template <InnerRule Inner, OuterRule Outer, Transmittance Trans = ExactExp, VriIntegrand Path,
-          class Effects = NoEffects>
+// Sum is the summation policy of the running sums t and I (summation.hpp); the precision is the
+// path's real_type.
+template <InnerRule Inner, OuterRule Outer, Transmittance Trans = ExactExp,
+          template <class> class Sum = CompensatedSum, VriIntegrand Path, class Effects = NoEffects>
+  requires Summation<Sum, typename Path::real_type>
 VriResult<typename Path::real_type> integrate_vri(const Path& path, std::size_t n, Inner inner = {},
                                                   Outer outer = {}, Trans trans = {},
                                                   std::uint64_t stream = 0, Effects effects = {}) {
@@ -173,7 +176,7 @@ VriResult<typename Path::real_type> integrate_vri(const Path& path, std::size_t 
   const Real D = path.length();
   detail::start_ray(path, n, inner, outer, stream);
 
-  CompensatedSum<Real> t, I;
+  Sum<Real> t, I;
   Real T = 1;
   Sample<Real> carried{};
   bool has_carried = false;
@@ -197,7 +200,7 @@ VriResult<typename Path::real_type> integrate_vri(const Path& path, std::size_t 
     if constexpr (requires(Real& x) { { effects.after_step(x, x) } -> std::convertible_to<bool>; }) {
       Real value = I.value();
       const bool go_on = effects.after_step(T, value);
-      if (value != I.value()) I = CompensatedSum<Real>(value);
+      if (value != I.value()) I = Sum<Real>(value);
       if (!go_on) return {I.value(), T, t.value(), i + 1};
     }
   }

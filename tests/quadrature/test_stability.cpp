@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 #include <vrquad/quadrature/convergence.hpp>
 #include <vrquad/quadrature/rules.hpp>
 
@@ -114,4 +115,63 @@ TEST_CASE("bad arguments are refused with a clear message", "[stability]") {
   CHECK_THROWS_AS(PreIntegratedTable<double>(ray, 1.0, 0.0, 16, 0.1), std::invalid_argument);
   CHECK_THROWS_AS(PreIntegratedTable<double>(ray, 0.0, 1.0, 1, 0.1), std::invalid_argument);
   CHECK_THROWS_AS(PreIntegratedTable<double>(ray, 0.0, 1.0, 16, 0.0), std::invalid_argument);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Summation policies (summation.hpp). Bounds from Higham, Accuracy and Stability of Numerical
+// Algorithms (2nd ed.), ch. 4, with u = eps/2 and S = sum |x_i|: plain |err| <= (n - 1) u S,
+// pairwise <= ceil(log2 n) u S (to first order), Neumaier <= 2 u |sum| + O(n u^2) S.
+
+TEMPLATE_TEST_CASE("Summation policies stay within their error bounds", "[stability][summation]", float, double) {
+  using Real = TestType;
+  const Real u = std::numeric_limits<Real>::epsilon() / 2;
+  const std::size_t n = std::size_t(1) << 22;
+  // Terms 1 + (i mod 7) / 8 are exact in Real; their sum (< 2^23) is exact in long double.
+  PlainSum<Real> plain;
+  PairwiseSum<Real> pairwise;
+  CompensatedSum<Real> compensated;
+  long double exact = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Real x = Real(1) + Real(i % 7) / 8;
+    plain.add(x), pairwise.add(x), compensated.add(x);
+    exact += x;
+  }
+  const long double S = exact;
+  const auto err = [&](Real v) { return double(std::abs(static_cast<long double>(v) - exact)); };
+  CHECK(err(plain.value()) <= double((n - 1) * u * S));
+  CHECK(err(pairwise.value()) <= double(23 * u * S * 1.01L));        // ceil(log2 2^22) + 1 levels
+  CHECK(err(compensated.value()) <= double(2 * u * S + n * u * u * S * 4));
+  // In float the plain sum passes 2^22, where its spacing (1/2) no longer holds the terms'
+  // eighths: every later addition rounds, and the sum drifts well past what compensation leaves.
+  if constexpr (std::is_same_v<Real, float>) {
+    CHECK(err(plain.value()) > 10 * double(2 * u * S));
+    CHECK(err(compensated.value()) <= 2 * double(u * S));
+  }
+  // A start value counts as the first term.
+  PairwiseSum<Real> started(Real(5));
+  started.add(Real(3));
+  CHECK(started.value() == Real(8));
+}
+
+TEST_CASE("integrate_vri takes the summation policy: float with plain sums loses digits compensation keeps", "[stability][summation]") {
+  // Table 1's ray in float at n = 2^20: the Riemann error is ~0.2 / n = 2e-7. Plain float sums of
+  // n terms carry a rounding error up to n u I ~ 0.03 (worst case), compensated ones ~2 u I
+  // (3e-8); the step itself rounds in float, a few u per step in T, which the exp policy
+  // recomputes from t (no growth with n).
+  const Table1Ray<float> ray(1);
+  const Table1Ray<double> ray_d(1);
+  const std::size_t n = std::size_t(1) << 20;
+  const double exact = ray_d.exact();
+  const double riemann = std::abs(integrate_vri<Riemann, Riemann>(ray_d, n).intensity - exact);
+  const double comp = std::abs(double(integrate_vri<Riemann, Riemann, ExactExp, CompensatedSum>(ray, n).intensity) - exact);
+  const double pair = std::abs(double(integrate_vri<Riemann, Riemann, ExactExp, PairwiseSum>(ray, n).intensity) - exact);
+  const double plain = std::abs(double(integrate_vri<Riemann, Riemann, ExactExp, PlainSum>(ray, n).intensity) - exact);
+  const double u = std::numeric_limits<float>::epsilon() / 2;
+  INFO("riemann (double) " << riemann << ", float: compensated " << comp << ", pairwise " << pair << ", plain " << plain);
+  // Compensated and pairwise: the rule's error, plus per-term rounding of each C tau T d product
+  // (a few u relative, 4 u I in all for uncorrelated signs at worst) and the sum's own bound.
+  CHECK(comp <= riemann + 8 * u);
+  CHECK(pair <= riemann + (8 + 21) * u);
+  CHECK(plain <= riemann + double(n) * u);
+  CHECK(plain > comp);  // the plain float sum of 2^20 terms is visibly worse
 }
