@@ -14,6 +14,7 @@
 #include <exception>
 #include <mutex>
 #include <optional>
+#include <stdexcept>
 #include <thread>
 #include <variant>
 #include <vector>
@@ -41,6 +42,9 @@ struct Marching {
 };
 
 struct StandardStages {
+  // The precision of the per-sample arithmetic (sums, transmittance, rules); the field and the
+  // transfer functions are evaluated in double and rounded to it.
+  using real_type = double;
   Ray pixel_ray(const Scene& s, std::size_t i, std::size_t j) const { return s.camera.pixel_ray(i, j, s.width, s.height); }
   Marching march(const Scene& s, const Ray&, const Segment& seg) const {
     return {step_count(seg.length(), s.step), seg.length()};
@@ -58,21 +62,21 @@ struct StandardStages {
 template <class Stages = StandardStages>
 class RayPath {
  public:
-  using real_type = double;
+  using real_type = typename Stages::real_type;
   RayPath(const Scene& scene, const Ray& ray, Segment seg, int channel, const Stages& stages = {},
           std::optional<Marching> march = std::nullopt)
       : scene_(scene), stages_(stages), channel_(channel),
         start_(ray.at(seg.enter) + scene.effects.sample_offset),
         direction_(march ? march->stride * ray.direction : ray.direction),
         length_(march ? march->length : seg.length()) {}
-  double length() const { return length_; }
-  double scalar(double l) const { return stages_.scalar(scene_, start_ + l * direction_); }
-  double tau(double s) const { return stages_.tau(scene_, s); }
-  double color(double s) const { return stages_.color(scene_, channel_, s); }
+  real_type length() const { return real_type(length_); }
+  real_type scalar(real_type l) const { return real_type(stages_.scalar(scene_, start_ + double(l) * direction_)); }
+  real_type tau(real_type s) const { return real_type(stages_.tau(scene_, double(s))); }
+  real_type color(real_type s) const { return real_type(stages_.color(scene_, channel_, double(s))); }
 
  private:
   const Scene& scene_;
-  const Stages& stages_;
+  Stages stages_;  // by value: a default argument's temporary would not outlive the path
   int channel_;
   Vec3 start_, direction_;
   double length_;
@@ -84,10 +88,11 @@ struct RendererEffects {
   double quantum = 0;      // 2^-bits, 0: off
   explicit RendererEffects(const Effects& e)
       : termination(e.early_termination), quantum(e.quantize_bits > 0 ? std::ldexp(1.0, -e.quantize_bits) : 0) {}
-  bool after_step(double& T, double& I) const {
+  template <class Real>
+  bool after_step(Real& T, Real& I) const {
     if (quantum > 0) {
-      T = std::round(T / quantum) * quantum;
-      I = std::round(I / quantum) * quantum;
+      T = Real(std::round(double(T) / quantum) * quantum);
+      I = Real(std::round(double(I) / quantum) * quantum);
     }
     return !(termination > 0 && 1 - T >= termination);
   }
@@ -109,7 +114,8 @@ template <class A, class B>
 struct BothEffects {
   A a;
   B b;
-  bool after_step(double& T, double& I) const {
+  template <class Real>
+  bool after_step(Real& T, Real& I) const {
     bool go_on = true;
     if constexpr (requires { a.after_step(T, I); }) go_on = a.after_step(T, I) && go_on;
     if constexpr (requires { b.after_step(T, I); }) go_on = b.after_step(T, I) && go_on;
@@ -132,11 +138,11 @@ Rgba cast_ray(const Scene& scene, const Ray& ray, std::uint64_t stream, Inner in
       continue;
     }
     const RayPath<Stages> path(scene, ray, *seg, c, stages, march);
-    const VriResult<double> r = scene.compositing == Compositing::back_to_front
+    const VriResult<typename Stages::real_type> r = scene.compositing == Compositing::back_to_front
                                     ? integrate_vri_back_to_front(path, march.steps, inner, outer, Trans{}, stream)
                                     : integrate_vri(path, march.steps, inner, outer, Trans{}, stream, fx);
-    out[c] = r.intensity;
-    out[3] = 1 - r.transmittance;
+    out[c] = double(r.intensity);
+    out[3] = 1 - double(r.transmittance);
   }
   return out;
 }
@@ -183,7 +189,9 @@ Image render_image(const Scene& scene, Inner inner = {}, Outer outer = {}, const
                                            stages, fx);
     });
   };
-  constexpr bool stage_effects = requires(const Stages& st, double& x) { st.after_step(x, x); };
+  constexpr bool stage_effects = requires(const Stages& st, typename Stages::real_type& x) { st.after_step(x, x); };
+  if (stage_effects && scene.compositing == Compositing::back_to_front)
+    throw std::invalid_argument("render_image: a stage with a loop effect needs front-to-back compositing");
   if (scene.effects.loop_effects()) {
     if constexpr (stage_effects) return shade_with(BothEffects<RendererEffects, const Stages&>{RendererEffects(scene.effects), stages});
     else return shade_with(RendererEffects(scene.effects));
