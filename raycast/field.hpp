@@ -19,6 +19,10 @@
 
 namespace vrquad {
 
+// The largest grid vrquad allocates: 1.5e9 samples are 12 GB of doubles (half this machine's
+// memory). Scene files, volumes and refinement sequences beyond it are refused before allocating.
+inline constexpr double max_grid_samples = 1.5e9;
+
 // c[0] + c[1] l + c[2] l^2 + c[3] l^3.
 struct Cubic {
   std::array<double, 4> c{0, 0, 0, 0};

@@ -142,7 +142,7 @@ Grid::Sizes read_sizes(Reader& r) {
     s[k] = v[k].get<std::size_t>();
     total *= double(s[k]);
   }
-  if (total > 1.5e9) r.fail("size", "a grid of " + std::to_string(total) + " samples needs more than 12 GB; refused");
+  if (total > max_grid_samples) r.fail("size", "a grid of " + std::to_string(total) + " samples needs more than 12 GB; refused");
   return s;
 }
 

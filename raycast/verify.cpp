@@ -164,7 +164,7 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
     Grid::Sizes sizes = g.sizes();
     for (std::size_t i = 1; i < o.levels; ++i) sizes = Grid::refined_sizes(sizes, g.centering());
     const double nodes = double(sizes[0]) * double(sizes[1]) * double(sizes[2]);
-    if (nodes > 1.5e9)
+    if (nodes > max_grid_samples)
       throw std::invalid_argument("verify: the finest grid would have " + std::to_string(nodes) +
                                   " samples (more than 12 GB); use fewer --levels");
   }

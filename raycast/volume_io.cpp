@@ -1,5 +1,6 @@
 #include "volume_io.hpp"
 
+#include "field.hpp"
 #include "image_io.hpp"
 
 #include <teem/nrrd.h>
@@ -61,6 +62,23 @@ Volume read_nrrd(const fs::path& file) {
   if (!fs::is_regular_file(file, ec)) throw io_error("not a regular file");
   errno = 0;
   if (!std::ifstream(file, std::ios::binary)) throw io_error(std::string("cannot open: ") + std::strerror(errno));
+  // The header alone first: its sizes decide how much Teem allocates for the data, so a hostile
+  // header (sizes of 1e6 per axis) is refused before anything is allocated.
+  {
+    NrrdGuard head;
+    NrrdIoState* io = nrrdIoStateNew();
+    if (!io) throw std::bad_alloc();
+    io->skipData = AIR_TRUE;
+    const bool failed = nrrdLoad(head.get(), file.c_str(), io);
+    nrrdIoStateNix(io);
+    if (failed) throw bad(teem_error());
+    if (head.get()->dim != 3) throw bad("dimension " + std::to_string(head.get()->dim) + ", expected 3");
+    double samples = 1;
+    for (unsigned a = 0; a < 3; ++a) samples *= double(head.get()->axis[a].size);
+    if (samples > max_grid_samples)
+      throw bad("the header's sizes give " + std::to_string(samples) + " samples, more than vrquad allocates (" +
+                std::to_string(max_grid_samples) + "); refused");
+  }
   NrrdGuard in;
   // The file opens, so a failure here is a header or data problem. A data section shorter than the
   // header's sizes is one: Teem's raw reader fails on the short fread (other encodings likewise).

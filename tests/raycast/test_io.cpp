@@ -372,6 +372,12 @@ TEST_CASE("NRRD headers other than 3-D scalar are rejected", "[io][nrrd]") {
     spit(file, "hello\n");
     CHECK_THROWS_AS(vrquad::read_nrrd(file), std::invalid_argument);
   }
+  SECTION("sizes too large to allocate, refused from the header") {
+    // 8e15 samples: Teem would try to allocate 64 PB for the data of this 100-byte file.
+    spit(file, "NRRD0004\ntype: double\ndimension: 3\nsizes: 200000 200000 200000\nendian: little\nencoding: raw\n\n" +
+                   std::string(16, '\1'));
+    CHECK_THROWS_WITH(vrquad::read_nrrd(file), Contains("refused") && Contains("odd.nrrd"));
+  }
 }
 
 TEST_CASE("Missing NRRD file is rejected with its name", "[io][nrrd]") {
