@@ -19,9 +19,11 @@
 //
 // Why the full protocol has what it has (each addition is the analysis of a Table 3 miss):
 //   - all channels: a defect in the G and B lookups (#10) leaves R exact;
-//   - distinct coefficients: swapping the x and y coefficients (#9) is invisible when they are equal;
+//   - distinct coefficients: swapping the x and y coefficients (#9) is invisible when they are
+//     equal in every cell (Table 3's one cell; grid refinement shows it even for equal ones);
 //   - a box away from the origin: a transform that drops the translation (#11) is exact at 0;
-//   - perspective: the viewpoint (#11) and the ray-dependent step counts of section 6.3 matter only there;
+//   - perspective: the viewpoint (#11) and FP's ray-dependent step counts matter only there;
+//   - grid refinement: a step shortfall that grows with the grid (RCM) is invisible to step tests;
 //   - trapezoid x trapezoid: a defect with an O(d) error (#12: one step of d missing) hides under
 //     Riemann's own O(d) error and shows only against a rule of higher order;
 //   - opacity near 1: early termination at 0.95 (Voreen) changes nothing on rays that never get there.
@@ -53,6 +55,7 @@ namespace fs = std::filesystem;
 namespace mu = mutations;
 
 constexpr double detection_tolerance = 0.15;
+constexpr std::size_t controls = 2;  // the first renderers of defects() are correct ones
 
 struct Options {
   fs::path out = "results/mutations";
@@ -70,7 +73,8 @@ Image render_with(const Scene& s) {
   const auto go = [&]<class I, class O>(I, O) -> Image {
     if constexpr (!std::is_void_v<Trans>) return render_image<I, O, Trans>(s, {}, {}, stages);
     else if (s.transmittance == "product") return render_image<I, O, ProductTransmittance>(s, {}, {}, stages);
-    else return render_image<I, O, ExactExp>(s, {}, {}, stages);
+    else if (s.transmittance == "exp") return render_image<I, O, ExactExp>(s, {}, {}, stages);
+    else throw std::invalid_argument("mutations: the protocol uses the exp and product transmittances");
   };
   if (s.inner == "riemann" && s.outer == "riemann") return go(Riemann{}, Riemann{});
   if (s.inner == "trapezoid" && s.outer == "trapezoid") return go(Trapezoid{}, Trapezoid{});
@@ -87,6 +91,8 @@ struct Defect {
 std::vector<Defect> defects() {
   return {
       {"ok", "correct caster (no defect)", "-", "", "", "", render_with<StandardStages>},
+      // The production path: render() sends these grid scenes to the packet caster (packet.hpp).
+      {"render", "production render() (packet caster)", "-", "", "", "", [](const Scene& s) { return render(s); }},
       {"1", "Incorrect opacity accumulation", "compositing", "Yes", "0.0", "", render_with<StandardStages, mu::AdditiveOpacity>},
       {"2", "Incorrect ray increment", "sample position", "Yes", "0.0", "", render_with<mu::DoubleIncrement>},
       {"3", "Small changes to early ray termination", "termination", "Yes", "0.1", "", render_with<mu::TerminationOnTransmittance>},
@@ -96,16 +102,20 @@ std::vector<Defect> defects() {
       {"7", "Uninitialized pixel center offset", "pixel centre", "Yes", "0.0", "", render_with<mu::PixelCornerRays>},
       {"8", "Incorrect coefficients computation 1", "coefficients", "Yes", "0.0", "", render_with<mu::CoefficientTypo<1>>},
       {"9", "Incorrect coefficients computation 2", "coefficients", "No", "1.0",
-       "S has equal x and y coefficients, so swapping them changes nothing", render_with<mu::CoefficientTypo<2>>},
+       "on its one cell at the origin S has equal local x and y coefficients, so swapping them changes nothing",
+       render_with<mu::CoefficientTypo<2>>},
       {"10", "Incorrect color lookup (G and B)", "colour lookup", "No", "1.0", "only R is checked",
        render_with<mu::RedTableForGreenBlue>},
       {"11", "Incorrect matrix-viewpoint multiplication", "ray to voxels", "No", "1.0",
-       "parallel rays have no viewpoint, and the volume starts at the origin", render_with<mu::ViewpointAsVector>},
+       "the paper's was dead code; this live one is missed because parallel rays have no viewpoint and the volume "
+       "starts at the origin", render_with<mu::ViewpointAsVector>},
       {"12", "Incorrect loop range (one step short)", "loop range", "No", "0.95",
        "the missing step is an O(d) error, the same order as Riemann's", render_with<mu::OneStepShort>},
       {"FP", "Rays traverse half the volume in perspective (VTK FP)", "step count", "", "", "only perspective rays are affected",
        render_with<mu::HalfTraversal>},
-      {"RCM", "Step count a few short from an epsilon (VTK RCM)", "step count", "", "", "", render_with<mu::StepCountEpsilon>},
+      {"RCM", "Step count a few short from an epsilon (VTK RCM)", "step count", "", "",
+       "a fixed number of missing steps is an O(d) error, and on one cell none is missing",
+       render_with<mu::StepCountEpsilon>},
       {"ERT", "Early termination at opacity 0.95 (Voreen)", "termination", "", "", "opacity stays below 0.53 in Table 3's scene",
        render_with<mu::TerminationThreshold>},
       {"TEX", "Cell-centred texture coordinates without eq. 51 (Voreen)", "texture coordinates", "", "", "", render_with<mu::CellCentredTexcoords>},
@@ -131,7 +141,7 @@ Scene paper_scene(bool quick) {
 }
 
 // The full protocol's scene: distinct coefficients over [0.5,1.5] x [0.25,1.25] x [0.25,1.25],
-// tau = s / 10 (optical depth 2.2 to 4.7 along z, opacity up to 0.99), colours rising, falling and
+// tau = s / 10 (optical depth 1.95 to 4.05 along z, opacity 0.86 to 0.983), colours rising, falling and
 // flat in s; `flat_colors` gives per-channel constants instead (closed-form exact rays for the
 // pixel tests, which need exact values at every corner of every level).
 Scene distinct_scene(Projection projection, bool flat_colors, bool quick) {
@@ -186,7 +196,7 @@ std::vector<Test> full_protocol(bool quick) {
     tests.push_back({"step " + view + " T", trap, options(Refine::step, step_levels, true)});
     Scene grid = distinct_scene(p, false, quick);
     grid.step = 1.0 / 64;
-    tests.push_back({"grid " + view, grid, options(Refine::grid, quick ? 4 : 5, true)});
+    tests.push_back({"grid " + view, grid, options(Refine::grid, 5, true)});
     Scene pixel = distinct_scene(p, true, quick);
     pixel.inner = pixel.outer = "trapezoid";
     pixel.transmittance = "exp";
@@ -220,7 +230,7 @@ int run(const Options& o) {
   const auto all = defects();
   const auto paper = with_truth(paper_protocol(o.quick));
   const auto full = with_truth(full_protocol(o.quick));
-  std::cout << "vrquad mutations: " << all.size() - 1 << " defects, Table 3's protocol (1 test) and vrquad's ("
+  std::cout << "vrquad mutations: " << all.size() - controls << " defects, Table 3's protocol (1 test) and vrquad's ("
             << full.size() << " tests); a test detects a defect when |k - k_expected| > " << detection_tolerance << "\n";
 
   std::vector<std::vector<Outcome>> paper_out, full_out;  // [defect][test]
@@ -248,7 +258,7 @@ int run(const Options& o) {
   std::vector<std::string> misses;
   for (std::size_t i = 0; i < all.size(); ++i) {
     const auto& d = all[i];
-    const bool correct = i == 0;
+    const bool correct = i < controls;
     const Outcome& p = paper_out[i][0];
     std::string by;
     std::size_t first = full.size();
@@ -269,7 +279,8 @@ int run(const Options& o) {
     for (const auto& f : full_out[i]) r.push_back(num(f.k, 3) + (f.pass ? "" : "*"));
     r.push_back(correct ? (detected ? "FALSE ALARM: " + by : "passes every test") : (detected ? by : "NOT DETECTED"));
     rows.push_back(r);
-    Row c{d.id, d.name, d.stage, d.paper_detected, d.paper_k, correct ? "" : (p.pass ? "no" : "yes"), num(p.k, 4),
+    Row c{d.id, d.name, d.stage, d.paper_detected, d.paper_k,
+          correct ? (p.pass ? "" : "false alarm") : (p.pass ? "no" : "yes"), num(p.k, 4),
           correct ? (detected ? "false alarm" : "") : (detected ? "yes" : "no"), num(k_full, 4), by};
     for (const auto& f : full_out[i]) c.push_back(num(f.k, 4));
     csv.push_back(c);
@@ -293,7 +304,7 @@ int run(const Options& o) {
     images.push_back({d.id, im, 1});
     errors.push_back({"error " + d.id + " x10", err, 10});
   }
-  const std::size_t columns = 9;
+  const std::size_t columns = 10;
   std::vector<Tile> tiles;
   for (std::size_t band = 0; band < images.size(); band += columns)
     for (const auto* v : {&images, &errors})
@@ -308,15 +319,19 @@ int run(const Options& o) {
                    ". Table 3's protocol: step refinement, known solution, S = xyz + xy + xz + yz + x + y + z + 1, "
                    "tau linear from 0 to 1, parallel, red channel. vrquad's protocol: step (Riemann R and trapezoid T), "
                    "grid and pixel refinement, parallel and perspective, every channel, distinct coefficients, "
-                   "a box away from the origin, opacity up to 0.99.\n\nExpected k:";
+                   "a box away from the origin, opacity 0.86 to 0.983. Two correct renderers are checked for false "
+                   "alarms: the generic caster the defects are plugged into (ok) and production render(), which runs "
+                   "these grid scenes on the packet caster (render).\n\nExpected k:";
   for (std::size_t t = 0; t < full.size(); ++t) md += " " + full[t].name + " " + num(full_out[0][t].expected, 3) + ";";
   md += " paper step " + num(paper_out[0][0].expected, 3) + ". A `*` marks a failed test (a detection).\n\n" +
         markdown_table(header, rows);
   md += "\nWhy Table 3's protocol misses what it misses (the analysis behind each addition to vrquad's protocol):\n\n";
-  for (std::size_t i = 1; i < all.size(); ++i)
+  for (std::size_t i = controls; i < all.size(); ++i)
     if (paper_out[i][0].pass)
       md += "- " + all[i].id + " (" + all[i].name + "): " +
             (all[i].blind_spot.empty() ? std::string("not analysed before the run") : all[i].blind_spot) + ".\n";
+  md += "\nLimit: early termination changes a ray only once its opacity passes the threshold, so a threshold above "
+        "the scene's largest opacity (0.983 here) changes no image and no image-based test can see it.\n";
   md += "\n![images and errors](mutations.png)\n\n";
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   md += "Verdict: " + std::string(false_alarm ? "the correct caster FAILED a test (false alarm)"
@@ -329,7 +344,7 @@ int run(const Options& o) {
   if (false_alarm) std::cout << "FAIL: the correct caster failed a test of the protocol (false alarm)\n";
   for (const auto& id : misses) std::cout << "FAIL: defect " << id << " was not detected by vrquad's protocol\n";
   if (!false_alarm && !missed)
-    std::cout << "PASS: no false alarm; every one of the " << all.size() - 1 << " defects detected by vrquad's protocol\n";
+    std::cout << "PASS: no false alarm; every one of the " << all.size() - controls << " defects detected by vrquad's protocol\n";
   std::cout << "(" << num(seconds, 3) << " s); wrote " << (o.out / "mutations.csv").string()
             << ", mutations.md and mutations.png\n";
   return false_alarm || missed ? 1 : 0;

@@ -106,7 +106,9 @@ struct CornerWeightTypo : StandardStages {
 
 // #8 and #9: the interpolant in coefficient form s = a0 + a1 x + a2 y + a3 z + a4 xy + a5 xz + a6 yz
 // + a7 xyz, with one coefficient computation wrong. Bug 1 (#8): a4 takes - v000 for + v000.
-// Bug 2 (#9): a1 and a2 are swapped, which no field with equal x and y coefficients can show.
+// Bug 2 (#9): a1 and a2 are swapped. Invisible where a1 = a2 in a cell: on Table 3's single cell at
+// the origin with its symmetric S. On a refined grid the cells' local a1 and a2 differ even for
+// that S (a1 - a2 = h (k_xy + k_xyz z0)(y0 - x0) for the cell at (x0, y0, z0)).
 template <int Bug>
 struct CoefficientTypo : StandardStages {
   double scalar(const Scene& s, const Vec3& p) const {
@@ -177,16 +179,20 @@ struct HalfTraversal : StandardStages {
   }
 };
 
-// Section 6.3, VTK RCM: the step count comes from the segment shortened by an epsilon of 1% of a
-// voxel at each end, so a ray takes a few steps fewer than ceil(D / d) (196 for 200 at d = 1/200
-// on a one-cell grid), by an amount that shrinks with the cell size.
+// Section 6.3, VTK RCM: "instead of 200 steps, the RCM module used values between 195 and 199,
+// depending on some conditions", and only dataset refinement showed it. Modelled as a step count
+// with an epsilon of a quarter step per cell the ray crosses: n' = n - floor(cells / 4). Over 16
+// cells a ray takes 4 steps fewer (196 for 200). The shortfall is a fixed number of steps, an O(d)
+// error that step refinement cannot tell from Riemann's own, but it grows with the grid.
 struct StepCountEpsilon : StandardStages {
   Marching march(const Scene& s, const Ray& r, const Segment& seg) const {
     const Marching m = StandardStages::march(s, r, seg);
     const auto& h = grid_of(s).cell_size();
-    const double eps = 0.01 * std::min({h[0], h[1], h[2]});
-    const std::size_t n = std::max<std::size_t>(1, step_count(std::max(seg.length() - 2 * eps, 0.0), s.step));
-    if (n >= m.steps) return m;
+    double cells = 0;
+    for (int k = 0; k < 3; ++k) cells += std::abs(r.direction[k]) * seg.length() / h[k];
+    const auto lost = std::size_t(std::floor(cells / 4 + 1e-9));
+    if (lost == 0) return m;
+    const std::size_t n = m.steps > lost ? m.steps - lost : 1;
     return {n, m.length * double(n) / double(m.steps)};
   }
 };
@@ -196,19 +202,34 @@ struct TerminationThreshold : StandardStages {
   bool after_step(double& T, double&) const { return !(1 - T >= 0.95); }
 };
 
-// Section 6.3, Voreen: node-centred data sampled with OpenGL's cell-centred texture coordinates,
-// without eq. 51's correction p' = 1/(2R) + p (1 - 1/R): the renderer reads sample i at
-// (i + 1/2) / R of the box where it lies at i / (R - 1).
+// Section 6.3, Voreen: OpenGL reads a texture of R samples at its texel centres (i + 1/2) / R,
+// while the data are node-centred at i / (R - 1); without eq. 51's correction
+// p' = 1/(2R) + p (1 - 1/R) every lookup is off. Both lookups the paper names are affected: the
+// volume (R = its sample count per axis) and the transfer functions (a 256-entry table over the
+// data range).
 struct CellCentredTexcoords : StandardStages {
+  double s_lo, s_hi;
+  explicit CellCentredTexcoords(const Scene& s) {
+    const auto& v = grid_of(s).values();
+    s_lo = *std::min_element(v.begin(), v.end());
+    s_hi = *std::max_element(v.begin(), v.end());
+  }
+  // Texture coordinate p in [0, 1] read from R node-centred samples as OpenGL does: at u = p R - 1/2.
+  static double texel(double p, double R) { return std::clamp(p * R - 0.5, 0.0, R - 1); }
   double scalar(const Scene& s, const Vec3& p) const {
     const Grid& g = grid_of(s);
     Vec3 u;
-    for (int k = 0; k < 3; ++k) {
-      const double R = double(g.sizes()[k]);
-      u[k] = (p[k] - g.box().lo[k]) / (g.box().hi[k] - g.box().lo[k]) * R - 0.5;
-    }
+    for (int k = 0; k < 3; ++k)
+      u[k] = texel((p[k] - g.box().lo[k]) / (g.box().hi[k] - g.box().lo[k]), double(g.sizes()[k]));
     return Grid::interpolate(g.cell(u));
   }
+  double table(double v) const {  // the table entry position of s = v, as the s it stands for
+    if (!(s_hi > s_lo)) return v;
+    const double R = 256, p = std::clamp((v - s_lo) / (s_hi - s_lo), 0.0, 1.0);
+    return s_lo + texel(p, R) / (R - 1) * (s_hi - s_lo);
+  }
+  double tau(const Scene& s, double v) const { return s.tau(table(v)); }
+  double color(const Scene& s, int c, double v) const { return s.color[c](table(v)); }
 };
 
 }  // namespace vrquad::studies::mutations
