@@ -1,6 +1,9 @@
 // vrquad: the command-line front end of the studies. Exit status: 0 all expectations met,
 // 1 an expected order was missed, 2 bad usage or input, 3 any other failure.
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <exception>
 #include <iostream>
 #include <stdexcept>
@@ -12,6 +15,9 @@
 #include "table1.hpp"
 
 int main(int argc, char** argv) {
+  // Line-buffered when written to a file or pipe (vrquad reproduce's logs), so a log is current
+  // and nothing is lost if the study dies.
+  if (!::isatty(STDOUT_FILENO)) std::setvbuf(stdout, nullptr, _IOLBF, 0);
   CLI::App app{"vrquad: discretization-error analysis of volume rendering integral quadratures\n"
                "(Etiene et al., Verifying Volume Rendering Using Discretization Error Analysis)"};
   app.require_subcommand(1);

@@ -7,11 +7,15 @@
 // back from the studies' CSV files (met or missed), then each study's own section.
 #include "reproduce.hpp"
 
+#include <sys/ioctl.h>
 #include <sys/utsname.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -59,9 +63,17 @@ std::string last_line(const fs::path& log) {
   return line.size() > 70 ? line.substr(0, 70) : line;
 }
 
+// Columns of the terminal, for a progress line that does not wrap.
+std::size_t terminal_width() {
+  winsize w{};
+  return ::ioctl(STDOUT_FILENO, TIOCGWINSZ, &w) == 0 && w.ws_col > 20 ? w.ws_col : 80;
+}
+
 // Runs `vrquad STUDY [--quick] --out DIR/STUDY`, output to DIR/STUDY.log, with a progress line.
+// The study's folder is emptied first, so a study that fails leaves nothing of an earlier run.
 void run_stage(Stage& s, const Options& o, std::size_t index, std::size_t count) {
   const fs::path log = o.out / (s.study + ".log");
+  fs::remove_all(o.out / s.study);
   std::vector<std::string> args{"/proc/self/exe", s.study, "--out", (o.out / s.study).string()};
   if (o.quick) args.push_back("--quick");
   const auto t0 = std::chrono::steady_clock::now();
@@ -76,21 +88,28 @@ void run_stage(Stage& s, const Options& o, std::size_t index, std::size_t count)
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
     ::execv(argv[0], argv.data());
+    std::printf("vrquad reproduce: cannot run %s: %s\n", argv[0], std::strerror(errno));
+    std::fflush(stdout);
     ::_exit(127);
   }
   const bool tty = ::isatty(STDOUT_FILENO);
-  const std::string head = "[" + std::to_string(index) + "/" + std::to_string(count) + "] " + s.study + " (" + s.what + ")";
+  const std::string head = "[" + std::to_string(index) + "/" + std::to_string(count) + "] " + s.study;
   int status = 0;
   for (;;) {
     const pid_t done = ::waitpid(pid, &status, WNOHANG);
     s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (done == pid) break;
-    if (tty) std::cout << "\r\033[K" << head << " " << int(s.seconds) << " s: " << last_line(log) << std::flush;
+    if (done < 0 && errno != EINTR) throw std::runtime_error("reproduce: lost " + s.study + ": " + std::strerror(errno));
+    if (tty) {
+      std::string line = head + " " + std::to_string(int(s.seconds)) + " s: " + last_line(log);
+      line.resize(std::min(line.size(), terminal_width() - 1));
+      std::cout << "\r\033[K" << line << std::flush;
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
   }
   s.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   const std::string verdict = s.status == 0 ? "every expectation met" : s.status == 1 ? "an expectation MISSED" : "FAILED to run";
-  std::cout << (tty ? "\r\033[K" : "") << head << ": " << verdict << " (" << num(s.seconds, 3) << " s, log "
+  std::cout << (tty ? "\r\033[K" : "") << head << " (" << s.what << "): " << verdict << " (" << num(s.seconds, 3) << " s, log "
             << log.string() << ")\n" << std::flush;
 }
 
@@ -118,11 +137,18 @@ std::string section_of(const std::string& study, const fs::path& dir) {
   return std::regex_replace(text, std::regex("^#", std::regex::multiline), "##");
 }
 
-// One line per expectation, read back from what the studies wrote.
-std::vector<std::string> expectations(const fs::path& dir) {
+// One line per expectation, read back from what the studies wrote. Rows of a width other than the
+// header's are skipped (a study that died mid-file), and a study whose CSV cannot be read gets one
+// MISSED line saying so instead of losing the report.
+std::vector<std::string> expectations(const fs::path& dir, const std::vector<Stage>& stages) {
   std::vector<std::string> out;
-  const auto rows_of = [&](const fs::path& f) {
-    return fs::exists(f) ? read_csv(f) : std::vector<Row>{};
+  const auto rows_of = [&](const std::string& study, const std::string& file) {
+    std::vector<Row> rows;
+    for (const auto& s : stages)
+      if (s.study == study && (s.status == 0 || s.status == 1) && fs::exists(dir / study / file)) rows = read_csv(dir / study / file);
+    if (rows.empty()) return rows;
+    std::erase_if(rows, [&](const Row& r) { return r.size() != rows.front().size(); });
+    return rows;
   };
   const auto column = [](const std::vector<Row>& rows, const std::string& name) {
     for (std::size_t i = 0; i < rows.front().size(); ++i)
@@ -130,7 +156,7 @@ std::vector<std::string> expectations(const fs::path& dir) {
     throw std::runtime_error("reproduce: no column " + name);
   };
   const auto met = [](bool ok) { return std::string(ok ? "met" : "**MISSED**"); };
-  if (auto t = rows_of(dir / "table1" / "table1.csv"); !t.empty()) {
+  if (auto t = rows_of("table1", "table1.csv"); !t.empty()) {
     const auto in = column(t, "inner"), ou = column(t, "outer"), tr = column(t, "transmittance"),
                ex = column(t, "expected_order"), ob = column(t, "observed_order"), pa = column(t, "paper_order"),
                ok = column(t, "pass");
@@ -139,7 +165,7 @@ std::vector<std::string> expectations(const fs::path& dir) {
                     "): expected k " + t[r][ex] + ", observed " + (t[r][ob].empty() ? "exact" : t[r][ob]) +
                     (t[r][pa].empty() ? "" : " (paper " + t[r][pa] + ")"));
   }
-  if (auto t = rows_of(dir / "refinement" / "refinement.csv"); !t.empty()) {
+  if (auto t = rows_of("refinement", "refinement.csv"); !t.empty()) {
     const auto rf = column(t, "refine"), pr = column(t, "projection"), sc = column(t, "scene"), in = column(t, "inner"),
                ou = column(t, "outer"), ex = column(t, "expected_order"), ob = column(t, "observed_order"),
                ok = column(t, "pass");
@@ -147,11 +173,13 @@ std::vector<std::string> expectations(const fs::path& dir) {
       out.push_back(met(t[r][ok] == "true") + ": Fig. 7 " + t[r][rf] + " refinement, " + t[r][pr] + ", " + t[r][sc] +
                     ", " + t[r][in] + " x " + t[r][ou] + ": expected k " + t[r][ex] + ", observed " + t[r][ob]);
   }
-  if (auto t = rows_of(dir / "mutations" / "mutations.csv"); !t.empty()) {
-    const auto id = column(t, "defect"), nm = column(t, "name"), de = column(t, "detected"), by = column(t, "detected_by");
+  if (auto t = rows_of("mutations", "mutations.csv"); !t.empty()) {
+    const auto id = column(t, "defect"), nm = column(t, "name"), de = column(t, "detected"), by = column(t, "detected_by"),
+               dp = column(t, "detected_paper_protocol");
     for (std::size_t r = 1; r < t.size(); ++r) {
-      if (t[r][id] == "ok")
-        out.push_back(met(t[r][de].empty()) + ": Table 3, the correct caster passes every test (no false alarm)");
+      if (t[r][id] == "ok" || t[r][id] == "render")
+        out.push_back(met(t[r][de].empty() && t[r][dp].empty()) + ": Table 3, " + t[r][nm] +
+                      " passes every test of both protocols (no false alarm)");
       else
         out.push_back(met(t[r][de] == "yes") + ": Table 3, defect " + t[r][id] + " (" + t[r][nm] + ") detected" +
                       (t[r][by].empty() ? "" : " by " + t[r][by]));
@@ -187,7 +215,14 @@ int run(const Options& o) {
           " | " + num(s.seconds, 4) + " |\n";
   }
   md += "\nNot in this report yet: the numerical-stability study and the VTK studies (their issues have not landed).\n";
-  const auto lines = expectations(o.out);
+  std::vector<std::string> lines;
+  try {
+    lines = expectations(o.out, stages);
+  } catch (const std::exception& e) {
+    lines.push_back(std::string("**MISSED**: the studies' CSV files could not be read back: ") + e.what());
+  }
+  for (const auto& s : stages)
+    if (s.status != 0 && s.status != 1) lines.push_back("**MISSED**: " + s.study + " did not run to the end (see " + s.study + ".log)");
   std::size_t missed = 0;
   for (const auto& l : lines) missed += l.rfind("**MISSED**", 0) == 0;
   md += "\n" + std::to_string(lines.size() - missed) + " of " + std::to_string(lines.size()) +

@@ -54,12 +54,21 @@ if(VRQUAD_BUILD_STUDIES)
                    "-DLINES=refinement.csv=^refine,projection,scene,inner,outer,.*expected_order,observed_order,.*pass|refinement.csv=^step,parallel,|refinement.csv=^step,perspective,|refinement.csv=^grid,parallel,|refinement.csv=^grid,perspective,|refinement.csv=^pixel,parallel,|refinement.csv=^pixel,perspective,"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
   # Table 3: every defect detected by vrquad's protocol, and no false alarm on the correct caster
-  # (the study exits 1 otherwise); Table 3's own protocol misses exactly #9 to #12, as in the paper.
+  # (the study exits 1 otherwise); Table 3's own protocol misses exactly #9 to #12, as in the paper,
+  # and of section 6.3's issues those its parallel step test cannot see (FP, RCM, ERT).
   set(_detected "[^,]*,[^,]*,[^,]*,[^,]*,[^,]*,[^,]*,yes,")
   set(_missed_by_paper "[^,]*,[^,]*,[^,]*,[^,]*,no,[^,]*,yes,")
   add_test(NAME study_mutations_quick
            COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=mutations -DOUT=${PROJECT_BINARY_DIR}/test-results/mutations
                    "-DFILES=mutations.csv|mutations.md|mutations.png"
-                   "-DLINES=mutations.csv=^defect,.*detected,.*k_paper_protocol,.*k_full_protocol|mutations.csv=^1,${_detected}|mutations.csv=^2,${_detected}|mutations.csv=^3,${_detected}|mutations.csv=^4,${_detected}|mutations.csv=^5,${_detected}|mutations.csv=^6,${_detected}|mutations.csv=^7,${_detected}|mutations.csv=^8,${_detected}|mutations.csv=^9,${_missed_by_paper}|mutations.csv=^10,${_missed_by_paper}|mutations.csv=^11,${_missed_by_paper}|mutations.csv=^12,${_missed_by_paper}|mutations.csv=^FP,${_missed_by_paper}|mutations.csv=^RCM,${_detected}|mutations.csv=^ERT,${_missed_by_paper}|mutations.csv=^TEX,${_detected}"
+                   "-DLINES=mutations.csv=^defect,.*detected,.*k_paper_protocol,.*k_full_protocol|mutations.csv=^1,${_detected}|mutations.csv=^2,${_detected}|mutations.csv=^3,${_detected}|mutations.csv=^4,${_detected}|mutations.csv=^5,${_detected}|mutations.csv=^6,${_detected}|mutations.csv=^7,${_detected}|mutations.csv=^8,${_detected}|mutations.csv=^9,${_missed_by_paper}|mutations.csv=^10,${_missed_by_paper}|mutations.csv=^11,${_missed_by_paper}|mutations.csv=^12,${_missed_by_paper}|mutations.csv=^FP,${_missed_by_paper}|mutations.csv=^RCM,${_missed_by_paper}|mutations.csv=^ERT,${_missed_by_paper}|mutations.csv=^TEX,${_detected}"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
+  # README's main command in its quick form: every study runs and the report, with its figures
+  # embedded in the HTML, has a met line for every expectation and no MISSED one.
+  add_test(NAME study_reproduce_quick
+           COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=reproduce -DOUT=${PROJECT_BINARY_DIR}/test-results/reproduce
+                   "-DFILES=report.md|report.html|table1.log|refinement.log|mutations.log|table1/table1.md|refinement/refinement.md|mutations/mutations.md"
+                   "-DLINES=report.md=^- met: Table 1, riemann x riemann|report.md=^- met: Fig. 7 pixel refinement|report.md=^- met: Table 3, defect 12|report.md=^## vrquad mutations|report.html=data:image/png.base64,"
+                   "-DABSENT=report.md=MISSED|report.html=missing image"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
 endif()

@@ -1,9 +1,11 @@
 # Runs `vrquad STUDY --quick --out OUT` and checks what it wrote. Arguments (lists separated by |):
 #   FILES   files that must exist in OUT
 #   LINES   FILE=REGEX entries: some line of OUT/FILE matches REGEX
+#   ABSENT  FILE=REGEX entries: no line of OUT/FILE matches REGEX
 # The study's own exit status says whether its expectations were met; it must be 0.
 string(REPLACE "|" ";" FILES "${FILES}")
 string(REPLACE "|" ";" LINES "${LINES}")
+string(REPLACE "|" ";" ABSENT "${ABSENT}")
 file(REMOVE_RECURSE "${OUT}")
 execute_process(COMMAND ${VRQUAD} ${STUDY} --quick --out ${OUT} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 message("${out}")
@@ -23,5 +25,15 @@ foreach(check ${LINES})
   file(STRINGS "${OUT}/${f}" lines REGEX "${regex}")
   if(NOT lines)
     message(FATAL_ERROR "${OUT}/${f} has no line matching ${regex}")
+  endif()
+endforeach()
+foreach(check ${ABSENT})
+  string(FIND "${check}" "=" at)
+  string(SUBSTRING "${check}" 0 ${at} f)
+  math(EXPR at "${at} + 1")
+  string(SUBSTRING "${check}" ${at} -1 regex)
+  file(STRINGS "${OUT}/${f}" lines REGEX "${regex}")
+  if(lines)
+    message(FATAL_ERROR "${OUT}/${f} has a line matching ${regex}: ${lines}")
   endif()
 endforeach()
