@@ -1,6 +1,6 @@
 find_package(CLI11 REQUIRED)
 
-add_executable(vrquad main.cpp table1.cpp render_verify.cpp refinement.cpp mutations.cpp reproduce.cpp support/output.cpp support/report.cpp)
+add_executable(vrquad main.cpp table1.cpp render_verify.cpp refinement.cpp mutations.cpp stability.cpp reproduce.cpp support/output.cpp support/report.cpp)
 target_include_directories(vrquad PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vrquad PRIVATE vrquad::quadrature vrquad::raycast CLI11::CLI11 vrquad_warnings)
 set_target_properties(vrquad PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

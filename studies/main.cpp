@@ -12,6 +12,7 @@
 #include "refinement.hpp"
 #include "render_verify.hpp"
 #include "reproduce.hpp"
+#include "stability.hpp"
 #include "table1.hpp"
 
 int main(int argc, char** argv) {
@@ -26,6 +27,7 @@ int main(int argc, char** argv) {
   vrquad::studies::add_render_verify(app, result);
   vrquad::studies::add_refinement(app, result);
   vrquad::studies::add_mutations(app, result);
+  vrquad::studies::add_stability(app, result);
   vrquad::studies::add_reproduce(app, result);
   try {
     app.parse(argc, argv);

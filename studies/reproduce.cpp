@@ -185,6 +185,21 @@ std::vector<std::string> expectations(const fs::path& dir, const std::vector<Sta
                       (t[r][by].empty() ? "" : " by " + t[r][by]));
     }
   }
+  if (auto t = rows_of("stability", "stability_orders.csv"); !t.empty()) {
+    const auto ca = column(t, "case"), ex = column(t, "expected_order"), ob = column(t, "observed_order"),
+               ve = column(t, "verdict");
+    for (std::size_t r = 1; r < t.size(); ++r)
+      if (t[r][ve] != "-")
+        out.push_back(met(t[r][ve] == "met") + ": stability, " + t[r][ca] + ": expected k " + t[r][ex] + " before the floor, observed " + t[r][ob]);
+  }
+  if (auto t = rows_of("stability", "stability.csv"); !t.empty()) {
+    const auto ca = column(t, "case"), pr = column(t, "precision"), su = column(t, "summation"),
+               tr = column(t, "transmittance"), mi = column(t, "min_error"), at = column(t, "step_at_min"),
+               st = column(t, "stable");
+    for (std::size_t r = 1; r < t.size(); ++r)
+      out.push_back(met(t[r][st] == "yes") + ": stability, " + t[r][ca] + ", " + t[r][pr] + " " + t[r][su] + " sums, " +
+                    t[r][tr] + " transmittance: stable (floor " + t[r][mi] + " at d = " + t[r][at] + ")");
+  }
   return out;
 }
 
@@ -193,7 +208,8 @@ int run(const Options& o) {
   fs::create_directories(o.out);
   std::vector<Stage> stages{{"table1", "Table 1: inner x outer rules, cost of accuracy on one ray"},
                             {"refinement", "Fig. 7: step, grid and pixel refinement; rule pairs; cost per image"},
-                            {"mutations", "Table 3: defects injected and detected"}};
+                            {"mutations", "Table 3: defects injected and detected"},
+                            {"stability", "Hard cases: precision floors, stability per precision and policy"}};
   std::cout << "vrquad reproduce" << (o.quick ? " --quick" : "") << ": " << stages.size() << " studies into "
             << o.out.string() << "\n";
   for (std::size_t i = 0; i < stages.size(); ++i) run_stage(stages[i], o, i + 1, stages.size());
@@ -214,7 +230,7 @@ int run(const Options& o) {
           (s.status == 0 ? "every expectation met" : s.status == 1 ? "**an expectation MISSED**" : "**failed to run** (see " + s.study + ".log)") +
           " | " + num(s.seconds, 4) + " |\n";
   }
-  md += "\nNot in this report yet: the numerical-stability study and the VTK studies (their issues have not landed).\n";
+  md += "\nNot in this report yet: the VTK studies (their issue has not landed).\n";
   std::vector<std::string> lines;
   try {
     lines = expectations(o.out, stages);
@@ -228,7 +244,8 @@ int run(const Options& o) {
   md += "\n" + std::to_string(lines.size() - missed) + " of " + std::to_string(lines.size()) +
         " expectations met; each is listed under [Every expectation](#every-expectation) at the end. The sections "
         "follow the paper: Table 1 (section 5, the inner and outer rules), Fig. 7 (section 6, refinement of step, "
-        "grid and pixel size, here for vrquad's renderer) and Table 3 (section 7.1, the mutation study).\n";
+        "grid and pixel size, here for vrquad's renderer), Table 3 (section 7.1, the mutation study), then vrquad's "
+        "own stability study of the hard cases.\n";
   for (const auto& s : stages) md += "\n" + section_of(s.study, o.out);
   md += "\n## Every expectation\n\n";
   for (const auto& l : lines) md += "- " + l + "\n";

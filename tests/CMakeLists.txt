@@ -63,12 +63,20 @@ if(VRQUAD_BUILD_STUDIES)
                    "-DFILES=mutations.csv|mutations.md|mutations.png"
                    "-DLINES=mutations.csv=^defect,.*detected,.*k_paper_protocol,.*k_full_protocol|mutations.csv=^1,${_detected}|mutations.csv=^2,${_detected}|mutations.csv=^3,${_detected}|mutations.csv=^4,${_detected}|mutations.csv=^5,${_detected}|mutations.csv=^6,${_detected}|mutations.csv=^7,${_detected}|mutations.csv=^8,${_detected}|mutations.csv=^9,${_missed_by_paper}|mutations.csv=^10,${_missed_by_paper}|mutations.csv=^11,${_missed_by_paper}|mutations.csv=^12,${_missed_by_paper}|mutations.csv=^FP,${_missed_by_paper}|mutations.csv=^RCM,${_missed_by_paper}|mutations.csv=^ERT,${_missed_by_paper}|mutations.csv=^TEX,${_detected}"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
+  # The hard cases: every policy within its stated criteria, every expected order met, and the
+  # precision floors where the analysis puts them (plain float sums and 15-bit fixed point floor early).
+  add_test(NAME study_stability_quick
+           COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=stability -DOUT=${PROJECT_BINARY_DIR}/test-results/stability
+                   "-DFILES=stability.csv|stability_orders.csv|stability_levels.csv|stability.png|stability.md"
+                   "-DLINES=stability.csv=^case,precision,summation,transmittance,min_error,step_at_min,.*stable$|stability_orders.csv=^jumps,.*,1,.*,met$|stability_orders.csv=^underflow,.*,met$|stability.csv=^underflow,double,compensated,exp,.*,yes$"
+                   "-DABSENT=stability.csv=,NO,|stability.csv=,NO$|stability_orders.csv=MISSED"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
   # README's main command in its quick form: every study runs and the report, with its figures
   # embedded in the HTML, has a met line for every expectation and no MISSED one.
   add_test(NAME study_reproduce_quick
            COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=reproduce -DOUT=${PROJECT_BINARY_DIR}/test-results/reproduce
-                   "-DFILES=report.md|report.html|table1.log|refinement.log|mutations.log|table1/table1.md|refinement/refinement.md|mutations/mutations.md"
-                   "-DLINES=report.md=^- met: Table 1, riemann x riemann|report.md=^- met: Fig. 7 pixel refinement|report.md=^- met: Table 3, defect 12|report.md=^## vrquad mutations|report.html=data:image/png.base64,"
+                   "-DFILES=report.md|report.html|table1.log|refinement.log|mutations.log|stability.log|table1/table1.md|refinement/refinement.md|mutations/mutations.md|stability/stability.md"
+                   "-DLINES=report.md=^- met: Table 1, riemann x riemann|report.md=^- met: Fig. 7 pixel refinement|report.md=^- met: Table 3, defect 12|report.md=^## vrquad mutations|report.md=^## vrquad stability|report.html=data:image/png.base64,"
                    "-DABSENT=report.md=MISSED|report.html=missing image"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
 endif()

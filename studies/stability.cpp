@@ -1,0 +1,287 @@
+// vrquad stability: where each scheme stops converging, and why (hard cases on one ray).
+//
+// Every case has a closed form. Each is integrated at n = 2^0 .. 2^L steps with every precision
+// (float, double, long double) x summation (plain, pairwise, compensated) x transmittance
+// (exp of the summed depth, the running product 1 - tau d, and the product rounded to 15 fractional
+// bits after each step as VTK's FP mapper does). The error against the closed form goes down at
+// the rule's order until rounding takes over: the precision floor, reported per policy as the
+// smallest error and the step d where it was reached.
+//
+// Stable means, checked at every level and reported per policy:
+//   finite    I and T are finite numbers;
+//   T         0 <= T <= 1;
+//   I         0 <= I <= C_max (1 + tau_max d): a step's Riemann or trapezoid emission is at most
+//             C tau d T_a, and tau d T_a = (tau d / (1 - e^{-tau d})) (T_a - T_b) <= (1 + tau d)(T_a - T_b)
+//             for exp (for the product, = T_a - T_b when tau d <= 1), so the emission telescopes to
+//             at most C_max (1 + tau_max d)(1 - T(D));
+//   bounded   |I_policy - I_ref| <= rounding bound, where I_ref is the same rule in long double
+//             with compensated sums (the discretization error alone) and the bound is the one
+//             derived for the policy: c n u for plain sums and running products, c (log2 n + 1) u
+//             for pairwise, c u (1 + n^2 u) for compensated with exp (its second-order term, see
+//             below), with u the unit roundoff of the precision and c = 16 (a few roundings per step:
+//             the rule, tau, C and T). The 15-bit policy: 2 (n + 1) 2^-16 (T and I rounded once per
+//             step). Levels beyond 2^24 steps have no long double reference and skip this check.
+#include "stability.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <vrquad/quadrature/order_fit.hpp>
+#include <vrquad/quadrature/rules.hpp>
+#include <vrquad/quadrature/vri.hpp>
+
+#include "support/output.hpp"
+
+namespace vrquad::studies {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Options {
+  fs::path out = "results/stability";
+  bool quick = false;
+};
+
+// One hard case: a ray with a closed form, the largest tau and C on it, the levels to run, and the
+// order the rules should show before the floor (with where that comes from).
+struct Case {
+  std::string name, what;
+  long double D;
+  std::function<long double(long double)> tau, color;  // of l directly (s = l)
+  long double exact, tau_max, c_max;
+  int max_level;
+  double order;  // expected k of riemann x riemann before the floor
+  std::string order_source;
+};
+
+std::vector<Case> cases(bool quick) {
+  using std::numbers::pi_v;
+  const long double pi = pi_v<long double>;
+  const int L = quick ? 16 : 22;
+  std::vector<Case> out;
+  // Table 1's ray (s = l, tau = cos s, C = sin s), I = 1 - e^{-sin D}(sin D + 1); the baseline.
+  const auto t1 = [](long double D) { return 1 - std::exp(-std::sin(D)) * (std::sin(D) + 1); };
+  out.push_back({"table1", "Table 1's ray, D = 1", 1, [](long double l) { return std::cos(l); },
+                 [](long double l) { return std::sin(l); }, t1(1), 1, 1, quick ? 20 : 25, 1, "eq. 29"});
+  // Stiff absorption: constant tau, C = 1, I = 1 - e^{-tau D}. tau d >> 1 at coarse steps.
+  for (const long double tau : {1e2L, 1e4L, 1e6L})
+    out.push_back({"stiff_" + num(double(tau), 1), "tau = " + num(double(tau), 1) + " per unit length, C = 1", 1,
+                   [tau](long double) { return tau; }, [](long double) { return 1.0L; }, -std::expm1(-tau), tau, 1,
+                   L + (tau > 1e3L ? 4 : 0), 1, "eq. 29, once tau d < 1"});
+  // The same ray (Table 1's, scaled) at lengths 1e-6 and 1e6: the rules are scale invariant.
+  for (const long double D : {1e-6L, 1e6L})
+    out.push_back({"length_" + num(double(D), 1), "Table 1's ray stretched to D = " + num(double(D), 1), D,
+                   [D](long double l) { return std::cos(l / D) / D; }, [D](long double l) { return std::sin(l / D); },
+                   t1(1), 1 / D, 1, L, 1, "eq. 29"});
+  // Underflow: tau D = 800, so T runs through the subnormals (below e^-708) to 0 (below e^-745).
+  out.push_back({"underflow", "tau = 800, C = 1: T underflows to subnormal and 0", 1, [](long double) { return 800.0L; },
+                 [](long double) { return 1.0L; }, -std::expm1(-800.0L), 800, 1, L, 1, "eq. 29, once tau d < 1"});
+  // Empty regions and jumps: tau = 2 on [0.3, 0.7] and 0 elsewhere, C = 0 beyond 0.6. A jump inside
+  // a step costs O(d) there (smoothness_order): k = 1 for every rule.
+  out.push_back({"jumps", "tau = 2 on [0.3, 0.7], 0 elsewhere; C = 1 below 0.6, 0 above", 1,
+                 [](long double l) { return (l >= 0.3L && l <= 0.7L) ? 2.0L : 0.0L; },
+                 [](long double l) { return l < 0.6L ? 1.0L : 0.0L; }, -std::expm1(-2 * 0.3L), 2, 1, L, 1,
+                 "a jump in a step costs O(d) (scene.hpp, smoothness_order)"});
+  (void)pi;
+  return out;
+}
+
+// VTK FP's 15-bit fixed point: T and I rounded to multiples of 2^-15 after every step.
+struct FixedPoint15 {
+  template <class Real>
+  bool after_step(Real& T, Real& I) const {
+    T = std::round(T * Real(32768)) / Real(32768);
+    I = std::round(I * Real(32768)) / Real(32768);
+    return true;
+  }
+};
+
+template <class Real>
+struct Ray {
+  using real_type = Real;
+  const Case* c;
+  Real length() const { return Real(c->D); }
+  Real scalar(Real l) const { return l; }
+  Real tau(Real s) const { return Real(c->tau(s)); }
+  Real color(Real s) const { return Real(c->color(s)); }
+};
+
+struct Point {
+  std::size_t n;
+  long double I, T;
+};
+
+template <class Real, template <class> class Sum, class Trans, bool Fixed = false>
+std::vector<Point> sweep(const Case& c, int levels) {
+  std::vector<Point> out;
+  const Ray<Real> ray{&c};
+  for (int j = 0; j < levels; ++j) {
+    const std::size_t n = std::size_t(1) << j;
+    VriResult<Real> r;
+    if constexpr (Fixed) r = integrate_vri<Riemann, Riemann, Trans, Sum>(ray, n, {}, {}, {}, 0, FixedPoint15{});
+    else r = integrate_vri<Riemann, Riemann, Trans, Sum>(ray, n);
+    out.push_back({n, static_cast<long double>(r.intensity), static_cast<long double>(r.transmittance)});
+  }
+  return out;
+}
+
+struct Policy {
+  std::string precision, summation, transmittance;
+  long double u;          // unit roundoff of the precision
+  std::string growth;     // how its rounding grows: "n", "log n", "1"
+  std::vector<Point> (*run)(const Case&, int);
+};
+
+template <class Real>
+void add_policies(std::vector<Policy>& p, const std::string& name) {
+  const long double u = std::numeric_limits<Real>::epsilon() / 2;
+  p.push_back({name, "plain", "exp", u, "n", sweep<Real, PlainSum, ExactExp>});
+  p.push_back({name, "pairwise", "exp", u, "log n", sweep<Real, PairwiseSum, ExactExp>});
+  p.push_back({name, "compensated", "exp", u, "1", sweep<Real, CompensatedSum, ExactExp>});
+  p.push_back({name, "compensated", "product", u, "n", sweep<Real, CompensatedSum, ProductTransmittance>});
+}
+
+std::vector<Policy> policies() {
+  std::vector<Policy> p;
+  add_policies<float>(p, "float");
+  add_policies<double>(p, "double");
+  add_policies<long double>(p, "long double");
+  p.push_back({"double", "compensated", "product, 15-bit", std::ldexp(1.0L, -16), "n",
+               sweep<double, CompensatedSum, ProductTransmittance, true>});
+  return p;
+}
+
+int run(const Options& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  fs::create_directories(o.out);
+  const auto all_cases = cases(o.quick);
+  const auto all_policies = policies();
+  Row header{"case", "precision", "summation", "T", "min error", "at d", "error at finest d", "finite", "0<=T<=1",
+             "I bound", "rounding bounded", "stable"};
+  std::vector<Row> rows, levels;
+  std::vector<Panel> panels;
+  bool all_stable = true, all_orders = true;
+  std::vector<Row> order_rows;
+  for (const auto& c : all_cases) {
+    std::cerr << "stability: " << c.name << "\n";
+    // The references: each transmittance's own discretization, without rounding (long double,
+    // compensated sums).
+    // Long double is slow (x87), so the references stop at 2^24 steps; finer levels are checked
+    // for finiteness and the bounds on T and I, not against a reference.
+    const int L = c.max_level + 1, L_ref = std::min(L, 25);
+    const auto ref = sweep<long double, CompensatedSum, ExactExp>(c, L_ref);
+    const auto ref_product = sweep<long double, CompensatedSum, ProductTransmittance>(c, L_ref);
+    // The rule's order before any floor: fitted on the exp reference over every level with
+    // tau_max d <= 0.1 (before that a stiff step is not yet asymptotic) and n >= 16; k is expected
+    // from the analysis named in the case. Every level, not the finest few: at a jump the error is
+    // d g(x_jump / d) with g bounded but oscillating as the jump moves inside its step, so local
+    // orders scatter and only a long range shows the slope.
+    std::vector<double> r, e;
+    for (std::size_t j = 4; j < ref.size(); ++j)
+      if (c.tau_max * c.D / (long double)ref[j].n <= 0.1L)
+        r.push_back(double(c.D / (long double)ref[j].n)), e.push_back(double(std::abs(ref[j].I - c.exact)));
+    const bool fitted = r.size() >= 3;
+    const double k = fitted ? fit_order(r, e).order : std::nan("");
+    const bool order_met = !fitted || std::abs(k - c.order) <= 0.15;
+    all_orders = all_orders && order_met;
+    order_rows.push_back({c.name, c.what, num(c.order, 3), c.order_source,
+                          fitted ? num(k, 3) : "not asymptotic by d = " + num(double(c.D / (long double)ref.back().n), 2),
+                          fitted ? (order_met ? "met" : "MISSED") : "-"});
+    Panel& panel = panel_for(panels, c.name + ": " + c.what, "step d", "|I_d - I|");
+    for (const auto& p : all_policies) {
+      const bool fixed = p.transmittance == "product, 15-bit";
+      const bool product = p.transmittance != "exp";
+      const int levels_here = p.precision == "long double" ? std::min(L, 21) : p.precision == "float" ? std::min(L, 25) : L;
+      const auto pts = p.run(c, levels_here);
+      const auto& own = product ? ref_product : ref;
+      bool finite = true, t_ok = true, i_ok = true, bounded = true;
+      long double best = INFINITY, best_d = 0;
+      Series s{p.precision + " " + p.summation + " " + p.transmittance, {}, {}};
+      for (std::size_t j = 0; j < pts.size(); ++j) {
+        const auto& q = pts[j];
+        const long double d = c.D / (long double)q.n, err = std::abs(q.I - c.exact);
+        finite = finite && std::isfinite(q.I) && std::isfinite(q.T);
+        t_ok = t_ok && q.T >= 0 && q.T <= 1;
+        // The rounding bound of this policy. I <= 1 here, and a relative error u t in the optical
+        // depth moves I by at most u int t e^{-t} dt <= u, so the scale is 1.
+        const long double n = (long double)q.n, scale = 1;
+        // Compensated: 2u plus the second-order term. The compensation is itself a plain sum of the
+        // lost low parts (each <= u S, so |c| <= n u S) and carries up to n u |c| <= (n u)^2 S: the
+        // bound 2u S + O(n u^2) S of Higham (4.10) needs n u << 1, and fails once n ~ 1/u (float at
+        // 2^24 steps).
+        long double grow = p.growth == "n" ? n : p.growth == "log n" ? std::log2(n) + 1 : 1 + n * n * p.u;
+        if (product && p.summation == "compensated") grow = n;  // the running product: (p + 2) n u (transmittance.hpp)
+        long double bound = 16 * p.u * grow * scale;
+        if (fixed) bound = (n + 1) * p.u * 2 + 16 * std::numeric_limits<double>::epsilon() * n * scale;
+        const long double I_ref = j < own.size() ? own[j].I : NAN;
+        if (j < own.size()) bounded = bounded && std::abs(q.I - I_ref) <= bound + 1e-300L;
+        i_ok = i_ok && q.I >= 0 && q.I <= c.c_max * (1 + c.tau_max * d) + bound;
+        if (err < best) best = err, best_d = d;
+        s.x.push_back(double(d));
+        s.y.push_back(double(err));
+        levels.push_back({c.name, p.precision, p.summation, p.transmittance, std::to_string(q.n), num(double(d), 6),
+                          num(double(q.I), 17), num(double(q.T), 6), num(double(err), 6),
+                          num(double(std::abs(q.I - I_ref)), 6), num(double(bound), 6)});
+      }
+      const bool stable = finite && t_ok && i_ok && bounded;
+      all_stable = all_stable && stable;
+      rows.push_back({c.name, p.precision, p.summation, p.transmittance, num(double(best), 3), num(double(best_d), 3),
+                      num(double(std::abs(pts.back().I - c.exact)), 3), finite ? "yes" : "NO", t_ok ? "yes" : "NO",
+                      i_ok ? "yes" : "NO", bounded ? "yes" : "NO", stable ? "yes" : "NO"});
+      if (p.summation != "pairwise") panel.series.push_back(std::move(s));
+    }
+  }
+  const Row order_header{"case", "what", "expected k", "from", "k before the floor", "verdict"};
+  std::cout << "Orders of riemann x riemann before the precision floor (long double, compensated, exp; every asymptotic level):\n";
+  print_table(std::cout, order_header, order_rows);
+  std::cout << "\n";
+  print_table(std::cout, header, rows);
+  write_csv(o.out / "stability.csv",
+            {"case", "precision", "summation", "transmittance", "min_error", "step_at_min", "error_at_finest", "finite",
+             "transmittance_in_0_1", "intensity_bounded", "rounding_bounded", "stable"},
+            rows);
+  write_csv(o.out / "stability_orders.csv", {"case", "what", "expected_order", "from", "observed_order", "verdict"},
+            order_rows);
+  write_csv(o.out / "stability_levels.csv",
+            {"case", "precision", "summation", "transmittance", "steps", "step", "intensity", "transmittance_value",
+             "error", "rounding", "rounding_bound"},
+            levels);
+  plot_png(o.out / "stability.png", "Error against step per precision and policy (riemann x riemann); the floor is where rounding takes over",
+           panels, 3, 1800, 1400);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::string md = "# vrquad stability (hard cases on one ray)\n\nRiemann x Riemann on rays with closed forms, every "
+                   "precision x summation x transmittance. Stable: finite, 0 <= T <= 1, 0 <= I <= C_max (1 + tau_max d), "
+                   "and the difference to the same rule without rounding within the policy's derived rounding bound "
+                   "(growing like n, log n or not at all). min error / at d: the precision floor.\n\n" +
+                   markdown_table(order_header, order_rows) + "\n" + markdown_table(header, rows) + "\n![stability](stability.png)\n\nVerdict: " +
+                   (all_stable ? "every policy stable on every case" : "a policy was NOT stable (see the NO cells)") +
+                   (all_orders ? ", every expected order met" : ", an expected order MISSED") +
+                   ". Run time " + num(seconds, 3) + " s.\n";
+  write_file(o.out / "stability.md", md);
+  std::cout << "\n" << (all_stable ? "every policy stable on every case" : "a policy was NOT stable")
+            << (all_orders ? ", every expected order met" : ", an expected order MISSED") << " ("
+            << num(seconds, 3) << " s); wrote " << (o.out / "stability.csv").string()
+            << ", stability_orders.csv, stability_levels.csv, stability.png and stability.md\n";
+  return all_stable && all_orders ? 0 : 1;
+}
+
+}  // namespace
+
+void add_stability(CLI::App& app, int& result) {
+  auto opt = std::make_shared<Options>();
+  auto* cmd = app.add_subcommand("stability", "Hard cases on one ray: precision floors and stability per policy");
+  cmd->add_option("--out", opt->out, "Directory for stability.csv, the plot and stability.md")->capture_default_str();
+  cmd->add_flag("--quick", opt->quick, "Fewer levels (seconds)");
+  cmd->callback([opt, &result] { result = run(*opt); });
+}
+
+}  // namespace vrquad::studies
