@@ -13,6 +13,23 @@ option(VRQUAD_BUILD_STUDIES "Build the vrquad command-line studies" ON)
 option(VRQUAD_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(VRQUAD_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
 option(VRQUAD_WERROR "Treat warnings as errors" OFF)
+option(VRQUAD_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VRQUAD_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; with ASan and UBSan)" OFF)
+
+# Sanitizers apply to every target of the build, so a report points into vrquad's own code with
+# the libraries' calls checked too. UBSan aborts on the first report: a test cannot pass over one.
+# -O1 -g1: line tables for the reports at a speed the study tests can run at. The presets use clang:
+# GCC 12 needs over 15 minutes for render.cpp (every rule pair instantiated) with ASan, clang 80 s.
+if(VRQUAD_SANITIZE OR VRQUAD_FUZZ)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -O1 -g1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(VRQUAD_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+  set(VRQUAD_BUILD_STUDIES OFF CACHE BOOL "" FORCE)
+  set(VRQUAD_BUILD_TESTS OFF CACHE BOOL "" FORCE)
+  set(VRQUAD_BUILD_BENCHMARKS OFF CACHE BOOL "" FORCE)
+endif()
 
 # All dependencies come from Debian 12 packages (see .ci/setup); nothing is downloaded.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -41,6 +58,10 @@ endif()
 if(VRQUAD_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(VRQUAD_FUZZ)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Package export: find_package(vrquad) then link vrquad::quadrature.

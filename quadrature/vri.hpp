@@ -26,8 +26,10 @@ namespace vrquad {
 
 // The interior-sample cache below is read only in [0, cached_); GCC cannot see that through the
 // rules' inlined loops and warns. Zero-filling it instead costs a 256-byte fill per step.
+#if defined(__GNUC__) && !defined(__clang__)  // a GCC warning; clang has no such group
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 // The view of one step that the rules work on; theta in [0, 1] is the position inside the step.
 template <class Path, class Inner, class Trans>
@@ -123,7 +125,9 @@ class Step {
   std::size_t cached_ = 0;
 };
 
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif
 
 template <class Real>
 struct VriResult {

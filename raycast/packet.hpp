@@ -39,8 +39,10 @@ namespace vrquad {
 
 // GCC 12 reports its own AVX-512 intrinsics (_mm512_undefined_pd in max, min, ...) as "may be
 // used uninitialized" wherever Eigen inlines them; a false positive, silenced for this file.
+#if defined(__GNUC__) && !defined(__clang__)  // a GCC warning; clang has no such group
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 // What a packet accumulates besides alpha: nothing (absorption only: RGB stay 0), one intensity
 // for three equal colour transfer functions, or one per channel.
@@ -315,6 +317,8 @@ inline Image render_packet(const Scene& scene) {
   return exp ? pick.template operator()<Riemann, ExactExp>() : pick.template operator()<Riemann, ProductTransmittance>();
 }
 
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif
 
 }  // namespace vrquad
