@@ -61,7 +61,18 @@ struct Case {
   int max_level;
   double order;  // expected k of riemann x riemann before the floor
   std::string order_source;
+  // For constant tau and C, Riemann's sum itself in closed form (steps of d = D / n):
+  //   exp:     I_n = C tau d sum_{i<n} e^{-i tau d} = C tau d (1 - e^{-n tau d}) / (1 - e^{-tau d})
+  //   product: I_n = C sum_{i<n} tau d (1 - tau d)^i = C (1 - (1 - tau d)^n)      (tau d <= 1)
+  // It is the reference beyond the long double sweep, so 1e8 steps need no 1e8-step reference.
+  bool constant = false;
 };
+
+long double riemann_closed_form(const Case& c, std::size_t n, bool product) {
+  const long double d = c.D / (long double)n, x = c.tau_max * d;
+  if (product) return c.c_max * (1 - std::pow(1 - std::min(x, 1.0L), (long double)n));
+  return c.c_max * x * -std::expm1(-(long double)n * x) / -std::expm1(-x);
+}
 
 std::vector<Case> cases(bool quick) {
   using std::numbers::pi_v;
@@ -76,15 +87,18 @@ std::vector<Case> cases(bool quick) {
   for (const long double tau : {1e2L, 1e4L, 1e6L})
     out.push_back({"stiff_" + num(double(tau), 1), "tau = " + num(double(tau), 1) + " per unit length, C = 1", 1,
                    [tau](long double) { return tau; }, [](long double) { return 1.0L; }, -std::expm1(-tau), tau, 1,
-                   L + (tau > 1e3L ? 4 : 0), 1, "eq. 29, once tau d < 1"});
+                   L + (tau > 1e3L ? 4 : 0), 1, "eq. 29, once tau d < 1", true});
   // The same ray (Table 1's, scaled) at lengths 1e-6 and 1e6: the rules are scale invariant.
   for (const long double D : {1e-6L, 1e6L})
     out.push_back({"length_" + num(double(D), 1), "Table 1's ray stretched to D = " + num(double(D), 1), D,
                    [D](long double l) { return std::cos(l / D) / D; }, [D](long double l) { return std::sin(l / D); },
                    t1(1), 1 / D, 1, L, 1, "eq. 29"});
   // Underflow: tau D = 800, so T runs through the subnormals (below e^-708) to 0 (below e^-745).
+  // 1.3e8 steps on one ray (the constant medium, whose Riemann sum has a closed form).
+  out.push_back({"many_steps", "tau = 1, C = 1, to 1.3e8 steps", 1, [](long double) { return 1.0L; },
+                 [](long double) { return 1.0L; }, -std::expm1(-1.0L), 1, 1, quick ? 18 : 27, 1, "eq. 29", true});
   out.push_back({"underflow", "tau = 800, C = 1: T underflows to subnormal and 0", 1, [](long double) { return 800.0L; },
-                 [](long double) { return 1.0L; }, -std::expm1(-800.0L), 800, 1, L, 1, "eq. 29, once tau d < 1"});
+                 [](long double) { return 1.0L; }, -std::expm1(-800.0L), 800, 1, L, 1, "eq. 29, once tau d < 1", true});
   // Empty regions and jumps: tau = 2 on [0.3, 0.7] and 0 elsewhere, C = 0 beyond 0.6. A jump inside
   // a step costs O(d) there (smoothness_order): k = 1 for every rule.
   out.push_back({"jumps", "tau = 2 on [0.3, 0.7], 0 elsewhere; C = 1 below 0.6, 0 above", 1,
@@ -176,7 +190,8 @@ int run(const Options& o) {
     // The references: each transmittance's own discretization, without rounding (long double,
     // compensated sums).
     // Long double is slow (x87), so the references stop at 2^24 steps; finer levels are checked
-    // for finiteness and the bounds on T and I, not against a reference.
+    // against Riemann's closed form where the case has one, else only for finiteness and the
+    // bounds on T and I.
     const int L = c.max_level + 1, L_ref = std::min(L, 25);
     const auto ref = sweep<long double, CompensatedSum, ExactExp>(c, L_ref);
     const auto ref_product = sweep<long double, CompensatedSum, ProductTransmittance>(c, L_ref);
@@ -222,8 +237,10 @@ int run(const Options& o) {
         if (product && p.summation == "compensated") grow = n;  // the running product: (p + 2) n u (transmittance.hpp)
         long double bound = 16 * p.u * grow * scale;
         if (fixed) bound = (n + 1) * p.u * 2 + 16 * std::numeric_limits<double>::epsilon() * n * scale;
-        const long double I_ref = j < own.size() ? own[j].I : NAN;
-        if (j < own.size()) bounded = bounded && std::abs(q.I - I_ref) <= bound + 1e-300L;
+        const long double I_ref = j < own.size()        ? own[j].I
+                                  : c.constant && !fixed ? riemann_closed_form(c, q.n, product)
+                                                         : NAN;
+        if (!std::isnan(I_ref)) bounded = bounded && std::abs(q.I - I_ref) <= bound + 1e-300L;
         i_ok = i_ok && q.I >= 0 && q.I <= c.c_max * (1 + c.tau_max * d) + bound;
         if (err < best) best = err, best_d = d;
         s.x.push_back(double(d));

@@ -596,3 +596,21 @@ TEST_CASE("The standard stages reproduce render() and a stage policy changes onl
     CHECK(t_strided == Approx(t_full / 2).margin(1e-14));
   }
 }
+
+namespace {
+struct FloatStages : StandardStages {
+  using real_type = float;
+};
+}  // namespace
+
+TEST_CASE("The caster's precision is its stages' real_type: float agrees with double to float rounding", "[raycast][caster]") {
+  const Scene s = small_scene();  // n = 16 steps per ray
+  const Image d = render_image<Riemann, Riemann, ExactExp>(s);
+  const Image f = render_image<Riemann, Riemann, ExactExp>(s, {}, {}, FloatStages{});
+  // Per step a few float roundings (position, tau, C tau T d, the sums): relative ~8 u per step of
+  // a sum of 16 terms at most 1; the images differ by no more than 16 * 8 * u_float.
+  const double u = std::numeric_limits<float>::epsilon() / 2;
+  const double diff = max_diff(d, f);
+  CHECK(diff <= 16 * 8 * u);
+  CHECK(diff > 0);  // and they are different computations
+}
