@@ -31,7 +31,6 @@
 #include <iostream>
 #include <limits>
 #include <memory>
-#include <numbers>
 #include <string>
 #include <vector>
 
@@ -75,8 +74,6 @@ long double riemann_closed_form(const Case& c, std::size_t n, bool product) {
 }
 
 std::vector<Case> cases(bool quick) {
-  using std::numbers::pi_v;
-  const long double pi = pi_v<long double>;
   const int L = quick ? 16 : 22;
   std::vector<Case> out;
   // Table 1's ray (s = l, tau = cos s, C = sin s), I = 1 - e^{-sin D}(sin D + 1); the baseline.
@@ -105,7 +102,6 @@ std::vector<Case> cases(bool quick) {
                  [](long double l) { return (l >= 0.3L && l <= 0.7L) ? 2.0L : 0.0L; },
                  [](long double l) { return l < 0.6L ? 1.0L : 0.0L; }, -std::expm1(-2 * 0.3L), 2, 1, L, 1,
                  "a jump in a step costs O(d) (scene.hpp, smoothness_order)"});
-  (void)pi;
   return out;
 }
 
