@@ -9,11 +9,9 @@
 
 #include <sys/ioctl.h>
 #include <sys/utsname.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <cstdio>
@@ -28,6 +26,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <vrquad/raycast/process.hpp>
 
 #include "support/output.hpp"
 #include "support/report.hpp"
@@ -76,38 +76,17 @@ void run_stage(Stage& s, const Options& o, std::size_t index, std::size_t count)
   fs::remove_all(o.out / s.study);
   std::vector<std::string> args{"/proc/self/exe", s.study, "--out", (o.out / s.study).string()};
   if (o.quick) args.push_back("--quick");
-  const auto t0 = std::chrono::steady_clock::now();
-  std::cout.flush();  // the child would inherit, and print again, anything still buffered
-  std::fflush(nullptr);
-  const pid_t pid = ::fork();
-  if (pid < 0) throw std::runtime_error("reproduce: cannot start " + s.study);
-  if (pid == 0) {
-    std::FILE* f = std::freopen(log.c_str(), "w", stdout);
-    if (!f || ::dup2(::fileno(stdout), STDERR_FILENO) < 0) ::_exit(127);
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execv(argv[0], argv.data());
-    std::printf("vrquad reproduce: cannot run %s: %s\n", argv[0], std::strerror(errno));
-    std::fflush(stdout);
-    ::_exit(127);
-  }
   const bool tty = ::isatty(STDOUT_FILENO);
   const std::string head = "[" + std::to_string(index) + "/" + std::to_string(count) + "] " + s.study;
-  int status = 0;
-  for (;;) {
-    const pid_t done = ::waitpid(pid, &status, WNOHANG);
-    s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (done == pid) break;
-    if (done < 0 && errno != EINTR) throw std::runtime_error("reproduce: lost " + s.study + ": " + std::strerror(errno));
-    if (tty) {
-      std::string line = head + " " + std::to_string(int(s.seconds)) + " s: " + last_line(log);
-      line.resize(std::min(line.size(), terminal_width() - 1));
-      std::cout << "\r\033[K" << line << std::flush;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  }
-  s.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  std::cout.flush();  // the child would inherit, and print again, anything still buffered
+  const ProcessResult r = run_process(args, log, log, 0, [&](double seconds) {
+    if (!tty) return;
+    std::string line = head + " " + std::to_string(int(seconds)) + " s: " + last_line(log);
+    line.resize(std::min(line.size(), terminal_width() - 1));
+    std::cout << "\r\033[K" << line << std::flush;
+  });
+  s.seconds = r.seconds;
+  s.status = r.status;
   const std::string verdict = s.status == 0 ? "every expectation met" : s.status == 1 ? "an expectation MISSED" : "FAILED to run";
   std::cout << (tty ? "\r\033[K" : "") << head << " (" << s.what << "): " << verdict << " (" << num(s.seconds, 3) << " s, log "
             << log.string() << ")\n" << std::flush;
