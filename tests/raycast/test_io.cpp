@@ -404,3 +404,43 @@ TEST_CASE("write_nrrd rejects a malformed volume", "[io][nrrd]") {
   CHECK_THROWS_AS(vrquad::write_nrrd(scratch / "v.nrrd", volume), std::invalid_argument);
   CHECK_FALSE(fs::exists(scratch / "v.nrrd"));
 }
+
+TEST_CASE("16-bit PNG round trip is exact to half a step of 1/65535 and clamps to [0, 1]", "[io][png16]") {
+  Scratch dir;
+  vrquad::Image im(5, 3);
+  for (std::size_t n = 0; n < im.data.size(); ++n) im.data[n] = double(n) / double(im.data.size() - 1);
+  im.data[1] = -0.5, im.data[2] = 1.5;
+  vrquad::write_png16(dir / "a.png", im);
+  const vrquad::Image back = vrquad::read_png16(dir / "a.png");
+  REQUIRE(back.width == 5);
+  REQUIRE(back.height == 3);
+  for (std::size_t n = 0; n < im.data.size(); ++n)
+    CHECK(std::abs(back.data[n] - std::clamp(im.data[n], 0.0, 1.0)) <= 0.5 / 65535 + 1e-15);
+}
+
+TEST_CASE("The 16-bit PNG reader refuses 8-bit PNGs and garbage, naming the file", "[io][png16]") {
+  Scratch dir;
+  vrquad::write_png(dir / "eight.png", vrquad::Image(4, 4));
+  CHECK_THROWS_WITH(vrquad::read_png16(dir / "eight.png"), Contains("eight.png") && Contains("not a 16-bit"));
+  spit(dir / "junk.png", "not a png at all");
+  CHECK_THROWS_WITH(vrquad::read_png16(dir / "junk.png"), Contains("junk.png"));
+  CHECK_THROWS_WITH(vrquad::read_png16(dir / "missing.png"), Contains("missing.png"));
+}
+
+TEST_CASE("raw float32 round trip is exact to float, little-endian, top row first", "[io][raw]") {
+  Scratch dir;
+  vrquad::Image im(3, 2);
+  for (std::size_t n = 0; n < im.data.size(); ++n) im.data[n] = 0.1 * double(n) - 0.7;
+  vrquad::write_raw(dir / "a.raw", im);
+  const std::string bytes = slurp(dir / "a.raw");
+  REQUIRE(bytes.size() == 3 * 2 * 16);
+  float first;  // pixel (0, 0) R: the file's first 4 bytes
+  std::memcpy(&first, bytes.data(), 4);
+  CHECK(first == static_cast<float>(im.data[0]));
+  const vrquad::Image back = vrquad::read_raw(dir / "a.raw", 3, 2);
+  for (std::size_t n = 0; n < im.data.size(); ++n) CHECK(back.data[n] == static_cast<float>(im.data[n]));
+  CHECK_THROWS_WITH(vrquad::read_raw(dir / "a.raw", 2, 3 + 1), Contains("96 bytes, expected 2 x 4 RGBA float32 = 128"));
+  CHECK(vrquad::read_image(dir / "a.raw", vrquad::ImageFormat::raw, 3, 2).data == back.data);
+  CHECK(vrquad::parse_image_format("png16") == vrquad::ImageFormat::png16);
+  CHECK_THROWS_AS(vrquad::parse_image_format("tiff"), std::invalid_argument);
+}
