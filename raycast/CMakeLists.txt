@@ -16,7 +16,7 @@ endif()
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 
-add_library(vrquad_raycast STATIC image_io.cpp volume_io.cpp scene.cpp render.cpp verify.cpp)
+add_library(vrquad_raycast STATIC image_io.cpp volume_io.cpp scene.cpp render.cpp verify.cpp process.cpp external.cpp)
 add_library(vrquad::raycast ALIAS vrquad_raycast)
 target_include_directories(vrquad_raycast PUBLIC $<BUILD_INTERFACE:${VRQUAD_BUILD_INCLUDE}>
 )

@@ -75,7 +75,9 @@ double pixel_difference(const Image& coarse, const Image& fine, bool all_channel
 }
 
 // Renders the sequence of Algorithm 1 and measures E_i at every level.
-std::vector<VerifyLevel> render_levels(const Scene& scene, const VerifyOptions& o, const Renderer& renderer) {
+// A RendererFailure ends the sequence: its message goes to *failure and the levels before it stay.
+std::vector<VerifyLevel> render_levels(const Scene& scene, const VerifyOptions& o, const Renderer& renderer,
+                                       std::string* failure = nullptr) {
   std::vector<VerifyLevel> levels;
   Scene s = scene;
   std::shared_ptr<const Image> truth = o.truth;  // step and grid: the same at every level
@@ -94,7 +96,13 @@ std::vector<VerifyLevel> render_levels(const Scene& scene, const VerifyOptions& 
               : o.refine == Refine::grid ? std::get<Grid>(s.field).cell_size()[0]
                                          : s.camera.half_pixel(s.width);
     const auto t0 = std::chrono::steady_clock::now();
-    level.image = renderer ? renderer(s) : render(s);
+    try {
+      level.image = renderer ? renderer(s) : render(s);
+    } catch (const RendererFailure& e) {
+      if (!failure) throw;
+      *failure = e.what();
+      break;
+    }
     level.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (o.known_solution) {
       if (o.refine == Refine::pixel) {
@@ -174,8 +182,15 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
                  : o.refine == Refine::step ? expected_step_order(scene, scalar_degree_along_rays(scene))
                  : o.refine == Refine::grid ? 0.0
                                             : 1.0;
-  out.levels = render_levels(scene, o, renderer);
-  if (o.seeds > 1) return fit_over_seeds(scene, o, renderer, std::move(out));
+  if (o.seeds > 1) {
+    out.levels = render_levels(scene, o, renderer);
+    return fit_over_seeds(scene, o, renderer, std::move(out));
+  }
+  out.levels = render_levels(scene, o, renderer, &out.failure);
+  if (!out.failure.empty()) {
+    out.verdict = "the renderer failed at level " + std::to_string(out.levels.size()) + " of " + std::to_string(o.levels);
+    if (out.levels.size() < 3) return out;  // too few levels for any fit: pass stays false
+  }
 
   // The fit: the finest `fit_window` levels with an error above the floor.
   const std::size_t measured = o.known_solution ? out.levels.size() : out.levels.size() - 1;
@@ -184,13 +199,13 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
     if (out.levels[i].error > o.floor) above.push_back(i);
   const bool exact_expected = std::isinf(out.expected);
   if (exact_expected) {
-    out.pass = above.empty();
-    out.verdict = out.pass ? "exact: every error at or below the floor " + std::to_string(o.floor)
+    out.pass = above.empty() && out.failure.empty();
+    out.verdict = above.empty() ? "exact: every error at or below the floor " + std::to_string(o.floor)
                            : "expected exact, but errors above the floor remain";
     return out;
   }
   if (o.refine == Refine::grid && !o.known_solution && above.empty()) {
-    out.pass = true;  // the refined grids hold the same function: images agree to rounding
+    out.pass = out.failure.empty();  // the refined grids hold the same function: images agree to rounding
     out.verdict = "constant: consecutive images agree to the floor " + std::to_string(o.floor);
     return out;
   }
@@ -215,8 +230,8 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
     r.push_back(out.levels[above.back() + 1].r);
     out.fit = fit_order_unknown_solution(r, e);
   }
-  out.pass = std::abs(out.fit.order - out.expected) <= o.tolerance;
-  out.verdict = std::string(o.known_solution ? "against the known solution (eq. 38)" : "consecutive levels (eq. 46)") +
+  out.pass = std::abs(out.fit.order - out.expected) <= o.tolerance && out.failure.empty();
+  out.verdict = (out.failure.empty() ? "" : out.verdict + "; the levels before it: ") + std::string(o.known_solution ? "against the known solution (eq. 38)" : "consecutive levels (eq. 46)") +
                 ", fitted over levels " + std::to_string(out.fit_first) + ".." +
                 std::to_string(out.fit_first + out.fit_count - 1);
   return out;

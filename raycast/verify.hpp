@@ -18,6 +18,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -70,11 +71,18 @@ struct VerifyResult {
   double expected = 0;
   bool pass = false;
   std::string verdict;    // one line: what was compared with what
+  std::string failure;    // the renderer's failure (RendererFailure) on the level after the last one kept
 };
 
 // What renders each level: render() (render.hpp) by default; studies/mutations passes defective
-// casters and an external renderer can be wrapped the same way.
+// casters and external.hpp wraps another program.
 using Renderer = std::function<Image(const Scene&)>;
+
+// Thrown by a Renderer that could not produce a level's image (it crashed, hung, wrote a wrong
+// one). verify then stops refining, keeps the levels done and reports the failure.
+struct RendererFailure : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 // Throws std::invalid_argument when the refinement does not apply (grid refinement of an analytic
 // field) or the options are inconsistent.

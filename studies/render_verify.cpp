@@ -1,5 +1,6 @@
 // vrquad render SCENE.json -o OUT.exr: one image.
-// vrquad verify SCENE.json --refine step|grid|pixel: Algorithm 1 on that scene.
+// vrquad verify SCENE.json --refine step|grid|pixel [--renderer CMD]: Algorithm 1 on that scene, for
+// vrquad's renderer or another program (raycast/external.hpp).
 #include "render_verify.hpp"
 
 #include <chrono>
@@ -8,6 +9,7 @@
 #include <memory>
 
 #include <nlohmann/json.hpp>
+#include <vrquad/raycast/external.hpp>
 #include <vrquad/raycast/image_io.hpp>
 #include <vrquad/raycast/render.hpp>
 
@@ -87,11 +89,17 @@ struct VerifyCli {
   std::string refine = "step", reference = "exact", channels = "r";
   std::size_t levels = 8;
   bool images = true;
+  std::string renderer, image_format = "exr";
+  double timeout = 600;
 };
 
+// .exr: float32 with the scene in its attributes, and an 8-bit .png preview beside it; .png: 16-bit
+// PNG; .raw: float32 RGBA (image_io.hpp). The last two are the external-renderer formats, so that
+// `vrquad render` can itself be verified as an external renderer.
 int run_render(const RenderOptions& o) {
-  if (o.output.extension() != ".exr")
-    throw std::invalid_argument("-o: the output must be an .exr file (the .png preview goes beside it), got " +
+  const auto ext = o.output.extension();
+  if (ext != ".exr" && ext != ".png" && ext != ".raw")
+    throw std::invalid_argument("-o: the output must be an .exr, .png (16-bit) or .raw (float32) file, got " +
                                 o.output.string());
   Scene scene = load_scene(o.scene);
   if (o.threads) scene.threads = o.threads;
@@ -99,11 +107,18 @@ int run_render(const RenderOptions& o) {
   const Image image = render(scene);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!o.output.parent_path().empty()) fs::create_directories(o.output.parent_path());
-  write_exr(o.output, image, image_attributes(scene, seconds));
-  fs::path png = o.output;
-  write_png(png.replace_extension(".png"), image);
-  std::cout << "rendered " << scene.width << "x" << scene.height << " in " << num(seconds, 3) << " s: " << o.output.string()
-            << " and " << png.string() << "\n";
+  std::string wrote = o.output.string();
+  if (ext == ".exr") {
+    write_exr(o.output, image, image_attributes(scene, seconds));
+    fs::path png = o.output;
+    write_png(png.replace_extension(".png"), image);
+    wrote += " and " + png.string();
+  } else if (ext == ".png") {
+    write_png16(o.output, image);
+  } else {
+    write_raw(o.output, image);
+  }
+  std::cout << "rendered " << scene.width << "x" << scene.height << " in " << num(seconds, 3) << " s: " << wrote << "\n";
   return 0;
 }
 
@@ -114,11 +129,18 @@ int run_verify(const VerifyCli& c) {
   o.levels = c.levels;
   o.known_solution = c.reference == "exact";
   o.all_channels = c.channels == "rgba";
-  const VerifyResult v = verify(scene, o);
   fs::create_directories(c.out);
+  Renderer renderer;
+  if (!c.renderer.empty())
+    renderer = external_renderer({c.renderer, c.out / "renderer", parse_image_format(c.image_format), c.timeout}, scene);
   std::cout << "vrquad verify " << c.scene.string() << ": " << c.refine << " refinement, "
-            << (o.known_solution ? "known solution" : "no known solution") << ", channels " << c.channels << "\n";
+            << (o.known_solution ? "known solution" : "no known solution") << ", channels " << c.channels
+            << (c.renderer.empty() ? std::string() : ", external renderer: " + c.renderer) << "\n";
+  const VerifyResult v = verify(scene, o, renderer);
   print_verification(std::cout, v, o.refine);
+  if (!v.failure.empty())
+    std::cout << "the renderer FAILED, so the run fails; the " << v.levels.size() << " levels before it are above\n"
+              << v.failure << "\n";
   write_csv(c.out / "verify.csv", {"level", "r", "image", "grid_nodes", "error", "local_order", "seconds", "fitted"},
             verification_rows(v));
   Series measured{"measured", {}, {}}, slope{"expected slope k = " + num(v.expected, 3), {}, {}, "lines dashtype 2"};
@@ -134,7 +156,7 @@ int run_verify(const VerifyCli& c) {
            1, 900, 650);
   if (c.images)
     for (std::size_t i = 0; i < v.levels.size(); ++i) write_level_image(c.out, "level_" + std::to_string(i), scene, v.levels[i]);
-  std::cout << "wrote " << (c.out / "verify.csv").string() << ", verify.png and the images of every level\n";
+  std::cout << "wrote " << (c.out / "verify.csv").string() << (c.images ? ", verify.png and the images of every level\n" : " and verify.png\n");
   return v.pass ? 0 : 1;
 }
 
@@ -161,6 +183,13 @@ void add_render_verify(CLI::App& app, int& result) {
       ->capture_default_str();
   v->add_option("--out", vo->out, "Directory for verify.csv, verify.png and the images")->capture_default_str();
   v->add_flag("!--no-images", vo->images, "Do not write the image of every level");
+  v->add_option("--renderer", vo->renderer,
+                "Verify this program instead of vrquad's renderer: a shell command with {scene}, {volume}, {image} "
+                "(and {dir}) for the files of each level (README, \"Verifying your own renderer\")");
+  v->add_option("--image-format", vo->image_format, "What the --renderer writes: exr, png16 (16-bit PNG) or raw (float32 RGBA)")
+      ->check(CLI::IsMember({"exr", "png16", "raw"}))
+      ->capture_default_str();
+  v->add_option("--timeout", vo->timeout, "Seconds a --renderer may take per level")->check(CLI::PositiveNumber)->capture_default_str();
   v->callback([vo, &result] { result = run_verify(*vo); });
 }
 

@@ -15,7 +15,8 @@ add_executable(vrquad_tests
   raycast/test_caster.cpp
   raycast/test_scene.cpp
   raycast/test_verify.cpp
-  raycast/test_packet.cpp)
+  raycast/test_packet.cpp
+  raycast/test_external.cpp)
 target_link_libraries(vrquad_tests PRIVATE vrquad_test_main vrquad::quadrature vrquad::raycast vrquad_warnings)
 catch_discover_tests(vrquad_tests)
 
@@ -47,6 +48,11 @@ if(VRQUAD_BUILD_STUDIES)
   add_test(NAME cli_render_verify
            COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSCENES=${_scenes}
                    -DOUT=${PROJECT_BINARY_DIR}/test-results/render_verify -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/render_verify.cmake)
+  add_test(NAME cli_external_renderer
+           COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSCENES=${_scenes}
+                   -DBROKEN=${CMAKE_CURRENT_SOURCE_DIR}/studies/broken_renderer.sh
+                   -DOUT=${PROJECT_BINARY_DIR}/test-results/external_renderer
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/external_renderer.cmake)
   # Fig. 7 for vrquad, small: every expected order met in both projections, every file written.
   add_test(NAME study_refinement_quick
            COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=refinement -DOUT=${PROJECT_BINARY_DIR}/test-results/refinement

@@ -1,0 +1,109 @@
+#include "external.hpp"
+
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "image_io.hpp"
+#include "process.hpp"
+
+namespace vrquad {
+
+namespace fs = std::filesystem;
+
+Volume volume_of(const Scene& scene) {
+  return std::visit(
+      [&](const auto& f) -> Volume {
+        using F = std::decay_t<decltype(f)>;
+        if constexpr (std::is_same_v<F, Grid>) return {f.sizes(), f.values()};
+        if constexpr (std::is_same_v<F, TrilinearPolynomial>) {
+          const Grid g = Grid::sample(f, scene.box, {2, 2, 2});  // trilinear interpolation reproduces it
+          return {g.sizes(), g.values()};
+        }
+        throw std::invalid_argument(
+            "external renderer: the field z cos(xy) has no exact grid, and a sampled one would change the known "
+            "solution; verify a grid or trilinear field");
+      },
+      scene.field);
+}
+
+namespace {
+
+// Single quotes keep every byte literal in sh; a quote itself is closed, escaped and reopened.
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string substitute(std::string command, const std::map<std::string, fs::path>& values) {
+  std::string out;
+  for (std::size_t i = 0; i < command.size();) {
+    bool replaced = false;
+    for (const auto& [key, path] : values)
+      if (command.compare(i, key.size(), key) == 0) {
+        out += shell_quote(path.string());
+        i += key.size();
+        replaced = true;
+        break;
+      }
+    if (!replaced) out += command[i++];
+  }
+  return out;
+}
+
+}  // namespace
+
+Renderer external_renderer(const ExternalRenderer& o, const Scene& scene) {
+  if (o.command.find("{image}") == std::string::npos)
+    throw std::invalid_argument("--renderer: the command must name the output image with {image}, got '" + o.command + "'");
+  if (!(o.timeout_seconds > 0)) throw std::invalid_argument("--timeout: must be > 0 seconds");
+  volume_of(scene);  // refuses fields without a volume before anything runs
+  auto level = std::make_shared<std::size_t>(0);
+  const fs::path work = fs::absolute(o.work_dir);
+  return [o, work, level](const Scene& s) -> Image {
+    const fs::path dir = work / ("level_" + std::to_string((*level)++));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const fs::path scene_file = dir / "scene.json", volume_file = dir / "volume.nrrd",
+                   image_file = dir / (std::string("image") + file_extension(o.format));
+    const Volume volume = volume_of(s);
+    write_nrrd(volume_file, volume);
+    nlohmann::json j = scene_to_json(s);
+    const auto* grid = std::get_if<Grid>(&s.field);
+    j["field"] = {{"type", "grid"}, {"source", "nrrd"}, {"file", volume_file.filename().string()},
+                  {"centering", grid ? to_string(grid->centering()) : "node"}};
+    write_file_atomic(scene_file, j.dump(2) + "\n");
+
+    const std::string command =
+        substitute(o.command, {{"{scene}", scene_file}, {"{volume}", volume_file}, {"{image}", image_file}, {"{dir}", dir}});
+    const fs::path err = dir / "stderr.txt";
+    const ProcessResult r = run_process({"/bin/sh", "-c", command}, dir / "stdout.txt", err, o.timeout_seconds);
+    const auto fail = [&](const std::string& why) {
+      const std::string tail = file_tail(err);
+      return RendererFailure(dir.filename().string() + ": the renderer " + why + "\n  command: " + command +
+                             (tail.empty() ? "\n  (its stderr is empty)" : "\n  its stderr (" + err.string() + "):\n" + tail));
+    };
+    if (r.timed_out) throw fail("ran past the timeout of " + std::to_string(o.timeout_seconds) + " s and was killed");
+    if (r.status != 0) throw fail("exited with status " + std::to_string(r.status));
+    if (!fs::exists(image_file)) throw fail("exited 0 but wrote no image " + image_file.string());
+    Image image;
+    try {
+      image = read_image(image_file, o.format, s.width, s.height);
+    } catch (const std::exception& e) {
+      throw fail(std::string("wrote an unreadable image: ") + e.what());
+    }
+    if (image.width != s.width || image.height != s.height)
+      throw fail("wrote a " + std::to_string(image.width) + " x " + std::to_string(image.height) + " image, expected " +
+                 std::to_string(s.width) + " x " + std::to_string(s.height));
+    for (std::size_t n = 0; n < image.data.size(); ++n)
+      if (!std::isfinite(image.data[n]))
+        throw fail("wrote a non-finite value at pixel " + std::to_string(n / 4 % s.width) + ", " +
+                   std::to_string(n / 4 / s.width) + " channel " + "RGBA"[n % 4]);
+    return image;
+  };
+}
+
+}  // namespace vrquad

@@ -1,0 +1,128 @@
+// Child processes and the external-renderer protocol (raycast/process.hpp, external.hpp).
+#include <catch2/catch.hpp>
+
+#include "../support/scratch.hpp"
+
+#include <vrquad/raycast/external.hpp>
+#include <vrquad/raycast/process.hpp>
+#include <vrquad/raycast/render.hpp>
+#include <vrquad/raycast/verify.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+using namespace vrquad;
+using Catch::Contains;
+namespace fs = std::filesystem;
+
+namespace {
+struct Scratch : testing::Scratch {
+  Scratch() : testing::Scratch("vrquad_test_external") {}
+};
+
+Scene small_scene() {
+  Scene s;
+  s.width = s.height = 8;
+  s.step = 0.25;
+  return s;
+}
+}  // namespace
+
+TEST_CASE("run_process reports exit status, output and a missing program", "[process]") {
+  Scratch dir;
+  const auto r = run_process({"/bin/sh", "-c", "echo out; echo err >&2; exit 7"}, dir / "o", dir / "e");
+  CHECK(r.status == 7);
+  CHECK_FALSE(r.timed_out);
+  CHECK(file_tail(dir / "o") == "out");
+  CHECK(file_tail(dir / "e") == "err");
+  const auto missing = run_process({"/nonexistent/renderer"}, dir / "o", dir / "e");
+  CHECK(missing.status == 127);
+  CHECK_THAT(file_tail(dir / "e"), Contains("cannot run /nonexistent/renderer"));
+}
+
+TEST_CASE("run_process kills a command past its timeout, its children too", "[process]") {
+  Scratch dir;
+  // The shell's background child would keep running if only the shell were killed.
+  const auto r = run_process({"/bin/sh", "-c", "sleep 30 & sleep 30; echo never"}, dir / "o", dir / "e", 0.2);
+  CHECK(r.timed_out);
+  CHECK(r.status == 128 + 15);
+  CHECK(r.seconds < 5);
+  CHECK(file_tail(dir / "o").empty());
+}
+
+TEST_CASE("file_tail keeps the end of a long file from a line start", "[process]") {
+  Scratch dir;
+  std::string text;
+  for (int i = 0; i < 1000; ++i) text += "line " + std::to_string(i) + "\n";
+  const auto f = dir.write("long.txt", text);
+  const std::string tail = file_tail(f, 100);
+  CHECK(tail.size() <= 104);
+  CHECK(tail.rfind("...\nline", 0) == 0);
+  CHECK(tail.substr(tail.size() - 8) == "line 999");
+}
+
+TEST_CASE("An external renderer gets the level's scene and volume and its image is read back", "[external]") {
+  Scratch dir;
+  const Scene s = small_scene();
+  // The "renderer" copies a raw image prepared by vrquad and checks the files it was given.
+  write_raw(dir / "expected.raw", render(s));
+  const std::string cmd = "test -s {scene} && test -s {volume} && test -d {dir} && cp '" + (dir / "expected.raw").string() +
+                          "' {image}";
+  const Renderer r = external_renderer({cmd, dir / "work", ImageFormat::raw, 10}, s);
+  const Image got = r(s);
+  const Image want = render(s);
+  REQUIRE(got.width == want.width);
+  for (std::size_t n = 0; n < got.data.size(); ++n) CHECK(got.data[n] == static_cast<float>(want.data[n]));
+  // The scene file is vrquad's format with the field read from the volume: loading it gives the
+  // same image (the 2^3 node grid of s = xyz is the same function).
+  const Scene reread = load_scene(dir / "work" / "level_0" / "scene.json");
+  REQUIRE(std::holds_alternative<Grid>(reread.field));
+  CHECK(std::get<Grid>(reread.field).sizes() == Grid::Sizes{2, 2, 2});
+  CHECK(max_difference(render(reread), want, true) < 1e-14);
+  CHECK(fs::exists(dir / "work" / "level_0" / "stdout.txt"));
+  r(s);
+  CHECK(fs::exists(dir / "work" / "level_1" / "scene.json"));  // levels are numbered in call order
+}
+
+TEST_CASE("External renderer failures name the reason and the renderer's stderr", "[external]") {
+  Scratch dir;
+  const Scene s = small_scene();
+  const auto fails = [&](const std::string& cmd, double timeout) {
+    try {
+      external_renderer({cmd, dir / "work", ImageFormat::raw, timeout}, s)(s);
+    } catch (const RendererFailure& e) {
+      return std::string(e.what());
+    }
+    return std::string("no failure");
+  };
+  CHECK_THAT(fails("echo 'cannot open volume' >&2; exit 4 # {image}", 10), Contains("exited with status 4") && Contains("cannot open volume"));
+  CHECK_THAT(fails("sleep 20 # {image}", 0.3), Contains("ran past the timeout"));
+  CHECK_THAT(fails("true {image}", 10), Contains("wrote no image"));
+  CHECK_THAT(fails("printf 1234 > {image}", 10), Contains("4 bytes, expected 8 x 8 RGBA float32 = 1024"));
+  CHECK_THROWS_WITH(external_renderer({"render {scene}", dir / "w", ImageFormat::raw, 10}, s), Contains("{image}"));
+  Scene eq50 = s;
+  eq50.field = ZCosXY{};
+  CHECK_THROWS_AS(external_renderer({"r {image}", dir / "w", ImageFormat::raw, 10}, eq50), std::invalid_argument);
+}
+
+TEST_CASE("verify keeps the levels rendered before a renderer failure and fails the run", "[external][verify]") {
+  Scene s = small_scene();
+  int calls = 0;
+  const Renderer flaky = [&](const Scene& level) {
+    if (++calls == 5) throw RendererFailure("level_4: simulated");
+    return render(level);
+  };
+  VerifyOptions o;
+  o.levels = 7;
+  const VerifyResult v = verify(s, o, flaky);
+  CHECK(v.levels.size() == 4);
+  CHECK(v.failure == "level_4: simulated");
+  CHECK_FALSE(v.pass);
+  CHECK(v.fit_count >= 2);  // the kept levels are still fitted and reported
+  CHECK(std::abs(v.fit.order - 1) < 0.3);
+  // Other exceptions are not renderer failures: they propagate.
+  const Renderer broken = [](const Scene&) -> Image { throw std::invalid_argument("bad scene"); };
+  CHECK_THROWS_AS(verify(s, o, broken), std::invalid_argument);
+}
