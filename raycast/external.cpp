@@ -31,13 +31,6 @@ Volume volume_of(const Scene& scene) {
 
 namespace {
 
-// Single quotes keep every byte literal in sh; a quote itself is closed, escaped and reopened.
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
 std::string substitute(std::string command, const std::map<std::string, fs::path>& values) {
   std::string out;
   for (std::size_t i = 0; i < command.size();) {

@@ -25,6 +25,9 @@ ProcessResult run_process(const std::vector<std::string>& argv, const std::files
                           const std::filesystem::path& err, double timeout_seconds = 0,
                           const std::function<void(double)>& poll = {}, double poll_seconds = 0.5);
 
+// `s` as one word for /bin/sh: single-quoted, a quote inside closed, escaped and reopened.
+std::string shell_quote(const std::string& s);
+
 // The last `max_bytes` of a text file (whole lines where possible), for error messages.
 std::string file_tail(const std::filesystem::path& file, std::size_t max_bytes = 2000);
 
