@@ -14,6 +14,7 @@
 #include "reproduce.hpp"
 #include "stability.hpp"
 #include "table1.hpp"
+#include "vtk.hpp"
 
 int main(int argc, char** argv) {
   // Line-buffered when written to a file or pipe (vrquad reproduce's logs), so a log is current
@@ -28,6 +29,7 @@ int main(int argc, char** argv) {
   vrquad::studies::add_refinement(app, result);
   vrquad::studies::add_mutations(app, result);
   vrquad::studies::add_stability(app, result);
+  vrquad::studies::add_vtk(app, result);
   vrquad::studies::add_reproduce(app, result);
   try {
     app.parse(argc, argv);

@@ -1,0 +1,400 @@
+// vrquad vtk: VTK 9.1's volume mappers verified as black boxes (section 6.3 of Etiene et al. did
+// this for VTK 5.6), beside vrquad's own renderer on the same scenes.
+//
+// Each mapper runs through the external-renderer protocol (raycast/external.hpp) with the adapter
+// studies/vtk/vtk_render.py under xvfb-run: vtkFixedPointVolumeRayCastMapper ("fp") and
+// vtkGPUVolumeRayCastMapper ("gpu", OpenGL on Mesa's software rasterizer here).
+//
+// Expected orders, the same for every renderer that takes equal steps of d and composites
+// front to back with a_i = 1 - exp(-tau_i d), a first-order rule for the VRI (eq. 29):
+//   step   k = 1 (s = xyz on the unit cube, tau = s, C = 1; d = 1/4 .. 1/256)
+//   grid   k = 0: the refined grids hold the same trilinear function (eq. 30)
+//   pixel  k = 1 (eq. 35), fitted on consecutive images (eq. 46) at d = 1/256
+// The paper's camera and cube (section 6.2); perspective from (0.5, 0.5, -2) through z = 0.
+// vrquad's runs are the controls: they must meet every order (else exit 1). The mappers' results
+// are findings, reported whatever they are.
+//
+// Evidence beyond the orders:
+//   traversal  tau = 1 everywhere, C = 1: then A = 1 - exp(-L) where L is the length a renderer
+//              integrated along each ray, so L = -ln(1 - A) is measured per pixel without looking
+//              inside; (L - D) / d, with D the ray's true chord through the box, is how many steps
+//              a ray is short (< 0) or long (> 0). The paper found VTK 5.6 rays a few steps short
+//              and traversing half the volume in perspective.
+//   errors     |I - exact| of the finest step level, per renderer and projection.
+//   speed      samples per second on one scene (256^3 grid, 512^2 image, d = 1/1024, parallel),
+//              samples counted alike for all renderers: sum over pixels of ceil(D / d).
+#include "vtk.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <vrquad/raycast/exact.hpp>
+#include <vrquad/raycast/external.hpp>
+#include <vrquad/raycast/process.hpp>
+#include <vrquad/raycast/render.hpp>
+#include <vrquad/raycast/verify.hpp>
+
+#include "render_verify.hpp"
+#include "support/output.hpp"
+
+#ifndef VRQUAD_VTK_ADAPTER
+#define VRQUAD_VTK_ADAPTER "studies/vtk/vtk_render.py"
+#endif
+
+namespace vrquad::studies {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Options {
+  fs::path out = "results/vtk";
+  bool quick = false;
+  fs::path adapter = VRQUAD_VTK_ADAPTER;
+  std::string python = "/usr/bin/python3";
+  double timeout = 1200;
+  std::vector<std::string> mappers{"fp", "gpu"};
+};
+
+// xvfb-run gives each render its own X server; the screen is larger than any image rendered.
+std::string adapter_command(const Options& o, const std::string& mapper) {
+  return "xvfb-run -a -s '-screen 0 2048x2048x24' " + shell_quote(o.python) + " " + shell_quote(fs::absolute(o.adapter).string()) +
+         " --mapper " + mapper + " {scene} {volume} {image}";
+}
+
+// Says what is missing and how to install it, before any level runs.
+void check_prerequisites(const Options& o) {
+  const fs::path dir = o.out / "levels";
+  fs::create_directories(dir);
+  if (!fs::exists(o.adapter)) throw std::invalid_argument("vtk: no adapter at " + o.adapter.string() + " (--adapter)");
+  const auto r = run_process({"/bin/sh", "-c", "command -v xvfb-run >/dev/null && " + shell_quote(o.python) +
+                                                   " -c 'import vtkmodules.vtkRenderingVolumeOpenGL2, numpy'"},
+                             dir / "check.out", dir / "check.err", 120);
+  if (r.status != 0)
+    throw std::invalid_argument("vtk: needs xvfb-run and " + o.python + " with VTK and numpy (Debian: python3-vtk9 "
+                                "python3-numpy xvfb xauth libgl1-mesa-dri; `bash .ci/setup vtk` installs them):\n" +
+                                file_tail(dir / "check.err"));
+}
+
+// interior: the image window inside the box's front face (parallel [0.1, 0.9]^2, perspective the
+// face's central 0.8^2 as seen from the eye), else the whole face.
+Scene base_scene(Projection projection, bool interior) {
+  Scene s;
+  s.field = TrilinearPolynomial{};  // s = xyz; written to the mappers as its exact 2^3 node grid
+  s.color.rgb = {TransferFunction::constant(1), TransferFunction::constant(1), TransferFunction::constant(1)};
+  const double half = interior ? 0.4 : 0.5;
+  if (projection == Projection::parallel) {
+    s.camera.u_lo = s.camera.v_lo = 0.5 - half;
+    s.camera.u_hi = s.camera.v_hi = 0.5 + half;
+  } else {
+    // Inside the face every ray enters through it, so the image has no silhouette where I drops
+    // steeply to 0; rays near the edges still leave through the sides (chords 0.5 to 1).
+    s.camera.projection = Projection::perspective;
+    s.camera.center = Vec3(0.5, 0.5, 0);
+    s.camera.u_lo = s.camera.v_lo = -half;
+    s.camera.u_hi = s.camera.v_hi = half;
+    s.camera.focal = 2;
+  }
+  return s;
+}
+
+struct Run {
+  std::string renderer, refine, projection, field;
+  Scene scene;
+  VerifyOptions vo;
+  VerifyResult v;
+  double seconds = 0;
+};
+
+bool is_control(const Run& r) { return r.renderer == "vrquad"; }
+
+Renderer renderer_for(const Options& o, const std::string& name, const Scene& scene, const fs::path& work) {
+  if (name == "vrquad") return {};
+  return external_renderer({adapter_command(o, name), work, ImageFormat::raw, o.timeout}, scene);
+}
+
+// The adapter's last stdout line is {"render_seconds": ...}: the mapper's render alone, without
+// Python's start, the X server and the read-back.
+double adapter_render_seconds(const fs::path& level_dir) {
+  std::ifstream in(level_dir / "stdout.txt");
+  double seconds = NAN;
+  for (std::string line; std::getline(in, line);)
+    if (line.starts_with("{")) try {
+        seconds = nlohmann::json::parse(line).at("render_seconds").get<double>();
+      } catch (const std::exception&) {
+      }
+  return seconds;
+}
+
+// Per pixel (L - D) / d from the traversal scene's alpha; NaN where the ray misses the box.
+std::vector<double> steps_off(const Scene& s, const Image& image) {
+  std::vector<double> out(s.width * s.height, NAN);
+  for (std::size_t j = 0; j < s.height; ++j)
+    for (std::size_t i = 0; i < s.width; ++i) {
+      const auto seg = intersect(s.camera.pixel_ray(i, j, s.width, s.height), s.box);
+      if (!seg || seg->exit - seg->enter < 1e-9) continue;
+      const double a = std::min(image.at(i, j, 3), 1 - 1e-12);
+      out[j * s.width + i] = (-std::log1p(-a) - (seg->exit - seg->enter)) / s.step;
+    }
+  return out;
+}
+
+// Blue where rays are short, red where long, white where exact; full colour at `scale` steps.
+Image diverging(const std::vector<double>& v, std::size_t width, std::size_t height, double scale) {
+  Image im(width, height);
+  for (std::size_t p = 0; p < v.size(); ++p) {
+    double* px = &im.data[p * 4];
+    if (std::isnan(v[p])) {
+      px[0] = px[1] = px[2] = 0.25;
+    } else {
+      const double t = std::clamp(std::abs(v[p]) / scale, 0.0, 1.0);
+      px[0] = v[p] < 0 ? 1 - t : 1;
+      px[1] = 1 - t;
+      px[2] = v[p] > 0 ? 1 - t : 1;
+    }
+    px[3] = 1;
+  }
+  return im;
+}
+
+std::string expected_text(double k) { return std::isinf(k) ? "exact" : num(k, 3); }
+
+int run(const Options& o) {
+  const auto t_start = std::chrono::steady_clock::now();
+  fs::create_directories(o.out);
+  check_prerequisites(o);
+  std::vector<std::string> renderers{"vrquad"};
+  for (const auto& m : o.mappers) renderers.push_back(m);
+
+  // The refinement runs. Windows inside the box's front face: the images hold no silhouette, so
+  // the orders measure the integration; the traversal maps below look at the silhouette.
+  std::vector<Run> runs;
+  const std::size_t step_levels = o.quick ? 5 : 7, grid_levels = o.quick ? 4 : 6, pixel_levels = o.quick ? 4 : 5;
+  for (const auto& name : renderers)
+    for (Projection p : {Projection::parallel, Projection::perspective}) {
+      const auto add = [&](Refine refine, const std::string& scene, std::size_t levels, const std::function<void(Scene&)>& setup) {
+        Run r{name, to_string(refine), to_string(p), scene, base_scene(p, true), {}, {}};
+        setup(r.scene);
+        r.vo.refine = refine;
+        r.vo.levels = levels;
+        r.vo.floor = 1e-13;
+        runs.push_back(std::move(r));
+      };
+      const auto image = [&](Scene& s) { s.width = s.height = o.quick ? 16 : 32; };
+      add(Refine::step, "xyz 2^3", step_levels, [&](Scene& s) { image(s), s.step = 0.25; });
+      // The same function on a 33^3 grid: a renderer whose error depends on the grid (it should
+      // not: the function is the same) shows it here.
+      add(Refine::step, "xyz 33^3", step_levels, [&](Scene& s) {
+        image(s), s.step = 0.25;
+        s.field = Grid::sample(TrilinearPolynomial{}, Box{}, {33, 33, 33});
+      });
+      // The paper's 2^3 random grid, refined at d = 1/100 (section 6.2).
+      add(Refine::grid, "random 2^3", grid_levels, [&](Scene& s) {
+        image(s), s.step = 1e-2;
+        s.field = Grid::random(Box{}, {2, 2, 2}, 1);
+      });
+      // Pixel refinement between consecutive images (eq. 46), not against the exact image: the
+      // step error and the FP mapper's fixed-point bias (0.3 of 2^-15 per sample, 2e-2 at 2048
+      // samples) are smooth in the pixel position, so they cancel from one level to the next to
+      // O(h) times their own small gradient, while against the exact image they would be a floor
+      // above the pixel error (about 0.3 h). 16^2 is left out: perspective is pre-asymptotic there
+      // (local k 0.74, then 0.95).
+      add(Refine::pixel, "xyz 2^3", pixel_levels, [&](Scene& s) { s.width = s.height = 32, s.step = 1.0 / 256; });
+      runs.back().vo.known_solution = false;
+    }
+  std::cout << "vrquad vtk" << (o.quick ? " --quick" : "") << ": " << runs.size() << " refinement runs ("
+            << renderers.size() << " renderers)\n";
+  bool controls_pass = true, all_ran = true;
+  for (auto& r : runs) {
+    std::string field = r.field;
+    std::replace(field.begin(), field.end(), ' ', '_');
+    std::erase(field, '^');
+    const fs::path work = o.out / "levels" / (r.renderer + "_" + r.refine + "_" + r.projection + "_" + field);
+    const auto t0 = std::chrono::steady_clock::now();
+    r.v = verify(r.scene, r.vo, renderer_for(o, r.renderer, r.scene, work));
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (is_control(r)) controls_pass = controls_pass && r.v.pass;
+    all_ran = all_ran && r.v.failure.empty();
+    std::cout << "  " << r.renderer << " " << r.refine << " " << r.projection << " " << r.field << ": k = "
+              << (r.v.fit_count ? num(r.v.fit.order, 3) : "-") << " expected " << expected_text(r.v.expected)
+              << (r.v.pass ? "" : is_control(r) ? "  MISSED" : "  (not met)") << " [" << num(r.seconds, 3) << " s]\n";
+    if (!r.v.failure.empty()) std::cout << "  the renderer FAILED:\n" << r.v.failure << "\n";
+  }
+
+  // Traversal: tau = 1, C = 1 on a random grid (its values do not matter, tau ignores them).
+  std::vector<Row> traversal_rows;
+  std::vector<Tile> traversal_tiles;
+  for (const auto& name : renderers)
+    for (Projection p : {Projection::parallel, Projection::perspective}) {
+      Scene s = base_scene(p, false);  // the whole face: the silhouette is in the image
+      s.field = Grid::random(Box{}, {2, 2, 2}, 1);
+      s.tau = TransferFunction::constant(1);
+      s.width = s.height = o.quick ? 32 : 64;
+      s.step = 1.0 / 64;
+      const fs::path work = o.out / "levels" / (name + "_traversal_" + to_string(p));
+      const Renderer render_with = renderer_for(o, name, s, work);
+      Image image;
+      try {
+        image = render_with ? render_with(s) : render(s);
+      } catch (const RendererFailure& e) {
+        std::cout << "  " << name << " traversal FAILED:\n" << e.what() << "\n";
+        all_ran = false;
+        continue;
+      }
+      const auto off = steps_off(s, image);
+      double lo = HUGE_VAL, hi = -HUGE_VAL, sum = 0;
+      std::size_t hit = 0, wrong = 0;
+      for (double v : off)
+        if (!std::isnan(v)) lo = std::min(lo, v), hi = std::max(hi, v), sum += v, ++hit, wrong += std::abs(v) > 0.5;
+      traversal_rows.push_back({name, to_string(p), num(s.step, 4), std::to_string(hit), num(lo, 4), num(hi, 4),
+                                num(sum / double(hit), 4), num(100.0 * double(wrong) / double(hit), 3)});
+      traversal_tiles.push_back({name + " " + to_string(p) + ": (L-D)/d in [" + num(lo, 3) + ", " + num(hi, 3) + "]",
+                                 diverging(off, s.width, s.height, 4.0)});
+    }
+
+  // Speed on one scene, every renderer in this run on this machine.
+  std::vector<Row> speed_rows;
+  {
+    Scene s = base_scene(Projection::parallel, false);
+    const std::size_t n = o.quick ? 64 : 256;
+    s.field = Grid::random(Box{}, {n, n, n}, 2);
+    s.width = s.height = o.quick ? 256 : 512;
+    s.step = o.quick ? 1.0 / 256 : 1.0 / 1024;
+    double samples = 0;
+    for (std::size_t j = 0; j < s.height; ++j)
+      for (std::size_t i = 0; i < s.width; ++i)
+        if (const auto seg = intersect(s.camera.pixel_ray(i, j, s.width, s.height), s.box))
+          samples += std::ceil((seg->exit - seg->enter) / s.step - 1e-9);
+    double vrquad_rate = NAN;
+    for (const auto& name : renderers) {
+      double seconds = NAN;
+      if (name == "vrquad") {
+        render(s);  // warm: pages in the grid
+        const auto t0 = std::chrono::steady_clock::now();
+        render(s);
+        seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      } else {
+        const fs::path work = o.out / "levels" / (name + "_speed");
+        try {
+          renderer_for(o, name, s, work)(s);
+          seconds = adapter_render_seconds(work / "level_0");
+        } catch (const RendererFailure& e) {
+          std::cout << "  " << name << " speed FAILED:\n" << e.what() << "\n";
+          all_ran = false;
+        }
+      }
+      const double rate = samples / seconds;
+      if (name == "vrquad") vrquad_rate = rate;
+      speed_rows.push_back({name, std::to_string(n) + "^3", std::to_string(s.width) + "^2", num(s.step, 4), num(samples, 4),
+                            num(seconds, 4), num(rate, 4), num(rate / vrquad_rate, 3)});
+    }
+  }
+
+  // Tables and files.
+  const Row header{"renderer", "refine", "projection", "field", "expected_order", "observed_order", "fit_levels", "pass", "role", "failure"};
+  std::vector<Row> summary, levels;
+  for (const auto& r : runs) {
+    summary.push_back({r.renderer, r.refine, r.projection, r.field, expected_text(r.v.expected),
+                       r.v.fit_count ? num(r.v.fit.order, 3) : "",
+                       r.v.fit_count ? std::to_string(r.v.fit_first) + ".." + std::to_string(r.v.fit_first + r.v.fit_count - 1) : "",
+                       r.v.pass ? "true" : "false", is_control(r) ? "control" : "subject",
+                       r.v.failure.empty() ? "" : r.v.failure.substr(0, r.v.failure.find('\n'))});
+    for (std::size_t i = 0; i < r.v.levels.size(); ++i) {
+      const auto& l = r.v.levels[i];
+      levels.push_back({r.renderer, r.refine, r.projection, r.field, std::to_string(i), num(l.r, 10), std::to_string(l.width),
+                        std::to_string(l.grid_nodes), num(l.error, 10), num(l.seconds, 6)});
+    }
+  }
+  const Row traversal_header{"renderer", "projection", "d", "pixels_hit", "min_steps_off", "max_steps_off", "mean_steps_off",
+                             "percent_off_by_half_a_step"};
+  const Row speed_header{"renderer", "grid", "image", "d", "samples", "render_seconds", "samples_per_second", "ratio_to_vrquad"};
+  std::cout << "\nVTK's volume mappers and vrquad under step, grid and pixel refinement\n";
+  print_table(std::cout, header, summary);
+  std::cout << "\nTraversal: (L - D) / d per pixel, L = -ln(1 - A) measured with tau = 1, D the true chord\n";
+  print_table(std::cout, traversal_header, traversal_rows);
+  std::cout << "\nSpeed (render time alone; samples = sum over pixels of ceil(D / d))\n";
+  print_table(std::cout, speed_header, speed_rows);
+  write_csv(o.out / "vtk.csv", header, summary);
+  write_csv(o.out / "vtk_levels.csv", {"renderer", "refine", "projection", "field", "level", "r", "width", "grid_nodes", "error", "seconds"}, levels);
+  write_csv(o.out / "traversal.csv", traversal_header, traversal_rows);
+  write_csv(o.out / "speed.csv", speed_header, speed_rows);
+
+  std::vector<Panel> panels;
+  for (const char* refine : {"step", "grid", "pixel"}) {
+    Panel p{std::string(refine) + " refinement", refine == std::string("step") ? "d" : refine == std::string("grid") ? "cell size" : "h",
+            "E_i (L-infinity)", true, true, {}};
+    for (const auto& r : runs) {
+      if (r.refine != refine) continue;
+      Series s{r.renderer + " " + r.projection + (r.refine == "step" ? " " + r.field : ""), {}, {}};
+      for (const auto& l : r.v.levels)
+        if (l.error > 0 && std::isfinite(l.error)) s.x.push_back(l.r), s.y.push_back(l.error);
+      p.series.push_back(std::move(s));
+    }
+    panels.push_back(std::move(p));
+  }
+  plot_png(o.out / "vtk.png", "VTK 9.1's mappers (fp, gpu) and vrquad under refinement (cf. Fig. 7)", panels, 3, 1800, 600);
+  if (!traversal_tiles.empty())
+    image_sheet_png(o.out / "traversal.png", "Steps short (blue) or long (red) per pixel, full colour at 4 steps", traversal_tiles,
+                    2, 240);
+  std::vector<Tile> error_tiles;
+  for (const auto& r : runs) {
+    if (r.refine != "step" || r.v.levels.empty()) continue;
+    const auto& last = r.v.levels.back();
+    Scene s = r.scene;
+    s.step = last.step;
+    Image err = exact_image(s);
+    for (std::size_t k = 0; k < err.data.size(); ++k) err.data[k] = k % 4 == 3 ? 1 : std::abs(err.data[k] - last.image.data[k]);
+    error_tiles.push_back({r.renderer + " " + r.projection + " " + r.field + " d = " + num(last.step, 3) + " (x100)", err, 100});
+  }
+  image_sheet_png(o.out / "errors.png", "|I - exact| at the finest step, x 100", error_tiles, 4, 200);
+
+  // The report section: what was measured, then what it means (README has the discussion).
+  std::string md = "# vrquad vtk: VTK 9.1's volume mappers verified\n\n";
+  md += "Step refinement on s = xyz (tau = s, C = 1) as a 2^3 and as a 33^3 grid, grid refinement of the paper's random "
+        "2^3 grid at d = 1/100, pixel refinement between consecutive images (eq. 46) at d = 1/256; windows inside the box's "
+        "front face; parallel rays along +z and perspective from (0.5, 0.5, -2). vrquad's renderer is the "
+        "control; `fp` is vtkFixedPointVolumeRayCastMapper, `gpu` vtkGPUVolumeRayCastMapper on Mesa's software OpenGL "
+        "under Xvfb, both through the external-renderer protocol (studies/vtk/vtk_render.py).\n\n";
+  md += markdown_table(header, summary) + "\n![refinement](vtk.png)\n\n";
+  md += "## Traversal per pixel\n\nWith tau = 1 the image's alpha gives the length L each ray integrated, L = -ln(1 - A); "
+        "(L - D) / d counts the steps a ray is short (< 0) or long (> 0) against its true chord D.\n\n" +
+        markdown_table(traversal_header, traversal_rows) + "\n![traversal](traversal.png)\n\n";
+  md += "## Errors at the finest step\n\n![errors](errors.png)\n\n";
+  md += "## Speed\n\nSame scene, same machine, same run; render time alone (VTK: the mapper's Render call as the adapter "
+        "times it, without Python's start or the read-back).\n\n" + markdown_table(speed_header, speed_rows) + "\n";
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  const std::string verdict = !all_ran ? "a VTK render FAILED (see the log)"
+                              : controls_pass ? "vrquad's control met every expected order; the mappers' results are findings"
+                                              : "vrquad's control MISSED an expected order";
+  md += "\nRun time: " + num(total, 3) + " s. Verdict: " + verdict + ".\n";
+  write_file(o.out / "vtk.md", md);
+  std::cout << "\n" << verdict << " (" << num(total, 3) << " s); wrote " << (o.out / "vtk.csv").string()
+            << ", vtk_levels.csv, traversal.csv, speed.csv, vtk.png, traversal.png, errors.png and vtk.md\n";
+  return controls_pass && all_ran ? 0 : 1;
+}
+
+}  // namespace
+
+void add_vtk(CLI::App& app, int& result) {
+  auto opt = std::make_shared<Options>();
+  auto* cmd = app.add_subcommand("vtk", "VTK 9.1's fixed-point and GPU volume mappers verified by step, grid and pixel "
+                                        "refinement beside vrquad's renderer, their traversal per pixel and their speed");
+  cmd->add_option("--out", opt->out, "Directory for vtk.csv, the plots and vtk.md")->capture_default_str();
+  cmd->add_flag("--quick", opt->quick, "Fewer levels, smaller images and speed scene");
+  cmd->add_option("--adapter", opt->adapter, "The VTK adapter script")->capture_default_str();
+  cmd->add_option("--python", opt->python, "Python with VTK (Debian's python3-vtk9 is for /usr/bin/python3)")->capture_default_str();
+  cmd->add_option("--mappers", opt->mappers, "Which mappers: fp, gpu")->check(CLI::IsMember({"fp", "gpu"}))->capture_default_str();
+  cmd->add_option("--timeout", opt->timeout, "Seconds a mapper may take per image")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->callback([opt, &result] { result = run(*opt); });
+}
+
+}  // namespace vrquad::studies
