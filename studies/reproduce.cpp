@@ -179,6 +179,22 @@ std::vector<std::string> expectations(const fs::path& dir, const std::vector<Sta
       out.push_back(met(t[r][st] == "yes") + ": stability, " + t[r][ca] + ", " + t[r][pr] + " " + t[r][su] + " sums, " +
                     t[r][tr] + " transmittance: stable (floor " + t[r][mi] + " at d = " + t[r][at] + ")");
   }
+  // VTK's mappers are the subjects of the verification: their orders are findings, listed but not
+  // counted; vrquad's runs beside them are controls and are expectations like any other.
+  if (auto t = rows_of("vtk", "vtk.csv"); !t.empty()) {
+    const auto re = column(t, "renderer"), rf = column(t, "refine"), pr = column(t, "projection"),
+               ex = column(t, "expected_order"), ob = column(t, "observed_order"), ok = column(t, "pass"),
+               ro = column(t, "role"), fa = column(t, "failure"), fi = column(t, "field");
+    for (std::size_t r = 1; r < t.size(); ++r) {
+      const std::string what = t[r][rf] + " refinement, " + t[r][pr] + ", " + t[r][fi] + ": expected k " + t[r][ex] + ", observed " +
+                               (t[r][ob].empty() ? "-" : t[r][ob]) + (t[r][fa].empty() ? "" : " (" + t[r][fa] + ")");
+      if (t[r][ro] == "control")
+        out.push_back(met(t[r][ok] == "true") + ": VTK study control, vrquad " + what);
+      else
+        out.push_back("finding (" + std::string(t[r][ok] == "true" ? "as expected" : "not as expected") + "): VTK " +
+                      (t[r][re] == "fp" ? "vtkFixedPointVolumeRayCastMapper" : "vtkGPUVolumeRayCastMapper") + " " + what);
+    }
+  }
   return out;
 }
 
@@ -188,7 +204,8 @@ int run(const Options& o) {
   std::vector<Stage> stages{{"table1", "Table 1: inner x outer rules, cost of accuracy on one ray"},
                             {"refinement", "Fig. 7: step, grid and pixel refinement; rule pairs; cost per image"},
                             {"mutations", "Table 3: defects injected and detected"},
-                            {"stability", "Hard cases: precision floors, stability per precision and policy"}};
+                            {"stability", "Hard cases: precision floors, stability per precision and policy"},
+                            {"vtk", "Section 6.3 for VTK 9.1: its volume mappers verified, traversal, speed"}};
   std::cout << "vrquad reproduce" << (o.quick ? " --quick" : "") << ": " << stages.size() << " studies into "
             << o.out.string() << "\n";
   for (std::size_t i = 0; i < stages.size(); ++i) run_stage(stages[i], o, i + 1, stages.size());
@@ -209,7 +226,6 @@ int run(const Options& o) {
           (s.status == 0 ? "every expectation met" : s.status == 1 ? "**an expectation MISSED**" : "**failed to run** (see " + s.study + ".log)") +
           " | " + num(s.seconds, 4) + " |\n";
   }
-  md += "\nNot in this report yet: the VTK studies (their issue has not landed).\n";
   std::vector<std::string> lines;
   try {
     lines = expectations(o.out, stages);
@@ -219,19 +235,22 @@ int run(const Options& o) {
   for (const auto& s : stages)
     if (s.status != 0 && s.status != 1) lines.push_back("**MISSED**: " + s.study + " did not run to the end (see " + s.study + ".log)");
   std::size_t missed = 0;
-  for (const auto& l : lines) missed += l.rfind("**MISSED**", 0) == 0;
-  md += "\n" + std::to_string(lines.size() - missed) + " of " + std::to_string(lines.size()) +
-        " expectations met; each is listed under [Every expectation](#every-expectation) at the end. The sections "
-        "follow the paper: Table 1 (section 5, the inner and outer rules), Fig. 7 (section 6, refinement of step, "
-        "grid and pixel size, here for vrquad's renderer), Table 3 (section 7.1, the mutation study), then vrquad's "
-        "own stability study of the hard cases.\n";
+  std::size_t findings = 0;
+  for (const auto& l : lines) missed += l.rfind("**MISSED**", 0) == 0, findings += l.rfind("finding", 0) == 0;
+  const std::size_t expected = lines.size() - findings;
+  md += "\n" + std::to_string(expected - missed) + " of " + std::to_string(expected) +
+        " expectations met, and " + std::to_string(findings) + " findings about VTK; each is listed under [Every "
+        "expectation](#every-expectation) at the end. The sections follow the paper: Table 1 (section 5, the inner and "
+        "outer rules), Fig. 7 (section 6, refinement of step, grid and pixel size, here for vrquad's renderer), Table 3 "
+        "(section 7.1, the mutation study), then vrquad's own stability study of the hard cases, and section 6.3's "
+        "verification of VTK, here VTK 9.1 through the external-renderer protocol.\n";
   for (const auto& s : stages) md += "\n" + section_of(s.study, o.out);
   md += "\n## Every expectation\n\n";
   for (const auto& l : lines) md += "- " + l + "\n";
   write_file(o.out / "report.md", md);
   write_file(o.out / "report.html", markdown_to_html(md, o.out, "vrquad: the paper reproduced"));
-  std::cout << (ok ? "Every expectation met" : "Some expectations were MISSED or a study failed") << " (" << lines.size() - missed
-            << " of " << lines.size() << " lines met, " << num(total, 4) << " s). Wrote " << (o.out / "report.md").string()
+  std::cout << (ok ? "Every expectation met" : "Some expectations were MISSED or a study failed") << " (" << expected - missed
+            << " of " << expected << " met, " << findings << " findings about VTK, " << num(total, 4) << " s). Wrote " << (o.out / "report.md").string()
             << " and report.html\n";
   return ok ? 0 : 1;
 }

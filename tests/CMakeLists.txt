@@ -77,12 +77,21 @@ if(VRQUAD_BUILD_STUDIES)
                    "-DLINES=stability.csv=^case,precision,summation,transmittance,min_error,step_at_min,.*stable$|stability_orders.csv=^jumps,.*,1,.*,met$|stability_orders.csv=^underflow,.*,met$|stability.csv=^underflow,double,compensated,exp,.*,yes$"
                    "-DABSENT=stability.csv=,NO,|stability.csv=,NO$|stability_orders.csv=MISSED"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
+  # VTK 9.1's mappers through the external-renderer protocol (needs `.ci/setup vtk`): vrquad's
+  # control runs meet their orders and every mapper render succeeds (the study's exit status);
+  # both mappers appear in every table, with no renderer failure recorded.
+  add_test(NAME study_vtk_quick
+           COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=vtk -DOUT=${PROJECT_BINARY_DIR}/test-results/vtk
+                   "-DFILES=vtk.csv|vtk_levels.csv|traversal.csv|speed.csv|vtk.png|traversal.png|errors.png|vtk.md"
+                   "-DLINES=vtk.csv=^renderer,refine,projection,field,expected_order,observed_order,fit_levels,pass,role,failure$|vtk.csv=^fp,step,perspective,xyz 33.3,1,|vtk.csv=^gpu,pixel,parallel,xyz 2.3,1,|traversal.csv=^fp,perspective,|traversal.csv=^gpu,parallel,|speed.csv=^fp,64.3,256.2,.*,[0-9.e+-]+$|speed.csv=^gpu,64.3,256.2,.*,[0-9.e+-]+$"
+                   "-DABSENT=vtk.csv=level_[0-9]+:|vtk.csv=,false,control,"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
   # README's main command in its quick form: every study runs and the report, with its figures
   # embedded in the HTML, has a met line for every expectation and no MISSED one.
   add_test(NAME study_reproduce_quick
            COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=reproduce -DOUT=${PROJECT_BINARY_DIR}/test-results/reproduce
-                   "-DFILES=report.md|report.html|table1.log|refinement.log|mutations.log|stability.log|table1/table1.md|refinement/refinement.md|mutations/mutations.md|stability/stability.md"
-                   "-DLINES=report.md=^- met: Table 1, riemann x riemann|report.md=^- met: Fig. 7 pixel refinement|report.md=^- met: Table 3, defect 12|report.md=^## vrquad mutations|report.md=^## vrquad stability|report.html=data:image/png.base64,"
+                   "-DFILES=report.md|report.html|table1.log|refinement.log|mutations.log|stability.log|vtk.log|table1/table1.md|refinement/refinement.md|mutations/mutations.md|stability/stability.md|vtk/vtk.md"
+                   "-DLINES=report.md=^- met: Table 1, riemann x riemann|report.md=^- met: Fig. 7 pixel refinement|report.md=^- met: Table 3, defect 12|report.md=^## vrquad mutations|report.md=^## vrquad stability|report.md=^## vrquad vtk|report.md=^- met: VTK study control, vrquad pixel refinement, perspective|report.md=^- finding .*: VTK vtkFixedPointVolumeRayCastMapper step refinement|report.md=^- finding .*: VTK vtkGPUVolumeRayCastMapper grid refinement|report.html=data:image/png.base64,"
                    "-DABSENT=report.md=MISSED|report.html=missing image"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
 endif()
