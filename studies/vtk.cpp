@@ -257,7 +257,7 @@ int run(const Options& o) {
         if (!std::isnan(v)) lo = std::min(lo, v), hi = std::max(hi, v), sum += v, ++hit, wrong += std::abs(v) > 0.5;
       traversal_rows.push_back({name, to_string(p), num(s.step, 4), std::to_string(hit), num(lo, 4), num(hi, 4),
                                 num(sum / double(hit), 4), num(100.0 * double(wrong) / double(hit), 3)});
-      traversal_tiles.push_back({name + " " + to_string(p) + ": (L-D)/d in [" + num(lo, 3) + ", " + num(hi, 3) + "]",
+      traversal_tiles.push_back({name + " " + to_string(p) + " [" + num(lo, 3) + ", " + num(hi, 3) + "]",
                                  diverging(off, s.width, s.height, 4.0)});
     }
 
@@ -343,7 +343,7 @@ int run(const Options& o) {
   }
   plot_png(o.out / "vtk.png", "VTK 9.1's mappers (fp, gpu) and vrquad under refinement (cf. Fig. 7)", panels, 3, 1800, 600);
   if (!traversal_tiles.empty())
-    image_sheet_png(o.out / "traversal.png", "Steps short (blue) or long (red) per pixel, full colour at 4 steps", traversal_tiles,
+    image_sheet_png(o.out / "traversal.png", "(L - D) / d per pixel, [min, max]: short (blue) or long (red), full colour at 4 steps", traversal_tiles,
                     2, 240);
   std::vector<Tile> error_tiles;
   for (const auto& r : runs) {
@@ -353,9 +353,10 @@ int run(const Options& o) {
     s.step = last.step;
     Image err = exact_image(s);
     for (std::size_t k = 0; k < err.data.size(); ++k) err.data[k] = k % 4 == 3 ? 1 : std::abs(err.data[k] - last.image.data[k]);
-    error_tiles.push_back({r.renderer + " " + r.projection + " " + r.field + " d = " + num(last.step, 3) + " (x100)", err, 100});
+    error_tiles.push_back({r.renderer + " " + r.projection.substr(0, 5) + ". " + r.field, err, 100});
   }
-  image_sheet_png(o.out / "errors.png", "|I - exact| at the finest step, x 100", error_tiles, 4, 200);
+  image_sheet_png(o.out / "errors.png", "|I - exact| at the finest step d = " + num(runs.front().v.levels.back().step, 3) +
+                  ", x 100 (white: 0.01 or more)", error_tiles, 4, 200);
 
   // The report section: what was measured, then what it means (README has the discussion).
   std::string md = "# vrquad vtk: VTK 9.1's volume mappers verified\n\n";

@@ -94,4 +94,6 @@ if(VRQUAD_BUILD_STUDIES)
                    "-DLINES=report.md=^- met: Table 1, riemann x riemann|report.md=^- met: Fig. 7 pixel refinement|report.md=^- met: Table 3, defect 12|report.md=^## vrquad mutations|report.md=^## vrquad stability|report.md=^## vrquad vtk|report.md=^- met: VTK study control, vrquad pixel refinement, perspective|report.md=^- finding .*: VTK vtkFixedPointVolumeRayCastMapper step refinement|report.md=^- finding .*: VTK vtkGPUVolumeRayCastMapper grid refinement|report.html=data:image/png.base64,"
                    "-DABSENT=report.md=MISSED|report.html=missing image"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
+  # `xvfb-run -a` picks a free X display by looking, which two runs at once can both pick.
+  set_tests_properties(study_vtk_quick study_reproduce_quick PROPERTIES RESOURCE_LOCK xvfb)
 endif()
