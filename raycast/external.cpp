@@ -56,9 +56,9 @@ Renderer external_renderer(const ExternalRenderer& o, const Scene& scene) {
   volume_of(scene);  // refuses fields without a volume before anything runs
   auto level = std::make_shared<std::size_t>(0);
   const fs::path work = fs::absolute(o.work_dir);
+  fs::remove_all(work);  // no level folders of an earlier, longer run beside this run's
   return [o, work, level](const Scene& s) -> Image {
     const fs::path dir = work / ("level_" + std::to_string((*level)++));
-    fs::remove_all(dir);
     fs::create_directories(dir);
     const fs::path scene_file = dir / "scene.json", volume_file = dir / "volume.nrrd",
                    image_file = dir / (std::string("image") + file_extension(o.format));

@@ -37,7 +37,8 @@ struct ExternalRenderer {
 Volume volume_of(const Scene& scene);
 
 // Throws std::invalid_argument when the command has no {image} placeholder or the scene has no
-// volume (volume_of); the returned renderer numbers its levels 0, 1, ... in call order.
+// volume (volume_of). Empties work_dir; the returned renderer numbers its levels 0, 1, ... in
+// call order.
 Renderer external_renderer(const ExternalRenderer& options, const Scene& scene);
 
 }  // namespace vrquad

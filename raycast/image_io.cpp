@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <stdexcept>
 #include <vector>
 
@@ -95,10 +96,12 @@ const char* png_encode(std::FILE* out, png_uint_32 width, png_uint_32 height, in
 
 // Reads a 16-bit RGB or RGBA PNG into malloc'ed RGBA samples (*pixels, host order; the caller
 // frees them), under the same longjmp rule as png_encode.
+// Both buffers are reached through pointers to the caller's variables, never through locals
+// assigned after setjmp (whose values are indeterminate after the longjmp).
 const char* png_decode(std::FILE* in, png_uint_32* width, png_uint_32* height, png_uint_16** pixels,
-                       PngErrors* errors) {
+                       png_bytepp* row_pointers, PngErrors* errors) {
   *pixels = nullptr;
-  png_bytepp rows = nullptr;
+  *row_pointers = nullptr;
   png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, errors, png_fail, png_ignore_warning);
   if (!png) return "libpng: cannot create read struct";
   png_infop info = png_create_info_struct(png);
@@ -107,8 +110,9 @@ const char* png_decode(std::FILE* in, png_uint_32* width, png_uint_32* height, p
     return "libpng: cannot create info struct";
   }
   if (setjmp(png_jmpbuf(png))) {
-    std::free(rows);
+    std::free(*row_pointers);
     std::free(*pixels);
+    *row_pointers = nullptr;
     *pixels = nullptr;
     png_destroy_read_struct(&png, &info, nullptr);
     return errors->message;
@@ -132,15 +136,17 @@ const char* png_decode(std::FILE* in, png_uint_32* width, png_uint_32* height, p
     png_longjmp(png, 1);
   }
   *pixels = static_cast<png_uint_16*>(std::malloc(std::size_t(*width) * *height * 4 * sizeof(png_uint_16)));
-  rows = static_cast<png_bytepp>(std::malloc(*height * sizeof(png_bytep)));
-  if (!*pixels || !rows) {
+  *row_pointers = static_cast<png_bytepp>(std::malloc(*height * sizeof(png_bytep)));
+  if (!*pixels || !*row_pointers) {
     std::snprintf(errors->message, sizeof errors->message, "out of memory");
     png_longjmp(png, 1);
   }
-  for (png_uint_32 j = 0; j < *height; ++j) rows[j] = reinterpret_cast<png_bytep>(*pixels + std::size_t(j) * *width * 4);
-  png_read_image(png, rows);
+  for (png_uint_32 j = 0; j < *height; ++j)
+    (*row_pointers)[j] = reinterpret_cast<png_bytep>(*pixels + std::size_t(j) * *width * 4);
+  png_read_image(png, *row_pointers);
   png_read_end(png, nullptr);
-  std::free(rows);
+  std::free(*row_pointers);
+  *row_pointers = nullptr;
   png_destroy_read_struct(&png, &info, nullptr);
   return nullptr;
 }
@@ -253,10 +259,16 @@ Image read_png16(const fs::path& file) {
   try {
     png_uint_32 width = 0, height = 0;
     png_uint_16* pixels = nullptr;
-    with_png_file(file, "rb", [&](std::FILE* f, PngErrors* errors) { return png_decode(f, &width, &height, &pixels, errors); });
+    png_bytepp rows = nullptr;
+    // Owned from here on, whatever throws (a failed fclose, the Image allocation).
+    std::unique_ptr<png_uint_16, decltype(&std::free)> owner(nullptr, &std::free);
+    with_png_file(file, "rb", [&](std::FILE* f, PngErrors* errors) {
+      const char* failure = png_decode(f, &width, &height, &pixels, &rows, errors);
+      owner.reset(pixels);
+      return failure;
+    });
     Image image(width, height);
     for (std::size_t n = 0; n < image.data.size(); ++n) image.data[n] = pixels[n] / 65535.0;
-    std::free(pixels);
     return image;
   } catch (const std::exception& e) {
     throw file_error("read_png16", file, e.what());

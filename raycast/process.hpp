@@ -18,7 +18,9 @@ struct ProcessResult {
 // same path puts both in one file, in order), stdin from /dev/null. With timeout_seconds > 0 it
 // runs in its own process group, which gets SIGTERM past the timeout and SIGKILL a second later
 // and when it exits (a shell wrapper's children must not outlive it); with 0 it stays in ours, so
-// that Ctrl-C reaches it. `poll` is called with the elapsed seconds every
+// that Ctrl-C reaches it; SIGINT, SIGTERM and SIGHUP that arrive meanwhile are passed to the
+// group and then raised again in vrquad once the child is reaped. The child is always reaped, also
+// when `poll` throws. `poll` is called with the elapsed seconds every
 // `poll_seconds` while it runs. Throws std::runtime_error when it cannot be started at all; a
 // command that is missing or not executable exits with status 127 and says so in `err`.
 ProcessResult run_process(const std::vector<std::string>& argv, const std::filesystem::path& out,

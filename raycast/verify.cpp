@@ -156,6 +156,8 @@ VerifyResult fit_over_seeds(const Scene& scene, const VerifyOptions& o, const Re
 
 }  // namespace
 
+static VerifyResult fit_levels(const VerifyOptions& o, VerifyResult out);
+
 VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& renderer) {
   scene.validate();
   if (o.levels < 3) throw std::invalid_argument("verify: --levels must be >= 3, got " + std::to_string(o.levels));
@@ -187,9 +189,20 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
     return fit_over_seeds(scene, o, renderer, std::move(out));
   }
   out.levels = render_levels(scene, o, renderer, &out.failure);
-  if (!out.failure.empty()) {
-    out.verdict = "the renderer failed at level " + std::to_string(out.levels.size()) + " of " + std::to_string(o.levels);
-    if (out.levels.size() < 3) return out;  // too few levels for any fit: pass stays false
+  VerifyResult result = fit_levels(o, std::move(out));
+  if (!result.failure.empty()) {
+    result.pass = false;
+    result.verdict = "the renderer failed at level " + std::to_string(result.levels.size()) + " of " +
+                     std::to_string(o.levels) + (result.verdict.empty() ? "" : "; the levels before it: " + result.verdict);
+  }
+  return result;
+}
+
+// The fit of verify over out.levels (those rendered), its verdict and pass.
+static VerifyResult fit_levels(const VerifyOptions& o, VerifyResult out) {
+  if (out.levels.size() < (o.known_solution ? 2u : 3u)) {
+    out.verdict = "too few levels to fit an order";
+    return out;
   }
 
   // The fit: the finest `fit_window` levels with an error above the floor.
@@ -199,13 +212,13 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
     if (out.levels[i].error > o.floor) above.push_back(i);
   const bool exact_expected = std::isinf(out.expected);
   if (exact_expected) {
-    out.pass = above.empty() && out.failure.empty();
+    out.pass = above.empty();
     out.verdict = above.empty() ? "exact: every error at or below the floor " + std::to_string(o.floor)
                            : "expected exact, but errors above the floor remain";
     return out;
   }
   if (o.refine == Refine::grid && !o.known_solution && above.empty()) {
-    out.pass = out.failure.empty();  // the refined grids hold the same function: images agree to rounding
+    out.pass = true;  // the refined grids hold the same function: images agree to rounding
     out.verdict = "constant: consecutive images agree to the floor " + std::to_string(o.floor);
     return out;
   }
@@ -230,8 +243,8 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
     r.push_back(out.levels[above.back() + 1].r);
     out.fit = fit_order_unknown_solution(r, e);
   }
-  out.pass = std::abs(out.fit.order - out.expected) <= o.tolerance && out.failure.empty();
-  out.verdict = (out.failure.empty() ? "" : out.verdict + "; the levels before it: ") + std::string(o.known_solution ? "against the known solution (eq. 38)" : "consecutive levels (eq. 46)") +
+  out.pass = std::abs(out.fit.order - out.expected) <= o.tolerance;
+  out.verdict = std::string(o.known_solution ? "against the known solution (eq. 38)" : "consecutive levels (eq. 46)") +
                 ", fitted over levels " + std::to_string(out.fit_first) + ".." +
                 std::to_string(out.fit_first + out.fit_count - 1);
   return out;

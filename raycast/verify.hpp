@@ -79,7 +79,8 @@ struct VerifyResult {
 using Renderer = std::function<Image(const Scene&)>;
 
 // Thrown by a Renderer that could not produce a level's image (it crashed, hung, wrote a wrong
-// one). verify then stops refining, keeps the levels done and reports the failure.
+// one). verify then stops refining, keeps the levels done, fits them when there are enough and
+// fails the run with the reason in VerifyResult::failure. With options.seeds > 1 it propagates.
 struct RendererFailure : std::runtime_error {
   using std::runtime_error::runtime_error;
 };

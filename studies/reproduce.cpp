@@ -56,10 +56,9 @@ std::string read_text(const fs::path& f) {
 }
 
 std::string last_line(const fs::path& log) {
-  std::string text = read_text(log), line;
-  while (!text.empty() && text.back() == '\n') text.pop_back();
+  const std::string text = file_tail(log, 400);
   const auto at = text.find_last_of('\n');
-  line = at == std::string::npos ? text : text.substr(at + 1);
+  const std::string line = at == std::string::npos ? text : text.substr(at + 1);
   return line.size() > 70 ? line.substr(0, 70) : line;
 }
 

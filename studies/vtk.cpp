@@ -34,6 +34,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -76,11 +77,12 @@ void check_prerequisites(const Options& o) {
   const fs::path dir = o.out / "levels";
   fs::create_directories(dir);
   if (!fs::exists(o.adapter)) throw std::invalid_argument("vtk: no adapter at " + o.adapter.string() + " (--adapter)");
+  // A missing tool, like a missing gnuplot, is exit status 3 (runtime_error), not bad input.
   const auto r = run_process({"/bin/sh", "-c", "command -v xvfb-run >/dev/null && " + shell_quote(o.python) +
                                                    " -c 'import vtkmodules.vtkRenderingVolumeOpenGL2, numpy'"},
                              dir / "check.out", dir / "check.err", 120);
   if (r.status != 0)
-    throw std::invalid_argument("vtk: needs xvfb-run and " + o.python + " with VTK and numpy (Debian: python3-vtk9 "
+    throw std::runtime_error("vtk: needs xvfb-run and " + o.python + " with VTK and numpy (Debian: python3-vtk9 "
                                 "python3-numpy xvfb xauth libgl1-mesa-dri; `bash .ci/setup vtk` installs them):\n" +
                                 file_tail(dir / "check.err"));
 }
@@ -252,11 +254,16 @@ int run(const Options& o) {
       }
       const auto off = steps_off(s, image);
       double lo = HUGE_VAL, hi = -HUGE_VAL, sum = 0;
-      std::size_t hit = 0, wrong = 0;
-      for (double v : off)
-        if (!std::isnan(v)) lo = std::min(lo, v), hi = std::max(hi, v), sum += v, ++hit, wrong += std::abs(v) > 0.5;
+      std::size_t hit = 0, wrong = 0, dropped = 0;
+      for (std::size_t q = 0; q < off.size(); ++q) {
+        const double v = off[q];
+        if (std::isnan(v)) continue;
+        lo = std::min(lo, v), hi = std::max(hi, v), sum += v, ++hit, wrong += std::abs(v) > 0.5;
+        dropped += image.data[q * 4 + 3] < 1 - std::exp(-0.5 * s.step) && v < -1;  // L < d/2 on a chord of > 1 step
+      }
       traversal_rows.push_back({name, to_string(p), num(s.step, 4), std::to_string(hit), num(lo, 4), num(hi, 4),
-                                num(sum / double(hit), 4), num(100.0 * double(wrong) / double(hit), 3)});
+                                num(sum / double(hit), 4), num(100.0 * double(wrong) / double(hit), 3),
+                                std::to_string(dropped)});
       traversal_tiles.push_back({name + " " + to_string(p) + " [" + num(lo, 3) + ", " + num(hi, 3) + "]",
                                  diverging(off, s.width, s.height, 4.0)});
     }
@@ -273,7 +280,7 @@ int run(const Options& o) {
     for (std::size_t j = 0; j < s.height; ++j)
       for (std::size_t i = 0; i < s.width; ++i)
         if (const auto seg = intersect(s.camera.pixel_ray(i, j, s.width, s.height), s.box))
-          samples += std::ceil((seg->exit - seg->enter) / s.step - 1e-9);
+          samples += double(step_count(seg->exit - seg->enter, s.step));
     double vrquad_rate = NAN;
     for (const auto& name : renderers) {
       double seconds = NAN;
@@ -287,6 +294,10 @@ int run(const Options& o) {
         try {
           renderer_for(o, name, s, work)(s);
           seconds = adapter_render_seconds(work / "level_0");
+          if (!std::isfinite(seconds)) {
+            std::cout << "  " << name << " speed: the adapter printed no render_seconds (" << (work / "level_0" / "stdout.txt").string() << ")\n";
+            all_ran = false;
+          }
         } catch (const RendererFailure& e) {
           std::cout << "  " << name << " speed FAILED:\n" << e.what() << "\n";
           all_ran = false;
@@ -315,7 +326,7 @@ int run(const Options& o) {
     }
   }
   const Row traversal_header{"renderer", "projection", "d", "pixels_hit", "min_steps_off", "max_steps_off", "mean_steps_off",
-                             "percent_off_by_half_a_step"};
+                             "percent_off_by_half_a_step", "pixels_dropped"};
   const Row speed_header{"renderer", "grid", "image", "d", "samples", "render_seconds", "samples_per_second", "ratio_to_vrquad"};
   std::cout << "\nVTK's volume mappers and vrquad under step, grid and pixel refinement\n";
   print_table(std::cout, header, summary);
@@ -358,6 +369,44 @@ int run(const Options& o) {
   image_sheet_png(o.out / "errors.png", "|I - exact| at the finest step d = " + num(runs.front().v.levels.back().step, 3) +
                   ", x 100 (white: 0.01 or more)", error_tiles, 4, 200);
 
+  // What the numbers say, renderer by renderer, each line from the tables above (README discusses
+  // the causes).
+  std::string found;
+  for (const auto& name : o.mappers) {
+    found += "\n**" + std::string(name == "fp" ? "vtkFixedPointVolumeRayCastMapper" : "vtkGPUVolumeRayCastMapper") + "**\n\n";
+    for (const auto& r : runs) {
+      if (r.renderer != name || r.v.levels.empty()) continue;
+      const auto& L = r.v.levels;
+      std::string line = "- " + r.refine + " refinement, " + r.projection + ", " + r.field + ": k = " +
+                         (r.v.fit_count ? num(r.v.fit.order, 3) : "-") + " (expected " + expected_text(r.v.expected) +
+                         (r.v.pass ? ", met" : ", **not met**") + ")";
+      std::size_t best = 0, measured = 0;
+      for (std::size_t i = 0; i < L.size(); ++i)
+        if (std::isfinite(L[i].error)) {
+          ++measured;
+          if (L[i].error < L[best].error) best = i;
+        }
+      if (r.refine == "grid" && measured) {
+        double hi_e = 0;
+        for (const auto& l : L)
+          if (std::isfinite(l.error)) hi_e = std::max(hi_e, l.error);
+        line += "; the error, expected constant, ranges over a factor " + num(hi_e / L[best].error, 3) + " (" +
+                num(L[best].error, 3) + " to " + num(hi_e, 3) + ")";
+      } else if (measured && best + 1 < measured) {
+        line += "; the error stops falling at " + std::string(r.refine == "step" ? "d" : "h") + " = " + num(L[best].r, 3) +
+                " (E = " + num(L[best].error, 3) + ") and is " + num(L[measured - 1].error, 3) + " at the finest level";
+      }
+      if (!r.v.failure.empty()) line += "; the renderer failed: " + r.v.failure.substr(0, r.v.failure.find('\n'));
+      found += line + "\n";
+    }
+    for (const auto& t : traversal_rows)
+      if (t[0] == name)
+        found += "- traversal, " + t[1] + ": rays " + t[6] + " steps off on average (" + t[4] + " to " + t[5] + "; " + t[7] +
+                 "% of pixels off by more than half a step), " + t[8] + " of " + t[3] + " pixels integrate less than half a step\n";
+    for (const auto& sp : speed_rows)
+      if (sp[0] == name) found += "- speed: " + sp[6] + " samples/s, " + sp[7] + " times vrquad's\n";
+  }
+
   // The report section: what was measured, then what it means (README has the discussion).
   std::string md = "# vrquad vtk: VTK 9.1's volume mappers verified\n\n";
   md += "Step refinement on s = xyz (tau = s, C = 1) as a 2^3 and as a 33^3 grid, grid refinement of the paper's random "
@@ -366,6 +415,7 @@ int run(const Options& o) {
         "control; `fp` is vtkFixedPointVolumeRayCastMapper, `gpu` vtkGPUVolumeRayCastMapper on Mesa's software OpenGL "
         "under Xvfb, both through the external-renderer protocol (studies/vtk/vtk_render.py).\n\n";
   md += markdown_table(header, summary) + "\n![refinement](vtk.png)\n\n";
+  md += "## What the verification finds\n\nFrom this run's numbers; the evidence is in the tables and figures below.\n" + found + "\n";
   md += "## Traversal per pixel\n\nWith tau = 1 the image's alpha gives the length L each ray integrated, L = -ln(1 - A); "
         "(L - D) / d counts the steps a ray is short (< 0) or long (> 0) against its true chord D.\n\n" +
         markdown_table(traversal_header, traversal_rows) + "\n![traversal](traversal.png)\n\n";
@@ -393,7 +443,10 @@ void add_vtk(CLI::App& app, int& result) {
   cmd->add_flag("--quick", opt->quick, "Fewer levels, smaller images and speed scene");
   cmd->add_option("--adapter", opt->adapter, "The VTK adapter script")->capture_default_str();
   cmd->add_option("--python", opt->python, "Python with VTK (Debian's python3-vtk9 is for /usr/bin/python3)")->capture_default_str();
-  cmd->add_option("--mappers", opt->mappers, "Which mappers: fp, gpu")->check(CLI::IsMember({"fp", "gpu"}))->capture_default_str();
+  cmd->add_option("--mappers", opt->mappers, "Which mappers: fp, gpu (comma-separated)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"fp", "gpu"}))
+      ->capture_default_str();
   cmd->add_option("--timeout", opt->timeout, "Seconds a mapper may take per image")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->callback([opt, &result] { result = run(*opt); });
 }

@@ -8,10 +8,12 @@
 #include <vrquad/raycast/render.hpp>
 #include <vrquad/raycast/verify.hpp>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <thread>
 
 using namespace vrquad;
 using Catch::Contains;
@@ -44,12 +46,17 @@ TEST_CASE("run_process reports exit status, output and a missing program", "[pro
 
 TEST_CASE("run_process kills a command past its timeout, its children too", "[process]") {
   Scratch dir;
-  // The shell's background child would keep running if only the shell were killed.
-  const auto r = run_process({"/bin/sh", "-c", "sleep 30 & sleep 30; echo never"}, dir / "o", dir / "e", 0.2);
+  // The shell's background child would keep running, and touch the file, if only the shell
+  // were killed.
+  const fs::path witness = dir / "survived";
+  const auto r = run_process({"/bin/sh", "-c", "(sleep 1; touch '" + witness.string() + "') & sleep 30; echo never"},
+                             dir / "o", dir / "e", 0.2);
   CHECK(r.timed_out);
   CHECK(r.status == 128 + 15);
   CHECK(r.seconds < 5);
   CHECK(file_tail(dir / "o").empty());
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  CHECK_FALSE(fs::exists(witness));
 }
 
 TEST_CASE("file_tail keeps the end of a long file from a line start", "[process]") {
@@ -120,8 +127,12 @@ TEST_CASE("verify keeps the levels rendered before a renderer failure and fails 
   CHECK(v.levels.size() == 4);
   CHECK(v.failure == "level_4: simulated");
   CHECK_FALSE(v.pass);
-  CHECK(v.fit_count >= 2);  // the kept levels are still fitted and reported
-  CHECK(std::abs(v.fit.order - 1) < 0.3);
+  // The kept levels are fitted exactly as a run of that many levels would fit them.
+  o.levels = 4;
+  const VerifyResult four = verify(s, o);
+  CHECK(v.fit_count == four.fit_count);
+  CHECK(v.fit.order == four.fit.order);
+  CHECK(v.levels.back().error == four.levels.back().error);
   // Other exceptions are not renderer failures: they propagate.
   const Renderer broken = [](const Scene&) -> Image { throw std::invalid_argument("bad scene"); };
   CHECK_THROWS_AS(verify(s, o, broken), std::invalid_argument);

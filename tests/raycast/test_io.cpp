@@ -431,12 +431,13 @@ TEST_CASE("raw float32 round trip is exact to float, little-endian, top row firs
   Scratch dir;
   vrquad::Image im(3, 2);
   for (std::size_t n = 0; n < im.data.size(); ++n) im.data[n] = 0.1 * double(n) - 0.7;
+  im.at(1, 0, 2) = 1.0;   // top row, second pixel, B: float 1 is 00 00 80 3f little-endian
+  im.at(0, 1, 0) = -2.0;  // second row, first pixel, R: float -2 is 00 00 00 c0
   vrquad::write_raw(dir / "a.raw", im);
   const std::string bytes = slurp(dir / "a.raw");
   REQUIRE(bytes.size() == 3 * 2 * 16);
-  float first;  // pixel (0, 0) R: the file's first 4 bytes
-  std::memcpy(&first, bytes.data(), 4);
-  CHECK(first == static_cast<float>(im.data[0]));
+  CHECK(bytes.substr((0 * 3 + 1) * 16 + 2 * 4, 4) == std::string("\x00\x00\x80\x3f", 4));
+  CHECK(bytes.substr((1 * 3 + 0) * 16 + 0 * 4, 4) == std::string("\x00\x00\x00\xc0", 4));
   const vrquad::Image back = vrquad::read_raw(dir / "a.raw", 3, 2);
   for (std::size_t n = 0; n < im.data.size(); ++n) CHECK(back.data[n] == static_cast<float>(im.data[n]));
   CHECK_THROWS_WITH(vrquad::read_raw(dir / "a.raw", 2, 3 + 1), Contains("96 bytes, expected 2 x 4 RGBA float32 = 128"));
