@@ -7,8 +7,10 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <fstream>
 #include <stdexcept>
 #include <string>
@@ -69,15 +71,36 @@ Volume read_nrrd(const fs::path& file) {
     NrrdIoState* io = nrrdIoStateNew();
     if (!io) throw std::bad_alloc();
     io->skipData = AIR_TRUE;
-    const bool failed = nrrdLoad(head.get(), file.c_str(), io);
-    nrrdIoStateNix(io);
-    if (failed) throw bad(teem_error());
+    std::unique_ptr<NrrdIoState, decltype(&nrrdIoStateNix)> io_guard(io, &nrrdIoStateNix);
+    if (nrrdLoad(head.get(), file.c_str(), io)) throw bad(teem_error());
     if (head.get()->dim != 3) throw bad("dimension " + std::to_string(head.get()->dim) + ", expected 3");
     double samples = 1;
     for (unsigned a = 0; a < 3; ++a) samples *= double(head.get()->axis[a].size);
     if (samples > max_grid_samples)
       throw bad("the header's sizes give " + std::to_string(samples) + " samples, more than vrquad allocates (" +
                 std::to_string(max_grid_samples) + "); refused");
+    // Teem allocates the header's whole data size before reading a byte of it, so a 100-byte file
+    // claiming 8e8 samples would cost 6.4 GB. The data must be able to hold what is claimed: raw
+    // and hex need at least its bytes, text at least a byte per sample, and compressed data at
+    // least 1/1100 of its bytes (deflate's largest ratio is about 1032:1).
+    if (io->dataFNFormat) throw bad("detached data files named by a format string are not supported");
+    double available = double(fs::file_size(file, ec));
+    if (io->dataFNArr && io->dataFNArr->len > 0) {  // detached data, relative to the header's folder
+      available = 0;
+      for (unsigned k = 0; k < io->dataFNArr->len; ++k) {
+        fs::path data = io->dataFN[k];
+        if (data.is_relative()) data = file.parent_path() / data;
+        const auto size = fs::file_size(data, ec);
+        if (!ec) available += double(size);
+      }
+    }
+    const NrrdEncoding* encoding = io->encoding;
+    const bool text = encoding == nrrdEncodingAscii;
+    const double need = text ? samples : samples * double(nrrdTypeSize[head.get()->type]);
+    if (available * (encoding->isCompression ? 1100.0 : 1.0) < need)
+      throw bad("the header claims " + std::to_string(std::uint64_t(samples)) + " " + airEnumStr(nrrdType, head.get()->type) +
+                " samples in " + encoding->name + " encoding, but the data hold only " +
+                std::to_string(std::uint64_t(available)) + " bytes; refused before allocating");
   }
   NrrdGuard in;
   // The file opens, so a failure here is a header or data problem. A data section shorter than the

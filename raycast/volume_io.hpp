@@ -5,6 +5,10 @@
 // Reading accepts 3-D NRRDs of any scalar type (converted to double); it rejects, with a message
 // naming the file: missing or unreadable files, headers whose sizes disagree with the data,
 // dimensions other than 3, non-scalar data, and NaN or Inf samples (with the index of the first).
+// Before anything is allocated: headers claiming more than max_grid_samples (field.hpp), or more
+// data than the file can hold (raw or hex: its bytes; text: a byte per sample; gzip or bzip2:
+// 1/1100 of its bytes, above deflate's largest ratio, so a bzip2 file of a nearly constant volume
+// can be refused), and detached data named by a format string.
 #include <array>
 #include <cstddef>
 #include <filesystem>

@@ -351,6 +351,20 @@ TEST_CASE("Truncated NRRD data is rejected", "[io][nrrd]") {
   CHECK_THROWS_WITH(vrquad::read_nrrd(file), Contains("cut.nrrd"));
 }
 
+TEST_CASE("An NRRD claiming more data than its file can hold is refused before allocating", "[io][nrrd]") {
+  // The fuzzer's case: 2 x 2 x 2e8 doubles (6.4 GB) claimed by a file of a hundred bytes, under
+  // max_grid_samples; Teem would allocate all of it before reading the data.
+  Scratch scratch;
+  const std::string head = "NRRD0004\ntype: double\ndimension: 3\nsizes: 2 2 200000000\nencoding: ";
+  const auto ascii = scratch.write("ascii.nrrd", head + "ascii\n\n0 1 2 3 4 5 6 7\n");
+  CHECK_THROWS_WITH(vrquad::read_nrrd(ascii), Contains("ascii.nrrd") && Contains("claims 800000000 double samples") &&
+                                                  Contains("refused before allocating"));
+  const auto raw = scratch.write("raw.nrrd", head + "raw\nendian: little\n\n" + std::string(64, '\0'));
+  CHECK_THROWS_WITH(vrquad::read_nrrd(raw), Contains("refused before allocating"));
+  const auto gz = scratch.write("gz.nrrd", head + "gzip\nendian: little\n\n" + std::string(64, '\0'));
+  CHECK_THROWS_WITH(vrquad::read_nrrd(gz), Contains("refused before allocating"));
+}
+
 TEST_CASE("NRRD headers other than 3-D scalar are rejected", "[io][nrrd]") {
   Scratch scratch;
   const auto file = scratch / "odd.nrrd";
