@@ -30,22 +30,36 @@ namespace vrquad {
 using Rgba = std::array<double, 4>;
 
 // The stages of a ray caster around the quadrature, Table 3's right column: find the pixel's ray
-// in volume space (#5, #7, #11), choose how many steps to march over what length (#2, #12),
-// interpolate the scalar (#6, #8, #9), look up the transfer functions (#4, #10). Compositing (#1)
-// is the Transmittance policy and early termination (#3) an effect. The caster takes the stages as
-// a policy; this is the correct one, and studies/mutations derives defective ones from it, so the
-// library carries no defect switches.
+// in volume space (#5, #7, #11), clip it to the box, choose how many steps to march over what
+// length (#2, #12), interpolate the scalar (#6, #8, #9), look up the transfer functions (#4, #10).
+// Compositing (#1) is the Transmittance policy and early termination (#3) an effect. The caster
+// takes the stages as a policy; this is the correct one, and studies/mutations derives defective
+// ones from it, so the library carries no defect switches.
 struct Marching {
   std::size_t steps;   // n
   double length;       // the parameter range [0, length] integrated, with steps of length / n
   double stride = 1;   // the sample at parameter l is taken at distance stride * l along the ray
 };
 
+// The segment a ray integrates over, after the jittered-start effect (a random fraction of a step
+// skipped at the entry, from a stream of its own per pixel).
+inline std::optional<Segment> ray_segment(const Scene& scene, const Ray& ray, std::uint64_t stream) {
+  auto seg = intersect(ray, scene.box);
+  if (seg && scene.effects.jitter_start) {
+    Xoshiro256 rng(mix_seed(scene.seed, mix_seed(stream, 3)));
+    seg->enter = std::min(seg->exit, seg->enter + rng.uniform() * scene.step);
+  }
+  return seg;
+}
+
 struct StandardStages {
   // The precision of the per-sample arithmetic (sums, transmittance, rules); the field and the
   // transfer functions are evaluated in double and rounded to it.
   using real_type = double;
   Ray pixel_ray(const Scene& s, std::size_t i, std::size_t j) const { return s.camera.pixel_ray(i, j, s.width, s.height); }
+  std::optional<Segment> segment(const Scene& s, const Ray& r, std::uint64_t stream) const {
+    return ray_segment(s, r, stream);
+  }
   Marching march(const Scene& s, const Ray&, const Segment& seg) const {
     return {step_count(seg.length(), s.step), seg.length()};
   }
@@ -98,17 +112,6 @@ struct RendererEffects {
   }
 };
 
-// The segment a ray integrates over, after the jittered-start effect (a random fraction of a step
-// skipped at the entry, from a stream of its own per pixel).
-inline std::optional<Segment> ray_segment(const Scene& scene, const Ray& ray, std::uint64_t stream) {
-  auto seg = intersect(ray, scene.box);
-  if (seg && scene.effects.jitter_start) {
-    Xoshiro256 rng(mix_seed(scene.seed, mix_seed(stream, 3)));
-    seg->enter = std::min(seg->exit, seg->enter + rng.uniform() * scene.step);
-  }
-  return seg;
-}
-
 // Both effect sets, the scene's and a stage policy's, after every step.
 template <class A, class B>
 struct BothEffects {
@@ -128,7 +131,7 @@ struct BothEffects {
 template <InnerRule Inner, OuterRule Outer, Transmittance Trans, class Stages = StandardStages, class Fx = NoEffects>
 Rgba cast_ray(const Scene& scene, const Ray& ray, std::uint64_t stream, Inner inner = {}, Outer outer = {},
               const Stages& stages = {}, const Fx& fx = {}) {
-  const auto seg = ray_segment(scene, ray, stream);
+  const auto seg = stages.segment(scene, ray, stream);
   if (!seg) return {0, 0, 0, 0};
   const Marching march = stages.march(scene, ray, *seg);
   Rgba out{0, 0, 0, 0};

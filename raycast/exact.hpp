@@ -14,8 +14,21 @@
 // Emission: with every colour constant, I_c = C_c (1 - exp(-t)) exactly (the integrand C tau T is
 // -C dT/dl). Otherwise the nested adaptive reference of quadrature/reference.hpp per channel.
 // Alpha is 1 - exp(-t) in every case.
+//
+// The known solutions share no geometry with the caster. A reference that computes its rays
+// through Camera::pixel_ray and its segments through intersect moves with any defect there, and
+// verify then sees none: a ray-box entry moved 1e-3 into the box and unnormalized perspective
+// directions, injected into camera.hpp and geometry.hpp, passed every test that way. So the pixel
+// rays, the clipping to the box and a grid's interpolant are derived here again from their
+// definitions (camera.hpp's header, the box, field.hpp's layout), in long double and deliberately
+// plainly: the image-plane point and a normalized direction, a plane test per face, the corner-
+// weighted sum of the eight samples. A grid sampled from a trilinear polynomial is evaluated as
+// that polynomial. What is shared is only the scene's data and its transfer functions.
+#include <algorithm>
+#include <array>
 #include <boost/math/quadrature/gauss_kronrod.hpp>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <variant>
 #include <vector>
@@ -27,6 +40,180 @@
 namespace vrquad {
 
 namespace detail {
+
+// --- The reference's own geometry (see the header). ---
+
+using Long = long double;
+
+// The ray through image-plane point (u, v): from the plane point along forward (parallel), or from
+// the eye center - focal forward through it (perspective), with the direction scaled to unit
+// length so that l is arc length.
+inline Ray reference_ray(const Camera& c, Long u, Long v) {
+  std::array<Long, 3> origin, direction;
+  for (int k = 0; k < 3; ++k) {
+    const Long plane = Long(c.center[k]) + u * Long(c.right[k]) + v * Long(c.up[k]);
+    if (c.projection == Projection::parallel) {
+      origin[k] = plane;
+      direction[k] = c.forward[k];
+    } else {
+      origin[k] = Long(c.center[k]) - Long(c.focal) * Long(c.forward[k]);
+      direction[k] = plane - origin[k];
+    }
+  }
+  const Long norm = std::sqrt(direction[0] * direction[0] + direction[1] * direction[1] + direction[2] * direction[2]);
+  Ray r;
+  for (int k = 0; k < 3; ++k) r.origin[k] = double(origin[k]), r.direction[k] = double(direction[k] / norm);
+  return r;
+}
+
+// Pixel (i, j), column i from the left and row j from the top, is the rectangle's cell
+// [u_lo + i du, u_lo + (i + 1) du] x [v_hi - (j + 1) dv, v_hi - j dv]; its ray passes its centre.
+inline Ray reference_pixel_ray(const Camera& c, std::size_t i, std::size_t j, std::size_t width, std::size_t height) {
+  const Long u = Long(c.u_lo) + (Long(c.u_hi) - Long(c.u_lo)) * Long(2 * i + 1) / Long(2 * width);
+  const Long v = Long(c.v_hi) - (Long(c.v_hi) - Long(c.v_lo)) * Long(2 * j + 1) / Long(2 * height);
+  return reference_ray(c, u, v);
+}
+
+// The ray inside the box, by the faces it meets: face x_k = c is met at l = (c - o_k) / u_k, where
+// the other two coordinates lie within the face (bounds inclusive, to 1e-12 of the box's size).
+// The segment runs from the nearest such point, or from l = 0 when the origin is in the box, to
+// the farthest. A ray along a face plane meets the faces across it at their edges.
+inline std::optional<Segment> reference_clip(const Ray& ray, const Box& box) {
+  Long nearest = std::numeric_limits<Long>::infinity(), farthest = -nearest;
+  bool inside = true;
+  for (int k = 0; k < 3; ++k) {
+    inside = inside && ray.origin[k] >= box.lo[k] && ray.origin[k] <= box.hi[k];
+    if (ray.direction[k] == 0) continue;
+    for (const double face : {box.lo[k], box.hi[k]}) {
+      const Long l = (Long(face) - Long(ray.origin[k])) / Long(ray.direction[k]);
+      bool on_face = true;
+      for (int j = 0; j < 3; ++j) {
+        if (j == k) continue;
+        const Long x = Long(ray.origin[j]) + l * Long(ray.direction[j]);
+        const Long slack = 1e-12L * (Long(box.hi[j]) - Long(box.lo[j]));
+        on_face = on_face && x >= Long(box.lo[j]) - slack && x <= Long(box.hi[j]) + slack;
+      }
+      if (on_face) nearest = std::min(nearest, l), farthest = std::max(farthest, l);
+    }
+  }
+  if (inside) nearest = 0;
+  if (!(farthest >= 0) || !(nearest <= farthest)) return std::nullopt;
+  return Segment{double(std::max<Long>(nearest, 0)), double(farthest)};
+}
+
+// The polynomial a grid was made from, where the grid is that polynomial: inside its box (to 1e-12
+// of its size). Outside, the grid holds its edge values.
+inline const TrilinearPolynomial* grid_polynomial(const Grid& g, const Vec3& p) {
+  const auto& poly = g.sampled_polynomial();
+  if (!poly) return nullptr;
+  for (int k = 0; k < 3; ++k) {
+    const double slack = 1e-12 * (g.box().hi[k] - g.box().lo[k]);
+    if (!(p[k] >= g.box().lo[k] - slack && p[k] <= g.box().hi[k] + slack)) return nullptr;
+  }
+  return &*poly;
+}
+
+// The same along a whole ray piece x(l) = local.at(l), l in [0, length] (a box is convex).
+inline const TrilinearPolynomial* grid_polynomial(const Grid& g, const Ray& local, double length) {
+  const TrilinearPolynomial* poly = grid_polynomial(g, local.origin);
+  return poly && grid_polynomial(g, local.at(length)) ? poly : nullptr;
+}
+
+// A grid's value at p, field.hpp's layout read directly: along axis k the samples sit at
+// lo + (hi - lo) i / (n - 1) (node) or lo + (hi - lo) (i + 1/2) / n (cell), p is clamped to the
+// samples' range, and the value is the sum of the eight samples around it, each weighted by the
+// product of its three linear hat functions. A grid made from a trilinear polynomial is that
+// polynomial.
+inline double reference_value(const Grid& g, const Vec3& p) {
+  if (const auto* poly = grid_polynomial(g, p)) return (*poly)(p);
+  const auto& n = g.sizes();
+  std::array<std::size_t, 3> first;
+  std::array<Long, 3> frac;
+  for (int k = 0; k < 3; ++k) {
+    const Long top = Long(n[k] - 1), lo = g.box().lo[k], hi = g.box().hi[k];
+    Long x = g.centering() == Centering::node ? (Long(p[k]) - lo) / (hi - lo) * top
+                                              : (Long(p[k]) - lo) / (hi - lo) * Long(n[k]) - 0.5L;
+    x = std::clamp(x, Long(0), top);
+    first[k] = std::min(std::size_t(x), n[k] - 2);
+    frac[k] = x - Long(first[k]);
+  }
+  Long v = 0;
+  for (std::size_t c = 0; c < 8; ++c) {
+    Long weight = 1;
+    std::size_t at = 0, stride = 1;
+    for (int k = 0; k < 3; ++k) {
+      const std::size_t up = (c >> k) & 1;
+      weight *= up ? frac[k] : 1 - frac[k];
+      at += (first[k] + up) * stride;
+      stride *= n[k];
+    }
+    v += weight * Long(g.values()[at]);
+  }
+  return double(v);
+}
+
+// Ray parameters in (enter, exit) where the ray crosses a plane of samples; between two of them a
+// grid's s is its cell's trilinear polynomial along the ray, a cubic.
+inline std::vector<double> sample_planes(const Grid& g, const Ray& r, Segment seg) {
+  std::vector<double> out;
+  for (int k = 0; k < 3; ++k) {
+    if (r.direction[k] == 0) continue;
+    const std::size_t n = g.sizes()[k];
+    const Long lo = g.box().lo[k], hi = g.box().hi[k];
+    for (std::size_t i = 0; i < n; ++i) {
+      const Long x = g.centering() == Centering::node ? lo + (hi - lo) * Long(i) / Long(n - 1)
+                                                      : lo + (hi - lo) * (Long(i) + 0.5L) / Long(n);
+      const double l = double((x - Long(r.origin[k])) / Long(r.direction[k]));
+      if (l > seg.enter && l < seg.exit) out.push_back(l);
+    }
+  }
+  return out;
+}
+
+// The integrand of one colour channel along a clipped ray for the known solution: s(l) at
+// start + l direction, l in [0, length], with grids evaluated by reference_value.
+struct ReferencePath {
+  using real_type = double;
+  const Scene* scene;
+  Vec3 start, direction;
+  double span;
+  int channel = 0;
+  ReferencePath(const Scene& s, const Ray& ray, Segment seg, int c)
+      : scene(&s), start(ray.at(seg.enter) + s.effects.sample_offset), direction(ray.direction), span(seg.length()),
+        channel(c) {}
+  double length() const { return span; }
+  double scalar(double l) const {
+    const Vec3 p = start + l * direction;
+    return std::visit(
+        [&](const auto& f) {
+          if constexpr (std::is_same_v<std::decay_t<decltype(f)>, Grid>) return reference_value(f, p);
+          else return f(p);
+        },
+        scene->field);
+  }
+  double tau(double s) const { return scene->tau(s); }
+  double color(double s) const { return scene->color[channel](s); }
+};
+
+// s along the ray piece x(l) = local.at(l), l in [0, length], as a cubic in l where the field is
+// one polynomial on it: the analytic fields that say so, and a grid made from a trilinear
+// polynomial while the piece stays in the grid's box.
+inline std::optional<Cubic> reference_cubic(const Scene& scene, const Ray& local, double length) {
+  return std::visit(
+      [&](const auto& f) -> std::optional<Cubic> {
+        if constexpr (std::is_same_v<std::decay_t<decltype(f)>, Grid>) {
+          if (const auto* poly = grid_polynomial(f, local, length)) return poly->along(local);
+          return std::nullopt;
+        } else if constexpr (requires { f.along(local); }) {
+          return f.along(local);
+        } else {
+          return std::nullopt;
+        }
+      },
+      scene.field);
+}
+
+// --- The integrals. ---
 
 template <class F>
 double adaptive_integral(const F& f, double a, double b) {
@@ -58,10 +245,12 @@ inline double depth_of_cubic(const TransferFunction& tau, const Cubic& s, double
 // would be missed (s is at most cubic per piece for polynomial and gridded fields).
 inline std::vector<double> smooth_pieces(const Scene& scene, const Ray& ray, Segment seg, bool with_colour) {
   std::vector<double> cuts{seg.enter, seg.exit};
-  if (const auto* g = std::get_if<Grid>(&scene.field)) {
+  const auto* g = std::get_if<Grid>(&scene.field);
+  const Ray local{ray.at(seg.enter) + scene.effects.sample_offset, ray.direction};
+  if (g && !grid_polynomial(*g, local, seg.length())) {
     Ray shifted = ray;
     shifted.origin += scene.effects.sample_offset;
-    for (double l : g->breakpoints(shifted, seg)) cuts.push_back(l);
+    for (double l : sample_planes(*g, shifted, seg)) cuts.push_back(l);
     std::sort(cuts.begin(), cuts.end());
   }
   for (double& l : cuts) l -= seg.enter;
@@ -70,7 +259,7 @@ inline std::vector<double> smooth_pieces(const Scene& scene, const Ray& ray, Seg
     for (const auto& c : scene.color.rgb)
       for (double x : c.breakpoints()) levels.push_back(x);
   if (levels.empty()) return cuts;
-  const RayPath path(scene, ray, seg, 0);
+  const ReferencePath path(scene, ray, seg, 0);
   std::vector<double> out{cuts.front()};
   for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
     const double a = cuts[k], b = cuts[k + 1];
@@ -104,13 +293,8 @@ inline std::vector<double> smooth_pieces(const Scene& scene, const Ray& ray, Seg
 inline std::vector<double> exact_piece_depths(const Scene& scene, const Ray& ray, Segment seg,
                                               const std::vector<double>& cuts) {
   const Ray local{ray.at(seg.enter) + scene.effects.sample_offset, ray.direction};
-  const RayPath path(scene, ray, seg, 0);
-  const std::optional<Cubic> cubic = std::visit(
-      [&](const auto& f) -> std::optional<Cubic> {
-        if constexpr (requires { f.along(local); }) return f.along(local);
-        else return std::nullopt;
-      },
-      scene.field);
+  const detail::ReferencePath path(scene, ray, seg, 0);
+  const std::optional<Cubic> cubic = detail::reference_cubic(scene, local, seg.length());
   // Between two sample planes a grid's s is its cell's trilinear polynomial on the ray: a cubic.
   const bool grid_cubic = std::holds_alternative<Grid>(scene.field) &&
                           (scene.tau.kind() == TransferFunction::Kind::identity ||
@@ -133,17 +317,12 @@ inline std::vector<double> exact_piece_depths(const Scene& scene, const Ray& ray
   return depth;
 }
 
-inline double exact_optical_depth(const Scene& scene, const Ray& ray, Segment seg) {
-  const auto cuts = detail::smooth_pieces(scene, ray, seg, false);
-  double t = 0;
-  for (double dt : exact_piece_depths(scene, ray, seg, cuts)) t += dt;
-  return t;
-}
-
-// The exact colour and alpha of one ray. A non-constant colour is integrated piece by piece,
+// The exact colour and alpha of one ray (its direction is scaled to unit length first, so l is arc
+// length whatever the caller passes). A non-constant colour is integrated piece by piece,
 // I = sum_k exp(-t(l_k)) I_k with I_k the nested reference over piece k from its own start.
-inline Rgba exact_ray(const Scene& scene, const Ray& ray) {
-  const auto seg = intersect(ray, scene.box);
+inline Rgba exact_ray(const Scene& scene, Ray ray) {
+  ray.direction /= ray.direction.norm();
+  const auto seg = detail::reference_clip(ray, scene.box);
   if (!seg) return {0, 0, 0, 0};
   bool constant_colour = true;
   for (const auto& c : scene.color.rgb) constant_colour = constant_colour && c.kind() == TransferFunction::Kind::constant;
@@ -164,7 +343,7 @@ inline Rgba exact_ray(const Scene& scene, const Ray& ray) {
       for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
         if (cuts[k + 1] > cuts[k]) {
           const Segment piece{seg->enter + cuts[k], seg->enter + cuts[k + 1]};
-          I += std::exp(-t_k) * reference_vri(RayPath(scene, ray, piece, c), 1e-12).value;
+          I += std::exp(-t_k) * reference_vri(detail::ReferencePath(scene, ray, piece, c), 1e-12).value;
         }
         t_k += depth[k];
       }
@@ -178,7 +357,7 @@ inline Rgba exact_ray(const Scene& scene, const Ray& ray) {
 inline Image exact_image(const Scene& scene) {
   scene.validate();
   return for_each_pixel(scene.width, scene.height, scene.threads, [&](std::size_t i, std::size_t j) {
-    return exact_ray(scene, scene.camera.pixel_ray(i, j, scene.width, scene.height));
+    return exact_ray(scene, detail::reference_pixel_ray(scene.camera, i, j, scene.width, scene.height));
   });
 }
 

@@ -11,6 +11,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <vrquad/quadrature/random.hpp>
@@ -109,9 +110,18 @@ class Grid {
   }
 
   // Any field (or callable) sampled at this layout's sample positions. Exact for a trilinear
-  // polynomial on a node-centred grid (trilinear interpolation reproduces it in every cell).
+  // polynomial on a node-centred grid (trilinear interpolation reproduces it in every cell): such a
+  // grid remembers the polynomial, so that its known solution is the polynomial's (exact.hpp) and
+  // not whatever the interpolation code under test makes of the samples.
   template <class F>
   static Grid sample(const F& field, Box box, Sizes sizes, Centering centering = Centering::node) {
+    Grid g = sample_values(field, box, sizes, centering);
+    if constexpr (std::is_same_v<F, TrilinearPolynomial>)
+      if (centering == Centering::node) g.polynomial_ = field;
+    return g;
+  }
+  template <class F>
+  static Grid sample_values(const F& field, Box box, Sizes sizes, Centering centering) {
     std::vector<double> v(sizes[0] * sizes[1] * sizes[2]);
     const auto pos = [&](int axis, std::size_t i) {
       const double lo = box.lo[axis], hi = box.hi[axis];
@@ -139,7 +149,11 @@ class Grid {
   // two-scale relation of the linear B-spline). Cell-centred grids refine by 3: a factor of 2 would
   // move every sample off the old centres, where the function has its kinks, and change it; with 3
   // each old centre stays a centre, and the edge clamp is reproduced too.
-  Grid refined() const { return sample(*this, box_, refined_sizes(sizes_, centering_), centering_); }
+  Grid refined() const {
+    Grid g = sample_values(*this, box_, refined_sizes(sizes_, centering_), centering_);
+    g.polynomial_ = polynomial_;  // the same function, so still the same polynomial
+    return g;
+  }
   static Sizes refined_sizes(Sizes s, Centering centering) {
     for (auto& n : s) n = centering == Centering::node ? 2 * n - 1 : 3 * n;
     return s;
@@ -186,26 +200,12 @@ class Grid {
 
   double operator()(const Vec3& p) const { return interpolate(cell(to_voxel(p))); }
 
-  // Ray parameters in (enter, exit) where the ray crosses a plane of samples; between two of
-  // them the field is a cubic in l (exact.hpp integrates it piece by piece).
-  std::vector<double> breakpoints(const Ray& r, Segment seg) const {
-    std::vector<double> out;
-    for (int k = 0; k < 3; ++k) {
-      if (r.direction[k] == 0) continue;
-      for (std::size_t i = 0; i < sizes_[k]; ++i) {
-        const double x = centering_ == Centering::node ? box_.lo[k] + spacing_[k] * double(i)
-                                                       : box_.lo[k] + spacing_[k] * (double(i) + 0.5);
-        const double l = (x - r.origin[k]) / r.direction[k];
-        if (l > seg.enter && l < seg.exit) out.push_back(l);
-      }
-    }
-    return out;
-  }
-
   const Box& box() const { return box_; }
   const Sizes& sizes() const { return sizes_; }
   Centering centering() const { return centering_; }
   const std::vector<double>& values() const { return values_; }
+  // The trilinear polynomial this node-centred grid samples exactly, if it was made from one.
+  const std::optional<TrilinearPolynomial>& sampled_polynomial() const { return polynomial_; }
   // Distance between neighbouring samples along each axis (the paper's cell size l).
   const std::array<double, 3>& cell_size() const { return spacing_; }
 
@@ -215,6 +215,7 @@ class Grid {
   std::vector<double> values_;
   Centering centering_;
   std::array<double, 3> spacing_{}, inv_spacing_{};
+  std::optional<TrilinearPolynomial> polynomial_;
 };
 
 }  // namespace vrquad

@@ -51,9 +51,10 @@ int scalar_degree_along_rays(const Scene& s) {
 // Eq. (38) for pixel refinement: the exact solution at the pixel corners against the centre value.
 double pixel_error_known(const Scene& s, const Image& image, bool all_channels) {
   const Camera& cam = s.camera;
-  const double du = (cam.u_hi - cam.u_lo) / double(s.width), dv = (cam.v_hi - cam.v_lo) / double(s.height);
   const Image corners = for_each_pixel(s.width + 1, s.height + 1, s.threads, [&](std::size_t i, std::size_t j) {
-    return exact_ray(s, cam.ray(cam.u_lo + double(i) * du, cam.v_hi - double(j) * dv));
+    using L = detail::Long;  // the known solution's own rays (exact.hpp)
+    return exact_ray(s, detail::reference_ray(cam, L(cam.u_lo) + L(i) * (L(cam.u_hi) - L(cam.u_lo)) / L(s.width),
+                                              L(cam.v_hi) - L(j) * (L(cam.v_hi) - L(cam.v_lo)) / L(s.height)));
   });
   double m = 0;
   for (std::size_t j = 0; j < s.height; ++j)

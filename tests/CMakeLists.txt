@@ -16,7 +16,8 @@ add_executable(vrquad_tests
   raycast/test_scene.cpp
   raycast/test_verify.cpp
   raycast/test_packet.cpp
-  raycast/test_external.cpp)
+  raycast/test_external.cpp
+  raycast/test_exact.cpp)
 target_link_libraries(vrquad_tests PRIVATE vrquad_test_main vrquad::quadrature vrquad::raycast vrquad_warnings)
 catch_discover_tests(vrquad_tests)
 
@@ -61,13 +62,14 @@ if(VRQUAD_BUILD_STUDIES)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
   # Table 3: every defect detected by vrquad's protocol, and no false alarm on the correct caster
   # (the study exits 1 otherwise); Table 3's own protocol misses exactly #9 to #12, as in the paper,
-  # and of section 6.3's issues those its parallel step test cannot see (FP, RCM, ERT).
+  # and of section 6.3's issues those its parallel step test cannot see (FP, RCM, ERT), and the
+  # unnormalized perspective directions (DIR), which change only perspective rays.
   set(_detected "[^,]*,[^,]*,[^,]*,[^,]*,[^,]*,[^,]*,yes,")
   set(_missed_by_paper "[^,]*,[^,]*,[^,]*,[^,]*,no,[^,]*,yes,")
   add_test(NAME study_mutations_quick
            COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=mutations -DOUT=${PROJECT_BINARY_DIR}/test-results/mutations
                    "-DFILES=mutations.csv|mutations.md|mutations.png"
-                   "-DLINES=mutations.csv=^defect,.*detected,.*k_paper_protocol,.*k_full_protocol|mutations.csv=^1,${_detected}|mutations.csv=^2,${_detected}|mutations.csv=^3,${_detected}|mutations.csv=^4,${_detected}|mutations.csv=^5,${_detected}|mutations.csv=^6,${_detected}|mutations.csv=^7,${_detected}|mutations.csv=^8,${_detected}|mutations.csv=^9,${_missed_by_paper}|mutations.csv=^10,${_missed_by_paper}|mutations.csv=^11,${_missed_by_paper}|mutations.csv=^12,${_missed_by_paper}|mutations.csv=^FP,${_missed_by_paper}|mutations.csv=^RCM,${_missed_by_paper}|mutations.csv=^ERT,${_missed_by_paper}|mutations.csv=^TEX,${_detected}"
+                   "-DLINES=mutations.csv=^defect,.*detected,.*k_paper_protocol,.*k_full_protocol|mutations.csv=^1,${_detected}|mutations.csv=^2,${_detected}|mutations.csv=^3,${_detected}|mutations.csv=^4,${_detected}|mutations.csv=^5,${_detected}|mutations.csv=^6,${_detected}|mutations.csv=^7,${_detected}|mutations.csv=^8,${_detected}|mutations.csv=^9,${_missed_by_paper}|mutations.csv=^10,${_missed_by_paper}|mutations.csv=^11,${_missed_by_paper}|mutations.csv=^12,${_missed_by_paper}|mutations.csv=^FP,${_missed_by_paper}|mutations.csv=^RCM,${_missed_by_paper}|mutations.csv=^ENT,${_detected}|mutations.csv=^DIR,${_missed_by_paper}|mutations.csv=^ERT,${_missed_by_paper}|mutations.csv=^TEX,${_detected}"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
   # The hard cases: every policy within its stated criteria, every expected order met, and the
   # precision floors where the analysis puts them (plain float sums and 15-bit fixed point floor early).

@@ -165,6 +165,33 @@ struct OneStepShort : StandardStages {
   }
 };
 
+// A clipping epsilon: the ray-box entry moved 1e-3 into the box (as against self-intersection), so
+// the first 1e-3 of every ray is never integrated. The error, about 1e-3 C tau at the entry, does
+// not shrink with d: under Riemann's O(d) error it shows only at small d, under trapezoid's
+// O(d^2) at once. It passed every test while the known solution clipped its rays with the same
+// intersect as the caster (exact.hpp now clips its own).
+struct EntryInside : StandardStages {
+  std::optional<Segment> segment(const Scene& s, const Ray& r, std::uint64_t stream) const {
+    auto seg = StandardStages::segment(s, r, stream);
+    if (seg) seg->enter = std::min(seg->exit, seg->enter + 1e-3);
+    return seg;
+  }
+};
+
+// Perspective directions left unnormalized, p - eye: the ray parameter is then in units of
+// |p - eye| (1.5 to 1.6 in the full protocol's perspective scene), the caster's steps and its
+// optical depth per step shrink by that factor, and every perspective ray integrates an optical
+// depth 1/|p - eye| of the true one. It passed every test while the known solution took its rays
+// from the same Camera::pixel_ray (exact.hpp now makes its own).
+struct UnnormalizedDirections : StandardStages {
+  Ray pixel_ray(const Scene& s, std::size_t i, std::size_t j) const {
+    const Camera& c = s.camera;
+    if (c.projection == Projection::parallel) return StandardStages::pixel_ray(s, i, j);
+    const Vec3 through = c.center + c.pixel_u(i, s.width) * c.right + c.pixel_v(j, s.height) * c.up;
+    return {c.eye(), through - c.eye()};
+  }
+};
+
 // Section 6.3, VTK FP: in perspective, rays near the image's centre lines (a direction component
 // under 5% of the axial one, the '+' of Fig. 8) are sampled n/2 times and cover half the volume.
 struct HalfTraversal : StandardStages {

@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include <vrquad/quadrature/random.hpp>
+#include <vrquad/raycast/exact.hpp>
 #include <vrquad/raycast/field.hpp>
 #include <vrquad/raycast/geometry.hpp>
 #include <vrquad/raycast/transfer.hpp>
@@ -286,13 +287,13 @@ TEST_CASE("The Grid constructor rejects bad sizes values and boxes", "[raycast][
   CHECK_THROWS_AS(Grid(flat, {2, 2, 2}, std::vector<double>(8, 0.5)), std::invalid_argument);
 }
 
-TEST_CASE("Grid breakpoints lie inside the segment at the sample planes", "[raycast][fields]") {
+TEST_CASE("The known solution's sample planes lie inside the segment at the sample planes", "[raycast][fields]") {
   const Box box;
   // A z-parallel ray through a 5-node grid: planes z = 0, .25, .5, .75, 1; from z = -1 the segment
   // is l in [1, 2] and the three interior planes are the breakpoints (faces are not "inside").
   const Grid node = Grid::random(box, {5, 5, 5}, 1);
   const Ray zray{Vec3(0.3, 0.3, -1), Vec3(0, 0, 1)};
-  auto bp = node.breakpoints(zray, Segment{1, 2});
+  auto bp = detail::sample_planes(node, zray, Segment{1, 2});
   std::sort(bp.begin(), bp.end());
   REQUIRE(bp.size() == 3u);
   CHECK(bp[0] == 1.25);
@@ -300,7 +301,7 @@ TEST_CASE("Grid breakpoints lie inside the segment at the sample planes", "[rayc
   CHECK(bp[2] == 1.75);
   // Cell-centred, 4 cells: centres 1/8, 3/8, 5/8, 7/8, all inside.
   const Grid cell = Grid::random(box, {4, 4, 4}, 1, 0, 1, Centering::cell);
-  bp = cell.breakpoints(zray, Segment{1, 2});
+  bp = detail::sample_planes(cell, zray, Segment{1, 2});
   std::sort(bp.begin(), bp.end());
   REQUIRE(bp.size() == 4u);
   CHECK(bp[0] == 1.125);
@@ -314,7 +315,7 @@ TEST_CASE("Grid breakpoints lie inside the segment at the sample planes", "[rayc
       const Ray ray{random_point(rng, box), random_direction(rng)};
       const auto seg = intersect(ray, box);
       REQUIRE(seg);
-      const auto pts = g->breakpoints(ray, *seg);
+      const auto pts = detail::sample_planes(*g, ray, *seg);
       std::size_t expected = 0;
       for (int k = 0; k < 3; ++k)
         for (std::size_t i = 0; i < g->sizes()[std::size_t(k)]; ++i) {
@@ -339,8 +340,8 @@ TEST_CASE("Grid breakpoints lie inside the segment at the sample planes", "[rayc
       }
     }
   }
-  // An axis the ray does not move along has no breakpoints.
-  CHECK(node.breakpoints(Ray{Vec3(0.1, 0.2, 0.3), Vec3(1, 0, 0)}, Segment{0, 0.9}).size() == 3u);
+  // An axis the ray does not move along has no sample planes.
+  CHECK(detail::sample_planes(node, Ray{Vec3(0.1, 0.2, 0.3), Vec3(1, 0, 0)}, Segment{0, 0.9}).size() == 3u);
 }
 
 // ---------------------------------------------------------------------------------------------
