@@ -36,12 +36,6 @@ if(VRQUAD_BUILD_STUDIES)
   # Usage errors exit with status 2, exactly.
   add_test(NAME cli_usage_status COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad>
            -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/usage_status.cmake)
-  # The quick study end to end: every row passes and every file is written.
-  add_test(NAME study_table1_quick
-           COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=table1 -DOUT=${PROJECT_BINARY_DIR}/test-results/table1
-                   "-DFILES=table1.csv|table1_convergence.csv|table1_convergence.png|pretable.csv|cost.csv|cost_curve.csv|cost.png|table1.md"
-                   "-DLINES=table1.csv=^inner,outer,.*expected_order,observed_order,.*paper_order.*,pass|cost.csv=^inner,outer,seconds_to_1e-3,seconds_to_1e-6,seconds_to_1e-9$"
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
 endif()
 
 if(VRQUAD_BUILD_STUDIES)
@@ -54,48 +48,81 @@ if(VRQUAD_BUILD_STUDIES)
                    -DBROKEN=${CMAKE_CURRENT_SOURCE_DIR}/studies/broken_renderer.sh
                    -DOUT=${PROJECT_BINARY_DIR}/test-results/external_renderer
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/external_renderer.cmake)
+  # The studies end to end, each run once: README's main command in its quick form runs every
+  # study (each must exit 0: its expectations met), and each study's checks below read the files it
+  # wrote into OUT/STUDY. study_checks(STUDY FILES ... LINES FILE=REGEX ... ABSENT FILE=REGEX ...):
+  # each file must exist, some line of FILE must match each LINES regex and none each ABSENT one.
+  set(_files "")
+  set(_lines "")
+  set(_absent "")
+  function(study_checks study)
+    cmake_parse_arguments(PARSE_ARGV 1 A "" "" "FILES;LINES;ABSENT")
+    foreach(kind files lines absent)
+      string(TOUPPER ${kind} key)
+      set(list ${_${kind}})
+      foreach(entry ${A_${key}})
+        list(APPEND list "${study}/${entry}")
+      endforeach()
+      set(_${kind} ${list} PARENT_SCOPE)
+    endforeach()
+  endfunction()
+  # Table 1: every row passes and every file is written.
+  study_checks(table1
+    FILES table1.csv table1_convergence.csv table1_convergence.png pretable.csv cost.csv cost_curve.csv cost.png table1.md
+    LINES "table1.csv=^inner,outer,.*expected_order,observed_order,.*paper_order.*,pass"
+          "cost.csv=^inner,outer,seconds_to_1e-3,seconds_to_1e-6,seconds_to_1e-9$")
   # Fig. 7 for vrquad, small: every expected order met in both projections, every file written.
-  add_test(NAME study_refinement_quick
-           COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=refinement -DOUT=${PROJECT_BINARY_DIR}/test-results/refinement
-                   "-DFILES=refinement.csv|refinement_levels.csv|refinement.png|cost.csv|cost.png|refinement.md"
-                   "-DLINES=refinement.csv=^refine,projection,scene,inner,outer,.*expected_order,observed_order,.*pass|refinement.csv=^step,parallel,|refinement.csv=^step,perspective,|refinement.csv=^grid,parallel,|refinement.csv=^grid,perspective,|refinement.csv=^pixel,parallel,|refinement.csv=^pixel,perspective,"
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
+  study_checks(refinement
+    FILES refinement.csv refinement_levels.csv refinement.png cost.csv cost.png refinement.md
+    LINES "refinement.csv=^refine,projection,scene,inner,outer,.*expected_order,observed_order,.*pass"
+          "refinement.csv=^step,parallel," "refinement.csv=^step,perspective," "refinement.csv=^grid,parallel,"
+          "refinement.csv=^grid,perspective," "refinement.csv=^pixel,parallel," "refinement.csv=^pixel,perspective,")
   # Table 3: every defect detected by vrquad's protocol, and no false alarm on the correct caster
   # (the study exits 1 otherwise); Table 3's own protocol misses exactly #9 to #12, as in the paper,
   # and of section 6.3's issues those its parallel step test cannot see (FP, RCM, ERT), and the
   # unnormalized perspective directions (DIR), which change only perspective rays.
   set(_detected "[^,]*,[^,]*,[^,]*,[^,]*,[^,]*,[^,]*,yes,")
   set(_missed_by_paper "[^,]*,[^,]*,[^,]*,[^,]*,no,[^,]*,yes,")
-  add_test(NAME study_mutations_quick
-           COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=mutations -DOUT=${PROJECT_BINARY_DIR}/test-results/mutations
-                   "-DFILES=mutations.csv|mutations.md|mutations.png"
-                   "-DLINES=mutations.csv=^defect,.*detected,.*k_paper_protocol,.*k_full_protocol|mutations.csv=^1,${_detected}|mutations.csv=^2,${_detected}|mutations.csv=^3,${_detected}|mutations.csv=^4,${_detected}|mutations.csv=^5,${_detected}|mutations.csv=^6,${_detected}|mutations.csv=^7,${_detected}|mutations.csv=^8,${_detected}|mutations.csv=^9,${_missed_by_paper}|mutations.csv=^10,${_missed_by_paper}|mutations.csv=^11,${_missed_by_paper}|mutations.csv=^12,${_missed_by_paper}|mutations.csv=^FP,${_missed_by_paper}|mutations.csv=^RCM,${_missed_by_paper}|mutations.csv=^ENT,${_detected}|mutations.csv=^DIR,${_missed_by_paper}|mutations.csv=^ERT,${_missed_by_paper}|mutations.csv=^TEX,${_detected}"
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
+  set(_mutation_lines "mutations.csv=^defect,.*detected,.*k_paper_protocol,.*k_full_protocol")
+  foreach(id 1 2 3 4 5 6 7 8 TEX ENT)
+    list(APPEND _mutation_lines "mutations.csv=^${id},${_detected}")
+  endforeach()
+  foreach(id 9 10 11 12 FP RCM ERT DIR)
+    list(APPEND _mutation_lines "mutations.csv=^${id},${_missed_by_paper}")
+  endforeach()
+  study_checks(mutations FILES mutations.csv mutations.md mutations.png LINES ${_mutation_lines})
   # The hard cases: every policy within its stated criteria, every expected order met, and the
   # precision floors where the analysis puts them (plain float sums and 15-bit fixed point floor early).
-  add_test(NAME study_stability_quick
-           COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=stability -DOUT=${PROJECT_BINARY_DIR}/test-results/stability
-                   "-DFILES=stability.csv|stability_orders.csv|stability_levels.csv|stability.png|stability.md"
-                   "-DLINES=stability.csv=^case,precision,summation,transmittance,min_error,step_at_min,.*stable$|stability_orders.csv=^jumps,.*,1,.*,met$|stability_orders.csv=^underflow,.*,met$|stability.csv=^underflow,double,compensated,exp,.*,yes$"
-                   "-DABSENT=stability.csv=,NO,|stability.csv=,NO$|stability_orders.csv=MISSED"
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
+  study_checks(stability
+    FILES stability.csv stability_orders.csv stability_levels.csv stability.png stability.md
+    LINES "stability.csv=^case,precision,summation,transmittance,min_error,step_at_min,.*stable$"
+          "stability_orders.csv=^jumps,.*,1,.*,met$" "stability_orders.csv=^underflow,.*,met$"
+          "stability.csv=^underflow,double,compensated,exp,.*,yes$"
+    ABSENT "stability.csv=,NO," "stability.csv=,NO$" "stability_orders.csv=MISSED")
   # VTK 9.1's mappers through the external-renderer protocol (needs `.ci/setup vtk`): vrquad's
   # control runs meet their orders and every mapper render succeeds (the study's exit status);
   # both mappers appear in every table, with no renderer failure recorded.
-  add_test(NAME study_vtk_quick
-           COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=vtk -DOUT=${PROJECT_BINARY_DIR}/test-results/vtk
-                   "-DFILES=vtk.csv|vtk_levels.csv|traversal.csv|speed.csv|vtk.png|traversal.png|errors.png|vtk.md"
-                   "-DLINES=vtk.csv=^renderer,refine,projection,field,expected_order,observed_order,fit_levels,pass,role,failure$|vtk.csv=^fp,step,perspective,xyz 33.3,1,|vtk.csv=^gpu,pixel,parallel,xyz 2.3,1,|traversal.csv=^fp,perspective,|traversal.csv=^gpu,parallel,|speed.csv=^fp,64.3,256.2,.*,[0-9.e+-]+$|speed.csv=^gpu,64.3,256.2,.*,[0-9.e+-]+$"
-                   "-DABSENT=vtk.csv=level_[0-9]+:|vtk.csv=,false,control,"
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
-  # README's main command in its quick form: every study runs and the report, with its figures
-  # embedded in the HTML, has a met line for every expectation and no MISSED one.
+  study_checks(vtk
+    FILES vtk.csv vtk_levels.csv traversal.csv speed.csv vtk.png traversal.png errors.png vtk.md
+    LINES "vtk.csv=^renderer,refine,projection,field,expected_order,observed_order,fit_levels,pass,role,failure$"
+          "vtk.csv=^fp,step,perspective,xyz 33.3,1," "vtk.csv=^gpu,pixel,parallel,xyz 2.3,1,"
+          "traversal.csv=^fp,perspective," "traversal.csv=^gpu,parallel,"
+          "speed.csv=^fp,64.3,256.2,.*,[0-9.e+-]+$" "speed.csv=^gpu,64.3,256.2,.*,[0-9.e+-]+$"
+    ABSENT "vtk.csv=level_[0-9]+:" "vtk.csv=,false,control,")
+  # The report, with its figures embedded in the HTML: a met line for every expectation and no
+  # MISSED one, every study's section and log.
+  list(APPEND _files report.md report.html table1.log refinement.log mutations.log stability.log vtk.log)
+  list(APPEND _lines "report.md=^- met: Table 1, riemann x riemann" "report.md=^- met: Fig. 7 pixel refinement"
+       "report.md=^- met: Table 3, defect 12" "report.md=^## vrquad mutations" "report.md=^## vrquad stability"
+       "report.md=^## vrquad vtk" "report.md=^- met: VTK study control, vrquad pixel refinement, perspective"
+       "report.md=^- finding .*: VTK vtkFixedPointVolumeRayCastMapper step refinement"
+       "report.md=^- finding .*: VTK vtkGPUVolumeRayCastMapper grid refinement" "report.html=data:image/png.base64,")
+  list(APPEND _absent "report.md=MISSED" "report.html=missing image")
+  list(JOIN _files "|" _files)
+  list(JOIN _lines "|" _lines)
+  list(JOIN _absent "|" _absent)
   add_test(NAME study_reproduce_quick
            COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=reproduce -DOUT=${PROJECT_BINARY_DIR}/test-results/reproduce
-                   "-DFILES=report.md|report.html|table1.log|refinement.log|mutations.log|stability.log|vtk.log|table1/table1.md|refinement/refinement.md|mutations/mutations.md|stability/stability.md|vtk/vtk.md"
-                   "-DLINES=report.md=^- met: Table 1, riemann x riemann|report.md=^- met: Fig. 7 pixel refinement|report.md=^- met: Table 3, defect 12|report.md=^## vrquad mutations|report.md=^## vrquad stability|report.md=^## vrquad vtk|report.md=^- met: VTK study control, vrquad pixel refinement, perspective|report.md=^- finding .*: VTK vtkFixedPointVolumeRayCastMapper step refinement|report.md=^- finding .*: VTK vtkGPUVolumeRayCastMapper grid refinement|report.html=data:image/png.base64,"
-                   "-DABSENT=report.md=MISSED|report.html=missing image"
+                   "-DFILES=${_files}" "-DLINES=${_lines}" "-DABSENT=${_absent}"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
-  # `xvfb-run -a` picks a free X display by looking, which two runs at once can both pick.
-  set_tests_properties(study_vtk_quick study_reproduce_quick PROPERTIES RESOURCE_LOCK xvfb)
 endif()
