@@ -35,12 +35,23 @@ struct GaussLegendreTable {
     }
   }
 };
+// "gauss_legendre" followed by m: every m has a name of its own.
+template <std::size_t M>
+inline constexpr auto gauss_legendre_name = [] {
+  constexpr std::string_view stem = "gauss_legendre";
+  std::array<char, stem.size() + 3> text{};
+  std::size_t at = 0;
+  for (const char ch : stem) text[at++] = ch;
+  if (M >= 10) text[at++] = char('0' + M / 10);
+  text[at] = char('0' + M % 10);
+  return text;
+}();
 }  // namespace detail
 
 template <std::size_t M>
 struct GaussLegendre : NodeRule<GaussLegendre<M>> {
   static_assert(M >= 1 && M <= 20);
-  static constexpr std::string_view name = "gauss_legendre";
+  static constexpr std::string_view name{detail::gauss_legendre_name<M>.data()};
   static constexpr double order = 2.0 * M;
   static constexpr int exact_degree = 2 * int(M) - 1;
   static inline const detail::GaussLegendreTable<M> table{};

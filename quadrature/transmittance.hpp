@@ -61,7 +61,7 @@ template <int P>
 struct TaylorProduct {
   static_assert(P >= 1 && P <= 4, "TaylorProduct is provided for truncation orders 1 to 4");
   static constexpr std::string_view name =
-      std::array<std::string_view, 5>{"", "taylor1", "taylor2", "taylor3", "taylor4"}[P];
+      std::array<std::string_view, 5>{"", "product", "taylor2", "taylor3", "taylor4"}[P];  // p = 1: the paper's product
   static constexpr double order = P;
   static constexpr double rounding_per_step = P + 2;
   static constexpr double turning_point = detail::taylor_turning_point(P);

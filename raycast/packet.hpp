@@ -268,9 +268,12 @@ template <class Rule, class Trans, Emission E, bool Terminate>
 // Why the packet caster cannot render `scene`, or "" if it can.
 inline std::string packet_unsupported(const Scene& scene) {
   if (!std::holds_alternative<Grid>(scene.field)) return "the field is not a grid";
-  if (scene.inner != scene.outer || (scene.inner != "riemann" && scene.inner != "trapezoid"))
+  const Composition& c = scene.rules;
+  if (c.inner != c.outer || (c.inner != RuleChoice::of<Riemann>() && c.inner != RuleChoice::of<Trapezoid>()))
     return "the rules are not riemann x riemann or trapezoid x trapezoid";
-  if (scene.transmittance != "exp" && scene.transmittance != "product") return "the transmittance is not exp or product";
+  if (c.transmittance != TransmittanceChoice::of<ExactExp>() && c.transmittance != TransmittanceChoice::of<ProductTransmittance>())
+    return "the transmittance is not exp or product";
+  if (c.summation != Composition{}.summation) return "the summation is not compensated";
   if (scene.compositing != Compositing::front_to_back) return "compositing is not front to back";
   if (scene.effects.quantize_bits > 0) return "quantization is not supported";
   if (scene.exact_rays) return "exact rays are not a cast";
@@ -311,10 +314,10 @@ inline Image render_packet(const Scene& scene) {
            : e == Emission::shared ? go.template operator()<Emission::shared>()
                                    : go.template operator()<Emission::rgb>();
   };
-  const bool exp = scene.transmittance == "exp";
-  if (scene.inner == "trapezoid")
-    return exp ? pick.template operator()<Trapezoid, ExactExp>() : pick.template operator()<Trapezoid, ProductTransmittance>();
-  return exp ? pick.template operator()<Riemann, ExactExp>() : pick.template operator()<Riemann, ProductTransmittance>();
+  return dispatch<std::tuple<Riemann, Trapezoid>, std::tuple<Riemann, Trapezoid>, CasterTransmittances, CasterSummations>(
+      scene.rules, [&]<class I, class O, class T, class S>(I, O, T, S) {
+        return pick.template operator()<I, T>();  // a mixed pair is refused there (packet_unsupported)
+      });
 }
 
 #if defined(__GNUC__) && !defined(__clang__)

@@ -1,29 +1,13 @@
 #pragma once
-// Rendering a Scene whose rules are named at run time (scene files, the command line): the names
-// are mapped once per image to the compile-time policies of caster.hpp.
-#include <string>
-#include <string_view>
-#include <vector>
+// Rendering a Scene whose composition is chosen at run time (scene files, the command line): it is
+// dispatched once per image to the compile-time policies of caster.hpp (quadrature/composition.hpp).
+#include <cstdint>
 
 #include "caster.hpp"
 #include "image.hpp"
 #include "scene.hpp"
 
 namespace vrquad {
-
-// The facts of a named rule (quadrature/rule.hpp): order k, stochastic, exact for linear s.
-struct RuleInfo {
-  std::string name;
-  double order;
-  bool stochastic;
-  bool exact_for_linear_scalar;
-  int exact_degree;  // node rules: exact for polynomial integrands up to this degree; -1: none
-};
-
-std::vector<RuleInfo> step_rules();           // inner and outer rules a scene may name
-std::vector<RuleInfo> transmittance_rules();  // "exp" and "product" (T *= 1 - tau d, eq. 25)
-RuleInfo step_rule(std::string_view name);    // throws std::invalid_argument listing the names
-RuleInfo transmittance_rule(std::string_view name);
 
 // k = min(k_inner, k_outer, k_trans, smoothness) (quadrature/convergence.hpp, scene.hpp), where a
 // rule drops out of the minimum when it is exact for the integrand at hand: the inner rule

@@ -227,14 +227,17 @@ void Scene::validate() const {
   if (effects.quantize_bits < 0 || effects.quantize_bits > 52) bad("effects.quantize_bits must lie in 0..52");
   // Fixed-point accumulation rounds the running T; exp transmittance recomputes T = exp(-t) from
   // the optical depth each step and would silently drop the rounding.
-  if (effects.quantize_bits > 0 && transmittance != "product")
+  if (effects.quantize_bits > 0 && rules.transmittance != TransmittanceChoice::of<ProductTransmittance>())
     bad("effects.quantize_bits models a fixed-point running product: it needs rules.transmittance \"product\"");
   if (compositing == Compositing::back_to_front && effects.loop_effects())
     bad("early termination and quantization need front-to-back compositing");
   camera.validate();
-  step_rule(inner);
-  step_rule(outer);
-  transmittance_rule(transmittance);
+  try {
+    detail::narrow<CasterTransmittances>(rules.transmittance, "transmittance", rules);
+    detail::narrow<CasterSummations>(rules.summation, "summation", rules);
+  } catch (const std::invalid_argument& e) {
+    bad(std::string("rules: ") + e.what());
+  }
 }
 
 Scene scene_from_json(const json& j, const std::filesystem::path& base_dir) {
@@ -270,11 +273,14 @@ Scene scene_from_json(const json& j, const std::filesystem::path& base_dir) {
   if (!(s.step > 0)) r.fail("step", "must be > 0");
   if (r.has("rules")) {
     Reader ru = r.child("rules");
-    s.inner = ru.text("inner", s.inner);
-    s.outer = ru.text("outer", s.outer);
-    s.transmittance = ru.text("transmittance", s.transmittance);
     try {
-      step_rule(s.inner), step_rule(s.outer), transmittance_rule(s.transmittance);
+      Composition& c = s.rules;
+      c.inner = RuleChoice::parse(ru.text("inner", std::string(c.inner.name())), "rule");
+      c.outer = RuleChoice::parse(ru.text("outer", std::string(c.outer.name())), "rule");
+      c.transmittance = TransmittanceChoice::parse(ru.text("transmittance", std::string(c.transmittance.name())), "transmittance");
+      c.summation = SummationChoice::parse(ru.text("summation", std::string(c.summation.name())), "summation");
+      detail::narrow<CasterTransmittances>(c.transmittance, "transmittance", c);
+      detail::narrow<CasterSummations>(c.summation, "summation", c);
     } catch (const std::invalid_argument& e) {
       ru.fail("", e.what());
     }
@@ -364,7 +370,8 @@ json scene_to_json(const Scene& s) {
                       {"window", {c.u_lo, c.u_hi, c.v_lo, c.v_hi}}, {"focal", c.focal}}},
           {"image", {{"width", s.width}, {"height", s.height}}},
           {"step", s.step},
-          {"rules", {{"inner", s.inner}, {"outer", s.outer}, {"transmittance", s.transmittance}}},
+          {"rules", {{"inner", s.rules.inner.name()}, {"outer", s.rules.outer.name()},
+                     {"transmittance", s.rules.transmittance.name()}, {"summation", s.rules.summation.name()}}},
           {"compositing", s.compositing == Compositing::front_to_back ? "front_to_back" : "back_to_front"},
           {"effects", {{"early_termination", s.effects.early_termination}, {"quantize_bits", s.effects.quantize_bits},
                        {"jitter_start", s.effects.jitter_start}, {"sample_offset", vec_to_json(s.effects.sample_offset)}}},

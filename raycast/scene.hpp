@@ -10,6 +10,8 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include <vrquad/quadrature/composition.hpp>
+
 #include "camera.hpp"
 #include "field.hpp"
 #include "geometry.hpp"
@@ -32,6 +34,12 @@ struct Effects {
   bool loop_effects() const { return early_termination > 0 || quantize_bits > 0; }
 };
 
+// The compositions the casters compile (render.cpp): every rule as inner and as outer rule, with
+// the exp or the product transmittance and compensated sums. Table 1 and the stability study
+// take the other transmittances and summations on one ray (integrate_vri).
+using CasterTransmittances = std::tuple<ExactExp, ProductTransmittance>;
+using CasterSummations = std::tuple<SummationPolicy<CompensatedSum>>;
+
 struct Scene {
   Field field = TrilinearPolynomial{};
   Box box;                                            // the volume: rays are clipped to it
@@ -40,7 +48,7 @@ struct Scene {
   Camera camera;
   std::size_t width = 32, height = 32;
   double step = 1.0 / 64;                             // d, nominal: each ray takes ceil(D / d) equal steps
-  std::string inner = "riemann", outer = "riemann", transmittance = "exp";
+  Composition rules;                                  // riemann/riemann/exp unless set
   Compositing compositing = Compositing::front_to_back;
   Effects effects;
   bool exact_rays = false;  // each pixel gets the exact ray integral (exact.hpp) instead of a cast

@@ -70,15 +70,11 @@ Image render_with(const Scene& s) {
     if constexpr (std::is_constructible_v<Stages, const Scene&>) return Stages(s);
     else return Stages{};
   }();
-  const auto go = [&]<class I, class O>(I, O) -> Image {
-    if constexpr (!std::is_void_v<Trans>) return render_image<I, O, Trans>(s, {}, {}, stages);
-    else if (s.transmittance == "product") return render_image<I, O, ProductTransmittance>(s, {}, {}, stages);
-    else if (s.transmittance == "exp") return render_image<I, O, ExactExp>(s, {}, {}, stages);
-    else throw std::invalid_argument("mutations: the protocol uses the exp and product transmittances");
-  };
-  if (s.inner == "riemann" && s.outer == "riemann") return go(Riemann{}, Riemann{});
-  if (s.inner == "trapezoid" && s.outer == "trapezoid") return go(Trapezoid{}, Trapezoid{});
-  throw std::invalid_argument("mutations: the protocol uses riemann x riemann and trapezoid x trapezoid");
+  if (s.rules.inner != s.rules.outer) throw std::invalid_argument("mutations: the protocol uses equal inner and outer rules");
+  using Rules = std::tuple<Riemann, Trapezoid>;
+  return dispatch<Rules, Rules, CasterTransmittances, CasterSummations>(s.rules, [&]<class I, class O, class T, class S>(I, O, T, S) {
+    return render_image<I, I, std::conditional_t<std::is_void_v<Trans>, T, Trans>>(s, {}, {}, stages);
+  });
 }
 
 struct Defect {
@@ -142,7 +138,7 @@ Scene paper_scene(bool quick) {
   s.color.rgb = {TransferFunction::constant(1), TransferFunction::constant(1), TransferFunction::constant(1)};
   s.width = s.height = quick ? 8 : 16;
   s.step = 0.25;
-  s.transmittance = "product";
+  s.rules.transmittance = TransmittanceChoice::of<ProductTransmittance>();
   return s;
 }
 
@@ -173,7 +169,7 @@ Scene distinct_scene(Projection projection, bool flat_colors, bool quick) {
   }
   s.width = s.height = quick ? 8 : 16;
   s.step = 0.25;
-  s.transmittance = "product";
+  s.rules.transmittance = TransmittanceChoice::of<ProductTransmittance>();
   return s;
 }
 
@@ -197,15 +193,13 @@ std::vector<Test> full_protocol(bool quick) {
     const std::string view = p == Projection::parallel ? "par" : "persp";
     tests.push_back({"step " + view + " R", distinct_scene(p, false, quick), options(Refine::step, step_levels, true)});
     Scene trap = distinct_scene(p, false, quick);
-    trap.inner = trap.outer = "trapezoid";
-    trap.transmittance = "exp";
+    trap.rules = parse_composition("trapezoid/trapezoid/exp");
     tests.push_back({"step " + view + " T", trap, options(Refine::step, step_levels, true)});
     Scene grid = distinct_scene(p, false, quick);
     grid.step = 1.0 / 64;
     tests.push_back({"grid " + view, grid, options(Refine::grid, 5, true)});
     Scene pixel = distinct_scene(p, true, quick);
-    pixel.inner = pixel.outer = "trapezoid";
-    pixel.transmittance = "exp";
+    pixel.rules = parse_composition("trapezoid/trapezoid/exp");
     pixel.width = pixel.height = 4;
     pixel.step = quick ? 1.0 / 128 : 1.0 / 256;
     tests.push_back({"pixel " + view, pixel, options(Refine::pixel, 6, true)});

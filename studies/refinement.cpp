@@ -65,11 +65,14 @@ struct Run {
   Scene sc;
   VerifyOptions vo;
   VerifyResult v;
+  std::string inner() const { return std::string(sc.rules.inner.name()); }
+  std::string outer() const { return std::string(sc.rules.outer.name()); }
 };
 
 // Runs whose rays are exact name "exact_ray" as their rules: no quadrature was involved.
 std::string rules_of(const Run& r) {
-  return r.sc.exact_rays ? "exact_ray x exact_ray" : r.sc.inner + " x " + r.sc.outer;
+  return r.sc.exact_rays ? "exact_ray x exact_ray"
+                         : r.inner() + " x " + r.outer();
 }
 
 class Study {
@@ -112,8 +115,9 @@ class Study {
 };
 
 Row summary_row(const Run& r) {
-  const std::string inner = r.sc.exact_rays ? "exact_ray" : r.sc.inner, outer = r.sc.exact_rays ? "exact_ray" : r.sc.outer;
-  return {r.refine, r.projection, r.scene, inner, outer, r.sc.transmittance, r.reference,
+  const std::string inner = r.sc.exact_rays ? "exact_ray" : r.inner(),
+                    outer = r.sc.exact_rays ? "exact_ray" : r.outer();
+  return {r.refine, r.projection, r.scene, inner, outer, std::string(r.sc.rules.transmittance.name()), r.reference,
           Study::expected_text(r.v.expected), r.v.fit_count ? num(r.v.fit.order, 3) : "",
           r.v.fit_count ? std::to_string(r.v.fit_first) + ".." + std::to_string(r.v.fit_first + r.v.fit_count - 1) : "",
           r.v.pass ? "true" : "false"};
@@ -136,7 +140,7 @@ double seconds_per_image(const Scene& s, double at_least) {
 
 // Seconds per image to reach each target error, from a run's levels (empty: not reached).
 Row cost_row(const Run& r) {
-  Row row{r.projection, r.sc.inner, r.sc.outer};
+  Row row{r.projection, r.inner(), r.outer()};
   for (double target : {1e-2, 1e-4, 1e-6, 1e-8}) {
     std::string cell;
     for (const auto& l : r.v.levels)
@@ -174,7 +178,7 @@ int run(const Options& o) {
     });
     fig7.add(Refine::pixel, p, "eq50", true, pixel_levels, [&](Scene& s) {
       s.width = s.height = o.quick ? 16 : 32;
-      s.inner = s.outer = "gauss_legendre";
+      s.rules.inner = s.rules.outer = RuleChoice::of<GaussLegendre3>();
       s.step = 1.0 / 32;
     });
   }
@@ -187,16 +191,17 @@ int run(const Options& o) {
   // deterministic O(d) term or the O(d) bias of the other rule still dominates their noise.
   if (o.rules) {
     for (Projection p : {Projection::parallel, Projection::perspective})
-      for (const auto& in : step_rules())
-        for (const auto& out : step_rules()) {
-          const bool stochastic = in.stochastic || out.stochastic;
+      for (std::size_t i = 0; i < RuleChoice::size; ++i)
+        for (std::size_t o_ = 0; o_ < RuleChoice::size; ++o_) {
+          const RuleChoice in = RuleChoice::at(i), out = RuleChoice::at(o_);
+          const bool stochastic = in.facts().stochastic || out.facts().stochastic;
           const std::size_t levels = stochastic ? (o.quick ? 12 : 14) : (o.quick ? 9 : 12);
           rules.add(Refine::step, p, "xyz", true, levels, [&](Scene& s) {
             s.width = s.height = stochastic ? 8 : 16;  // stochastic: seeds, not pixels, give the statistics
             s.step = 0.5;
             s.tau = TransferFunction::identity(16);
-            s.inner = in.name;
-            s.outer = out.name;
+            s.rules.inner = in;
+            s.rules.outer = out;
             s.seed = 1;
           });
           if (stochastic) {
@@ -226,7 +231,7 @@ int run(const Options& o) {
       summary.push_back(summary_row(r));
       for (std::size_t i = 0; i < r.v.levels.size(); ++i) {
         const auto& l = r.v.levels[i];
-        levels.push_back({r.refine, r.projection, r.scene, r.sc.inner, r.sc.outer, r.reference, std::to_string(i),
+        levels.push_back({r.refine, r.projection, r.scene, r.inner(), r.outer(), r.reference, std::to_string(i),
                           num(l.r, 10), std::to_string(l.width), std::to_string(l.grid_nodes), num(l.error, 10),
                           num(l.seconds, 6)});
       }
@@ -248,7 +253,7 @@ int run(const Options& o) {
     double expected = 0;
     for (const auto& r : fig7.runs()) {
       if (r.refine != refine) continue;
-      Series s{r.projection + " " + r.scene + (r.sc.exact_rays ? " exact rays" : " " + r.sc.inner) + " (" + r.reference + ")", {}, {}};
+      Series s{r.projection + " " + r.scene + (r.sc.exact_rays ? " exact rays" : " " + r.inner()) + " (" + r.reference + ")", {}, {}};
       for (const auto& l : r.v.levels)
         if (l.error > 0 && std::isfinite(l.error)) s.x.push_back(l.r), s.y.push_back(l.error);
       if (!anchor && !s.x.empty()) anchor = {s.x.front(), s.y.front()}, expected = r.v.expected;
@@ -302,8 +307,8 @@ int run(const Options& o) {
     std::vector<Panel> cost_panels;
     for (const auto& r : rules.runs()) {
       if (r.projection != "parallel") continue;
-      Panel& panel = panel_for(cost_panels, "inner: " + r.sc.inner, "seconds per image", "E (L-infinity)");
-      Series s{r.sc.outer, {}, {}};
+      Panel& panel = panel_for(cost_panels, "inner: " + r.inner(), "seconds per image", "E (L-infinity)");
+      Series s{r.outer(), {}, {}};
       for (const auto& l : r.v.levels)
         if (l.error > 0 && l.seconds > 0) s.x.push_back(l.seconds), s.y.push_back(l.error);
       panel.series.push_back(std::move(s));

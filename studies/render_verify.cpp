@@ -20,9 +20,7 @@ namespace fs = std::filesystem;
 std::map<std::string, std::string> image_attributes(const Scene& scene, double seconds) {
   std::map<std::string, std::string> a{{"vrquad.scene", scene_to_json(scene).dump()},
                                        {"vrquad.step", num(scene.step, 17)},
-                                       {"vrquad.inner", scene.inner},
-                                       {"vrquad.outer", scene.outer},
-                                       {"vrquad.transmittance", scene.transmittance},
+                                       {"vrquad.rules", to_string(scene.rules)},
                                        {"vrquad.render_seconds", num(seconds, 6)}};
   if (const auto* g = std::get_if<Grid>(&scene.field))
     a["vrquad.grid_size"] = std::to_string(g->sizes()[0]) + "x" + std::to_string(g->sizes()[1]) + "x" +

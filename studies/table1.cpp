@@ -65,7 +65,7 @@ class Study {
     // double. A floor of 64 eps keeps that below 3% of every fitted error, i.e. below 0.05 in a
     // local order. Deterministic errors carry no noise, only pre-asymptotic bias that shrinks with d,
     // so the fit sits at the fine end: the finest 3 levels above the floor (2 local orders, enough
-    // to expose one anomalous level). With 4 levels gauss_legendre x preintegrated reads 5.90 in
+    // to expose one anomalous level). With 4 levels gauss_legendre3 x preintegrated reads 5.90 in
     // long double: its local orders 5.81, 5.92, 5.96 (n = 4..32) are still settling when the next
     // level (n = 64, error 9e-19) meets the floor.
     plan_.floor = 64 * eps * std::max(1.0, std::abs(double(exact_)));

@@ -52,7 +52,7 @@ Scene scene(const Variant& v) {
   s.field = grid256();
   s.tau = TransferFunction::identity(v.tau_scale);
   s.color.rgb = {TransferFunction::constant(v.color), TransferFunction::constant(v.color), TransferFunction::constant(v.color)};
-  s.transmittance = v.transmittance;
+  s.rules.transmittance = TransmittanceChoice::parse(v.transmittance, "transmittance");
   s.effects.early_termination = v.termination;
   s.width = full;
   s.height = rows;

@@ -239,7 +239,7 @@ TEST_CASE("A cast traverses the whole ray in step_count steps", "[raycast][camer
     scene.tau = TransferFunction::constant(c);
     scene.color.rgb = {TransferFunction::constant(1), TransferFunction::constant(1), TransferFunction::constant(1)};
     scene.step = k.step;
-    scene.transmittance = "product";
+    scene.rules.transmittance = TransmittanceChoice::of<ProductTransmittance>();
     REQUIRE(step_count(k.depth, k.step) == k.n);
     const Rgba v = cast(scene, Ray{Vec3(0.5, 0.5, -1), Vec3(0, 0, 1)}, 0);
     const double dp = k.depth / double(k.n);

@@ -114,8 +114,8 @@ std::pair<double, double> piecewise_reference(const Scene& s, const Grid& g, con
 
 TEST_CASE("Front-to-back and back-to-front compositing agree to rounding", "[raycast][caster]") {
   const std::vector<std::pair<std::string, std::string>> pairs{
-      {"riemann", "riemann"},       {"trapezoid", "trapezoid"},     {"simpson", "gauss_legendre"},
-      {"gauss_legendre", "riemann"}, {"monte_carlo", "monte_carlo"}, {"jittered", "trapezoid"},
+      {"riemann", "riemann"},       {"trapezoid", "trapezoid"},     {"simpson", "gauss_legendre3"},
+      {"gauss_legendre3", "riemann"}, {"monte_carlo", "monte_carlo"}, {"jittered", "trapezoid"},
       {"preintegrated", "preintegrated"}};
   for (const auto& projection : {Projection::parallel, Projection::perspective}) {
     Scene s = small_scene();
@@ -129,7 +129,7 @@ TEST_CASE("Front-to-back and back-to-front compositing agree to rounding", "[ray
     for (const auto& [inner, outer] : pairs)
       for (const std::string trans : {"exp", "product"}) {
         INFO(to_string(projection) << " " << inner << "/" << outer << "/" << trans);
-        s.inner = inner, s.outer = outer, s.transmittance = trans;
+        s.rules = parse_composition(inner + "/" + outer + "/" + trans);
         s.compositing = Compositing::front_to_back;
         const Image f = render(s);
         s.compositing = Compositing::back_to_front;
@@ -189,7 +189,7 @@ TEST_CASE("Quantized accumulation gives multiples of 2^-15", "[raycast][caster]"
   // exp transmittance recomputes T = exp(-t) each step and would drop a rounded T: refused.
   CHECK_THROWS_WITH(render(s), Catch::Contains("transmittance"));
   s.effects.quantize_bits = 0;
-  s.transmittance = "product";
+  s.rules.transmittance = TransmittanceChoice::of<ProductTransmittance>();
   s.tau = TransferFunction::identity(3);
   s.color.rgb = {TransferFunction::constant(1), TransferFunction::identity(), TransferFunction::constant(0.3)};
   const Image plain = render(s);
@@ -216,7 +216,7 @@ TEST_CASE("Multi-threaded images equal single-threaded ones bit for bit", "[rayc
       INFO(rule << ", jitter " << jitter);
       Scene s = small_scene();
       s.width = 9, s.height = 7;  // rows do not split evenly between threads
-      s.inner = s.outer = rule;
+      s.rules.inner = s.rules.outer = RuleChoice::parse(rule, "rule");
       s.effects.jitter_start = jitter;
       s.seed = 1234;
       s.threads = 1;
@@ -250,7 +250,7 @@ TEST_CASE("sample_offset shifts the field and not the ray-box clip", "[raycast][
   Scene expanded = small_scene();
   std::get<TrilinearPolynomial>(expanded.field).coef = {ox * oy * oz, oy * oz, ox * oz, ox * oy, oz, oy, ox, 1};
   for (const std::string rule : {"riemann", "simpson"}) {
-    shifted.inner = shifted.outer = expanded.inner = expanded.outer = rule;
+    shifted.rules.inner = shifted.rules.outer = expanded.rules.inner = expanded.rules.outer = RuleChoice::parse(rule, "rule");
     const Image a = render(shifted), b = render(expanded), plain = render(small_scene());
     // The two differ only in where positions are rounded: s moves by ~16 eps * |s| (|s| <= 3), so
     // each tau sample by as much, and I (Lipschitz in tau with constant <= D = 1) by <= 64 eps,
@@ -449,7 +449,7 @@ TEST_CASE("exact_ray on random grids agrees with a piecewise reference", "[rayca
     // And a very fine Simpson cast converges to it: a kink inside a step costs ~d^2 |jump of f'| / 8
     // with |jump| <= tau' * (gradient jump of the random grid) <= 3 * 10; ~15 kinks per ray at
     // d = 2e-4: <= 15 * 4e-8 * 30 / 8 ~ 2e-6, so 1e-5.
-    s.inner = s.outer = "simpson";
+    s.rules.inner = s.rules.outer = RuleChoice::of<Simpson>();
     s.step = 2e-4;
     s.width = s.height = 3;
     const Image fine = render(s);
@@ -461,7 +461,7 @@ TEST_CASE("exact_ray on random grids agrees with a piecewise reference", "[rayca
 TEST_CASE("Rendered images converge to the exact image at the rules' orders", "[raycast][caster]") {
   for (const auto& [rule, order] : {std::pair<std::string, double>{"riemann", 1}, {"trapezoid", 2}}) {
     Scene s = small_scene();
-    s.inner = s.outer = rule;
+    s.rules.inner = s.rules.outer = RuleChoice::parse(rule, "rule");
     s.step = 1.0 / 8;
     const Image truth = exact_image(s);
     std::vector<double> e;
@@ -575,7 +575,7 @@ struct FirstStepOnly : StandardStages {
 TEST_CASE("The standard stages reproduce render() and a stage policy changes only its stage", "[raycast][caster]") {
   Scene s = small_scene();
   s.tau = TransferFunction::constant(2);  // constant tau and C: T after m steps of d is (1 - 2d)^m
-  s.transmittance = "product";
+  s.rules.transmittance = TransmittanceChoice::of<ProductTransmittance>();
   const Image standard = render_image<Riemann, Riemann, ProductTransmittance>(s);
   CHECK(max_diff(standard, render(s)) <= 16 * eps);
   const double d = s.step;  // the unit cube along z: n = 16 steps of exactly 1/16

@@ -163,7 +163,7 @@ TEST_CASE("verify fails defects in the caster's clipping and pixel rays", "[rayc
   s.camera = perspective();
   s.width = s.height = 6;
   s.step = 1.0 / 8;
-  s.inner = s.outer = "trapezoid";
+  s.rules.inner = s.rules.outer = RuleChoice::of<Trapezoid>();
   s.threads = 1;
   VerifyOptions o;
   o.levels = 6;

@@ -38,10 +38,9 @@ Scene small_scene(const std::string& camera, Centering centering) {
 }
 
 Image generic(const Scene& s) {
-  const bool exp = s.transmittance == "exp";
-  if (s.inner == "trapezoid")
-    return exp ? render_image<Trapezoid, Trapezoid, ExactExp>(s) : render_image<Trapezoid, Trapezoid, ProductTransmittance>(s);
-  return exp ? render_image<Riemann, Riemann, ExactExp>(s) : render_image<Riemann, Riemann, ProductTransmittance>(s);
+  using Rules = std::tuple<Riemann, Trapezoid>;
+  return dispatch<Rules, Rules, CasterTransmittances, CasterSummations>(
+      s.rules, [&]<class I, class O, class T, class S>(I, O, T, S) { return render_image<I, O, T>(s); });
 }
 
 // The bound packet.hpp derives: 1e-12 relative plus 1e-15 absolute (alpha = 1 - T near 0).
@@ -67,8 +66,8 @@ TEST_CASE("packet caster equals the generic caster on small grids", "[raycast][p
         for (const std::string trans : {"exp", "product"})
           for (const double termination : {0.0, 0.7}) {
             Scene s = small_scene(camera, centering);
-            s.inner = s.outer = rule;
-            s.transmittance = trans;
+            s.rules.inner = s.rules.outer = RuleChoice::parse(rule, "rule");
+            s.rules.transmittance = TransmittanceChoice::parse(trans, "transmittance");
             s.effects.early_termination = termination;
             INFO(camera << " " << to_string(centering) << " " << rule << " " << trans << " termination " << termination);
             const Image reference = generic(s);
@@ -128,7 +127,7 @@ TEST_CASE("packet caster gives the same image on any number of threads", "[rayca
 TEST_CASE("packet caster refuses what it does not implement", "[raycast][packet]") {
   Scene s = small_scene("parallel", Centering::node);
   CHECK(packet_unsupported(s).empty());
-  s.outer = "trapezoid";
+  s.rules.outer = RuleChoice::of<Trapezoid>();
   CHECK_THROWS_AS(render_packet(s), std::invalid_argument);
   s = small_scene("parallel", Centering::node);
   s.field = TrilinearPolynomial{};

@@ -65,9 +65,7 @@ TEST_CASE("A minimal scene file gives the default scene", "[raycast][scene]") {
   CHECK(s.width == d.width);
   CHECK(s.height == d.height);
   CHECK(s.step == d.step);
-  CHECK(s.inner == "riemann");
-  CHECK(s.outer == "riemann");
-  CHECK(s.transmittance == "exp");
+  CHECK(to_string(s.rules) == "riemann/riemann/exp");
   CHECK(s.compositing == Compositing::front_to_back);
   CHECK_FALSE(s.effects.loop_effects());
   CHECK_FALSE(s.effects.jitter_start);
@@ -117,9 +115,7 @@ TEST_CASE("A full scene file sets every key", "[raycast][scene]") {
   CHECK(s.width == 16u);
   CHECK(s.height == 8u);
   CHECK(s.step == 0.125);
-  CHECK(s.inner == "trapezoid");
-  CHECK(s.outer == "simpson");
-  CHECK(s.transmittance == "product");
+  CHECK(to_string(s.rules) == "trapezoid/simpson/product");
   CHECK(s.effects.early_termination == 0.9);
   CHECK(s.effects.quantize_bits == 12);
   CHECK(s.effects.jitter_start);
@@ -188,9 +184,7 @@ TEST_CASE("scene_to_json reads back into the same main keys", "[raycast][scene]"
   s.width = 12;
   s.height = 6;
   s.step = 0.01;
-  s.inner = "simpson";
-  s.outer = "trapezoid";
-  s.transmittance = "product";
+  s.rules = parse_composition("simpson/trapezoid/product");
   s.effects.early_termination = 0.75;
   s.effects.quantize_bits = 10;
   s.seed = 99;
@@ -203,9 +197,7 @@ TEST_CASE("scene_to_json reads back into the same main keys", "[raycast][scene]"
   CHECK(r.width == s.width);
   CHECK(r.height == s.height);
   CHECK(r.step == s.step);
-  CHECK(r.inner == s.inner);
-  CHECK(r.outer == s.outer);
-  CHECK(r.transmittance == s.transmittance);
+  CHECK(r.rules == s.rules);
   CHECK(r.effects.early_termination == s.effects.early_termination);
   CHECK(r.effects.quantize_bits == s.effects.quantize_bits);
   CHECK(r.seed == s.seed);
@@ -260,6 +252,11 @@ TEST_CASE("Scene errors name the key path", "[raycast][scene]") {
   CHECK_THAT(error_of(j), Contains("scene.rules") && Contains("riemannn") && Contains("riemann, trapezoid"));
   j["rules"] = {{"transmittance", "taylor9"}};
   CHECK_THAT(error_of(j), Contains("scene.rules") && Contains("taylor9"));
+  // Named compositions the casters do not compile are refused when the scene is read.
+  j["rules"] = {{"transmittance", "taylor2"}};
+  CHECK_THAT(error_of(j), Contains("scene.rules") && Contains("taylor2") && Contains("exp, product"));
+  j["rules"] = {{"summation", "plain"}};
+  CHECK_THAT(error_of(j), Contains("scene.rules") && Contains("plain") && Contains("compensated"));
 
   j = minimal();
   j["tau"] = {{"type", "sigmoid"}};

@@ -34,7 +34,7 @@ Scene xyz_scene(const std::string& rule, Projection projection = Projection::par
   Scene s;  // s = xyz, tau = s, C = 1 on the unit cube (section 6.2)
   s.width = s.height = 8;
   s.step = 1.0 / 16;
-  s.inner = s.outer = rule;
+  s.rules.inner = s.rules.outer = RuleChoice::parse(rule, "rule");
   s.threads = 1;
   // Perspective: eye (0, 0, -1), and the default window [0, 1]^2 at the plane z = 0 covers the
   // box's front face, so every pixel ray enters through it.
@@ -172,7 +172,7 @@ TEST_CASE("Step refinement without a known solution on a random grid has order 1
   CHECK(r.pass);
   CHECK(std::isnan(r.levels.back().error));  // the last level has no successor
   // The same with the trapezoid pair: second order (a 2^3 grid has no interior kinks).
-  s.inner = s.outer = "trapezoid";
+  s.rules.inner = s.rules.outer = RuleChoice::of<Trapezoid>();
   const VerifyResult t = verify(s, o);
   INFO(describe(t));
   CHECK(t.expected == 2.0);
