@@ -23,3 +23,14 @@ target_include_directories(vrquad_raycast PUBLIC $<BUILD_INTERFACE:${VRQUAD_BUIL
 target_link_libraries(vrquad_raycast
   PUBLIC vrquad::quadrature nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE OpenEXR::OpenEXR PNG::PNG teem vrquad_warnings)
+# The generic caster's instances, one translation unit per inner rule of StepRules (render_rule.hpp).
+set(VRQUAD_INNER_RULES 7)
+target_compile_definitions(vrquad_raycast PRIVATE VRQUAD_INNER_RULES=${VRQUAD_INNER_RULES})
+math(EXPR _last "${VRQUAD_INNER_RULES} - 1")
+foreach(rule RANGE ${_last})
+  add_library(vrquad_render_rule_${rule} OBJECT render_rule.cpp)
+  target_compile_definitions(vrquad_render_rule_${rule} PRIVATE VRQUAD_INNER_RULE=${rule})
+  target_link_libraries(vrquad_render_rule_${rule} PRIVATE vrquad::quadrature nlohmann_json::nlohmann_json vrquad_warnings)
+  target_include_directories(vrquad_render_rule_${rule} PRIVATE ${VRQUAD_BUILD_INCLUDE})
+  target_sources(vrquad_raycast PRIVATE $<TARGET_OBJECTS:vrquad_render_rule_${rule}>)
+endforeach()

@@ -3,26 +3,16 @@
 #include <algorithm>
 #include <limits>
 
-#include <vrquad/quadrature/convergence.hpp>
 #include <vrquad/quadrature/rules.hpp>
 
 #include "exact.hpp"
 #include "packet.hpp"
+#include "render_rule.hpp"
 
 namespace vrquad {
 
-namespace {
-
-// Calls f(inner, outer, Trans{}) with the scene's policies, stochastic rules seeded by the scene.
-template <class F>
-auto with_rules(const Scene& scene, F&& f) {
-  return dispatch<StepRules, StepRules, CasterTransmittances, CasterSummations>(
-      scene.rules, [&]<class I, class O, class T, class S>(I, O, T, S) {
-        return f(default_rule<I>(scene.seed, 0), default_rule<O>(scene.seed, 0), T{});
-      });
-}
-
-}  // namespace
+// render_rule.cpp is compiled once per inner rule; CMake says how many there are.
+static_assert(std::tuple_size_v<StepRules> == VRQUAD_INNER_RULES, "raycast/CMakeLists.txt: one render_rule unit per rule");
 
 double expected_step_order(const Scene& scene, int scalar_degree) {
   constexpr double exact = std::numeric_limits<double>::infinity();
@@ -41,18 +31,12 @@ Image render(const Scene& scene) {
   // Grids with the node-end rule pairs take the packet caster (16 rays at a time, packet.hpp); it
   // computes the same quadrature as the generic caster, to a few eps (tests/raycast/test_packet.cpp).
   if (packet_unsupported(scene).empty()) return render_packet(scene);
-  return with_rules(scene, [&]<class I, class O, class T>(I inner, O outer, T) {
-    return render_image<I, O, T>(scene, inner, outer);
-  });
+  return scene.rules.inner.visit([&]<class I>(std::type_identity<I>) { return detail::render_generic<I>(scene); });
 }
 
 Rgba cast(const Scene& scene, const Ray& ray, std::uint64_t stream) {
   if (scene.exact_rays) return exact_ray(scene, ray);
-  return with_rules(scene, [&]<class I, class O, class T>(I inner, O outer, T) {
-    if (scene.effects.loop_effects())
-      return cast_ray<I, O, T>(scene, ray, stream, inner, outer, StandardStages{}, RendererEffects(scene.effects));
-    return cast_ray<I, O, T>(scene, ray, stream, inner, outer);
-  });
+  return scene.rules.inner.visit([&]<class I>(std::type_identity<I>) { return detail::cast_generic<I>(scene, ray, stream); });
 }
 
 }  // namespace vrquad

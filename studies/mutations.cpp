@@ -62,19 +62,24 @@ struct Options {
   bool quick = false;
 };
 
-// The caster with defective stages (and optionally a defective compositing) for the protocol's
-// rule pairs, chosen by the scene's names like render().
+// The caster with defective stages (and optionally a defective compositing). Only the protocol's
+// two compositions are compiled with each defect: riemann/riemann/product (Table 3's, and the R and
+// grid tests) and trapezoid/trapezoid/exp (the T and pixel tests).
+template <class Defective, class Default>
+using OrDefault = std::conditional_t<std::is_void_v<Defective>, Default, Defective>;
+
 template <class Stages, class Trans = void>
 Image render_with(const Scene& s) {
   Stages stages = [&] {
     if constexpr (std::is_constructible_v<Stages, const Scene&>) return Stages(s);
     else return Stages{};
   }();
-  if (s.rules.inner != s.rules.outer) throw std::invalid_argument("mutations: the protocol uses equal inner and outer rules");
-  using Rules = std::tuple<Riemann, Trapezoid>;
-  return dispatch<Rules, Rules, CasterTransmittances, CasterSummations>(s.rules, [&]<class I, class O, class T, class S>(I, O, T, S) {
-    return render_image<I, I, std::conditional_t<std::is_void_v<Trans>, T, Trans>>(s, {}, {}, stages);
-  });
+  if (s.rules == parse_composition("riemann/riemann/product"))
+    return render_image<Riemann, Riemann, OrDefault<Trans, ProductTransmittance>>(s, {}, {}, stages);
+  if (s.rules == parse_composition("trapezoid/trapezoid/exp"))
+    return render_image<Trapezoid, Trapezoid, OrDefault<Trans, ExactExp>>(s, {}, {}, stages);
+  throw std::invalid_argument("mutations: the protocol renders riemann/riemann/product and trapezoid/trapezoid/exp, not " +
+                              to_string(s.rules));
 }
 
 struct Defect {

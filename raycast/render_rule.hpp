@@ -1,0 +1,19 @@
+#pragma once
+// The generic caster for one inner rule with every outer rule and transmittance the casters
+// compile. Each inner rule's instances are compiled in a translation unit of their own
+// (render_rule.cpp, built once per rule of StepRules with VRQUAD_INNER_RULE its index): all
+// 7 x 7 x 2 compositions in one unit took over two minutes to compile.
+#include <cstdint>
+
+#include "caster.hpp"
+#include "image.hpp"
+#include "scene.hpp"
+
+namespace vrquad::detail {
+
+template <class Inner>
+Image render_generic(const Scene& scene);
+template <class Inner>
+Rgba cast_generic(const Scene& scene, const Ray& ray, std::uint64_t stream);
+
+}  // namespace vrquad::detail
