@@ -15,14 +15,15 @@ if(NOT EXISTS "${_vrquad_teem_location}")
 endif()
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(hwy 1.0 REQUIRED CONFIG)  # Google Highway: the packet kernel per instruction set, chosen at run time
 
-add_library(vrquad_raycast STATIC image_io.cpp volume_io.cpp scene.cpp render.cpp verify.cpp process.cpp external.cpp)
+add_library(vrquad_raycast STATIC image_io.cpp volume_io.cpp scene.cpp render.cpp packet.cpp verify.cpp process.cpp external.cpp)
 add_library(vrquad::raycast ALIAS vrquad_raycast)
 target_include_directories(vrquad_raycast PUBLIC $<BUILD_INTERFACE:${VRQUAD_BUILD_INCLUDE}>
 )
 target_link_libraries(vrquad_raycast
   PUBLIC vrquad::quadrature nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE OpenEXR::OpenEXR PNG::PNG teem vrquad_warnings)
+  PRIVATE OpenEXR::OpenEXR PNG::PNG teem hwy::hwy vrquad_warnings)
 # The generic caster's instances, one translation unit per inner rule of StepRules (render_rule.hpp).
 set(VRQUAD_INNER_RULES 7)
 target_compile_definitions(vrquad_raycast PRIVATE VRQUAD_INNER_RULES=${VRQUAD_INNER_RULES})

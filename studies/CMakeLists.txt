@@ -3,7 +3,8 @@ find_package(CLI11 REQUIRED)
 add_executable(vrquad main.cpp table1.cpp render_verify.cpp refinement.cpp mutations.cpp stability.cpp vtk.cpp reproduce.cpp support/output.cpp support/report.cpp)
 target_include_directories(vrquad PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # vrquad vtk runs this adapter unless --adapter names another.
-target_compile_definitions(vrquad PRIVATE VRQUAD_VTK_ADAPTER="${CMAKE_CURRENT_SOURCE_DIR}/vtk/vtk_render.py")
+target_compile_definitions(vrquad PRIVATE VRQUAD_VTK_ADAPTER="${CMAKE_CURRENT_SOURCE_DIR}/vtk/vtk_render.py"
+                           VRQUAD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(vrquad PRIVATE vrquad::quadrature vrquad::raycast CLI11::CLI11 vrquad_warnings)
 set_target_properties(vrquad PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 install(TARGETS vrquad)

@@ -7,6 +7,9 @@
 #include <exception>
 #include <iostream>
 #include <stdexcept>
+#include <string>
+
+#include <vrquad/raycast/packet.hpp>
 
 #include "mutations.hpp"
 #include "refinement.hpp"
@@ -22,6 +25,10 @@ int main(int argc, char** argv) {
   if (!::isatty(STDOUT_FILENO)) std::setvbuf(stdout, nullptr, _IOLBF, 0);
   CLI::App app{"vrquad: discretization-error analysis of volume rendering integral quadratures\n"
                "(Etiene et al., Verifying Volume Rendering Using Discretization Error Analysis)"};
+  std::string kernels;
+  for (const auto& isa : vrquad::packet_isas()) kernels += (kernels.empty() ? "" : ", ") + isa;
+  app.set_version_flag("--version", "vrquad " VRQUAD_VERSION "\npacket kernel: " + vrquad::packet_isa() +
+                                        " (this CPU runs: " + kernels + ")");
   app.require_subcommand(1);
   int result = 0;
   vrquad::studies::add_table1(app, result);

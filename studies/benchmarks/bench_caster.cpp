@@ -8,7 +8,8 @@
 //   traffic per ray; default 512, one frame is 2.7e8 samples). An iteration is one frame.
 // Counters: samples/s (wall), samples/s/core (CPU time of all threads), cores (CPU / wall), and
 // max_rel_err against the generic caster on 97 pixels; a benchmark whose image is wrong fails.
-// The instruction set is the translation unit's: SSE2 unless configured with -DVRQUAD_NATIVE=ON.
+// The packet caster runs the kernel of the best instruction set of this CPU (packet_isa(), in the
+// context line "packet_isa"); the scalar reference and the generic caster are portable code.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -209,7 +210,7 @@ int main(int argc, char** argv) {
   int count = int(args.size());
   benchmark::Initialize(&count, args.data());
   if (benchmark::ReportUnrecognizedArguments(count, args.data())) return 2;
-  benchmark::AddCustomContext("simd", Eigen::SimdInstructionSetsInUse());
+  benchmark::AddCustomContext("packet_isa", packet_isa());
   benchmark::AddCustomContext("rows", std::to_string(rows) + " of 512");
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

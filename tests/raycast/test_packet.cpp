@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vrquad/raycast/caster.hpp>
@@ -107,13 +108,14 @@ TEST_CASE("packet caster absorption only gives the generic alpha", "[raycast][pa
     INFO(camera);
     Scene s = small_scene(camera, Centering::cell);
     const Image reference = generic(s);
-    const Image alpha = render_packet<Riemann, ExactExp, Emission::none, false>(s);
+    // A scene whose colours are all 0 takes the absorption-only kernel: its alpha is the coloured
+    // scene's, and R, G, B are 0.
+    s.color.rgb = {TransferFunction::constant(0), TransferFunction::constant(0), TransferFunction::constant(0)};
+    const Image alpha = render_packet(s);
     require_close(alpha, reference, 3);
     for (std::size_t p = 0; p < alpha.data.size(); ++p)
       if (p % 4 != 3) REQUIRE(alpha.data[p] == 0);
-    // A scene whose colours are all 0 takes the absorption-only kernel by itself.
-    s.color.rgb = {TransferFunction::constant(0), TransferFunction::constant(0), TransferFunction::constant(0)};
-    require_close(render_packet(s), generic(s));
+    require_close(alpha, generic(s));
   }
 }
 
@@ -135,4 +137,27 @@ TEST_CASE("packet caster refuses what it does not implement", "[raycast][packet]
   s = small_scene("parallel", Centering::node);
   s.effects.quantize_bits = 15;
   CHECK_THROWS_AS(render_packet(s), std::invalid_argument);
+}
+
+TEST_CASE("packet caster gives the same image on every instruction set the machine has", "[raycast][packet]") {
+  // Each instruction set's kernel against the generic caster, with the bound above; the portable
+  // fallback (Highway's SCALAR or EMU128) is always the last of them, and render_packet's choice
+  // the first.
+  const auto isas = packet_isas();
+  REQUIRE(!isas.empty());
+  CHECK(isas.front() == packet_isa());
+  CHECK((isas.back() == "SCALAR" || isas.back() == "EMU128"));
+  for (const std::string camera : {"parallel", "perspective", "oblique"})
+    for (const std::string rules : {"riemann/riemann/exp", "trapezoid/trapezoid/product"}) {
+      Scene s = small_scene(camera, Centering::node);
+      s.rules = parse_composition(rules);
+      s.color.rgb = {TransferFunction::ramp(0, 1), TransferFunction::constant(0.5), TransferFunction::constant(0.2)};
+      s.effects.early_termination = camera == "oblique" ? 0.6 : 0;
+      const Image reference = generic(s);
+      for (const auto& isa : isas) {
+        INFO(camera << ", " << rules << ", " << isa);
+        require_close(render_packet_on(s, isa), reference);
+      }
+    }
+  CHECK_THROWS_AS(render_packet_on(small_scene("parallel", Centering::node), "no such isa"), std::invalid_argument);
 }
