@@ -93,9 +93,10 @@ class PolicyChoice {
  private:
   template <class P, std::size_t... I>
   static constexpr std::size_t find(std::index_sequence<I...>) {
-    std::size_t at = size;
-    ((std::is_same_v<P, std::tuple_element_t<I, List>> ? (at = I, true) : false) || ...);
-    static_assert(((std::is_same_v<P, std::tuple_element_t<I, List>>) || ...), "PolicyChoice::of: not in the list");
+    constexpr bool same[] = {std::is_same_v<P, std::tuple_element_t<I, List>>...};
+    static_assert((same[I] || ...), "PolicyChoice::of: not in the list");
+    std::size_t at = 0;
+    while (!same[at]) ++at;
     return at;
   }
   template <std::size_t I, class F>

@@ -134,17 +134,17 @@ class GridRays {
       hn::Store(cell * stride, d, index + c);  // exact: integers far below 2^53
     }
   }
+  // Only the lanes that entered another cell are reloaded: in perspective the rays of a packet
+  // cross cell faces at different steps.
   void load(const double* index) {
-    if (index_[0] >= 0) {
-      for (std::size_t k = 0; k < lanes; ++k) {
-        const double next = std::clamp(2 * index[k] - index_[k], 0.0, last_);
-        for (const std::ptrdiff_t at : {std::ptrdiff_t(0), nx_, nxy_, nxy_ + nx_})
-          __builtin_prefetch(base_ + std::ptrdiff_t(next) + at);
-      }
-    }
-    std::copy(index, index + lanes, index_);
     const std::ptrdiff_t at[4] = {0, nx_, nxy_, nxy_ + nx_};
     for (std::size_t k = 0; k < lanes; ++k) {
+      if (index[k] == index_[k]) continue;
+      if (index_[k] >= 0) {
+        const double next = std::clamp(2 * index[k] - index_[k], 0.0, last_);
+        for (const std::ptrdiff_t offset : at) __builtin_prefetch(base_ + std::ptrdiff_t(next) + offset);
+      }
+      index_[k] = index[k];
       const double* corner = base_ + std::ptrdiff_t(index[k]);
       for (int e = 0; e < 4; ++e) {
         const double lo = corner[at[e]], hi = corner[at[e] + 1];
@@ -252,12 +252,18 @@ void shade(const Scene& scene, const Grid& grid, std::size_t j, std::size_t i0, 
       if constexpr (Trapezoid) hn::Store(tau_b, d, tau_a + c);
     }
     if (threshold > 0) {  // after the step, as RendererEffects::after_step
-      bool any_live = false;
-      for (std::size_t k = 0; k < lanes; ++k) {
-        if (1 - T[k] >= threshold) live[k] = 0;
-        any_live = any_live || live[k] != 0;
+      // A vector test first; the lane-by-lane update runs at most once per lane.
+      auto opacity = zero;
+      for (std::size_t c = 0; c < lanes; c += N)
+        opacity = hn::Max(opacity, (one - hn::Load(d, T + c)) * hn::Load(d, live + c));
+      if (hn::GetLane(hn::MaxOfLanes(d, opacity)) >= threshold) {
+        bool any_live = false;
+        for (std::size_t k = 0; k < lanes; ++k) {
+          if (1 - T[k] >= threshold) live[k] = 0;
+          any_live = any_live || live[k] != 0;
+        }
+        if (!any_live) break;
       }
-      if (!any_live) break;
     }
   }
   for (std::size_t k = 0; k < lanes && i0 + k < scene.width; ++k) {

@@ -31,12 +31,16 @@ Image render(const Scene& scene) {
   // Grids with the node-end rule pairs take the packet caster (16 rays at a time, packet.hpp); it
   // computes the same quadrature as the generic caster, to a few eps (tests/raycast/test_packet.cpp).
   if (packet_unsupported(scene).empty()) return render_packet(scene);
-  return scene.rules.inner.visit([&]<class I>(std::type_identity<I>) { return detail::render_generic<I>(scene); });
+  return render_generic(scene);
+}
+
+Image render_generic(const Scene& scene) {
+  return scene.rules.inner.visit([&]<class I>(std::type_identity<I>) { return detail::render_inner<I>(scene); });
 }
 
 Rgba cast(const Scene& scene, const Ray& ray, std::uint64_t stream) {
   if (scene.exact_rays) return exact_ray(scene, ray);
-  return scene.rules.inner.visit([&]<class I>(std::type_identity<I>) { return detail::cast_generic<I>(scene, ray, stream); });
+  return scene.rules.inner.visit([&]<class I>(std::type_identity<I>) { return detail::cast_inner<I>(scene, ray, stream); });
 }
 
 }  // namespace vrquad

@@ -22,6 +22,11 @@ double expected_step_order(const Scene& scene, int scalar_degree);
 // with riemann or trapezoid pairs run on the packet caster (packet.hpp), the rest on caster.hpp's.
 Image render(const Scene& scene);
 
+// The image by the generic caster (caster.hpp: one ray at a time, no vector lanes) whatever the
+// composition: what render() runs where the packet kernel does not apply, and what the packet
+// kernel is measured and tested against where it does.
+Image render_generic(const Scene& scene);
+
 // One ray by the scene's rules (stream: the pixel index, for stochastic rules).
 Rgba cast(const Scene& scene, const Ray& ray, std::uint64_t stream);
 

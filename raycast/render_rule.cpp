@@ -19,14 +19,14 @@ auto with_outer(const Scene& scene, F&& f) {
 }  // namespace
 
 template <class Inner>
-Image render_generic(const Scene& scene) {
+Image render_inner(const Scene& scene) {
   return with_outer<Inner>(scene, [&]<class I, class O, class T>(I inner, O outer, T) {
     return render_image<I, O, T>(scene, inner, outer);
   });
 }
 
 template <class Inner>
-Rgba cast_generic(const Scene& scene, const Ray& ray, std::uint64_t stream) {
+Rgba cast_inner(const Scene& scene, const Ray& ray, std::uint64_t stream) {
   return with_outer<Inner>(scene, [&]<class I, class O, class T>(I inner, O outer, T) {
     if (scene.effects.loop_effects())
       return cast_ray<I, O, T>(scene, ray, stream, inner, outer, StandardStages{}, RendererEffects(scene.effects));
@@ -35,7 +35,7 @@ Rgba cast_generic(const Scene& scene, const Ray& ray, std::uint64_t stream) {
 }
 
 using ThisInner = std::tuple_element_t<VRQUAD_INNER_RULE, StepRules>;
-template Image render_generic<ThisInner>(const Scene&);
-template Rgba cast_generic<ThisInner>(const Scene&, const Ray&, std::uint64_t);
+template Image render_inner<ThisInner>(const Scene&);
+template Rgba cast_inner<ThisInner>(const Scene&, const Ray&, std::uint64_t);
 
 }  // namespace vrquad::detail

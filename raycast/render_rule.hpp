@@ -12,8 +12,8 @@
 namespace vrquad::detail {
 
 template <class Inner>
-Image render_generic(const Scene& scene);
+Image render_inner(const Scene& scene);
 template <class Inner>
-Rgba cast_generic(const Scene& scene, const Ray& ray, std::uint64_t stream);
+Rgba cast_inner(const Scene& scene, const Ray& ray, std::uint64_t stream);
 
 }  // namespace vrquad::detail

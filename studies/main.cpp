@@ -11,6 +11,7 @@
 
 #include <vrquad/raycast/packet.hpp>
 
+#include "bench.hpp"
 #include "mutations.hpp"
 #include "refinement.hpp"
 #include "render_verify.hpp"
@@ -37,6 +38,7 @@ int main(int argc, char** argv) {
   vrquad::studies::add_mutations(app, result);
   vrquad::studies::add_stability(app, result);
   vrquad::studies::add_vtk(app, result);
+  vrquad::studies::add_bench(app, result);
   vrquad::studies::add_reproduce(app, result);
   try {
     app.parse(argc, argv);

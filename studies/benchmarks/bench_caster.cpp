@@ -25,9 +25,13 @@
 #include <vrquad/raycast/render.hpp>
 #include <vrquad/raycast/packet.hpp>
 
+#include "../support/plain_loop.hpp"
+
 namespace {
 
 using namespace vrquad;
+using vrquad::studies::frame_samples;
+using vrquad::studies::plain_loop;
 
 constexpr std::size_t full = 512;
 std::size_t rows = full;
@@ -69,42 +73,6 @@ Scene scene(const Variant& v) {
   s.step = 1.0 / 1024;
   s.threads = v.threads;
   return s;
-}
-
-// Samples of a frame: n = step_count(D, d) per ray that meets the box (1024 per parallel ray).
-double frame_samples(const Scene& s) {
-  double n = 0;
-  for (std::size_t j = 0; j < s.height; ++j)
-    for (std::size_t i = 0; i < s.width; ++i)
-      if (const auto seg = intersect(s.camera.pixel_ray(i, j, s.width, s.height), s.box))
-        n += double(step_count(seg->length(), s.step));
-  return n;
-}
-
-// The plain scalar reference: one ray at a time, Grid's trilinear lookup, std::exp per sample,
-// plain left Riemann sums. No packets, no compensation, no policies.
-Image scalar_reference(const Scene& s) {
-  const Grid& grid = std::get<Grid>(s.field);
-  Image image(s.width, s.height);
-  for (std::size_t j = 0; j < s.height; ++j)
-    for (std::size_t i = 0; i < s.width; ++i) {
-      const Ray ray = s.camera.pixel_ray(i, j, s.width, s.height);
-      const auto seg = intersect(ray, s.box);
-      if (!seg) continue;
-      const double D = seg->length();
-      const std::size_t n = step_count(D, s.step);
-      const double h = D / double(n), C = s.color[0](0);
-      double I = 0, t = 0, T = 1;
-      for (std::size_t k = 0; k < n; ++k) {
-        const double tau = s.tau(grid(ray.at(seg->enter + double(k) * h)));
-        I += C * tau * T * h;
-        t += tau * h;
-        T = std::exp(-t);
-      }
-      for (int c = 0; c < 3; ++c) image.at(i, j, c) = I;
-      image.at(i, j, 3) = 1 - T;
-    }
-  return image;
 }
 
 // Largest relative difference from the generic caster (render.hpp's cast) over a spread of pixels.
@@ -157,7 +125,7 @@ const auto packet = [](const Scene& s) { return render_packet(s); };
 const auto generic = [](const Scene& s) { return render_image<Riemann, Riemann, ExactExp>(s); };
 
 void BM_scalar_reference(benchmark::State& state, Variant v) {
-  frame(state, v, scalar_reference, 1e-10);  // plain sums: n eps from the compensated ones
+  frame(state, v, plain_loop, 1e-10);  // plain sums: n eps from the compensated ones
 }
 void BM_generic(benchmark::State& state, Variant v) { frame(state, v, generic); }
 void BM_packet(benchmark::State& state, Variant v) { frame(state, v, packet); }

@@ -1,0 +1,178 @@
+// vrquad bench: what each composition costs per sample on one scene, with the kernel render() runs
+// (the packet kernel at the CPU's own instruction set where it applies, else the generic caster)
+// beside the same composition cast one ray at a time without vector lanes (the generic caster),
+// and a plain scalar loop, all timed in one run on one thread.
+//
+// The scene is the caster benchmark's: a random 256^3 node grid on the unit cube, 512 pixels wide,
+// d = 1/1024, tau = s, C = 1; parallel rays along +z, and perspective from 1 before the z = 0 face,
+// which the image covers. Only the middle rows are rendered (the same rays, so the same memory
+// traffic per sample). Rates are samples per CPU second of the process: other load on the machine
+// does not dilute them, but they vary by ~15% between runs on a shared machine. The issue's
+// targets are printed as findings; the study fails (exit 1) only when a vectorized image differs
+// from the generic caster's by more than packet.hpp's bound, since a wrong image is not worth timing.
+#include "bench.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <vrquad/raycast/packet.hpp>
+#include <vrquad/raycast/render.hpp>
+
+#include "support/output.hpp"
+#include "support/plain_loop.hpp"
+
+namespace vrquad::studies {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Options {
+  fs::path out = "results/bench";
+  bool quick = false;
+};
+
+Scene bench_scene(Projection projection, std::size_t rows) {
+  static const Grid grid = Grid::random(Box{}, {256, 256, 256}, 20240601);
+  Scene s;
+  s.field = grid;
+  s.width = 512;
+  s.height = rows;
+  s.step = 1.0 / 1024;
+  s.threads = 1;
+  s.seed = 1;
+  if (projection == Projection::perspective) {
+    s.camera.projection = Projection::perspective;
+    s.camera.center = Vec3(0.5, 0.5, 0);
+    s.camera.u_lo = s.camera.v_lo = -0.5;
+    s.camera.u_hi = s.camera.v_hi = 0.5;
+  }
+  // The middle `rows` rows of the 512 x 512 image: the v range narrowed to them.
+  const double top = s.camera.v_hi, height = s.camera.v_hi - s.camera.v_lo, j0 = double((512 - rows) / 2);
+  s.camera.v_hi = top - j0 / 512 * height;
+  s.camera.v_lo = top - (j0 + double(rows)) / 512 * height;
+  return s;
+}
+
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// Samples per CPU second: frames are rendered until `seconds` of CPU time have passed.
+template <class Render>
+double rate(const Scene& s, Render render, double seconds, Image* last = nullptr) {
+  const double samples = frame_samples(s), start = cpu_seconds();
+  std::size_t frames = 0;
+  double used = 0;
+  do {
+    Image image = render(s);
+    if (last) *last = std::move(image);
+    ++frames;
+    used = cpu_seconds() - start;
+  } while (used < seconds);
+  return samples * double(frames) / used;
+}
+
+// packet.hpp's bound: 1e-12 relative plus 1e-15 absolute.
+double excess(const Image& a, const Image& b) {
+  double worst = 0;
+  for (std::size_t p = 0; p < a.data.size(); ++p)
+    worst = std::max(worst, std::abs(a.data[p] - b.data[p]) / (1e-12 * std::abs(b.data[p]) + 1e-15));
+  return worst;
+}
+
+int run(const Options& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  fs::create_directories(o.out);
+  const std::size_t rows = o.quick ? 2 : 16;
+  const double seconds = o.quick ? 0.02 : 0.25;
+  const std::string isa = packet_isa();
+  std::cout << "vrquad bench: samples per CPU second on one thread; packet kernel " << isa << "; 512 x " << rows
+            << " rays of the 256^3 scene at d = 1/1024\n";
+
+  std::vector<Composition> compositions;
+  for (std::size_t i = 0; i < RuleChoice::size; ++i)
+    for (std::size_t k = 0; k < RuleChoice::size; ++k)
+      for (std::size_t t = 0; t < std::tuple_size_v<CasterTransmittances>; ++t) {
+        if (o.quick && i != k) continue;
+        Composition c;
+        c.inner = RuleChoice::at(i);
+        c.outer = RuleChoice::at(k);
+        c.transmittance = TransmittanceChoice::parse(PolicyChoice<CasterTransmittances>::at(t).name(), "transmittance");
+        compositions.push_back(c);
+      }
+
+  const Row header{"composition", "projection", "isa", "samples_per_s_core", "scalar_samples_per_s_core", "speedup",
+                   "vs_plain_loop"};
+  std::vector<Row> rows_out;
+  bool wrong = false;
+  std::vector<std::string> findings;
+  for (const Projection p : {Projection::parallel, Projection::perspective}) {
+    const Scene base = bench_scene(p, rows);
+    const double plain = rate(base, plain_loop, seconds);
+    rows_out.push_back({"plain_loop", to_string(p), "baseline", num(plain, 3), num(plain, 3), "1", "1"});
+    const auto add = [&](const std::string& name, const Scene& s) {
+      Image vector_image, generic_image;
+      const bool packet = packet_unsupported(s).empty();
+      const double scalar = rate(s, render_generic, seconds, &generic_image);
+      const double fast = packet ? rate(s, render, seconds, &vector_image) : scalar;
+      if (packet && excess(vector_image, generic_image) > 1) {
+        wrong = true;
+        std::cout << "WRONG: " << name << " " << to_string(p) << ": the vectorized image leaves packet.hpp's bound\n";
+      }
+      rows_out.push_back({name, to_string(p), packet ? isa : "baseline", num(fast, 3), num(scalar, 3),
+                          num(fast / scalar, 3), num(fast / plain, 3)});
+      return fast / plain;
+    };
+    for (const Composition& c : compositions) {
+      Scene s = base;
+      s.rules = c;
+      const double vs_plain = add(to_string(c), s);
+      if (c == Composition{})
+        findings.push_back("riemann/riemann/exp " + std::string(to_string(p)) + ": " + num(vs_plain, 3) +
+                           "x the plain loop per core (target: " + (p == Projection::parallel ? "5" : "4") + "x)");
+    }
+    // An effect that is set but never reached: its cost when named, the bound on it when not.
+    Scene ert = base;
+    ert.effects.early_termination = 0.999;  // the opacity here stays below 0.75
+    add("riemann/riemann/exp early_termination=0.999", ert);
+  }
+  print_table(std::cout, header, rows_out);
+  write_csv(o.out / "bench.csv", header, rows_out);
+
+  const double run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::string md = "# vrquad bench\n\nSamples per CPU second on one thread (`samples_per_s_core`) of each composition "
+                   "as `render()` runs it, beside the same composition on the generic caster, one ray at a time without "
+                   "vector lanes (`scalar_samples_per_s_core`), and the plain scalar loop (`plain_loop`). Packet kernel: " +
+                   isa + " (`isa` baseline: the generic caster's portable code). Scene: 256^3 random node grid, 512 x " +
+                   std::to_string(rows) + " rays, d = 1/1024, tau = s, C = 1.\n\n" + markdown_table(header, rows_out) +
+                   "\nFindings:\n\n";
+  for (const auto& f : findings) md += "- " + f + "\n";
+  md += "\nRun time " + num(run_seconds, 3) + " s.\n";
+  write_file(o.out / "bench.md", md);
+  std::cout << "\n";
+  for (const auto& f : findings) std::cout << f << "\n";
+  std::cout << (wrong ? "FAIL: a vectorized image was wrong" : "every vectorized image within packet.hpp's bound") << " ("
+            << num(run_seconds, 3) << " s); wrote " << (o.out / "bench.csv").string() << " and bench.md\n";
+  return wrong ? 1 : 0;
+}
+
+}  // namespace
+
+void add_bench(CLI::App& app, int& result) {
+  auto opt = std::make_shared<Options>();
+  auto* cmd = app.add_subcommand("bench", "What each composition costs per sample, vectorized and one ray at a time");
+  cmd->add_option("--out", opt->out, "Directory for bench.csv and bench.md")->capture_default_str();
+  cmd->add_flag("--quick", opt->quick, "Two rows, equal inner and outer rules only (seconds)");
+  cmd->callback([opt, &result] { result = run(*opt); });
+}
+
+}  // namespace vrquad::studies

@@ -1,0 +1,49 @@
+#pragma once
+// The plain scalar loop every speed is measured against: one ray at a time, Grid's trilinear
+// lookup, std::exp per sample, plain left Riemann sums. No packets, no compensation, no policies:
+// what a first renderer would write for the Riemann x Riemann VRI of eqs. (2) and (3).
+#include <cmath>
+#include <cstddef>
+#include <variant>
+
+#include <vrquad/raycast/scene.hpp>
+#include <vrquad/raycast/image.hpp>
+
+namespace vrquad::studies {
+
+// Scenes with a Grid field, one colour for all channels (C(0)) and parallel or perspective rays.
+inline Image plain_loop(const Scene& s) {
+  const Grid& grid = std::get<Grid>(s.field);
+  Image image(s.width, s.height);
+  for (std::size_t j = 0; j < s.height; ++j)
+    for (std::size_t i = 0; i < s.width; ++i) {
+      const Ray ray = s.camera.pixel_ray(i, j, s.width, s.height);
+      const auto seg = intersect(ray, s.box);
+      if (!seg) continue;
+      const double D = seg->length();
+      const std::size_t n = step_count(D, s.step);
+      const double h = D / double(n), C = s.color[0](0);
+      double I = 0, t = 0, T = 1;
+      for (std::size_t k = 0; k < n; ++k) {
+        const double tau = s.tau(grid(ray.at(seg->enter + double(k) * h)));
+        I += C * tau * T * h;
+        t += tau * h;
+        T = std::exp(-t);
+      }
+      for (int c = 0; c < 3; ++c) image.at(i, j, c) = I;
+      image.at(i, j, 3) = 1 - T;
+    }
+  return image;
+}
+
+// The samples of a frame: n = step_count(D, d) per ray that meets the box.
+inline double frame_samples(const Scene& s) {
+  double n = 0;
+  for (std::size_t j = 0; j < s.height; ++j)
+    for (std::size_t i = 0; i < s.width; ++i)
+      if (const auto seg = intersect(s.camera.pixel_ray(i, j, s.width, s.height), s.box))
+        n += double(step_count(seg->length(), s.step));
+  return n;
+}
+
+}  // namespace vrquad::studies
