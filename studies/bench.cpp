@@ -15,7 +15,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -26,7 +25,7 @@
 #include <vrquad/raycast/render.hpp>
 
 #include "support/output.hpp"
-#include "support/plain_loop.hpp"
+#include "support/speed.hpp"
 
 namespace vrquad::studies {
 namespace {
@@ -60,12 +59,6 @@ Scene bench_scene(Projection projection, std::size_t rows) {
   return s;
 }
 
-double cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
-
 // Samples per CPU second: frames are rendered until `seconds` of CPU time have passed.
 template <class Render>
 double rate(const Scene& s, Render render, double seconds, Image* last = nullptr) {
@@ -92,8 +85,8 @@ double excess(const Image& a, const Image& b) {
 int run(const Options& o) {
   const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(o.out);
-  const std::size_t rows = o.quick ? 2 : 16;
-  const double seconds = o.quick ? 0.02 : 0.25;
+  const std::size_t rows = o.quick ? 2 : 4;
+  const double seconds = o.quick ? 0.02 : 0.2;
   const std::string isa = packet_isa();
   std::cout << "vrquad bench: samples per CPU second on one thread; packet kernel " << isa << "; 512 x " << rows
             << " rays of the 256^3 scene at d = 1/1024\n";

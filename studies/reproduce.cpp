@@ -204,7 +204,8 @@ int run(const Options& o) {
                             {"refinement", "Fig. 7: step, grid and pixel refinement; rule pairs; cost per image"},
                             {"mutations", "Table 3: defects injected and detected"},
                             {"stability", "Hard cases: precision floors, stability per precision and policy"},
-                            {"vtk", "Section 6.3 for VTK 9.1: its volume mappers verified, traversal, speed"}};
+                            {"vtk", "Section 6.3 for VTK 9.1: its volume mappers verified, traversal, speed"},
+                            {"bench", "What each composition costs per sample, vectorized and one ray at a time"}};
   std::cout << "vrquad reproduce" << (o.quick ? " --quick" : "") << ": " << stages.size() << " studies into "
             << o.out.string() << "\n";
   for (std::size_t i = 0; i < stages.size(); ++i) run_stage(stages[i], o, i + 1, stages.size());
@@ -242,7 +243,8 @@ int run(const Options& o) {
         "expectation](#every-expectation) at the end. The sections follow the paper: Table 1 (section 5, the inner and "
         "outer rules), Fig. 7 (section 6, refinement of step, grid and pixel size, here for vrquad's renderer), Table 3 "
         "(section 7.1, the mutation study), then vrquad's own stability study of the hard cases, and section 6.3's "
-        "verification of VTK, here VTK 9.1 through the external-renderer protocol.\n";
+        "verification of VTK, here VTK 9.1 through the external-renderer protocol; last, what each composition costs per "
+        "sample on the kernel render() runs.\n";
   for (const auto& s : stages) md += "\n" + section_of(s.study, o.out);
   md += "\n## Every expectation\n\n";
   for (const auto& l : lines) md += "- " + l + "\n";

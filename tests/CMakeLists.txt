@@ -109,12 +109,20 @@ if(VRQUAD_BUILD_STUDIES)
           "traversal.csv=^fp,perspective," "traversal.csv=^gpu,parallel,"
           "speed.csv=^fp,64.3,256.2,.*,[0-9.e+-]+$" "speed.csv=^gpu,64.3,256.2,.*,[0-9.e+-]+$"
     ABSENT "vtk.csv=level_[0-9]+:" "vtk.csv=,false,control,")
+  # What each composition costs: a row per composition and projection with its instruction set,
+  # the plain loop beside them (the study fails only when a vectorized image is wrong).
+  study_checks(bench
+    FILES bench.csv bench.md
+    LINES "bench.csv=^composition,projection,isa,samples_per_s_core,scalar_samples_per_s_core,speedup,vs_plain_loop$"
+          "bench.csv=^plain_loop,parallel," "bench.csv=^plain_loop,perspective,"
+          "bench.csv=^riemann/riemann/exp,parallel,(AVX3|AVX2|SSE4|SSSE3|EMU128|SCALAR),"
+          "bench.csv=^preintegrated/preintegrated/product,perspective,baseline,")
   # The report, with its figures embedded in the HTML: a met line for every expectation and no
   # MISSED one, every study's section and log.
-  list(APPEND _files report.md report.html table1.log refinement.log mutations.log stability.log vtk.log)
+  list(APPEND _files report.md report.html table1.log refinement.log mutations.log stability.log vtk.log bench.log)
   list(APPEND _lines "report.md=^- met: Table 1, riemann x riemann" "report.md=^- met: Fig. 7 pixel refinement"
        "report.md=^- met: Table 3, defect 12" "report.md=^## vrquad mutations" "report.md=^## vrquad stability"
-       "report.md=^## vrquad vtk" "report.md=^- met: VTK study control, vrquad pixel refinement, perspective"
+       "report.md=^## vrquad vtk" "report.md=^## vrquad bench" "report.md=^- met: VTK study control, vrquad pixel refinement, perspective"
        "report.md=^- finding .*: VTK vtkFixedPointVolumeRayCastMapper step refinement"
        "report.md=^- finding .*: VTK vtkGPUVolumeRayCastMapper grid refinement" "report.html=data:image/png.base64,")
   list(APPEND _absent "report.md=MISSED" "report.html=missing image")

@@ -17,7 +17,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <ctime>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -25,11 +24,12 @@
 #include <vrquad/raycast/render.hpp>
 #include <vrquad/raycast/packet.hpp>
 
-#include "../support/plain_loop.hpp"
+#include "../support/speed.hpp"
 
 namespace {
 
 using namespace vrquad;
+using vrquad::studies::cpu_seconds;
 using vrquad::studies::frame_samples;
 using vrquad::studies::plain_loop;
 
@@ -87,25 +87,19 @@ double check(const Scene& s, const Image& image) {
   return worst;
 }
 
-double process_cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
-
 // samples/s is over wall time (what 2 threads gain), samples/s/core over the CPU time of all the
 // process's threads: the per-core rate, which other load on the machine does not dilute. cores is
 // CPU over wall time: below the thread count, the threads did not all get a core of their own.
 template <class Render>
 void run(benchmark::State& state, const Scene& s, Render render, double tolerance = 1e-12) {
   Image image;
-  const double cpu0 = process_cpu_seconds();
+  const double cpu0 = cpu_seconds();
   const auto wall0 = std::chrono::steady_clock::now();
   for (auto _ : state) {
     image = render(s);
     benchmark::DoNotOptimize(image.data.data());
   }
-  const double cpu = process_cpu_seconds() - cpu0;
+  const double cpu = cpu_seconds() - cpu0;
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   const double err = check(s, image);
   // A wrong image is not worth timing.

@@ -1,9 +1,11 @@
 #pragma once
-// The plain scalar loop every speed is measured against: one ray at a time, Grid's trilinear
+// What speeds are measured with: CPU time, the samples of a frame, and the plain scalar loop every
+// speed is compared with. The plain loop: one ray at a time, Grid's trilinear
 // lookup, std::exp per sample, plain left Riemann sums. No packets, no compensation, no policies:
 // what a first renderer would write for the Riemann x Riemann VRI of eqs. (2) and (3).
 #include <cmath>
 #include <cstddef>
+#include <ctime>
 #include <variant>
 
 #include <vrquad/raycast/scene.hpp>
@@ -44,6 +46,14 @@ inline double frame_samples(const Scene& s) {
       if (const auto seg = intersect(s.camera.pixel_ray(i, j, s.width, s.height), s.box))
         n += double(step_count(seg->length(), s.step));
   return n;
+}
+
+// CPU seconds of the whole process, all its threads: a per-core rate over it is not diluted by
+// other load on the machine.
+inline double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
 }  // namespace vrquad::studies
