@@ -40,6 +40,7 @@ namespace fs = std::filesystem;
 struct Options {
   fs::path out = "results";
   bool quick = false;
+  std::vector<std::string> skip;  // studies left out
 };
 
 struct Stage {
@@ -206,6 +207,11 @@ int run(const Options& o) {
                             {"stability", "Hard cases: precision floors, stability per precision and policy"},
                             {"vtk", "Section 6.3 for VTK 9.1: its volume mappers verified, traversal, speed"},
                             {"bench", "What each composition costs per sample, vectorized and one ray at a time"}};
+  for (const auto& name : o.skip) {
+    const auto at = std::find_if(stages.begin(), stages.end(), [&](const Stage& s) { return s.study == name; });
+    if (at == stages.end()) throw std::invalid_argument("--skip: no study '" + name + "'");
+    stages.erase(at);
+  }
   std::cout << "vrquad reproduce" << (o.quick ? " --quick" : "") << ": " << stages.size() << " studies into "
             << o.out.string() << "\n";
   for (std::size_t i = 0; i < stages.size(); ++i) run_stage(stages[i], o, i + 1, stages.size());
@@ -217,7 +223,9 @@ int run(const Options& o) {
   std::string md = "# vrquad: Etiene et al., *Verifying Volume Rendering Using Discretization Error Analysis*, reproduced\n\n";
   md += "- Date: " + std::string(date) + (o.quick ? " (`--quick`: smaller sizes and fewer levels)" : "") + "\n";
   md += "- Machine: " + machine() + "\n";
-  md += "- Run time: " + num(total, 4) + " s in all\n\n";
+  md += "- Run time: " + num(total, 4) + " s in all\n";
+  for (const auto& name : o.skip) md += "- Left out (`--skip`): " + name + "\n";
+  md += "\n";
   md += "| study | what | verdict | seconds |\n|---|---|---|---|\n";
   bool ok = true;
   for (const auto& s : stages) {
@@ -263,6 +271,7 @@ void add_reproduce(CLI::App& app, int& result) {
   auto* cmd = app.add_subcommand("reproduce", "Run every study and write DIR/report.md and DIR/report.html");
   cmd->add_option("--out", opt->out, "Directory for the report and every study's files")->capture_default_str();
   cmd->add_flag("--quick", opt->quick, "Every study in its --quick form (a few minutes)");
+  cmd->add_option("--skip", opt->skip, "Studies to leave out (comma-separated)")->delimiter(',');
   cmd->callback([opt, &result] { result = run(*opt); });
 }
 

@@ -101,36 +101,46 @@ if(VRQUAD_BUILD_STUDIES)
     ABSENT "stability.csv=,NO," "stability.csv=,NO$" "stability_orders.csv=MISSED")
   # VTK 9.1's mappers through the external-renderer protocol (needs `.ci/setup vtk`): vrquad's
   # control runs meet their orders and every mapper render succeeds (the study's exit status);
-  # both mappers appear in every table, with no renderer failure recorded.
-  study_checks(vtk
-    FILES vtk.csv vtk_levels.csv traversal.csv speed.csv vtk.png traversal.png errors.png vtk.md
-    LINES "vtk.csv=^renderer,refine,projection,field,expected_order,observed_order,fit_levels,pass,role,failure$"
-          "vtk.csv=^fp,step,perspective,xyz 33.3,1," "vtk.csv=^gpu,pixel,parallel,xyz 2.3,1,"
-          "traversal.csv=^fp,perspective," "traversal.csv=^gpu,parallel,"
-          "speed.csv=^fp,64.3,256.2,.*,[0-9.e+-]+$" "speed.csv=^gpu,64.3,256.2,.*,[0-9.e+-]+$"
-    ABSENT "vtk.csv=level_[0-9]+:" "vtk.csv=,false,control,")
+  # both mappers appear in every table, with no renderer failure recorded. The sanitizer build
+  # leaves the study out: its time is VTK's, Python's and Xvfb's, which are not instrumented, and
+  # vrquad's side of the protocol is checked under the sanitizers by cli_external_renderer.
+  set(_reproduce_flags "")
+  if(VRQUAD_SANITIZE)
+    set(_reproduce_flags "--skip=vtk")
+  else()
+    study_checks(vtk
+      FILES vtk.csv vtk_levels.csv traversal.csv speed.csv vtk.png traversal.png errors.png vtk.md
+      LINES "vtk.csv=^renderer,refine,projection,field,expected_order,observed_order,fit_levels,pass,role,failure$"
+            "vtk.csv=^fp,step,perspective,xyz 33.3,1," "vtk.csv=^gpu,pixel,parallel,xyz 2.3,1,"
+            "traversal.csv=^fp,perspective," "traversal.csv=^gpu,parallel,"
+            "speed.csv=^fp,64.3,256.2,.*,[0-9.e+-]+$" "speed.csv=^gpu,64.3,256.2,.*,[0-9.e+-]+$"
+      ABSENT "vtk.csv=level_[0-9]+:" "vtk.csv=,false,control,")
+    list(APPEND _files vtk.log)
+    list(APPEND _lines "report.md=^## vrquad vtk" "report.md=^- met: VTK study control, vrquad pixel refinement, perspective"
+         "report.md=^- finding .*: VTK vtkFixedPointVolumeRayCastMapper step refinement"
+         "report.md=^- finding .*: VTK vtkGPUVolumeRayCastMapper grid refinement")
+  endif()
   # What each composition costs: a row per composition and projection with its instruction set,
-  # the plain loop beside them (the study fails only when a vectorized image is wrong).
+  # the plain loop beside them, riemann x riemann on a vectorized kernel (its instruction set in
+  # capitals; "baseline" is the generic caster). The study fails only when a vectorized image is wrong.
   study_checks(bench
     FILES bench.csv bench.md
     LINES "bench.csv=^composition,projection,isa,samples_per_s_core,scalar_samples_per_s_core,speedup,vs_plain_loop$"
           "bench.csv=^plain_loop,parallel," "bench.csv=^plain_loop,perspective,"
-          "bench.csv=^riemann/riemann/exp,parallel,(AVX3|AVX2|SSE4|SSSE3|EMU128|SCALAR),"
+          "bench.csv=^riemann/riemann/exp,parallel,[A-Z0-9]+,"
           "bench.csv=^preintegrated/preintegrated/product,perspective,baseline,")
   # The report, with its figures embedded in the HTML: a met line for every expectation and no
   # MISSED one, every study's section and log.
-  list(APPEND _files report.md report.html table1.log refinement.log mutations.log stability.log vtk.log bench.log)
+  list(APPEND _files report.md report.html table1.log refinement.log mutations.log stability.log bench.log)
   list(APPEND _lines "report.md=^- met: Table 1, riemann x riemann" "report.md=^- met: Fig. 7 pixel refinement"
        "report.md=^- met: Table 3, defect 12" "report.md=^## vrquad mutations" "report.md=^## vrquad stability"
-       "report.md=^## vrquad vtk" "report.md=^## vrquad bench" "report.md=^- met: VTK study control, vrquad pixel refinement, perspective"
-       "report.md=^- finding .*: VTK vtkFixedPointVolumeRayCastMapper step refinement"
-       "report.md=^- finding .*: VTK vtkGPUVolumeRayCastMapper grid refinement" "report.html=data:image/png.base64,")
+       "report.md=^## vrquad bench" "report.html=data:image/png.base64,")
   list(APPEND _absent "report.md=MISSED" "report.html=missing image")
   list(JOIN _files "|" _files)
   list(JOIN _lines "|" _lines)
   list(JOIN _absent "|" _absent)
   add_test(NAME study_reproduce_quick
            COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=reproduce -DOUT=${PROJECT_BINARY_DIR}/test-results/reproduce
-                   "-DFILES=${_files}" "-DLINES=${_lines}" "-DABSENT=${_absent}"
+                   "-DFILES=${_files}" "-DLINES=${_lines}" "-DABSENT=${_absent}" "-DFLAGS=${_reproduce_flags}"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
 endif()

@@ -1,4 +1,4 @@
-# Runs `vrquad STUDY --quick --out OUT` and checks what it wrote. Arguments (lists separated by |):
+# Runs `vrquad STUDY --quick --out OUT [FLAGS]` and checks what it wrote. Arguments (lists separated by |):
 #   FILES   files that must exist in OUT
 #   LINES   FILE=REGEX entries: some line of OUT/FILE matches REGEX
 #   ABSENT  FILE=REGEX entries: no line of OUT/FILE matches REGEX
@@ -7,7 +7,7 @@ string(REPLACE "|" ";" FILES "${FILES}")
 string(REPLACE "|" ";" LINES "${LINES}")
 string(REPLACE "|" ";" ABSENT "${ABSENT}")
 file(REMOVE_RECURSE "${OUT}")
-execute_process(COMMAND ${VRQUAD} ${STUDY} --quick --out ${OUT} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+execute_process(COMMAND ${VRQUAD} ${STUDY} --quick --out ${OUT} ${FLAGS} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 message("${out}")
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "vrquad ${STUDY} --quick exited with ${rc}\n${err}")
