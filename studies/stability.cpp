@@ -32,6 +32,7 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <vrquad/quadrature/order_fit.hpp>
@@ -145,19 +146,27 @@ std::vector<Point> sweep(const Case& c, int levels) {
 }
 
 struct Policy {
-  std::string precision, summation, transmittance;
+  std::string precision, summation, transmittance;  // the policies' own names (composition.hpp)
   long double u;          // unit roundoff of the precision
   std::string growth;     // how its rounding grows: "n", "log n", "1"
   std::vector<Point> (*run)(const Case&, int);
+  bool compensated = false, product = false, fixed = false;  // fixed: VTK FP's 15-bit rounding
 };
+
+template <class Real, template <class> class Sum, class Trans, bool Fixed = false>
+Policy policy(const std::string& precision, long double u, const std::string& growth) {
+  return {precision, std::string(Sum<Real>::name), std::string(Trans::name) + (Fixed ? ", 15-bit" : ""), u, growth,
+          sweep<Real, Sum, Trans, Fixed>, std::is_same_v<Sum<Real>, CompensatedSum<Real>>,
+          std::is_same_v<Trans, ProductTransmittance>, Fixed};
+}
 
 template <class Real>
 void add_policies(std::vector<Policy>& p, const std::string& name) {
   const long double u = std::numeric_limits<Real>::epsilon() / 2;
-  p.push_back({name, "plain", "exp", u, "n", sweep<Real, PlainSum, ExactExp>});
-  p.push_back({name, "pairwise", "exp", u, "log n", sweep<Real, PairwiseSum, ExactExp>});
-  p.push_back({name, "compensated", "exp", u, "1", sweep<Real, CompensatedSum, ExactExp>});
-  p.push_back({name, "compensated", "product", u, "n", sweep<Real, CompensatedSum, ProductTransmittance>});
+  p.push_back(policy<Real, PlainSum, ExactExp>(name, u, "n"));
+  p.push_back(policy<Real, PairwiseSum, ExactExp>(name, u, "log n"));
+  p.push_back(policy<Real, CompensatedSum, ExactExp>(name, u, "1"));
+  p.push_back(policy<Real, CompensatedSum, ProductTransmittance>(name, u, "n"));
 }
 
 std::vector<Policy> policies() {
@@ -165,8 +174,7 @@ std::vector<Policy> policies() {
   add_policies<float>(p, "float");
   add_policies<double>(p, "double");
   add_policies<long double>(p, "long double");
-  p.push_back({"double", "compensated", "product, 15-bit", std::ldexp(1.0L, -16), "n",
-               sweep<double, CompensatedSum, ProductTransmittance, true>});
+  p.push_back(policy<double, CompensatedSum, ProductTransmittance, true>("double", std::ldexp(1.0L, -16), "n"));
   return p;
 }
 
@@ -209,8 +217,7 @@ int run(const Options& o) {
                           fitted ? (order_met ? "met" : "MISSED") : "-"});
     Panel& panel = panel_for(panels, c.name + ": " + c.what, "step d", "|I_d - I|");
     for (const auto& p : all_policies) {
-      const bool fixed = p.transmittance == "product, 15-bit";
-      const bool product = p.transmittance != "exp";
+      const bool fixed = p.fixed, product = p.product;
       const int levels_here = p.precision == "long double" ? std::min(L, 21) : p.precision == "float" ? std::min(L, 25) : L;
       const auto pts = p.run(c, levels_here);
       const auto& own = product ? ref_product : ref;
@@ -230,7 +237,7 @@ int run(const Options& o) {
         // bound 2u S + O(n u^2) S of Higham (4.10) needs n u << 1, and fails once n ~ 1/u (float at
         // 2^24 steps).
         long double grow = p.growth == "n" ? n : p.growth == "log n" ? std::log2(n) + 1 : 1 + n * n * p.u;
-        if (product && p.summation == "compensated") grow = n;  // the running product: (p + 2) n u (transmittance.hpp)
+        if (product && p.compensated) grow = n;  // the running product: (p + 2) n u (transmittance.hpp)
         long double bound = 16 * p.u * grow * scale;
         if (fixed) bound = (n + 1) * p.u * 2 + 16 * std::numeric_limits<double>::epsilon() * n * scale;
         const long double I_ref = j < own.size()        ? own[j].I
@@ -250,7 +257,7 @@ int run(const Options& o) {
       rows.push_back({c.name, p.precision, p.summation, p.transmittance, num(double(best), 3), num(double(best_d), 3),
                       num(double(std::abs(pts.back().I - c.exact)), 3), finite ? "yes" : "NO", t_ok ? "yes" : "NO",
                       i_ok ? "yes" : "NO", bounded ? "yes" : "NO", stable ? "yes" : "NO"});
-      if (p.summation != "pairwise") panel.series.push_back(std::move(s));
+      if (p.summation != PairwiseSum<double>::name) panel.series.push_back(std::move(s));
     }
   }
   const Row order_header{"case", "what", "expected k", "from", "k before the floor", "verdict"};

@@ -45,9 +45,9 @@ struct Options {
 // Table 1 of the paper: observed orders for its six cells.
 std::optional<double> paper_order(std::string_view inner, std::string_view outer) {
   static const std::map<std::pair<std::string_view, std::string_view>, double> table{
-      {{"monte_carlo", "riemann"}, 0.43}, {{"monte_carlo", "trapezoid"}, 0.58},
-      {{"riemann", "riemann"}, 0.99},     {{"riemann", "trapezoid"}, 0.98},
-      {{"trapezoid", "riemann"}, 1.01},   {{"trapezoid", "trapezoid"}, 2.00}};
+      {{MonteCarlo::name, Riemann::name}, 0.43}, {{MonteCarlo::name, Trapezoid::name}, 0.58},
+      {{Riemann::name, Riemann::name}, 0.99},     {{Riemann::name, Trapezoid::name}, 0.98},
+      {{Trapezoid::name, Riemann::name}, 1.01},   {{Trapezoid::name, Trapezoid::name}, 2.00}};
   const auto it = table.find({inner, outer});
   return it == table.end() ? std::nullopt : std::optional<double>(it->second);
 }
@@ -130,7 +130,7 @@ class Study {
     bool all = true;
     for (const auto& r : results_) {
       const auto paper = paper_order(r.inner, r.outer);
-      const bool paper_cell = paper && r.transmittance == "exp";
+      const bool paper_cell = paper && r.transmittance == ExactExp::name;
       std::string observed = r.exact() ? "exact" : num(r.observed, 3);
       if (r.stochastic) observed += " ± " + num(r.ci_half_width, 2);
       std::string local;
@@ -181,7 +181,7 @@ class Study {
   void plot() const {
     std::vector<Panel> panels;
     for (const auto& r : results_) {
-      if (r.transmittance != "exp") continue;
+      if (r.transmittance != ExactExp::name) continue;
       panel_for(panels, "inner: " + std::string(r.inner), "step d", "|I_d - I|")
           .series.push_back({std::string(r.outer), r.steps, r.level_error});
     }
