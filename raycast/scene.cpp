@@ -215,6 +215,15 @@ Camera read_camera(Reader r) {
 
 }  // namespace
 
+namespace {
+// Throws std::invalid_argument unless the casters compile the composition (CasterTransmittances,
+// CasterSummations; every rule is compiled).
+void require_caster_composition(const Composition& c) {
+  detail::narrow<CasterTransmittances>(c.transmittance, "transmittance", c);
+  detail::narrow<CasterSummations>(c.summation, "summation", c);
+}
+}  // namespace
+
 void Scene::validate() const {
   const auto bad = [](const std::string& what) { throw std::invalid_argument("scene: " + what); };
   if (!(step > 0) || !std::isfinite(step)) bad("step must be finite and > 0, got " + std::to_string(step));
@@ -233,8 +242,7 @@ void Scene::validate() const {
     bad("early termination and quantization need front-to-back compositing");
   camera.validate();
   try {
-    detail::narrow<CasterTransmittances>(rules.transmittance, "transmittance", rules);
-    detail::narrow<CasterSummations>(rules.summation, "summation", rules);
+    require_caster_composition(rules);
   } catch (const std::invalid_argument& e) {
     bad(std::string("rules: ") + e.what());
   }
@@ -279,8 +287,7 @@ Scene scene_from_json(const json& j, const std::filesystem::path& base_dir) {
       c.outer = RuleChoice::parse(ru.text("outer", std::string(c.outer.name())), "rule");
       c.transmittance = TransmittanceChoice::parse(ru.text("transmittance", std::string(c.transmittance.name())), "transmittance");
       c.summation = SummationChoice::parse(ru.text("summation", std::string(c.summation.name())), "summation");
-      detail::narrow<CasterTransmittances>(c.transmittance, "transmittance", c);
-      detail::narrow<CasterSummations>(c.summation, "summation", c);
+      require_caster_composition(c);
     } catch (const std::invalid_argument& e) {
       ru.fail("", e.what());
     }

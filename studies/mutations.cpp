@@ -74,9 +74,10 @@ Image render_with(const Scene& s) {
     if constexpr (std::is_constructible_v<Stages, const Scene&>) return Stages(s);
     else return Stages{};
   }();
-  if (s.rules == parse_composition("riemann/riemann/product"))
-    return render_image<Riemann, Riemann, OrDefault<Trans, ProductTransmittance>>(s, {}, {}, stages);
-  if (s.rules == parse_composition("trapezoid/trapezoid/exp"))
+  static const Composition riemann = parse_composition("riemann/riemann/product"),
+                           trapezoid = parse_composition("trapezoid/trapezoid/exp");
+  if (s.rules == riemann) return render_image<Riemann, Riemann, OrDefault<Trans, ProductTransmittance>>(s, {}, {}, stages);
+  if (s.rules == trapezoid)
     return render_image<Trapezoid, Trapezoid, OrDefault<Trans, ExactExp>>(s, {}, {}, stages);
   throw std::invalid_argument("mutations: the protocol renders riemann/riemann/product and trapezoid/trapezoid/exp, not " +
                               to_string(s.rules));

@@ -6,6 +6,7 @@
 #include <string>
 #include <vrquad/raycast/caster.hpp>
 #include <vrquad/raycast/packet.hpp>
+#include <vrquad/raycast/render.hpp>
 
 using namespace vrquad;
 
@@ -38,11 +39,7 @@ Scene small_scene(const std::string& camera, Centering centering) {
   return s;
 }
 
-Image generic(const Scene& s) {
-  using Rules = std::tuple<Riemann, Trapezoid>;
-  return dispatch<Rules, Rules, CasterTransmittances, CasterSummations>(
-      s.rules, [&]<class I, class O, class T, class S>(I, O, T, S) { return render_image<I, O, T>(s); });
-}
+Image generic(const Scene& s) { return render_generic(s); }  // one ray at a time, no lanes
 
 // The bound packet.hpp derives: 1e-12 relative plus 1e-15 absolute (alpha = 1 - T near 0).
 void require_close(const Image& packet, const Image& reference, int first_channel = 0) {
