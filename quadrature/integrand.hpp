@@ -12,11 +12,13 @@
 #include <stdexcept>
 #include <string>
 
+#include "lanes.hpp"
+
 namespace vrquad {
 
 template <class P>
 concept VriIntegrand = requires(const P& p, typename P::real_type x) {
-  requires std::floating_point<typename P::real_type>;
+  requires LaneReal<typename P::real_type>;  // a scalar, or a packet of rays (lanes.hpp)
   { p.length() } -> std::convertible_to<typename P::real_type>;
   { p.scalar(x) } -> std::convertible_to<typename P::real_type>;
   { p.tau(x) } -> std::convertible_to<typename P::real_type>;

@@ -14,15 +14,20 @@
 // As inner rules both estimate the optical depth to an interior node theta by the points of the
 // step that lie before it (an unbiased estimator of the partial integral). A rule instance drawn
 // for one role of one ray uses its own stream: mix_seed(seed, plan.stream).
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <string_view>
 #include <vector>
 
+#include "lanes.hpp"
 #include "random.hpp"
 #include "rule.hpp"
 
 namespace vrquad {
 
+// On a packet of rays (lanes.hpp) each lane draws from its own ray's stream in the order one ray
+// would, so lane k of a packet gets the numbers the ray alone would get.
 class MonteCarlo {
  public:
   static constexpr std::string_view name = "monte_carlo";
@@ -30,48 +35,71 @@ class MonteCarlo {
   static constexpr bool stochastic = true;
   static constexpr bool exact_for_linear_scalar = false;
 
-  explicit MonteCarlo(std::uint64_t seed = 0) : seed_(seed) { thetas_.reserve(16); }
+  explicit MonteCarlo(std::uint64_t seed = 0) : seed_(seed) { points_.reserve(8 * max_lanes); }
 
   template <class Real>
   void start(const RayPlan<Real>& plan) {
-    rng_ = Xoshiro256(mix_seed(seed_, plan.stream));
-    points_left_ = plan.steps;
-    steps_left_ = plan.steps;
-    weight_ = static_cast<double>(plan.length) / static_cast<double>(plan.steps);
+    lanes_ = lane_count<Real>;
+    for (std::size_t k = 0; k < lanes_; ++k) {
+      rng_[k] = Xoshiro256(mix_seed(seed_, lane(plan.stream, k)));
+      points_left_[k] = steps_left_[k] = static_cast<std::uint64_t>(lane(plan.steps, k));
+      weight_[k] = static_cast<double>(lane(plan.length, k)) / static_cast<double>(lane(plan.steps, k));
+    }
   }
 
+  // The points of this step: count_[k] of them in lane k, point p of lane k at points_[p lanes + k]
+  // (unused slots hold 0, a valid position, and are masked).
   template <class S>
   void begin_step(S&) {
-    const std::uint64_t k = binomial(rng_, points_left_, 1.0 / static_cast<double>(steps_left_));
-    points_left_ -= k;
-    --steps_left_;
-    thetas_.resize(k);
-    for (auto& theta : thetas_) theta = rng_.uniform();
+    std::uint64_t most = 0;
+    for (std::size_t k = 0; k < lanes_; ++k) {
+      // A lane past its n has no steps left: p = inf gives its 0 remaining points.
+      const std::uint64_t c = binomial(rng_[k], points_left_[k], 1.0 / static_cast<double>(steps_left_[k]));
+      points_left_[k] -= c;
+      if (steps_left_[k] > 0) --steps_left_[k];
+      count_[k] = static_cast<double>(c);
+      most = c > most ? c : most;
+    }
+    points_.assign(most * lanes_, 0.0);
+    for (std::size_t k = 0; k < lanes_; ++k)
+      for (std::size_t p = 0; p < static_cast<std::size_t>(count_[k]); ++p) points_[p * lanes_ + k] = rng_[k].uniform();
   }
 
-  template <class S>
-  typename S::real_type depth(S& step, typename S::real_type theta) const {
+  template <class S, class Theta>
+  typename S::real_type depth(S& step, Theta theta) const {
     using Real = typename S::real_type;
     Real sum = 0;
-    for (double u : thetas_)
-      if (Real(u) < theta) sum += step.tau(Real(u));
-    return Real(weight_) * sum;
+    for_points<Real>([&](const Real& u, const auto& valid) { sum += select(valid & (u < Real(theta)), step.tau(u), Real(0)); });
+    return weight<Real>(step) * sum;
   }
 
   template <class S>
   typename S::real_type emission(S& step) const {
     using Real = typename S::real_type;
     Real sum = 0;
-    for (double u : thetas_) sum += step.integrand(Real(u));
-    return Real(weight_) * sum;
+    for_points<Real>([&](const Real& u, const auto& valid) { sum += select(valid, step.integrand(u), Real(0)); });
+    return weight<Real>(step) * sum;
   }
 
  private:
+  // D / N, and 0 on a step of length 0: a lane that an effect stopped marches such steps while its
+  // packet goes on, and its points must add nothing (one ray has them only when D = 0, weight 0).
+  template <class Real, class S>
+  Real weight(const S& step) const {
+    return select(step.d() > Real(0), load_lanes<Real>(weight_.data()), Real(0));
+  }
+  template <class Real, class F>
+  void for_points(F&& f) const {
+    const Real count = load_lanes<Real>(count_.data());
+    for (std::size_t p = 0; p * lanes_ < points_.size(); ++p)
+      f(load_lanes<Real>(points_.data() + p * lanes_), Real(lane_scalar_t<Real>(p)) < count);
+  }
   std::uint64_t seed_;
-  Xoshiro256 rng_{0};
-  std::uint64_t points_left_ = 0, steps_left_ = 0;
-  double weight_ = 0;
-  std::vector<double> thetas_;
+  std::size_t lanes_ = 1;
+  std::array<Xoshiro256, max_lanes> rng_;
+  std::array<std::uint64_t, max_lanes> points_left_{}, steps_left_{};
+  std::array<double, max_lanes> weight_{}, count_{};
+  std::vector<double> points_;
 };
 
 class Jittered {
@@ -85,29 +113,32 @@ class Jittered {
 
   template <class Real>
   void start(const RayPlan<Real>& plan) {
-    rng_ = Xoshiro256(mix_seed(seed_, plan.stream));
+    for (std::size_t k = 0; k < lane_count<Real>; ++k) rng_[k] = Xoshiro256(mix_seed(seed_, lane(plan.stream, k)));
   }
   template <class S>
   void begin_step(S&) {
-    xi_ = rng_.uniform();
+    for (std::size_t k = 0; k < lane_count<typename S::real_type>; ++k) xi_[k] = rng_[k].uniform();
   }
 
-  template <class S>
-  typename S::real_type depth(S& step, typename S::real_type theta) const {
+  template <class S, class Theta>
+  typename S::real_type depth(S& step, Theta theta) const {
     using Real = typename S::real_type;
-    return Real(xi_) < theta ? step.d() * step.tau(Real(xi_)) : Real(0);
+    const Real xi = load_lanes<Real>(xi_.data());
+    const auto before = xi < Real(theta);
+    if (!any(before)) return Real(0);
+    return select(before, step.d() * step.tau(xi), Real(0));
   }
 
   template <class S>
   typename S::real_type emission(S& step) const {
     using Real = typename S::real_type;
-    return step.d() * step.integrand(Real(xi_));
+    return step.d() * step.integrand(load_lanes<Real>(xi_.data()));
   }
 
  private:
   std::uint64_t seed_;
-  Xoshiro256 rng_{0};
-  double xi_ = 0;
+  std::array<Xoshiro256, max_lanes> rng_;
+  std::array<double, max_lanes> xi_{};
 };
 
 }  // namespace vrquad

@@ -6,6 +6,8 @@
 // `weights` (long double, so that long double integrals keep their digits).
 #include <cstddef>
 
+#include "lanes.hpp"
+
 namespace vrquad {
 
 template <class Derived>
@@ -13,21 +15,23 @@ struct NodeRule {
   static constexpr bool stochastic = false;
   static constexpr bool exact_for_linear_scalar = false;
 
-  template <class S>
-  typename S::real_type depth(S& step, typename S::real_type theta) const {
+  template <class S, class Theta>
+  typename S::real_type depth(S& step, Theta theta) const {
     using Real = typename S::real_type;
+    using Scalar = lane_scalar_t<Real>;
     Real sum = 0;
     for (std::size_t k = 0; k < Derived::nodes.size(); ++k)
-      sum += Real(Derived::weights[k]) * step.tau(theta * Real(Derived::nodes[k]));
+      sum += Real(Scalar(Derived::weights[k])) * step.tau(theta * Scalar(Derived::nodes[k]));
     return theta * step.d() * sum;
   }
 
   template <class S>
   typename S::real_type emission(S& step) const {
     using Real = typename S::real_type;
+    using Scalar = lane_scalar_t<Real>;
     Real sum = 0;
     for (std::size_t k = 0; k < Derived::nodes.size(); ++k)
-      sum += Real(Derived::weights[k]) * step.integrand(Real(Derived::nodes[k]));
+      sum += Real(Scalar(Derived::weights[k])) * step.integrand(Scalar(Derived::nodes[k]));
     return step.d() * sum;
   }
 

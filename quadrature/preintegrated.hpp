@@ -26,20 +26,31 @@
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
+#include <utility>
 #include <vector>
+
+#include "lanes.hpp"
 
 namespace vrquad {
 
 namespace detail {
+// Boost's Gauss-Legendre abscissae and weights (the non-negative half) for P points. Out of line:
+// a caller that inlines everything (the packet kernel) would otherwise inline Boost's root finding.
+template <unsigned P>
+[[gnu::noinline]] const auto& gauss_unit_table() {
+  using G = boost::math::quadrature::gauss<long double, P>;
+  static const std::pair<const std::vector<long double>&, const std::vector<long double>&> table{G::abscissa(), G::weights()};
+  return table;
+}
+
 // Gauss-Legendre on [0, 1], with enough points for Real (see above).
 template <class Real, class F>
 Real gauss_unit(F&& f) {
-  using G = boost::math::quadrature::gauss<long double, (std::numeric_limits<Real>::digits > 53 ? 12 : 8)>;
-  static const auto& x = G::abscissa();
-  static const auto& w = G::weights();
+  using Scalar = lane_scalar_t<Real>;
+  const auto& [x, w] = gauss_unit_table<(std::numeric_limits<Scalar>::digits > 53 ? 12 : 8)>();
   Real sum = 0;
   for (std::size_t i = 0; i < x.size(); ++i) {
-    const Real xi = Real(x[i]) / 2, wi = Real(w[i]) / 2;
+    const Real xi = Real(Scalar(x[i]) / 2), wi = Real(Scalar(w[i]) / 2);
     sum += wi * (f(Real(0.5) - xi) + f(Real(0.5) + xi));
   }
   return sum;
@@ -56,26 +67,30 @@ Real segment_mean_tau(const Transfer& tf, Real s_a, Real s_b) {
 // Gauss-Legendre resolves exp(-w) only over optical depths w of order 1, so a stiff step
 // (optical depth dt >> 1, e.g. tau = 1e4, d = 1/3) is split into ceil(dt) panels of depth <= 1 each;
 // panels behind a local transmittance below eps contribute nothing representable and are skipped,
-// so at most ~40 panels are evaluated however stiff the step.
+// so at most ~40 panels are evaluated however stiff the step. In a packet of rays each lane has its
+// own panels; the packet runs to the most any lane needs, the others adding nothing.
 template <class Transfer, class Real>
 Real segment_emission(const Transfer& tf, Real s_a, Real s_b, Real d) {
+  using std::ceil, std::exp, std::fmax, std::fmin;
+  using Scalar = lane_scalar_t<Real>;
   const Real ds = s_b - s_a;
   const Real depth = d * segment_mean_tau(tf, s_a, s_b);
-  const Real panels_real = std::ceil(std::fmin(std::fmax(depth, Real(1)), Real(1e18)));
-  const auto panels = static_cast<std::size_t>(panels_real);
+  const Real panels_real = ceil(fmin(fmax(depth, Real(1)), Real(Scalar(1e18))));
+  const std::size_t panels = max_count(panels_real);
   const Real du = Real(1) / panels_real, dp = d * du;
   Real emission = 0, local = 0;
   for (std::size_t k = 0; k < panels; ++k) {
-    const Real s0 = s_a + Real(k) * du * ds, sds = du * ds;  // panel: s from s0 to s0 + sds
-    emission += dp * detail::gauss_unit<Real>([&](Real v) {
+    const auto live = Real(Scalar(k)) < panels_real;
+    const Real s0 = s_a + Real(Scalar(k)) * du * ds, sds = du * ds;  // panel: s from s0 to s0 + sds
+    const Real e = dp * detail::gauss_unit<Real>([&](Real v) {
       const Real s = s0 + v * sds;
       const Real tau = tf.tau(s);
       const Real c = tf.color(s);
-      if (tau == 0 || c == 0) return Real(0);
-      return c * tau * std::exp(-(local + dp * v * segment_mean_tau(tf, s0, s))) ;
+      return select((tau == Real(0)) | (c == Real(0)), Real(0), c * tau * exp(-(local + dp * v * segment_mean_tau(tf, s0, s))));
     });
-    local += dp * segment_mean_tau(tf, s0, s0 + sds);
-    if (std::exp(-local) < std::numeric_limits<Real>::epsilon() / 16) break;
+    emission += select(live, e, Real(0));
+    local += select(live, dp * segment_mean_tau(tf, s0, s0 + sds), Real(0));
+    if (all((exp(-local) < Real(std::numeric_limits<Scalar>::epsilon() / 16)) | !live)) break;
   }
   return emission;
 }
@@ -86,15 +101,17 @@ struct PreIntegrated {
   static constexpr bool stochastic = false;
   static constexpr bool exact_for_linear_scalar = true;
 
-  template <class S>
-  typename S::real_type depth(S& step, typename S::real_type theta) const {
-    const auto s_a = step.sample(0).s, s_b = step.sample(1).s;
+  template <class S, class Theta>
+  typename S::real_type depth(S& step, Theta theta) const {
+    using Scalar = lane_scalar_t<typename S::real_type>;
+    const auto s_a = step.sample(Scalar(0)).s, s_b = step.sample(Scalar(1)).s;
     return theta * step.d() * segment_mean_tau(step.path(), s_a, s_a + theta * (s_b - s_a));
   }
   template <class S>
   typename S::real_type emission(S& step) const {
-    return step.transmittance(0) *
-           segment_emission(step.path(), step.sample(0).s, step.sample(1).s, step.d());
+    using Scalar = lane_scalar_t<typename S::real_type>;
+    return step.transmittance(Scalar(0)) *
+           segment_emission(step.path(), step.sample(Scalar(0)).s, step.sample(Scalar(1)).s, step.d());
   }
 };
 

@@ -12,11 +12,15 @@
 //   order                    k in E = beta d^k for smooth integrands (0.5 for i.i.d. Monte Carlo)
 //   stochastic               results depend on a seed; orders are fitted over many seeds
 //   exact_for_linear_scalar  exact (to rounding) whenever s is linear along the ray
+// The step's real type may be a packet of rays (lanes.hpp); a rule is written once for both, with
+// positions theta that are scalars or, for stochastic rules, per lane.
 // Optional hooks: r.start(plan) once per ray, r.begin_step(step) once per step before use.
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
+
+#include "lanes.hpp"
 
 namespace vrquad {
 
@@ -27,12 +31,12 @@ struct Sample {
   Real color;  // emission C(s)
 };
 
-// What a rule learns about the ray before the first step.
+// What a rule learns about the ray (or, for a packet, each lane's ray) before the first step.
 template <class Real>
 struct RayPlan {
-  Real length;          // D
-  std::size_t steps;    // n, so the nominal step is d = D / n
-  std::uint64_t stream; // independent random stream for this ray and role
+  Real length;            // D
+  count_t<Real> steps;    // n, so the nominal step is d = D / n
+  stream_t<Real> stream;  // independent random stream for this ray and role
 };
 
 template <class R>

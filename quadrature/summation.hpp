@@ -14,22 +14,22 @@
 #include <cstddef>
 #include <string_view>
 
+#include "lanes.hpp"
+
 namespace vrquad {
 
 // Neumaier's compensated summation: error ~2 eps, independent of n. The library's default.
-template <std::floating_point Real>
+template <LaneReal Real>
 class CompensatedSum {
  public:
   static constexpr std::string_view name = "compensated";
   CompensatedSum() = default;
   explicit CompensatedSum(Real start) : sum_(start) {}
   void add(Real x) {
+    using std::abs;
     const Real t = sum_ + x;
     // Neumaier: the lost low part is taken from whichever operand is smaller in magnitude.
-    if (std::abs(sum_) >= std::abs(x))
-      compensation_ += (sum_ - t) + x;
-    else
-      compensation_ += (x - t) + sum_;
+    compensation_ += select(abs(sum_) >= abs(x), (sum_ - t) + x, (x - t) + sum_);
     sum_ = t;
   }
   Real value() const { return sum_ + compensation_; }
@@ -40,7 +40,7 @@ class CompensatedSum {
 };
 
 // Left-to-right summation: error up to ~n eps.
-template <std::floating_point Real>
+template <LaneReal Real>
 class PlainSum {
  public:
   static constexpr std::string_view name = "plain";
@@ -56,7 +56,7 @@ class PlainSum {
 // Pairwise (cascade) summation in one pass: level k of the stack holds the sum of a block of 2^k
 // terms, and two blocks of equal size merge like the carries of a binary counter, so every term
 // passes through at most log2(n) additions: error ~log2(n) eps, O(log n) memory.
-template <std::floating_point Real>
+template <LaneReal Real>
 class PairwiseSum {
  public:
   static constexpr std::string_view name = "pairwise";

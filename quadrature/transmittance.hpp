@@ -19,6 +19,8 @@
 #include <limits>
 #include <string_view>
 
+#include "lanes.hpp"
+
 namespace vrquad {
 
 // rounding_per_step: the relative rounding (in units of eps) each step adds to T. ExactExp
@@ -32,7 +34,8 @@ struct ExactExp {
   static constexpr double rounding_per_step = 0;
   template <class Real>
   Real operator()(Real /*T_a*/, Real t_a, Real dt) const {
-    return std::exp(-(t_a + dt));
+    using std::exp;
+    return exp(-(t_a + dt));
   }
 };
 
@@ -69,13 +72,15 @@ struct TaylorProduct {
   Real operator()(Real T_a, Real /*t_a*/, Real dt) const {
     // Past x = 4 every odd f_p (p <= 3) is below 0 and clamps to 0; holding x there also keeps the
     // powers of a huge dt from overflowing into inf - inf.
-    const Real x = std::fmin(dt, Real(std::fmin(turning_point, 4.0)));
+    using std::fmin, std::fmax;
+    using Scalar = lane_scalar_t<Real>;
+    const Real x = fmin(dt, Real(Scalar(std::fmin(turning_point, 4.0))));
     Real term = 1, factor = 1;
     for (int q = 1; q <= P; ++q) {
-      term *= -x / q;
+      term *= -x / Real(Scalar(q));
       factor += term;
     }
-    return T_a * std::clamp(factor, Real(0), Real(1));
+    return T_a * fmin(fmax(factor, Real(0)), Real(1));  // factor is finite: as std::clamp
   }
 };
 

@@ -8,6 +8,12 @@
 // samples at both ends and carries the end sample into the next step, so a rule pair whose nodes
 // are the step ends (Riemann, trapezoid) evaluates the integrand once per step.
 // Running sums of t and I are compensated (summation.hpp), so n = 1e7 stays at the rule's error.
+//
+// Real may be a packet of rays (Lanes, lanes.hpp): then D, n and the stream are per lane, the loop
+// runs to the largest n, and a lane past its own n (or stopped by an effect) marches steps of
+// length 0 at its end, which add nothing to t and I and leave T as it is (a few eps: T is
+// recomputed from the same t). Positions theta inside a step are then the same in every lane
+// (a node of a fixed rule) or differ per lane (a stochastic rule's points); the same code serves both.
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -17,6 +23,7 @@
 #include <vector>
 
 #include "integrand.hpp"
+#include "lanes.hpp"
 #include "random.hpp"
 #include "rule.hpp"
 #include "summation.hpp"
@@ -37,6 +44,7 @@ class Step {
  public:
   using real_type = typename Path::real_type;
   using Real = real_type;
+  using scalar_type = lane_scalar_t<Real>;  // a position theta common to all lanes
 
   Step(const Path& path, Inner& inner, const Trans& trans, Real a, Real b, Real t_a, Real T_a,
        const Sample<Real>* start_sample)
@@ -48,54 +56,79 @@ class Step {
   }
 
   Real d() const { return d_; }
-  Real position(Real theta) const { return theta == 1 ? b_ : a_ + theta * d_; }
+  template <class Theta>
+  Real position(Theta theta) const {
+    return select(theta == Theta(1), b_, a_ + theta * d_);
+  }
   const Path& path() const { return path_; }
 
-  const Sample<Real>& sample(Real theta) {
-    if (theta == 0) return endpoint(s0_, has_s0_, a_);
-    if (theta == 1) return endpoint(s1_, has_s1_, b_);
+  // Theta is scalar_type (the same position in every lane) or Real (one per lane).
+  template <class Theta>
+  const Sample<Real>& sample(Theta theta) {
+    if constexpr (!is_lanes_v<Theta>) {
+      if (theta == 0) return endpoint(s0_, has_s0_, a_);
+      if (theta == 1) return endpoint(s1_, has_s1_, b_);
+    }
     for (std::size_t k = 0; k < cached_; ++k)
-      if (cache_theta_[k] == theta) return cache_[k];
+      if (all(cache_theta_[k] == Real(theta))) return cache_[k];
     if (cached_ < cache_.size()) {
-      cache_theta_[cached_] = theta;
+      cache_theta_[cached_] = Real(theta);
       cache_[cached_] = evaluate(position(theta));
       return cache_[cached_++];
     }
     overflow_ = evaluate(position(theta));
     return overflow_;
   }
-  Real tau(Real theta) { return sample(theta).tau; }
+  template <class Theta>
+  Real tau(Theta theta) {
+    return sample(theta).tau;
+  }
 
   // Optical depth from a to a + theta d, by the inner rule.
-  Real depth(Real theta) {
-    if (theta == 0) return 0;
-    if (theta == 1) {
-      if (!has_depth1_) {
-        depth1_ = inner_.depth(*this, Real(1));
-        has_depth1_ = true;
+  template <class Theta>
+  Real depth(Theta theta) {
+    if constexpr (!is_lanes_v<Theta>) {
+      if (theta == 0) return Real(0);
+      if (theta == 1) {
+        if (!has_depth1_) {
+          depth1_ = inner_.depth(*this, scalar_type(1));
+          has_depth1_ = true;
+        }
+        return depth1_;
       }
-      return depth1_;
     }
     return inner_.depth(*this, theta);
   }
 
-  Real transmittance(Real theta) {
-    if (theta == 0) return T_a_;
-    if (theta == 1) {
-      if (!has_T1_) {
-        T1_ = trans_(T_a_, t_a_, depth(Real(1)));
-        has_T1_ = true;
+  template <class Theta>
+  Real transmittance(Theta theta) {
+    if constexpr (!is_lanes_v<Theta>) {
+      if (theta == 0) return T_a_;
+      if (theta == 1) {
+        if (!has_T1_) {
+          T1_ = trans_(T_a_, t_a_, depth(scalar_type(1)));
+          has_T1_ = true;
+        }
+        return T1_;
       }
-      return T1_;
     }
     return trans_(T_a_, t_a_, depth(theta));
   }
 
-  // The integrand of the outer integral of eq. (1), C tau T.
-  Real integrand(Real theta) {
-    const Sample<Real>& s = sample(theta);
-    if (s.tau == 0 || s.color == 0) return 0;  // no emission: T (possibly 0) is irrelevant
-    return s.color * s.tau * transmittance(theta);
+  // The integrand of the outer integral of eq. (1), C tau T. Where there is no emission T (possibly
+  // 0) is irrelevant: one ray skips it, a packet computes it for all lanes and selects 0.
+  template <class Theta>
+  Real integrand(Theta theta) {
+    // A copy: transmittance() may evaluate more samples, and one past the cache reuses overflow_.
+    const Sample<Real> s = sample(theta);
+    if constexpr (is_lanes_v<Real>) {
+      const Real emitted = s.color * s.tau;  // 0 in a dark lane, and 0 T = 0 for the finite T of finite tau
+      if (all(emitted == Real(0))) return Real(0);
+      return emitted * transmittance(theta);
+    } else {
+      if (s.tau == 0 || s.color == 0) return 0;
+      return s.color * s.tau * transmittance(theta);
+    }
   }
 
   const Sample<Real>* end_sample() const { return has_s1_ ? &s1_ : nullptr; }
@@ -117,9 +150,9 @@ class Step {
   Inner& inner_;
   const Trans& trans_;
   Real a_, b_, d_, t_a_, T_a_;
-  Sample<Real> s0_{}, s1_{}, overflow_{};
+  Sample<Real> s0_, s1_, overflow_;  // valid when has_*; left uninitialized on purpose
   bool has_s0_ = false, has_s1_ = false, has_depth1_ = false, has_T1_ = false;
-  Real depth1_ = 0, T1_ = 0;
+  Real depth1_, T1_;
   std::array<Sample<Real>, 8> cache_;  // entries [0, cached_) are valid; left uninitialized on purpose
   std::array<Real, 8> cache_theta_;
   std::size_t cached_ = 0;
@@ -131,10 +164,10 @@ class Step {
 
 template <class Real>
 struct VriResult {
-  Real intensity;      // I of eq. (1)
-  Real transmittance;  // T(D)
-  Real optical_depth;  // t(D) by the inner rule
-  std::size_t steps;   // n
+  Real intensity;        // I of eq. (1)
+  Real transmittance;    // T(D)
+  Real optical_depth;    // t(D) by the inner rule
+  count_t<Real> steps;   // n
 };
 
 // Renderer effects hooked into the step loop (raycast/ supplies them). The one hook is optional
@@ -152,16 +185,33 @@ template <class R, class S>
 void begin_step(R& rule, S& step) {
   if constexpr (requires { rule.begin_step(step); }) rule.begin_step(step);
 }
+// An effect set may say it does nothing on this ray (effects.active() false): a run-time choice
+// that spares the caster a second instance of its loop without the effect.
+template <class Effects>
+bool active(const Effects& effects) {
+  if constexpr (requires { { effects.active() } -> std::convertible_to<bool>; }) return effects.active();
+  else return true;
+}
+template <class Real>
+stream_t<Real> role_stream(const stream_t<Real>& stream, std::uint64_t role) {
+  stream_t<Real> out;
+  if constexpr (is_lanes_v<Real>)
+    for (std::size_t k = 0; k < lane_count<Real>; ++k) out.id[k] = mix_seed(stream.id[k], role);
+  else out = mix_seed(stream, role);
+  return out;
+}
 template <class Path, class Inner, class Outer>
-void start_ray(const Path& path, std::size_t n, Inner& inner, Outer& outer, std::uint64_t stream) {
+void start_ray(const Path& path, const count_t<typename Path::real_type>& n, Inner& inner, Outer& outer,
+               const stream_t<typename Path::real_type>& stream) {
   using Real = typename Path::real_type;
   const Real D = path.length();
-  if (n == 0) throw std::invalid_argument("vrquad::integrate_vri: the number of steps n must be >= 1");
-  if (!(std::isfinite(D) && D >= 0))
-    throw std::invalid_argument("vrquad::integrate_vri: the ray length must be finite and >= 0, got " +
-                                std::to_string(static_cast<double>(D)));
-  start_rule(inner, RayPlan<Real>{D, n, mix_seed(stream, 1)});
-  start_rule(outer, RayPlan<Real>{D, n, mix_seed(stream, 2)});
+  if (!all(n >= count_t<Real>(1))) throw std::invalid_argument("vrquad::integrate_vri: the number of steps n must be >= 1");
+  for (std::size_t k = 0; k < lane_count<Real>; ++k)
+    if (!(std::isfinite(lane(D, k)) && lane(D, k) >= 0))
+      throw std::invalid_argument("vrquad::integrate_vri: the ray length must be finite and >= 0, got " +
+                                  std::to_string(static_cast<double>(lane(D, k))));
+  start_rule(inner, RayPlan<Real>{D, n, role_stream<Real>(stream, 1)});
+  start_rule(outer, RayPlan<Real>{D, n, role_stream<Real>(stream, 2)});
 }
 }  // namespace detail
 
@@ -173,27 +223,31 @@ void start_ray(const Path& path, std::size_t n, Inner& inner, Outer& outer, std:
 template <InnerRule Inner, OuterRule Outer, Transmittance Trans = ExactExp,
           template <class> class Sum = CompensatedSum, VriIntegrand Path, class Effects = NoEffects>
   requires Summation<Sum, typename Path::real_type>
-VriResult<typename Path::real_type> integrate_vri(const Path& path, std::size_t n, Inner inner = {},
-                                                  Outer outer = {}, Trans trans = {},
-                                                  std::uint64_t stream = 0, Effects effects = {}) {
+VriResult<typename Path::real_type> integrate_vri(const Path& path, count_t<typename Path::real_type> n,
+                                                  Inner inner = {}, Outer outer = {}, Trans trans = {},
+                                                  stream_t<typename Path::real_type> stream = {},
+                                                  Effects effects = {}) {
   using Real = typename Path::real_type;
   const Real D = path.length();
   detail::start_ray(path, n, inner, outer, stream);
 
   Sum<Real> t, I;
   Real T = 1;
-  Sample<Real> carried{};
+  Sample<Real> carried;
   bool has_carried = false;
   Real a = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Real b = (i + 1 == n) ? D : Real(i + 1) * D / Real(n);
+  std::size_t steps = max_count(n);  // the longest ray's; an effect that stops rays may lower it
+  for (std::size_t i = 0; i < steps; ++i) {
+    const auto after = count_t<Real>(i + 1);  // steps done after this one
+    // A lane that has taken its n steps (a stopped one too: n was cut to its last step) stays put.
+    const Real b = select(after > n, a, select(after == n, D, Real(lane_scalar_t<Real>(i + 1)) * D / Real(n)));
     Step<Path, Inner, Trans> step(path, inner, trans, a, b, t.value(), T,
                                   has_carried ? &carried : nullptr);
     detail::begin_step(inner, step);
     detail::begin_step(outer, step);
     I.add(outer.emission(step));
-    t.add(step.depth(Real(1)));
-    T = step.transmittance(Real(1));
+    t.add(step.depth(lane_scalar_t<Real>(1)));
+    T = step.transmittance(lane_scalar_t<Real>(1));
     if (const Sample<Real>* end = step.end_sample()) {
       carried = *end;
       has_carried = true;
@@ -201,11 +255,15 @@ VriResult<typename Path::real_type> integrate_vri(const Path& path, std::size_t 
       has_carried = false;
     }
     a = b;
-    if constexpr (requires(Real& x) { { effects.after_step(x, x) } -> std::convertible_to<bool>; }) {
+    if constexpr (requires(Real& x) { effects.after_step(x, x); }) {
+      if (!detail::active(effects)) continue;
       Real value = I.value();
-      const bool go_on = effects.after_step(T, value);
-      if (value != I.value()) I = Sum<Real>(value);
-      if (!go_on) return {I.value(), T, t.value(), i + 1};
+      const auto go_on = effects.after_step(T, value);
+      if (any(value != I.value())) I = Sum<Real>(value);
+      if (!all(go_on)) {
+        n = select(go_on | (n < after), n, after);  // a stopped ray has taken its last step
+        steps = max_count(n);
+      }
     }
   }
   return {I.value(), T, t.value(), n};
@@ -216,6 +274,7 @@ VriResult<typename Path::real_type> integrate_vri(const Path& path, std::size_t 
 // order of the FP and RCM mappers of section 6.1). It must agree with integrate_vri to rounding;
 // the tests hold it to that. Needs O(n) memory for the per-step pairs.
 template <InnerRule Inner, OuterRule Outer, Transmittance Trans = ExactExp, VriIntegrand Path>
+  requires std::floating_point<typename Path::real_type>  // one ray: the O(n) pairs are per ray
 VriResult<typename Path::real_type> integrate_vri_back_to_front(const Path& path, std::size_t n,
                                                                 Inner inner = {}, Outer outer = {},
                                                                 Trans trans = {}, std::uint64_t stream = 0) {

@@ -28,10 +28,18 @@ target_link_libraries(vrquad_raycast
 set(VRQUAD_INNER_RULES 7)
 target_compile_definitions(vrquad_raycast PRIVATE VRQUAD_INNER_RULES=${VRQUAD_INNER_RULES})
 math(EXPR _last "${VRQUAD_INNER_RULES} - 1")
+# The packet kernel's instruction sets (packet.hpp): AVX-512, AVX2 and the baseline. SSSE3 and SSE4
+# would add two more copies of every kernel for a few percent over SSE2 on the CPUs that lack AVX2.
+set(VRQUAD_HWY_DISABLED "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SSE4)")
+target_compile_definitions(vrquad_raycast PRIVATE ${VRQUAD_HWY_DISABLED})
 foreach(rule RANGE ${_last})
-  add_library(vrquad_render_rule_${rule} OBJECT render_rule.cpp)
-  target_compile_definitions(vrquad_render_rule_${rule} PRIVATE VRQUAD_INNER_RULE=${rule})
-  target_link_libraries(vrquad_render_rule_${rule} PRIVATE vrquad::quadrature nlohmann_json::nlohmann_json vrquad_warnings)
-  target_include_directories(vrquad_render_rule_${rule} PRIVATE ${VRQUAD_BUILD_INCLUDE})
-  target_sources(vrquad_raycast PRIVATE $<TARGET_OBJECTS:vrquad_render_rule_${rule}>)
+  # The one-ray caster's and the packet kernel's instances of this inner rule (render_rule.hpp,
+  # packet_rule.cpp).
+  foreach(part render packet)
+    add_library(vrquad_${part}_rule_${rule} OBJECT ${part}_rule.cpp)
+    target_compile_definitions(vrquad_${part}_rule_${rule} PRIVATE VRQUAD_INNER_RULE=${rule} ${VRQUAD_HWY_DISABLED})
+    target_link_libraries(vrquad_${part}_rule_${rule} PRIVATE vrquad::quadrature nlohmann_json::nlohmann_json hwy::hwy vrquad_warnings)
+    target_include_directories(vrquad_${part}_rule_${rule} PRIVATE ${VRQUAD_BUILD_INCLUDE})
+    target_sources(vrquad_raycast PRIVATE $<TARGET_OBJECTS:vrquad_${part}_rule_${rule}>)
+  endforeach()
 endforeach()

@@ -102,13 +102,23 @@ struct RendererEffects {
   double quantum = 0;      // 2^-bits, 0: off
   explicit RendererEffects(const Effects& e)
       : termination(e.early_termination), quantum(e.quantize_bits > 0 ? std::ldexp(1.0, -e.quantize_bits) : 0) {}
+  bool active() const { return termination > 0 || quantum > 0; }
+  // On a packet of rays (lanes.hpp) the same per lane: the mask of the lanes that march on.
   template <class Real>
-  bool after_step(Real& T, Real& I) const {
-    if (quantum > 0) {
-      T = Real(std::round(double(T) / quantum) * quantum);
-      I = Real(std::round(double(I) / quantum) * quantum);
+  auto after_step(Real& T, Real& I) const {
+    if constexpr (is_lanes_v<Real>) {
+      if (quantum > 0) {
+        T = round(T / Real(quantum)) * Real(quantum);
+        I = round(I / Real(quantum)) * Real(quantum);
+      }
+      return !(Real(1) - T >= Real(termination > 0 ? termination : HUGE_VAL));
+    } else {
+      if (quantum > 0) {
+        T = Real(std::round(double(T) / quantum) * quantum);
+        I = Real(std::round(double(I) / quantum) * quantum);
+      }
+      return !(termination > 0 && 1 - T >= termination);
     }
-    return !(termination > 0 && 1 - T >= termination);
   }
 };
 

@@ -28,10 +28,18 @@ double expected_step_order(const Scene& scene, int scalar_degree) {
 
 Image render(const Scene& scene) {
   if (scene.exact_rays) return exact_image(scene);
-  // Grids with the node-end rule pairs take the packet caster (16 rays at a time, packet.hpp); it
-  // computes the same quadrature as the generic caster, to a few eps (tests/raycast/test_packet.cpp).
-  if (packet_unsupported(scene).empty()) return render_packet(scene);
+  // Casts take the packet caster (16 rays at a time on the CPU's vector width, packet.hpp): the same
+  // quadrature as the one-ray caster to a few eps (tests/raycast/test_packet.cpp).
+  if (render_vectorized(scene)) return render_packet(scene);
   return render_generic(scene);
+}
+
+bool render_vectorized(const Scene& scene) {
+  // i.i.d. Monte Carlo draws a Poisson(1) number of points per step in each lane, and a packet
+  // evaluates as many as its busiest lane has (about 3.5 of 16): slower than one ray at a time
+  // (vrquad bench), so it stays on the one-ray caster.
+  const bool monte_carlo = scene.rules.inner == RuleChoice::of<MonteCarlo>() || scene.rules.outer == RuleChoice::of<MonteCarlo>();
+  return !scene.exact_rays && !monte_carlo && packet_unsupported(scene).empty();
 }
 
 Image render_generic(const Scene& scene) {

@@ -18,13 +18,16 @@ namespace vrquad {
 // outer integrand C tau T contains exp(-t) and no node rule is exact for it.
 double expected_step_order(const Scene& scene, int scalar_degree);
 
-// The image by the scene's rules and effects, or its exact image when scene.exact_rays. Grid scenes
-// with riemann or trapezoid pairs run on the packet caster (packet.hpp), the rest on caster.hpp's.
+// The image by the scene's rules and effects, or its exact image when scene.exact_rays. Casts run
+// on the packet caster (packet.hpp) where render_vectorized says so, else on caster.hpp's.
 Image render(const Scene& scene);
 
-// The image by the generic caster (caster.hpp: one ray at a time, no vector lanes) whatever the
-// composition: what render() runs where the packet kernel does not apply, and what the packet
-// kernel is measured and tested against where it does.
+// Whether render() takes the packet caster: a pair of one rule (not i.i.d. Monte Carlo, which is
+// faster one ray at a time), composited front to back.
+bool render_vectorized(const Scene& scene);
+
+// The image by the one-ray caster (caster.hpp: the same integrate_vri, one ray at a time, no vector
+// lanes) whatever the composition: what the packet kernel is measured and tested against.
 Image render_generic(const Scene& scene);
 
 // One ray by the scene's rules (stream: the pixel index, for stochastic rules).

@@ -1,5 +1,6 @@
 // vrquad bench: what each composition costs per sample on one scene, with the kernel render() runs
-// (the packet kernel at the CPU's own instruction set where it applies, else the generic caster)
+// (the packet kernel at the CPU's own instruction set where render_vectorized says so, else the
+// generic caster)
 // beside the same composition cast one ray at a time without vector lanes (the generic caster),
 // and a plain scalar loop, all timed in one run on one thread.
 //
@@ -114,7 +115,7 @@ int run(const Options& o) {
     rows_out.push_back({"plain_loop", to_string(p), "baseline", num(plain, 3), num(plain, 3), "1", "1"});
     const auto add = [&](const std::string& name, const Scene& s) {
       Image vector_image, generic_image;
-      const bool packet = packet_unsupported(s).empty();
+      const bool packet = render_vectorized(s);
       const double scalar = rate(s, render_generic, seconds, &generic_image);
       const double fast = packet ? rate(s, render, seconds, &vector_image) : scalar;
       if (packet && excess(vector_image, generic_image) > 1) {

@@ -6,6 +6,7 @@ target_link_libraries(vrquad_test_main PUBLIC Catch2::Catch2)
 
 add_executable(vrquad_tests
   quadrature/test_rules.cpp
+  quadrature/test_lanes.cpp
   quadrature/test_order_fit.cpp
   quadrature/test_table1.cpp
   quadrature/test_stability.cpp
@@ -122,13 +123,15 @@ if(VRQUAD_BUILD_STUDIES)
   endif()
   # What each composition costs: a row per composition and projection with its instruction set,
   # the plain loop beside them, riemann x riemann on a vectorized kernel (its instruction set in
-  # capitals; "baseline" is the generic caster). The study fails only when a vectorized image is wrong.
+  # capitals; "baseline" is the generic caster), pre-integration too, i.i.d. Monte Carlo one ray at a
+  # time (render_vectorized). The study fails only when a vectorized image is wrong.
   study_checks(bench
     FILES bench.csv bench.md
     LINES "bench.csv=^composition,projection,isa,samples_per_s_core,scalar_samples_per_s_core,speedup,vs_plain_loop$"
           "bench.csv=^plain_loop,parallel," "bench.csv=^plain_loop,perspective,"
           "bench.csv=^riemann/riemann/exp,parallel,[A-Z0-9]+,"
-          "bench.csv=^preintegrated/preintegrated/product,perspective,baseline,")
+          "bench.csv=^preintegrated/preintegrated/product,perspective,[A-Z0-9]+,"
+          "bench.csv=^monte_carlo/monte_carlo/exp,parallel,baseline,")
   # The report, with its figures embedded in the HTML: a met line for every expectation and no
   # MISSED one, every study's section and log.
   list(APPEND _files report.md report.html table1.log refinement.log mutations.log stability.log bench.log)

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 #include <vrquad/raycast/caster.hpp>
 #include <vrquad/raycast/packet.hpp>
 #include <vrquad/raycast/render.hpp>
@@ -56,14 +57,25 @@ void require_close(const Image& packet, const Image& reference, int first_channe
 
 }  // namespace
 
+// Every rule the casters compile, as a pair with itself (packet.hpp).
+const std::vector<std::string>& rules() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out;
+    for (std::size_t k = 0; k < RuleChoice::size; ++k) out.emplace_back(RuleChoice::at(k).name());
+    return out;
+  }();
+  return names;
+}
+
 TEST_CASE("packet caster equals the generic caster on small grids", "[raycast][packet]") {
   int hits = 0, misses = 0;
   for (const std::string camera : {"parallel", "oblique", "perspective"})
     for (const Centering centering : {Centering::node, Centering::cell})
-      for (const std::string rule : {"riemann", "trapezoid"})
+      for (const std::string& rule : rules())
         for (const std::string trans : {"exp", "product"})
           for (const double termination : {0.0, 0.7}) {
             Scene s = small_scene(camera, centering);
+            s.seed = 11;
             s.rules.inner = s.rules.outer = RuleChoice::parse(rule, "rule");
             s.rules.transmittance = TransmittanceChoice::parse(trans, "transmittance");
             s.effects.early_termination = termination;
@@ -74,6 +86,25 @@ TEST_CASE("packet caster equals the generic caster on small grids", "[raycast][p
           }
   CHECK(misses > 0);  // the oblique and perspective corners miss the box
   CHECK(hits > 0);
+}
+
+TEST_CASE("packet caster equals the generic caster on analytic fields and with quantization", "[raycast][packet]") {
+  // Analytic fields are evaluated lane by lane, the quadrature still on lanes; fixed-point
+  // accumulation (the FP mapper's) rounds T and I per lane.
+  for (const std::string camera : {"parallel", "perspective"})
+    for (const std::string& rule : rules()) {
+      Scene s = small_scene(camera, Centering::node);
+      s.rules.inner = s.rules.outer = RuleChoice::parse(rule, "rule");
+      INFO(camera << " " << rule);
+      s.field = TrilinearPolynomial{};
+      require_close(render_packet(s), generic(s));
+      s.field = ZCosXY{};
+      s.color.rgb = {TransferFunction::sine(1), TransferFunction::constant(0.5), TransferFunction::constant(0.5)};
+      require_close(render_packet(s), generic(s));
+      s.rules.transmittance = TransmittanceChoice::of<ProductTransmittance>();
+      s.effects.quantize_bits = 15;
+      require_close(render_packet(s), generic(s));
+    }
 }
 
 TEST_CASE("packet caster agreement does not grow with the number of steps", "[raycast][packet]") {
@@ -126,14 +157,14 @@ TEST_CASE("packet caster gives the same image on any number of threads", "[rayca
 TEST_CASE("packet caster refuses what it does not implement", "[raycast][packet]") {
   Scene s = small_scene("parallel", Centering::node);
   CHECK(packet_unsupported(s).empty());
-  s.rules.outer = RuleChoice::of<Trapezoid>();
+  s.rules.outer = RuleChoice::of<Trapezoid>();  // a mixed pair
   CHECK_THROWS_AS(render_packet(s), std::invalid_argument);
   s = small_scene("parallel", Centering::node);
-  s.field = TrilinearPolynomial{};
+  s.compositing = Compositing::back_to_front;
+  CHECK_THROWS_AS(render_packet(s), std::invalid_argument);
+  s = small_scene("parallel", Centering::node);
+  s.exact_rays = true;
   CHECK(!packet_unsupported(s).empty());
-  s = small_scene("parallel", Centering::node);
-  s.effects.quantize_bits = 15;
-  CHECK_THROWS_AS(render_packet(s), std::invalid_argument);
 }
 
 TEST_CASE("packet caster gives the same image on every instruction set the machine has", "[raycast][packet]") {
@@ -145,7 +176,9 @@ TEST_CASE("packet caster gives the same image on every instruction set the machi
   CHECK(isas.front() == packet_isa());
   CHECK((isas.back() == "SCALAR" || isas.back() == "EMU128"));
   for (const std::string camera : {"parallel", "perspective", "oblique"})
-    for (const std::string rules : {"riemann/riemann/exp", "trapezoid/trapezoid/product"}) {
+    for (const std::string rules : {"riemann/riemann/exp", "trapezoid/trapezoid/product", "simpson/simpson/exp",
+                                    "monte_carlo/monte_carlo/product", "jittered/jittered/exp",
+                                    "preintegrated/preintegrated/exp", "gauss_legendre3/gauss_legendre3/product"}) {
       Scene s = small_scene(camera, Centering::node);
       s.rules = parse_composition(rules);
       s.color.rgb = {TransferFunction::ramp(0, 1), TransferFunction::constant(0.5), TransferFunction::constant(0.2)};

@@ -1,0 +1,307 @@
+#pragma once
+// Lane types: the real type of integrate_vri may be a packet of N independent rays (Lanes<N>), so
+// that every rule, transmittance and summation policy runs on N rays at once through the same code
+// it runs on one ray with. A scalar (double, long double) is the case of one lane.
+//
+// Lanes are the compiler's generic vectors (GCC and Clang vector_size) and contain no intrinsics:
+// each operation is lowered to the vector registers of the function it is inlined into, so one
+// source serves every ISA. raycast/ compiles its packet caster once per ISA (Highway's per-target
+// compilation) with Tag naming that ISA, which gives every instantiation its own symbol and keeps
+// the copies apart (no ODR clash between ISAs).
+//
+// The policies write the few operations that differ between one lane and many with the functions
+// below: select(mask, a, b), any(mask), all(mask), lane(x, k), lane_count<T>, and exp, abs, fmin,
+// fmax, round found by argument-dependent lookup (a policy says `using std::exp; exp(x)`).
+// Comparisons of lanes give a LaneMask; ! & | combine masks.
+#include <bit>
+#include <concepts>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <type_traits>
+
+namespace vrquad {
+
+template <std::size_t N, class Tag = void>
+struct Lanes;
+
+template <class T>
+inline constexpr bool is_lanes_v = false;
+template <std::size_t N, class Tag>
+inline constexpr bool is_lanes_v<Lanes<N, Tag>> = true;
+
+// The real types integrate_vri works in: a floating-point scalar or a packet of doubles.
+template <class T>
+concept LaneReal = std::floating_point<T> || is_lanes_v<T>;
+
+// The most lanes a rule keeps per-lane state for (MonteCarlo's and Jittered's generators).
+inline constexpr std::size_t max_lanes = 16;
+
+namespace detail {
+// GCC's and Clang's generic vectors of W doubles, W the width of one vector register of the ISA the
+// lanes are compiled for (Tag::register_doubles, 2 (SSE2) if Tag does not say): the compiler turns
+// each operation into one instruction of the function it ends up in, so one source serves every
+// ISA without intrinsics. (Wider generic vectors are split again by the compiler, but their
+// comparisons and selects one element at a time.) A comparison gives a vector of 64-bit integers,
+// 0 or -1.
+template <std::size_t W>
+struct LaneVector {
+  using type __attribute__((vector_size(W * sizeof(double)))) = double;
+};
+template <std::size_t W>
+using lane_vector_t = typename LaneVector<W>::type;
+template <std::size_t W>
+using lane_mask_t = decltype(lane_vector_t<W>{} < lane_vector_t<W>{});
+template <class Tag>
+constexpr std::size_t register_doubles() {
+  if constexpr (requires { Tag::register_doubles; }) return Tag::register_doubles;
+  else return 2;
+}
+// exp(x) without branches or table lookups: x = n ln 2 + r with |r| <= ln 2 / 2 (Cody-Waite, ln 2
+// in two parts), exp(r) by its Taylor polynomial of degree 13 (truncation |r|^14 / 14! < 5e-18,
+// below eps / 40), and 2^n applied as two exact powers of two so that n from -1076 to 1025 covers
+// the whole range: subnormal results, 0 below, inf above. Within 2 ulp of std::exp
+// (tests/quadrature/test_lanes.cpp). NaN stays NaN: the clamps are comparisons that a NaN fails,
+// and no float-to-integer conversion is undefined for it. V is a lane vector, I its mask type.
+template <class V, class I>
+void exp_lanes(const V& in, V& out) {  // by reference: a bare vector return has an ISA-dependent ABI
+  V x = in < -746.0 ? V{} - 746.0 : in;
+  x = x > 710.0 ? V{} + 710.0 : x;
+  constexpr double shifter = 0x1.8p52;  // adding it rounds |y| < 2^51 to an integer in the low bits
+  const V shifted = x * 0x1.71547652b82fep0 + shifter;  // x log2(e) + 1.5 2^52
+  const V n = shifted - shifter;
+  const V r = (x - n * 0x1.62e42fee00000p-1) - n * 0x1.a39ef35793c76p-33;  // ln 2 = hi + lo, n hi exact
+  constexpr double inverse_factorials[13] = {1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0,
+                                             1.0 / 40320.0,     1.0 / 5040.0,     1.0 / 720.0,     1.0 / 120.0,
+                                             1.0 / 24.0,        1.0 / 6.0,        0.5,             1.0,
+                                             1.0};
+  V p = V{} + 1.0 / 6227020800.0;  // 1/13!
+  for (const double c : inverse_factorials) p = p * r + c;
+  const I k = (I)shifted - std::bit_cast<std::int64_t>(shifter);  // n, from the bits
+  const I k1 = k >> 1, k2 = k - k1;  // each in [-538, 513]: a normal power of two
+  const V s1 = (V)((k1 + 1023) << 52), s2 = (V)((k2 + 1023) << 52);
+  out = p * s1 * s2;
+}
+// std::round (half away from zero) and std::ceil for one lane, by truncation, which is exact below
+// 2^52 (every larger double is an integer). The sign of a zero result is not kept.
+inline double round_lane(double x) {
+  const double a = x < 0 ? -x : x;
+  if (!(a < 0x1p52)) return x;
+  const double t = double(std::int64_t(a));
+  const double r = a - t >= 0.5 ? t + 1 : t;
+  return x < 0 ? -r : r;
+}
+inline double ceil_lane(double x) {
+  if (!(x < 0x1p52 && x > -0x1p52)) return x;
+  const double t = double(std::int64_t(x));
+  return t < x ? t + 1 : t;
+}
+}  // namespace detail
+
+template <std::size_t N, class Tag>
+struct LaneMask {
+  static constexpr std::size_t W = detail::register_doubles<Tag>(), C = N / W;
+  static_assert(N % W == 0);
+  detail::lane_mask_t<W> m[C];
+  friend LaneMask operator!(const LaneMask& a) {
+    LaneMask r;
+    for (std::size_t c = 0; c < C; ++c) r.m[c] = ~a.m[c];
+    return r;
+  }
+  friend LaneMask operator&(const LaneMask& a, const LaneMask& b) {
+    LaneMask r;
+    for (std::size_t c = 0; c < C; ++c) r.m[c] = a.m[c] & b.m[c];
+    return r;
+  }
+  friend LaneMask operator|(const LaneMask& a, const LaneMask& b) {
+    LaneMask r;
+    for (std::size_t c = 0; c < C; ++c) r.m[c] = a.m[c] | b.m[c];
+    return r;
+  }
+  // The registers combined first, then one register's lanes.
+  friend bool any(const LaneMask& a) {
+    auto acc = a.m[0];
+    for (std::size_t c = 1; c < C; ++c) acc |= a.m[c];
+    std::int64_t r = 0;
+    for (std::size_t k = 0; k < W; ++k) r |= acc[k];
+    return r != 0;
+  }
+  friend bool all(const LaneMask& a) {
+    auto acc = a.m[0];
+    for (std::size_t c = 1; c < C; ++c) acc &= a.m[c];
+    std::int64_t r = -1;
+    for (std::size_t k = 0; k < W; ++k) r &= acc[k];
+    return r != 0;
+  }
+};
+
+// N lanes as N / W registers of W doubles.
+template <std::size_t N, class Tag>
+struct Lanes {
+  static_assert(N >= 1 && N <= max_lanes);
+  static constexpr std::size_t W = detail::register_doubles<Tag>(), C = N / W;
+  using Mask = LaneMask<N, Tag>;
+  using Vector = detail::lane_vector_t<W>;
+  using Bits = detail::lane_mask_t<W>;
+  Vector v[C];
+
+  Lanes() = default;  // uninitialized, as a double is
+  Lanes(double x) {   // NOLINT(google-explicit-constructor): a constant in every lane
+    for (std::size_t c = 0; c < C; ++c) v[c] = Vector{} + x;
+  }
+  static Lanes load(const double* p) {
+    Lanes r;
+    __builtin_memcpy(r.v, p, sizeof r.v);
+    return r;
+  }
+  void store(double* p) const { __builtin_memcpy(p, v, sizeof v); }
+  double operator[](std::size_t k) const { return v[k / W][k % W]; }
+  void set(std::size_t k, double x) { v[k / W][k % W] = x; }
+
+// Every operation is a loop over the registers with the vector expression written out: a function
+// taking or returning a bare vector would have a different ABI out of line on each ISA.
+#define VRQUAD_LANE_EACH(expr)                                  \
+  Lanes r;                                                      \
+  for (std::size_t c = 0; c < C; ++c) r.v[c] = (expr);          \
+  return r
+#define VRQUAD_LANE_OP(op)                                                                   \
+  friend Lanes operator op(const Lanes& a, const Lanes& b) { VRQUAD_LANE_EACH(a.v[c] op b.v[c]); } \
+  Lanes& operator op##=(const Lanes& b) { return *this = *this op b; }
+  VRQUAD_LANE_OP(+)
+  VRQUAD_LANE_OP(-)
+  VRQUAD_LANE_OP(*)
+  VRQUAD_LANE_OP(/)
+#undef VRQUAD_LANE_OP
+  friend Lanes operator-(const Lanes& a) { VRQUAD_LANE_EACH(-a.v[c]); }
+#define VRQUAD_LANE_CMP(op)                                            \
+  friend Mask operator op(const Lanes& a, const Lanes& b) {            \
+    Mask r;                                                            \
+    for (std::size_t c = 0; c < C; ++c) r.m[c] = a.v[c] op b.v[c];     \
+    return r;                                                          \
+  }
+  VRQUAD_LANE_CMP(<)
+  VRQUAD_LANE_CMP(<=)
+  VRQUAD_LANE_CMP(>)
+  VRQUAD_LANE_CMP(>=)
+  VRQUAD_LANE_CMP(==)
+  VRQUAD_LANE_CMP(!=)
+#undef VRQUAD_LANE_CMP
+
+  friend Lanes select(const Mask& m, const Lanes& a, const Lanes& b) { VRQUAD_LANE_EACH(m.m[c] ? a.v[c] : b.v[c]); }
+  friend Lanes exp(const Lanes& a) {
+    Lanes r;
+    for (std::size_t c = 0; c < C; ++c) detail::exp_lanes<Vector, Bits>(a.v[c], r.v[c]);
+    return r;
+  }
+  friend Lanes abs(const Lanes& a) { VRQUAD_LANE_EACH((Vector)((Bits)a.v[c] & std::numeric_limits<std::int64_t>::max())); }
+  // As std::fmin / std::fmax: a NaN operand gives the other one.
+  friend Lanes fmin(const Lanes& a, const Lanes& b) {
+    VRQUAD_LANE_EACH((b.v[c] < a.v[c]) | (a.v[c] != a.v[c]) ? b.v[c] : a.v[c]);
+  }
+  friend Lanes fmax(const Lanes& a, const Lanes& b) {
+    VRQUAD_LANE_EACH((b.v[c] > a.v[c]) | (a.v[c] != a.v[c]) ? b.v[c] : a.v[c]);
+  }
+#undef VRQUAD_LANE_EACH
+  // Rare (quantization, pre-integration's panel counts): lane by lane.
+  friend Lanes round(const Lanes& a) { return a.each(detail::round_lane); }
+  friend Lanes ceil(const Lanes& a) { return a.each(detail::ceil_lane); }
+  friend double max_lane(const Lanes& a) {
+    double r = a[0];
+    for (std::size_t k = 1; k < N; ++k) r = a[k] > r ? a[k] : r;
+    return r;
+  }
+
+ private:
+  template <class F>
+  Lanes each(F f) const {
+    Lanes r;
+    for (std::size_t k = 0; k < N; ++k) r.set(k, f((*this)[k]));
+    return r;
+  }
+};
+
+// The scalar case of the lane functions: one lane.
+template <class T>
+constexpr T select(bool m, const T& a, const T& b) {
+  return m ? a : b;
+}
+constexpr bool any(bool m) { return m; }
+constexpr bool all(bool m) { return m; }
+template <std::floating_point T>
+constexpr T max_lane(T x) {
+  return x;
+}
+
+template <class T>
+inline constexpr std::size_t lane_count = 1;
+template <std::size_t N, class Tag>
+inline constexpr std::size_t lane_count<Lanes<N, Tag>> = N;
+
+// The scalar type of one lane: double for packets, the type itself for scalars.
+template <class T>
+struct lane_scalar {
+  using type = T;
+};
+template <std::size_t N, class Tag>
+struct lane_scalar<Lanes<N, Tag>> {
+  using type = double;
+};
+template <class T>
+using lane_scalar_t = typename lane_scalar<T>::type;
+
+// Lane k of x (a scalar is its own lane 0).
+template <std::floating_point T>
+constexpr T& lane(T& x, std::size_t) {
+  return x;
+}
+template <std::floating_point T>
+constexpr T lane(const T& x, std::size_t) {
+  return x;
+}
+template <std::size_t N, class Tag>
+double lane(const Lanes<N, Tag>& x, std::size_t k) {
+  return x[k];
+}
+
+// A Real made from lane_count<Real> doubles at p.
+template <class Real>
+Real load_lanes(const double* p) {
+  if constexpr (is_lanes_v<Real>) return Real::load(p);
+  else return Real(p[0]);
+}
+
+// Per-lane integer counts and random streams of a ray packet: the step counts n are carried as
+// doubles in lanes (exact up to 2^53), a ray's stream id as one 64-bit word per lane.
+template <class Real>
+using count_t = std::conditional_t<is_lanes_v<Real>, Real, std::size_t>;
+template <class Real>
+struct stream_of {
+  using type = std::uint64_t;
+};
+template <std::size_t N, class Tag>
+struct stream_of<Lanes<N, Tag>> {
+  struct type {
+    std::uint64_t id[N];
+  };
+};
+template <class Real>
+using stream_t = typename stream_of<Real>::type;
+
+inline std::uint64_t lane(std::uint64_t x, std::size_t) { return x; }
+template <class S>
+  requires requires(S s) { s.id[0]; }
+std::uint64_t lane(const S& s, std::size_t k) {
+  return s.id[k];
+}
+// The largest count of the packet (the number of steps its longest ray takes).
+inline std::size_t max_count(std::size_t n) { return n; }
+template <std::floating_point T>
+std::size_t max_count(T n) {
+  return static_cast<std::size_t>(n);
+}
+template <std::size_t N, class Tag>
+std::size_t max_count(const Lanes<N, Tag>& n) {
+  return static_cast<std::size_t>(max_lane(n));
+}
+
+}  // namespace vrquad
