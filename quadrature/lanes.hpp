@@ -196,10 +196,10 @@ struct Lanes {
   friend Lanes abs(const Lanes& a) { VRQUAD_LANE_EACH((Vector)((Bits)a.v[c] & std::numeric_limits<std::int64_t>::max())); }
   // As std::fmin / std::fmax: a NaN operand gives the other one.
   friend Lanes fmin(const Lanes& a, const Lanes& b) {
-    VRQUAD_LANE_EACH((b.v[c] < a.v[c]) | (a.v[c] != a.v[c]) ? b.v[c] : a.v[c]);
+    VRQUAD_LANE_EACH(((b.v[c] < a.v[c]) | (a.v[c] != a.v[c])) ? b.v[c] : a.v[c]);
   }
   friend Lanes fmax(const Lanes& a, const Lanes& b) {
-    VRQUAD_LANE_EACH((b.v[c] > a.v[c]) | (a.v[c] != a.v[c]) ? b.v[c] : a.v[c]);
+    VRQUAD_LANE_EACH(((b.v[c] > a.v[c]) | (a.v[c] != a.v[c])) ? b.v[c] : a.v[c]);
   }
 #undef VRQUAD_LANE_EACH
   // Rare (quantization, pre-integration's panel counts): lane by lane.
