@@ -4,14 +4,14 @@
 // it runs on one ray with. A scalar (double, long double) is the case of one lane.
 //
 // Lanes are the compiler's generic vectors (GCC and Clang vector_size) and contain no intrinsics:
-// each operation is lowered to the vector registers of the function it is inlined into, so one
-// source serves every ISA. raycast/ compiles its packet caster once per ISA (Highway's per-target
+// inlined into a function compiled for an ISA, each operation becomes that ISA's vector
+// instructions, so one source serves every ISA. raycast/ compiles its packet caster once per ISA (Highway's per-target
 // compilation) with Tag naming that ISA, which gives every instantiation its own symbol and keeps
 // the copies apart (no ODR clash between ISAs).
 //
 // The policies write the few operations that differ between one lane and many with the functions
 // below: select(mask, a, b), any(mask), all(mask), lane(x, k), lane_count<T>, and exp, abs, fmin,
-// fmax, round found by argument-dependent lookup (a policy says `using std::exp; exp(x)`).
+// fmax, round, ceil found by argument-dependent lookup (a policy says `using std::exp; exp(x)`).
 // Comparisons of lanes give a LaneMask; ! & | combine masks.
 #include <bit>
 #include <concepts>
@@ -56,31 +56,6 @@ template <class Tag>
 constexpr std::size_t register_doubles() {
   if constexpr (requires { Tag::register_doubles; }) return Tag::register_doubles;
   else return 2;
-}
-// exp(x) without branches or table lookups: x = n ln 2 + r with |r| <= ln 2 / 2 (Cody-Waite, ln 2
-// in two parts), exp(r) by its Taylor polynomial of degree 13 (truncation |r|^14 / 14! < 5e-18,
-// below eps / 40), and 2^n applied as two exact powers of two so that n from -1076 to 1025 covers
-// the whole range: subnormal results, 0 below, inf above. Within 2 ulp of std::exp
-// (tests/quadrature/test_lanes.cpp). NaN stays NaN: the clamps are comparisons that a NaN fails,
-// and no float-to-integer conversion is undefined for it. V is a lane vector, I its mask type.
-template <class V, class I>
-void exp_lanes(const V& in, V& out) {  // by reference: a bare vector return has an ISA-dependent ABI
-  V x = in < -746.0 ? V{} - 746.0 : in;
-  x = x > 710.0 ? V{} + 710.0 : x;
-  constexpr double shifter = 0x1.8p52;  // adding it rounds |y| < 2^51 to an integer in the low bits
-  const V shifted = x * 0x1.71547652b82fep0 + shifter;  // x log2(e) + 1.5 2^52
-  const V n = shifted - shifter;
-  const V r = (x - n * 0x1.62e42fee00000p-1) - n * 0x1.a39ef35793c76p-33;  // ln 2 = hi + lo, n hi exact
-  constexpr double inverse_factorials[13] = {1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0,
-                                             1.0 / 40320.0,     1.0 / 5040.0,     1.0 / 720.0,     1.0 / 120.0,
-                                             1.0 / 24.0,        1.0 / 6.0,        0.5,             1.0,
-                                             1.0};
-  V p = V{} + 1.0 / 6227020800.0;  // 1/13!
-  for (const double c : inverse_factorials) p = p * r + c;
-  const I k = (I)shifted - std::bit_cast<std::int64_t>(shifter);  // n, from the bits
-  const I k1 = k >> 1, k2 = k - k1;  // each in [-538, 513]: a normal power of two
-  const V s1 = (V)((k1 + 1023) << 52), s2 = (V)((k2 + 1023) << 52);
-  out = p * s1 * s2;
 }
 // std::round (half away from zero) and std::ceil for one lane, by truncation, which is exact below
 // 2^52 (every larger double is an integer). The sign of a zero result is not kept.
@@ -140,6 +115,8 @@ template <std::size_t N, class Tag>
 struct Lanes {
   static_assert(N >= 1 && N <= max_lanes);
   static constexpr std::size_t W = detail::register_doubles<Tag>(), C = N / W;
+  // More than one register, so that a Lanes is passed in memory by value, on every ISA alike.
+  static_assert(C >= 2 && N % W == 0);
   using Mask = LaneMask<N, Tag>;
   using Vector = detail::lane_vector_t<W>;
   using Bits = detail::lane_mask_t<W>;
@@ -190,7 +167,7 @@ struct Lanes {
   friend Lanes select(const Mask& m, const Lanes& a, const Lanes& b) { VRQUAD_LANE_EACH(m.m[c] ? a.v[c] : b.v[c]); }
   friend Lanes exp(const Lanes& a) {
     Lanes r;
-    for (std::size_t c = 0; c < C; ++c) detail::exp_lanes<Vector, Bits>(a.v[c], r.v[c]);
+    for (std::size_t c = 0; c < C; ++c) exp_lanes(a.v[c], r.v[c]);
     return r;
   }
   friend Lanes abs(const Lanes& a) { VRQUAD_LANE_EACH((Vector)((Bits)a.v[c] & std::numeric_limits<std::int64_t>::max())); }
@@ -212,6 +189,30 @@ struct Lanes {
   }
 
  private:
+  // exp(x) without branches or table lookups: x = n ln 2 + r with |r| <= ln 2 / 2 (Cody-Waite, ln 2
+  // in two parts), exp(r) by its Taylor polynomial of degree 13 (truncation |r|^14 / 14! < 5e-18,
+  // below eps / 40), and 2^n applied as two exact powers of two so that n from -1076 to 1025 covers
+  // the whole range: subnormal results, 0 below, inf above. Within 2 ulp of std::exp
+  // (tests/quadrature/test_lanes.cpp). NaN stays NaN: the clamps are comparisons that a NaN fails,
+  // and no float-to-integer conversion is undefined for it. A member, so its symbol is the ISA's.
+  static void exp_lanes(const Vector& in, Vector& out) {  // by reference: a bare vector return has an ISA-dependent ABI
+    Vector x = in < -746.0 ? Vector{} - 746.0 : in;
+    x = x > 710.0 ? Vector{} + 710.0 : x;
+    constexpr double shifter = 0x1.8p52;  // adding it rounds |y| < 2^51 to an integer in the low bits
+    const Vector shifted = x * 0x1.71547652b82fep0 + shifter;  // x log2(e) + 1.5 2^52
+    const Vector n = shifted - shifter;
+    const Vector r = (x - n * 0x1.62e42fee00000p-1) - n * 0x1.a39ef35793c76p-33;  // ln 2 = hi + lo, n hi exact
+    constexpr double inverse_factorials[13] = {1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0,
+                                               1.0 / 40320.0,     1.0 / 5040.0,     1.0 / 720.0,     1.0 / 120.0,
+                                               1.0 / 24.0,        1.0 / 6.0,        0.5,             1.0,
+                                               1.0};
+    Vector p = Vector{} + 1.0 / 6227020800.0;  // 1/13!
+    for (const double c : inverse_factorials) p = p * r + c;
+    const Bits k = (Bits)shifted - std::bit_cast<std::int64_t>(shifter);  // n, from the bits
+    const Bits k1 = k >> 1, k2 = k - k1;  // each in [-538, 513]: a normal power of two
+    const Vector s1 = (Vector)((k1 + 1023) << 52), s2 = (Vector)((k2 + 1023) << 52);
+    out = p * s1 * s2;
+  }
   template <class F>
   Lanes each(F f) const {
     Lanes r;

@@ -81,11 +81,15 @@ Real segment_emission(const Transfer& tf, Real s_a, Real s_b, Real d) {
   Real emission = 0, local = 0;
   for (std::size_t k = 0; k < panels; ++k) {
     const auto live = Real(Scalar(k)) < panels_real;
-    const Real s0 = s_a + Real(Scalar(k)) * du * ds, sds = du * ds;  // panel: s from s0 to s0 + sds
+    // Panel: s from s0 to s0 + sds. A lane past its own panels reads its first one again (masked):
+    // beyond s_b a transfer function may not even be defined.
+    const Real s0 = select(live, s_a + Real(Scalar(k)) * du * ds, s_a), sds = du * ds;
     const Real e = dp * detail::gauss_unit<Real>([&](Real v) {
       const Real s = s0 + v * sds;
       const Real tau = tf.tau(s);
       const Real c = tf.color(s);
+      if constexpr (!is_lanes_v<Real>)
+        if (tau == 0 || c == 0) return Real(0);  // one ray skips the nested depth where nothing is emitted
       return select((tau == Real(0)) | (c == Real(0)), Real(0), c * tau * exp(-(local + dp * v * segment_mean_tau(tf, s0, s))));
     });
     emission += select(live, e, Real(0));

@@ -11,8 +11,7 @@
 //
 // Real may be a packet of rays (Lanes, lanes.hpp): then D, n and the stream are per lane, the loop
 // runs to the largest n, and a lane past its own n (or stopped by an effect) marches steps of
-// length 0 at its end, which add nothing to t and I and leave T as it is (a few eps: T is
-// recomputed from the same t). Positions theta inside a step are then the same in every lane
+// length 0 at its end, which add nothing to t and I and leave T as it is. Positions theta inside a step are then the same in every lane
 // (a node of a fixed rule) or differ per lane (a stochastic rule's points); the same code serves both.
 #include <array>
 #include <cmath>
@@ -170,10 +169,12 @@ struct VriResult {
   count_t<Real> steps;   // n
 };
 
-// Renderer effects hooked into the step loop (raycast/ supplies them). The one hook is optional
-// and an effect set without it compiles to the plain loop:
+// Renderer effects hooked into the step loop (raycast/ supplies them). The hooks are optional and
+// an effect set without them compiles to the plain loop:
 //   fx.after_step(T, I) -> bool  may change T and I in place (e.g. fixed-point accumulation) and
-//                                returns false to stop marching (early ray termination).
+//                                returns false to stop marching (early ray termination); on lanes
+//                                it returns the mask of the lanes that march on;
+//   fx.active() -> bool          false: the set does nothing on this ray, after_step is not called.
 struct NoEffects {};
 
 namespace detail {
@@ -247,7 +248,7 @@ VriResult<typename Path::real_type> integrate_vri(const Path& path, count_t<type
     detail::begin_step(outer, step);
     I.add(outer.emission(step));
     t.add(step.depth(lane_scalar_t<Real>(1)));
-    T = step.transmittance(lane_scalar_t<Real>(1));
+    T = select(after > n, T, step.transmittance(lane_scalar_t<Real>(1)));  // a done lane keeps its T
     if (const Sample<Real>* end = step.end_sample()) {
       carried = *end;
       has_carried = true;

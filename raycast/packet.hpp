@@ -5,7 +5,8 @@
 // rule != outer rule) run on the one-ray caster: compiling all 98 compositions for three ISAs
 // would take about 15 minutes on 2 cores. The kernel (packet_rule.cpp,
 // one unit per inner rule) is compiled for each instruction set Google Highway targets here
-// (AVX-512, AVX2 and the baseline SSE2) and the best one this CPU has is chosen at run time, so
+// (AVX-512, AVX2 and the baseline, Highway's EMU128: SSE2 code on x86-64) and the best one this CPU
+// has is chosen at run time, so
 // the default portable binary runs it at the CPU's own vector width.
 //
 // It is the quadrature of cast_ray (caster.hpp) on each lane: the same clipped (and jittered)
@@ -13,11 +14,10 @@
 // trilinear arithmetic, the scene's transfer functions, early termination after the step where
 // 1 - T first reaches the threshold, and each stochastic rule's stream per pixel. Only rounding
 // differs:
-//   * exp is the lanes' own (within 2 ulp of std::exp, lanes.hpp);
-//   * a lane that is done (a shorter ray in perspective, or stopped) marches steps of length 0,
-//     after which T is exp(-t) of its final compensated t instead of exp(-(t_i + dt_i)): a relative
-//     eps (1 + t) in T;
+//   * exp is the lanes' own (within 2 ulp of std::exp, lanes.hpp), a relative 2 eps (1 + t) in T;
 //   * the compiler may fuse a multiply and an add on one ISA and not on another.
+// (A lane that is done, a shorter ray in perspective or a stopped one, marches steps of length 0
+// that leave its I and T as they are.)
 // So I and alpha agree to a few (1 + t(D)) eps; the tests hold them to 1e-12 relative + 1e-15 on
 // every instruction set the machine has, for every composition.
 // Assumed: finite tau (an opacity table with alpha = 1 gives tau = inf and NaN in both casters).

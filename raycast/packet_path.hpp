@@ -21,8 +21,9 @@ constexpr std::size_t lanes = 16;
 
 // The rays of one packet, as the caster's stages make them (caster.hpp): the sample start (the
 // clipped and jittered entry plus the sample offset), the direction, D, n = step_count(D, d) and
-// the pixel index as the random stream. A lane that misses the box marches one step of length 0
-// from a point in the box: I = 0, T = 1, as the one-ray caster's miss.
+// the pixel index as the random stream. A lane that misses the box has D = 0 and n = 1: it marches
+// steps of length 0 from a point in the box while its packet goes on, I = 0, T = 1, as the one-ray
+// caster's miss.
 struct Rays {
   alignas(64) double origin[3][lanes], direction[3][lanes], length[lanes], steps[lanes];
   std::uint64_t stream[lanes];

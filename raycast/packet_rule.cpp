@@ -1,5 +1,5 @@
-// The packet kernel for one inner rule (VRQUAD_INNER_RULE, its index in StepRules) with every outer
-// rule and transmittance the casters compile: integrate_vri itself on Lanes, the policies of
+// The packet kernel for one inner rule (VRQUAD_INNER_RULE, its index in StepRules) as its own outer
+// rule, with either caster transmittance: integrate_vri itself on Lanes, the policies of
 // quadrature/ unchanged. This file is compiled once per instruction set Google Highway targets
 // (hwy/foreach_target.h includes it again for each, in its own namespace HWY_NAMESPACE), and
 // render_packet picks the best one this CPU has at run time.

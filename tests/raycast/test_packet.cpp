@@ -191,3 +191,17 @@ TEST_CASE("packet caster gives the same image on every instruction set the machi
     }
   CHECK_THROWS_AS(render_packet_on(small_scene("parallel", Centering::node), "no such isa"), std::invalid_argument);
 }
+
+TEST_CASE("packet caster pre-integrates stiff steps with a transfer function defined only on the data", "[raycast][packet]") {
+  // Stiff steps split into as many panels as their optical depth (preintegrated.hpp), so the lanes
+  // of a packet need different counts. A lane past its own panels must not read the transfer
+  // function beyond its step: an opacity table over [0, 1.01] throws outside it.
+  Scene s = small_scene("perspective", Centering::node);
+  s.height = 2;
+  s.rules.inner = s.rules.outer = RuleChoice::of<PreIntegrated>();
+  s.tau = TransferFunction::opacity_corrected(TransferFunction::identity(0.99), 1e-3);  // depth up to ~100 a step
+  s.color.rgb = {TransferFunction::identity(1), TransferFunction::identity(1), TransferFunction::identity(1)};
+  const Image reference = generic(s);
+  require_close(render_packet(s), reference);
+  CHECK(reference.at(8, 0, 3) > 0.99);
+}
