@@ -201,7 +201,7 @@ HWY_FLATTEN void shade(const Scene& scene, std::size_t j, std::size_t i0, Image&
   const RendererEffects effects(scene.effects);
   Real I[3], T = 1;
   for (int c = 0; c < 3; ++c) {
-    if (c > 0 && scene.color[c] == scene.color[c - 1]) {
+    if (c > 0 && StandardStages{}.same_color(scene, c, c - 1)) {
       I[c] = I[c - 1];
       continue;
     }
@@ -218,8 +218,8 @@ HWY_FLATTEN void shade(const Scene& scene, std::size_t j, std::size_t i0, Image&
 }
 
 // Row j of the image with the scene's transmittance (in the unnamed namespace: each rule's unit has
-// its own). The outer rule is the inner one (packet_unsupported): every mixed pair on every ISA
-// would be 98 x 3 kernels, 15 minutes of compiling on 2 cores.
+// its own). The outer rule is the inner one (packet_unsupported): the 84 mixed compositions would
+// be 84 x 3 more kernels, some 15 minutes of compiling on 2 cores.
 void ShadeRow(const Scene& scene, std::size_t j, Image& image) {
   dispatch<std::tuple<Inner>, std::tuple<Inner>, CasterTransmittances, CasterSummations>(
       scene.rules, [&]<class I, class O, class T, class S>(I, O, T, S) {

@@ -39,7 +39,7 @@ bool render_vectorized(const Scene& scene) {
   // evaluates as many as its busiest lane has (about 3.5 of 16): slower than one ray at a time
   // (vrquad bench), so it stays on the one-ray caster.
   const bool monte_carlo = scene.rules.inner == RuleChoice::of<MonteCarlo>() || scene.rules.outer == RuleChoice::of<MonteCarlo>();
-  return !scene.exact_rays && !monte_carlo && packet_unsupported(scene).empty();
+  return !monte_carlo && packet_unsupported(scene).empty();  // which refuses exact rays
 }
 
 Image render_generic(const Scene& scene) {
