@@ -33,11 +33,18 @@ math(EXPR _last "${VRQUAD_INNER_RULES} - 1")
 set(VRQUAD_HWY_DISABLED "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SSE4)")
 target_compile_definitions(vrquad_raycast PRIVATE ${VRQUAD_HWY_DISABLED})
 foreach(rule RANGE ${_last})
-  # The one-ray caster's and the packet kernel's instances of this inner rule (render_rule.hpp,
-  # packet_rule.cpp).
-  foreach(part render packet)
-    add_library(vrquad_${part}_rule_${rule} OBJECT ${part}_rule.cpp)
-    target_compile_definitions(vrquad_${part}_rule_${rule} PRIVATE VRQUAD_INNER_RULE=${rule} ${VRQUAD_HWY_DISABLED})
+  # The one-ray caster's instances with this inner rule (render_rule.hpp), and the packet kernel's
+  # with it as outer rule (packet_rule.cpp), twice: paired with itself (fused) and with the others
+  # (mixed).
+  foreach(part render packet packet_mixed)
+    string(REGEX REPLACE "_mixed$" "" _source ${part})
+    set(_mixed 0)
+    if(part STREQUAL "packet_mixed")
+      set(_mixed 1)
+    endif()
+    add_library(vrquad_${part}_rule_${rule} OBJECT ${_source}_rule.cpp)
+    target_compile_definitions(vrquad_${part}_rule_${rule} PRIVATE VRQUAD_INNER_RULE=${rule} VRQUAD_PACKET_MIXED=${_mixed}
+                               ${VRQUAD_HWY_DISABLED})
     target_link_libraries(vrquad_${part}_rule_${rule} PRIVATE vrquad::quadrature nlohmann_json::nlohmann_json hwy::hwy vrquad_warnings)
     target_include_directories(vrquad_${part}_rule_${rule} PRIVATE ${VRQUAD_BUILD_INCLUDE})
     target_sources(vrquad_raycast PRIVATE $<TARGET_OBJECTS:vrquad_${part}_rule_${rule}>)

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -87,8 +88,16 @@ class Grid {
  public:
   using Sizes = std::array<std::size_t, 3>;
 
+  Grid(const Grid&) = default;
+  Grid& operator=(const Grid&) = default;
+  // A move is a copy (of a shared pointer), so a moved-from grid stays whole and data_ never dangles.
+  Grid(Grid&& other) noexcept : Grid(static_cast<const Grid&>(other)) {}
+  Grid& operator=(Grid&& other) noexcept { return *this = static_cast<const Grid&>(other); }
+
   Grid(Box box, Sizes sizes, std::vector<double> values, Centering centering = Centering::node)
-      : box_(box), sizes_(sizes), values_(std::move(values)), centering_(centering) {
+      : box_(box), sizes_(sizes), values_(std::make_shared<const std::vector<double>>(std::move(values))),
+        data_(values_->data()),
+        centering_(centering) {
     std::size_t count = 1;
     for (int k = 0; k < 3; ++k) {
       if (sizes_[k] < 2)
@@ -100,12 +109,12 @@ class Grid {
       spacing_[k] = (box_.hi[k] - box_.lo[k]) / cells;
       inv_spacing_[k] = cells / (box_.hi[k] - box_.lo[k]);
     }
-    if (values_.size() != count)
-      throw std::invalid_argument("vrquad::Grid: " + std::to_string(values_.size()) + " values for " +
+    if (values_->size() != count)
+      throw std::invalid_argument("vrquad::Grid: " + std::to_string(values_->size()) + " values for " +
                                   std::to_string(sizes_[0]) + " x " + std::to_string(sizes_[1]) + " x " +
                                   std::to_string(sizes_[2]) + " samples");
     for (std::size_t i = 0; i < count; ++i)
-      if (!std::isfinite(values_[i]))
+      if (!std::isfinite(data_[i]))
         throw std::invalid_argument("vrquad::Grid: sample " + std::to_string(i) + " is not finite");
   }
 
@@ -183,7 +192,7 @@ class Grid {
       out.f[k] = v - double(i[k]);
     }
     const std::size_t nx = sizes_[0], nxy = nx * sizes_[1];
-    const double* c = values_.data() + i[2] * nxy + i[1] * nx + i[0];
+    const double* c = data_ + i[2] * nxy + i[1] * nx + i[0];
     out.corner = {c[0], c[1], c[nx], c[nx + 1], c[nxy], c[nxy + 1], c[nxy + nx], c[nxy + nx + 1]};
     return out;
   }
@@ -203,7 +212,7 @@ class Grid {
   const Box& box() const { return box_; }
   const Sizes& sizes() const { return sizes_; }
   Centering centering() const { return centering_; }
-  const std::vector<double>& values() const { return values_; }
+  const std::vector<double>& values() const { return *values_; }
   // The trilinear polynomial this node-centred grid samples exactly, if it was made from one.
   const std::optional<TrilinearPolynomial>& sampled_polynomial() const { return polynomial_; }
   // Distance between neighbouring samples along each axis (the paper's cell size l).
@@ -212,7 +221,9 @@ class Grid {
  private:
   Box box_;
   Sizes sizes_;
-  std::vector<double> values_;
+  // Shared and never changed: copies of a Scene share its grid (the benchmark's is 128 MB).
+  std::shared_ptr<const std::vector<double>> values_;
+  const double* data_;
   Centering centering_;
   std::array<double, 3> spacing_{}, inv_spacing_{};
   std::optional<TrilinearPolynomial> polynomial_;

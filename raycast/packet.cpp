@@ -54,7 +54,6 @@ void transfer_lanes(const TransferFunction& tf, const double* s, double* out) {
 std::string packet_unsupported(const Scene& scene) {
   if (scene.compositing != Compositing::front_to_back) return "compositing is not front to back";
   if (scene.exact_rays) return "exact rays are not a cast";
-  if (scene.rules.inner != scene.rules.outer) return "the inner and outer rules differ (only pairs of one rule are compiled per ISA)";
   return "";
 }
 
@@ -65,9 +64,10 @@ Image render_packet(const Scene& scene) {
   Image image(scene.width, scene.height);
   // Rows are handed to the threads by for_each_pixel, one "pixel" per row; each row writes its own
   // pixels of `image`.
-  scene.rules.inner.visit([&]<class Inner>(std::type_identity<Inner>) {
+  scene.rules.outer.visit([&]<class Outer>(std::type_identity<Outer>) {
     for_each_pixel(1, scene.height, scene.threads, [&](std::size_t, std::size_t j) {
-      packet::shade_row<Inner>(scene, j, image);
+      if (scene.rules.inner == scene.rules.outer) packet::shade_row<Outer, true>(scene, j, image);
+      else packet::shade_row<Outer, false>(scene, j, image);
       return Rgba{};
     });
   });

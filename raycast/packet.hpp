@@ -1,10 +1,9 @@
 #pragma once
 // The packet caster: sixteen adjacent pixels of a row marched together by integrate_vri on Lanes
-// (quadrature/lanes.hpp), so every rule as a pair with itself, with either transmittance, on every
-// field and transfer function, runs vectorized through the policies' own code. Mixed pairs (inner
-// rule != outer rule) run on the one-ray caster: compiling all 98 compositions for three ISAs
-// would take about 15 minutes on 2 cores. The kernel (packet_rule.cpp,
-// one unit per inner rule) is compiled for each instruction set Google Highway targets here
+// (quadrature/lanes.hpp), so every composition of rules, with either transmittance, on every
+// field and transfer function, runs vectorized through the policies' own code. The kernel
+// (packet_rule.cpp, one unit per outer rule, the inner rule inlined when it is the same rule and
+// called through a table of its functions otherwise) is compiled for each instruction set Google Highway targets here
 // (AVX-512, AVX2 and the baseline, Highway's EMU128: SSE2 code on x86-64) and the best one this CPU
 // has is chosen at run time, so
 // the default portable binary runs it at the CPU's own vector width.
@@ -31,8 +30,8 @@
 
 namespace vrquad {
 
-// Why the packet caster cannot render `scene`, or "" if it can: it composites front to back, casts
-// rays (a scene of exact rays has no quadrature) and takes one rule as inner and outer rule.
+// Why the packet caster cannot render `scene`, or "" if it can: it composites front to back and
+// casts rays (a scene of exact rays has no quadrature).
 std::string packet_unsupported(const Scene& scene);
 
 // The image by the packet kernel of the best instruction set this CPU has. Throws
@@ -49,8 +48,9 @@ std::vector<std::string> packet_isas();
 Image render_packet_on(const Scene& scene, const std::string& isa);
 
 namespace packet {
-// Row j of the image by the kernel of inner rule Inner (packet_rule.cpp, one unit per rule).
-template <class Inner>
+// Row j of the image by the kernel of outer rule Outer (packet_rule.cpp): the fused unit's if the
+// scene's inner rule is Outer too, the mixed unit's otherwise.
+template <class Outer, bool Fused>
 void shade_row(const Scene& scene, std::size_t j, Image& image);
 }  // namespace packet
 

@@ -1,5 +1,6 @@
-// The packet kernel for one inner rule (VRQUAD_INNER_RULE, its index in StepRules) as its own outer
-// rule, with either caster transmittance: integrate_vri itself on Lanes, the policies of
+// The packet kernel of one rule of StepRules (VRQUAD_INNER_RULE, its index) as outer rule, with
+// either caster transmittance and, in the fused unit, the same rule as inner rule or, in the mixed
+// unit (VRQUAD_PACKET_MIXED), any other: integrate_vri itself on Lanes, the policies of
 // quadrature/ unchanged. This file is compiled once per instruction set Google Highway targets
 // (hwy/foreach_target.h includes it again for each, in its own namespace HWY_NAMESPACE), and
 // render_packet picks the best one this CPU has at run time.
@@ -9,6 +10,11 @@
 // compiler vectorizes the lane loops for that ISA (a template left out of line would be compiled
 // for the baseline). What is compiled once for the baseline is called, not inlined: the ray setup,
 // analytic fields and table transfer functions (packet.cpp).
+//
+// The inner rule reaches the kernel through a table of four functions (InnerOps), compiled in the
+// inner rule's own unit: 7 outer + 7 inner instances per transmittance and ISA instead of the
+// 7 x 7 compositions, which would take some 15 minutes to compile on 2 cores. A rule paired with
+// itself is compiled as one piece (the fused unit), the same arithmetic without the calls.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -32,9 +38,11 @@
 
 HWY_BEFORE_NAMESPACE();
 namespace vrquad::packet::HWY_NAMESPACE {
-namespace {
 
 namespace hn = hwy::HWY_NAMESPACE;
+
+// Isa, Real, GridLanes and Path are the same in every unit of this file (named, not in an unnamed
+// namespace), so one unit's inner rule can step another unit's Path.
 
 // The tag: one Lanes type per ISA, in registers of this ISA's width (at least SSE2's two doubles),
 // whose masks are tested by the ISA's own instruction (AVX-512 kortest, AVX2 vmovmskpd).
@@ -52,7 +60,6 @@ struct Isa {
   }
 };
 using Real = Lanes<lanes, Isa>;
-using Inner = std::tuple_element_t<VRQUAD_INNER_RULE, StepRules>;
 
 // Grid::operator() at origin + l direction for a packet, operation for operation. Two savings
 // that leave every value as it was:
@@ -204,19 +211,101 @@ class Path {
 // Pre-integration's segment integrals (preintegrated.hpp) on this ISA, compiled once here instead of
 // inlined into every composition that uses them (found by argument-dependent lookup from the rule:
 // 64 nested lookups per step made each such composition minutes to compile).
-[[maybe_unused]] HWY_NOINLINE HWY_FLATTEN Real segment_mean_tau(const Path<Real>& path, Real s_a, Real s_b) {
+inline HWY_NOINLINE HWY_FLATTEN Real segment_mean_tau(const Path<Real>& path, Real s_a, Real s_b) {
   return vrquad::segment_mean_tau(path, s_a, s_b);
 }
-[[maybe_unused]] HWY_NOINLINE HWY_FLATTEN Real segment_emission(const Path<Real>& path, Real s_a, Real s_b, Real d) {
+inline HWY_NOINLINE HWY_FLATTEN Real segment_emission(const Path<Real>& path, Real s_a, Real s_b, Real d) {
   return vrquad::segment_emission(path, s_a, s_b, d);
 }
 
 
+// An inner rule chosen at run time: its hooks and depth (rule.hpp) through InnerOps, on a Step whose
+// Path is this file's. One call per depth the outer rule asks for past the step's start (the
+// step's end is asked once and kept: one call per step for Riemann, trapezoid and pre-integration
+// as outer rules, one per interior node or point for the others).
+template <class Trans>
+class AnyInner;
+template <class Trans>
+using AnyStep = Step<Path<Real>, AnyInner<Trans>, Trans>;
+template <class Trans>
+struct InnerOps {
+  void (*start)(void* rule, const RayPlan<Real>& plan);
+  void (*begin_step)(void* rule, AnyStep<Trans>& step);
+  Real (*depth)(void* rule, AnyStep<Trans>& step, double theta);        // theta common to all lanes
+  Real (*depth_lanes)(void* rule, AnyStep<Trans>& step, Real theta);    // theta per lane
+};
+
+template <class Trans>
+class AnyInner {
+ public:
+  static constexpr std::string_view name = "any";  // the facts are the chosen rule's (Composition)
+  static constexpr double order = 0;
+  static constexpr bool stochastic = false, exact_for_linear_scalar = false;
+
+  AnyInner(void* rule, const InnerOps<Trans>& ops) : rule_(rule), ops_(&ops) {}
+  void start(const RayPlan<Real>& plan) { ops_->start(rule_, plan); }
+  template <class S>
+  void begin_step(S& step) {
+    if (ops_->begin_step) ops_->begin_step(rule_, step);
+  }
+  template <class S, class Theta>
+  typename S::real_type depth(S& step, Theta theta) const {
+    if constexpr (is_lanes_v<Theta>) return ops_->depth_lanes(rule_, step, theta);
+    else return ops_->depth(rule_, step, double(theta));
+  }
+
+ private:
+  void* rule_;
+  const InnerOps<Trans>* ops_;
+};
+
+// Inner rule I's table, compiled in I's unit only (the extern declarations below keep the others
+// from instantiating it).
+template <class I, class Trans>
+struct Erased {
+  static I& of(void* rule) { return *static_cast<I*>(rule); }
+  static HWY_FLATTEN void start(void* rule, const RayPlan<Real>& plan) { detail::start_rule(of(rule), plan); }
+  static HWY_FLATTEN void begin_step(void* rule, AnyStep<Trans>& step) { of(rule).begin_step(step); }
+  static HWY_FLATTEN Real depth(void* rule, AnyStep<Trans>& step, double theta) { return of(rule).depth(step, theta); }
+  static HWY_FLATTEN Real depth_lanes(void* rule, AnyStep<Trans>& step, Real theta) { return of(rule).depth(step, theta); }
+};
+template <class I, class Trans>
+const InnerOps<Trans>& inner_ops() {
+  // No begin_step where the rule has none: a call spills every live register of the caller.
+  constexpr auto begin_step = [] {
+    void (*f)(void*, AnyStep<Trans>&) = nullptr;
+    if constexpr (requires(I& r, AnyStep<Trans>& st) { r.begin_step(st); }) f = &Erased<I, Trans>::begin_step;
+    return f;
+  }();
+  static constexpr InnerOps<Trans> ops{&Erased<I, Trans>::start, begin_step, &Erased<I, Trans>::depth,
+                                       &Erased<I, Trans>::depth_lanes};
+  return ops;
+}
+// The mixed unit of a rule defines its table (VRQUAD_PACKET_MIXED: this file is compiled twice per
+// rule, fused and mixed, to keep each unit's compile time under a minute).
+#define VRQUAD_INNER_OPS(I, T) template const InnerOps<T>& inner_ops<std::tuple_element_t<I, StepRules>, T>();
+#define VRQUAD_INNER_OPS_ALL(X, I) X(I, ExactExp) X(I, ProductTransmittance)
+#define VRQUAD_EACH_RULE(X, Y) Y(X, 0) Y(X, 1) Y(X, 2) Y(X, 3) Y(X, 4) Y(X, 5) Y(X, 6)
+static_assert(std::tuple_size_v<StepRules> == 7 && std::is_same_v<CasterTransmittances, std::tuple<ExactExp, ProductTransmittance>>,
+              "the inner-rule tables below are listed by hand");
+#define VRQUAD_EXTERN_OPS(I, T) extern VRQUAD_INNER_OPS(I, T)
+VRQUAD_EACH_RULE(VRQUAD_EXTERN_OPS, VRQUAD_INNER_OPS_ALL)
+#if VRQUAD_PACKET_MIXED
+VRQUAD_INNER_OPS_ALL(VRQUAD_INNER_OPS, VRQUAD_INNER_RULE)
+#endif
+
+namespace {
+
+using Outer = std::tuple_element_t<VRQUAD_INNER_RULE, StepRules>;
+
 // Pixels i0 .. i0 + lanes - 1 of row j, as cast_ray does one pixel: each colour channel (once per
 // distinct transfer function) is the VRI along the rays, alpha = 1 - T(D). The scene's loop effects
-// are tested after every step, a branch on their settings when the scene names none.
-template <class Outer, class Trans>
-HWY_FLATTEN void shade(const Scene& scene, std::size_t j, std::size_t i0, Image& image) {
+// are tested after every step, a branch on their settings when the scene names none. Each channel
+// takes a copy of `inner`: in the fused unit the seeded rule itself, in the mixed unit a handle to
+// the one rule object of the row, which every channel and packet shares. Both are right because a
+// rule's start() resets all its depth reads (a stochastic rule's generator, per ray and role).
+template <class Outer, class Trans, class Inner>
+HWY_FLATTEN void shade(const Scene& scene, std::size_t j, std::size_t i0, Image& image, const Inner& inner) {
   Rays rays;
   make_rays(scene, j, i0, rays);
   const Real n = Real::load(rays.steps);
@@ -230,8 +319,7 @@ HWY_FLATTEN void shade(const Scene& scene, std::size_t j, std::size_t i0, Image&
       continue;
     }
     const Path<Real> path(scene, rays, c);
-    const auto r = integrate_vri<Inner, Outer, Trans>(path, n, default_rule<Inner>(scene.seed, 0),
-                                                      default_rule<Outer>(scene.seed, 0), Trans{}, stream, effects);
+    const auto r = integrate_vri(path, n, Inner(inner), default_rule<Outer>(scene.seed, 0), Trans{}, stream, effects);
     I[c] = r.intensity;
     T = r.transmittance;
   }
@@ -241,14 +329,25 @@ HWY_FLATTEN void shade(const Scene& scene, std::size_t j, std::size_t i0, Image&
   }
 }
 
-// Row j of the image with the scene's transmittance (in the unnamed namespace: each rule's unit has
-// its own). The outer rule is the inner one (packet_unsupported): the 84 mixed compositions would
-// be 84 x 3 more kernels, some 15 minutes of compiling on 2 cores.
+// Row j of the image with the scene's transmittance and this unit's rule as outer rule (in the
+// unnamed namespace: each unit has its own). The fused unit takes the rule as inner rule too,
+// inlined; the mixed unit any other inner rule, through its table. Inlined, Riemann's own pair ran
+// 1.2 times as fast as through the table (vrquad bench, parallel); the richer rules within noise.
 void ShadeRow(const Scene& scene, std::size_t j, Image& image) {
-  dispatch<std::tuple<Inner>, std::tuple<Inner>, CasterTransmittances, CasterSummations>(
+#if VRQUAD_PACKET_MIXED
+  dispatch<StepRules, std::tuple<Outer>, CasterTransmittances, CasterSummations>(
       scene.rules, [&]<class I, class O, class T, class S>(I, O, T, S) {
-        for (std::size_t i0 = 0; i0 < scene.width; i0 += lanes) shade<O, T>(scene, j, i0, image);
+        I rule = default_rule<I>(scene.seed, 0);
+        const AnyInner<T> any(&rule, inner_ops<I, T>());  // one kernel for every inner rule
+        for (std::size_t i0 = 0; i0 < scene.width; i0 += lanes) shade<O, T>(scene, j, i0, image, any);
       });
+#else
+  dispatch<std::tuple<Outer>, std::tuple<Outer>, CasterTransmittances, CasterSummations>(
+      scene.rules, [&]<class I, class O, class T, class S>(I, O, T, S) {
+        const I rule = default_rule<I>(scene.seed, 0);
+        for (std::size_t i0 = 0; i0 < scene.width; i0 += lanes) shade<O, T>(scene, j, i0, image, rule);
+      });
+#endif
 }
 
 }  // namespace
@@ -259,11 +358,12 @@ HWY_AFTER_NAMESPACE();
 namespace vrquad::packet {
 HWY_EXPORT(ShadeRow);
 
-template <class Inner>
+template <class Outer, bool Fused>
 void shade_row(const Scene& scene, std::size_t j, Image& image) {
   HWY_DYNAMIC_DISPATCH(ShadeRow)(scene, j, image);
 }
-template void shade_row<std::tuple_element_t<VRQUAD_INNER_RULE, StepRules>>(const Scene&, std::size_t, Image&);
+template void shade_row<std::tuple_element_t<VRQUAD_INNER_RULE, StepRules>, !VRQUAD_PACKET_MIXED>(const Scene&, std::size_t,
+                                                                                                 Image&);
 
 }  // namespace vrquad::packet
 #endif  // HWY_ONCE

@@ -7,7 +7,7 @@
 // The scene is the caster benchmark's: a random 256^3 node grid on the unit cube, 512 pixels wide,
 // d = 1/1024, tau = s, C = 1; parallel rays along +z, and perspective from 1 before the z = 0 face,
 // which the image covers. Only the middle rows are rendered (the same rays, so the same memory
-// traffic per sample). Rates are samples per CPU second of the process: other load on the machine
+// traffic per sample), and the generic caster only the middle one. Rates are samples per CPU second of the process: other load on the machine
 // does not dilute them, but they vary by ~15% between runs on a shared machine. The issue's
 // targets are printed as findings; the study fails (exit 1) only when a vectorized image differs
 // from the generic caster's by more than packet.hpp's bound, since a wrong image is not worth timing.
@@ -113,12 +113,18 @@ int run(const Options& o) {
     const Scene base = bench_scene(p, rows);
     const double plain = rate(base, plain_loop, seconds);
     rows_out.push_back({"plain_loop", to_string(p), "baseline", num(plain, 3), num(plain, 3), "1", "1"});
+    // The generic caster's rate on the middle row alone (the same rays as one row of the frame): its
+    // slowest compositions take over a second per frame of four rows, and a rate needs whole frames.
+    const Scene middle = bench_scene(p, 1);
     const auto add = [&](const std::string& name, const Scene& s) {
-      Image vector_image, generic_image;
+      Scene row = middle;
+      row.rules = s.rules;
+      row.effects = s.effects;
+      Image generic_image;
       const bool packet = render_vectorized(s);
-      const double scalar = rate(s, render_generic, seconds, &generic_image);
-      const double fast = packet ? rate(s, render, seconds, &vector_image) : scalar;
-      if (packet && excess(vector_image, generic_image) > 1) {
+      const double scalar = rate(row, render_generic, seconds, &generic_image);
+      const double fast = packet ? rate(s, render, seconds) : scalar;
+      if (packet && excess(render(row), generic_image) > 1) {
         wrong = true;
         std::cout << "WRONG: " << name << " " << to_string(p) << ": the vectorized image leaves packet.hpp's bound\n";
       }
@@ -147,7 +153,7 @@ int run(const Options& o) {
                    "as `render()` runs it, beside the same composition on the generic caster, one ray at a time without "
                    "vector lanes (`scalar_samples_per_s_core`), and the plain scalar loop (`plain_loop`). Packet kernel: " +
                    isa + " (`isa` baseline: the generic caster's portable code). Scene: 256^3 random node grid, 512 x " +
-                   std::to_string(rows) + " rays, d = 1/1024, tau = s, C = 1.\n\n" + markdown_table(header, rows_out) +
+                   std::to_string(rows) + " rays (the generic caster timed on the middle row), d = 1/1024, tau = s, C = 1.\n\n" + markdown_table(header, rows_out) +
                    "\nFindings:\n\n";
   for (const auto& f : findings) md += "- " + f + "\n";
   md += "\nRun time " + num(run_seconds, 3) + " s.\n";

@@ -79,7 +79,8 @@ if(VRQUAD_BUILD_STUDIES)
           "refinement.csv=^step,parallel," "refinement.csv=^step,perspective," "refinement.csv=^grid,parallel,"
           "refinement.csv=^grid,perspective," "refinement.csv=^pixel,parallel," "refinement.csv=^pixel,perspective,"
           "cost.csv=^projection,inner,outer,kernel,"
-          "cost.csv=^parallel,riemann,riemann,[A-Z0-9]+," "cost.csv=^parallel,riemann,trapezoid,one ray,")
+          "cost.csv=^parallel,riemann,riemann,[A-Z0-9]+," "cost.csv=^parallel,riemann,trapezoid,[A-Z0-9]+,"
+          "cost.csv=^perspective,gauss_legendre3,preintegrated,[A-Z0-9]+," "cost.csv=^parallel,riemann,monte_carlo,one ray,")
   # Table 3: every defect detected by vrquad's protocol, and no false alarm on the correct caster
   # (the study exits 1 otherwise); Table 3's own protocol misses exactly #9 to #12, as in the paper,
   # and of section 6.3's issues those its parallel step test cannot see (FP, RCM, ERT), and the
@@ -134,6 +135,8 @@ if(VRQUAD_BUILD_STUDIES)
           "bench.csv=^riemann/riemann/exp,parallel,[A-Z0-9]+,"
           "bench.csv=^preintegrated/preintegrated/product,perspective,[A-Z0-9]+,"
           "bench.csv=^monte_carlo/monte_carlo/exp,parallel,baseline,")
+  # (--quick times rules paired with themselves; the mixed pairs' kernel is held to the generic
+  # caster by test_packet.cpp.)
   # The report, with its figures embedded in the HTML: a met line for every expectation and no
   # MISSED one, every study's section and log.
   list(APPEND _files report.md report.html table1.log refinement.log mutations.log stability.log bench.log)

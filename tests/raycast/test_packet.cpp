@@ -57,7 +57,7 @@ void require_close(const Image& packet, const Image& reference, int first_channe
 
 }  // namespace
 
-// Every rule the casters compile, as a pair with itself (packet.hpp).
+// Every rule the casters compile.
 const std::vector<std::string>& rules() {
   static const std::vector<std::string> names = [] {
     std::vector<std::string> out;
@@ -86,6 +86,28 @@ TEST_CASE("packet caster equals the generic caster on small grids", "[raycast][p
           }
   CHECK(misses > 0);  // the oblique and perspective corners miss the box
   CHECK(hits > 0);
+}
+
+TEST_CASE("packet caster equals the generic caster for every mixed pair of rules", "[raycast][packet]") {
+  // The inner rule is called through its table (packet_rule.cpp), on a colour that varies with s
+  // so that the outer rule's transmittance at interior nodes (the inner rule's partial depths)
+  // matters; on every instruction set the machine has, cell-centred grids in perspective.
+  for (const std::string camera : {"parallel", "perspective"})
+    for (const std::string& inner : rules())
+      for (const std::string& outer : rules())
+        for (const std::string trans : {"exp", "product"}) {
+          if (inner == outer) continue;
+          Scene s = small_scene(camera, camera == "parallel" ? Centering::node : Centering::cell);
+          s.seed = 5;
+          s.rules = parse_composition(inner + "/" + outer + "/" + trans);
+          s.color.rgb = {TransferFunction::ramp(0, 1), TransferFunction::constant(0.5), TransferFunction::constant(0.2)};
+          s.effects.early_termination = camera == "perspective" ? 0.6 : 0;
+          const Image reference = generic(s);
+          for (const auto& isa : packet_isas()) {
+            INFO(camera << " " << to_string(s.rules) << " " << isa);
+            require_close(render_packet_on(s, isa), reference);
+          }
+        }
 }
 
 TEST_CASE("packet caster equals the generic caster on analytic fields and with quantization", "[raycast][packet]") {
@@ -157,8 +179,8 @@ TEST_CASE("packet caster gives the same image on any number of threads", "[rayca
 TEST_CASE("packet caster refuses what it does not implement", "[raycast][packet]") {
   Scene s = small_scene("parallel", Centering::node);
   CHECK(packet_unsupported(s).empty());
-  s.rules.outer = RuleChoice::of<Trapezoid>();  // a mixed pair
-  CHECK_THROWS_AS(render_packet(s), std::invalid_argument);
+  s.rules.outer = RuleChoice::of<Trapezoid>();  // a mixed pair is a composition like any other
+  CHECK(packet_unsupported(s).empty());
   s = small_scene("parallel", Centering::node);
   s.compositing = Compositing::back_to_front;
   CHECK_THROWS_AS(render_packet(s), std::invalid_argument);
@@ -178,7 +200,8 @@ TEST_CASE("packet caster gives the same image on every instruction set the machi
   for (const std::string camera : {"parallel", "perspective", "oblique"})
     for (const std::string rules : {"riemann/riemann/exp", "trapezoid/trapezoid/product", "simpson/simpson/exp",
                                     "monte_carlo/monte_carlo/product", "jittered/jittered/exp",
-                                    "preintegrated/preintegrated/exp", "gauss_legendre3/gauss_legendre3/product"}) {
+                                    "preintegrated/preintegrated/exp", "gauss_legendre3/gauss_legendre3/product",
+                                    "riemann/trapezoid/exp", "jittered/simpson/product", "preintegrated/gauss_legendre3/exp"}) {
       Scene s = small_scene(camera, Centering::node);
       s.rules = parse_composition(rules);
       s.color.rgb = {TransferFunction::ramp(0, 1), TransferFunction::constant(0.5), TransferFunction::constant(0.2)};
