@@ -41,8 +41,14 @@ namespace vrquad::packet::HWY_NAMESPACE {
 
 namespace hn = hwy::HWY_NAMESPACE;
 
-// Isa, Real, GridLanes and Path are the same in every unit of this file (named, not in an unnamed
-// namespace), so one unit's inner rule can step another unit's Path.
+// In the mixed units Isa, Real, GridLanes and Path are the same types in every unit (named, not in
+// an unnamed namespace), so one unit's inner rule can step another unit's Path. A fused unit keeps
+// them to itself, which measured faster: named, its perspective kernel ran at 2.8x the plain loop
+// against 3.0x (caster benchmark, alternating runs), presumably because with internal linkage GCC
+// calls Path::scalar knowing which vector registers it clobbers.
+#if !VRQUAD_PACKET_MIXED
+namespace {
+#endif
 
 // The tag: one Lanes type per ISA, in registers of this ISA's width (at least SSE2's two doubles),
 // whose masks are tested by the ISA's own instruction (AVX-512 kortest, AVX2 vmovmskpd).
@@ -219,6 +225,7 @@ inline HWY_NOINLINE HWY_FLATTEN Real segment_emission(const Path<Real>& path, Re
 }
 
 
+#if VRQUAD_PACKET_MIXED
 // An inner rule chosen at run time: its hooks and depth (rule.hpp) through InnerOps, on a Step whose
 // Path is this file's. One call per depth the outer rule asks for past the step's start (the
 // step's end is asked once and kept: one call per step for Riemann, trapezoid and pre-integration
@@ -290,8 +297,9 @@ static_assert(std::tuple_size_v<StepRules> == 7 && std::is_same_v<CasterTransmit
               "the inner-rule tables below are listed by hand");
 #define VRQUAD_EXTERN_OPS(I, T) extern VRQUAD_INNER_OPS(I, T)
 VRQUAD_EACH_RULE(VRQUAD_EXTERN_OPS, VRQUAD_INNER_OPS_ALL)
-#if VRQUAD_PACKET_MIXED
 VRQUAD_INNER_OPS_ALL(VRQUAD_INNER_OPS, VRQUAD_INNER_RULE)
+#else
+}  // namespace
 #endif
 
 namespace {
