@@ -7,8 +7,9 @@
 // The scene is the caster benchmark's: a random 256^3 node grid on the unit cube, 512 pixels wide,
 // d = 1/1024, tau = s, C = 1; parallel rays along +z, and perspective from 1 before the z = 0 face,
 // which the image covers. Only the middle rows are rendered (the same rays, so the same memory
-// traffic per sample), and the generic caster only the middle one. Rates are samples per CPU second of the process: other load on the machine
-// does not dilute them, but they vary by ~15% between runs on a shared machine. The issue's
+// traffic per sample), and on the generic caster only the middle one. Rates are samples per CPU
+// second of the process: other load on the machine does not dilute them, but they vary by ~15%
+// between runs on a shared machine. The issue's
 // targets are printed as findings; the study fails (exit 1) only when a vectorized image differs
 // from the generic caster's by more than packet.hpp's bound, since a wrong image is not worth timing.
 #include "bench.hpp"
@@ -153,7 +154,8 @@ int run(const Options& o) {
                    "as `render()` runs it, beside the same composition on the generic caster, one ray at a time without "
                    "vector lanes (`scalar_samples_per_s_core`), and the plain scalar loop (`plain_loop`). Packet kernel: " +
                    isa + " (`isa` baseline: the generic caster's portable code). Scene: 256^3 random node grid, 512 x " +
-                   std::to_string(rows) + " rays (the generic caster timed on the middle row), d = 1/1024, tau = s, C = 1.\n\n" + markdown_table(header, rows_out) +
+                   std::to_string(rows) + " rays (the generic caster timed on the middle row), d = 1/1024, tau = s, C = 1.\n\n" +
+                   markdown_table(header, rows_out) +
                    "\nFindings:\n\n";
   for (const auto& f : findings) md += "- " + f + "\n";
   md += "\nRun time " + num(run_seconds, 3) + " s.\n";

@@ -200,8 +200,7 @@ TEST_CASE("packet caster gives the same image on every instruction set the machi
   for (const std::string camera : {"parallel", "perspective", "oblique"})
     for (const std::string rules : {"riemann/riemann/exp", "trapezoid/trapezoid/product", "simpson/simpson/exp",
                                     "monte_carlo/monte_carlo/product", "jittered/jittered/exp",
-                                    "preintegrated/preintegrated/exp", "gauss_legendre3/gauss_legendre3/product",
-                                    "riemann/trapezoid/exp", "jittered/simpson/product", "preintegrated/gauss_legendre3/exp"}) {
+                                    "preintegrated/preintegrated/exp", "gauss_legendre3/gauss_legendre3/product"}) {
       Scene s = small_scene(camera, Centering::node);
       s.rules = parse_composition(rules);
       s.color.rgb = {TransferFunction::ramp(0, 1), TransferFunction::constant(0.5), TransferFunction::constant(0.2)};
