@@ -131,7 +131,7 @@ Centering read_centering(Reader& r) {
   r.fail("centering", "expected \"node\" or \"cell\", got \"" + c + "\"");
 }
 
-Grid::Sizes read_sizes(Reader& r) {
+Grid::Sizes read_sizes(Reader& r, double max_samples) {
   const json& v = r.raw("size");
   if (!v.is_array() || v.size() != 3) r.fail("size", "expected [nx, ny, nz]");
   Grid::Sizes s{};
@@ -142,7 +142,9 @@ Grid::Sizes read_sizes(Reader& r) {
     s[k] = v[k].get<std::size_t>();
     total *= double(s[k]);
   }
-  if (total > max_grid_samples) r.fail("size", "a grid of " + std::to_string(total) + " samples needs more than 12 GB; refused");
+  if (total > max_samples)
+    r.fail("size", "a grid of " + std::to_string(std::llround(total)) + " samples is more than this reader allocates (" +
+                       std::to_string(std::llround(max_samples)) + "); refused");
   return s;
 }
 
@@ -153,40 +155,47 @@ TrilinearPolynomial read_polynomial(Reader& r, const std::string& key) {
   return p;
 }
 
-Field read_field(Reader r, const Box& box, const std::filesystem::path& base_dir) {
+// A grid is allocated only after every key of its object is read and checked, so a typo next to a
+// large size is reported at once instead of after filling gigabytes.
+Field read_field(Reader r, const Box& box, const std::filesystem::path& base_dir, double max_samples) {
   const std::string type = r.text("type");
-  Field field;
-  if (type == "xyz") field = TrilinearPolynomial{};
-  else if (type == "zcosxy") field = ZCosXY{};
-  else if (type == "trilinear") field = read_polynomial(r, "coefficients");
-  else if (type == "grid") {
-    const Centering centering = read_centering(r);
-    const std::string source = r.text("source");
-    if (source == "random") {
-      const auto sizes = read_sizes(r);
-      const auto range = r.has("range") ? r.numbers("range", 2) : std::vector<double>{0, 1};
-      if (!(range[1] >= range[0])) r.fail("range", "expected [lo, hi] with hi >= lo");
-      field = Grid::random(box, sizes, r.integer("seed", 0), range[0], range[1], centering);
-    } else if (source == "sampled") {
-      const auto sizes = read_sizes(r);
-      field = Grid::sample(read_polynomial(r, "polynomial"), box, sizes, centering);
-    } else if (source == "nrrd") {
-      const std::filesystem::path file = base_dir / r.text("file");
-      Volume v;
-      try {
-        v = read_nrrd(file);
-      } catch (const std::exception& e) {
-        r.fail("file", e.what());
-      }
-      field = Grid(box, v.size, std::move(v.values), centering);
-    } else {
-      r.fail("source", "unknown grid source '" + source + "' (known: random, sampled, nrrd)");
-    }
-  } else {
-    r.fail("type", "unknown field '" + type + "' (known: xyz, zcosxy, trilinear, grid)");
+  if (type == "xyz" || type == "zcosxy" || type == "trilinear") {
+    Field field;
+    if (type == "xyz") field = TrilinearPolynomial{};
+    else if (type == "zcosxy") field = ZCosXY{};
+    else field = read_polynomial(r, "coefficients");
+    r.done();
+    return field;
   }
-  r.done();
-  return field;
+  if (type != "grid") r.fail("type", "unknown field '" + type + "' (known: xyz, zcosxy, trilinear, grid)");
+  const Centering centering = read_centering(r);
+  const std::string source = r.text("source");
+  if (source == "random") {
+    const auto sizes = read_sizes(r, max_samples);
+    const auto range = r.has("range") ? r.numbers("range", 2) : std::vector<double>{0, 1};
+    if (!(range[1] >= range[0])) r.fail("range", "expected [lo, hi] with hi >= lo");
+    const std::uint64_t seed = r.integer("seed", 0);
+    r.done();
+    return Grid::random(box, sizes, seed, range[0], range[1], centering);
+  }
+  if (source == "sampled") {
+    const auto sizes = read_sizes(r, max_samples);
+    const TrilinearPolynomial p = read_polynomial(r, "polynomial");
+    r.done();
+    return Grid::sample(p, box, sizes, centering);
+  }
+  if (source == "nrrd") {
+    const std::filesystem::path file = base_dir / r.text("file");
+    r.done();
+    Volume v;
+    try {
+      v = read_nrrd(file, max_samples);
+    } catch (const std::exception& e) {
+      r.fail("file", e.what());
+    }
+    return Grid(box, v.size, std::move(v.values), centering);
+  }
+  r.fail("source", "unknown grid source '" + source + "' (known: random, sampled, nrrd)");
 }
 
 Camera read_camera(Reader r) {
@@ -248,7 +257,7 @@ void Scene::validate() const {
   }
 }
 
-Scene scene_from_json(const json& j, const std::filesystem::path& base_dir) {
+Scene scene_from_json(const json& j, const std::filesystem::path& base_dir, double max_samples) {
   Scene s;
   Reader r(j, "scene");
   if (r.has("box")) {
@@ -257,7 +266,7 @@ Scene scene_from_json(const json& j, const std::filesystem::path& base_dir) {
     s.box.hi = b.vec3("hi", s.box.hi);
     b.done();
   }
-  s.field = read_field(r.child("field"), s.box, base_dir);
+  s.field = read_field(r.child("field"), s.box, base_dir, max_samples);
   if (r.has("tau")) s.tau = read_tf(r.child("tau"));
   if (r.has("color")) {
     Reader c = r.child("color");

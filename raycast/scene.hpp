@@ -59,9 +59,12 @@ struct Scene {
 };
 
 // Reads a scene file. Errors (std::invalid_argument) name the file and the key: malformed JSON,
-// unknown keys, wrong types, out-of-range values, missing or bad volume files.
+// unknown keys, wrong types, out-of-range values, missing or bad volume files, and grids of more
+// than max_samples samples (refused before allocating; the default, field.hpp's max_grid_samples,
+// is 12 GB of doubles; a caller with less memory, such as the fuzz harness, passes its own).
 Scene load_scene(const std::filesystem::path& file);
-Scene scene_from_json(const nlohmann::json& j, const std::filesystem::path& base_dir = ".");
+Scene scene_from_json(const nlohmann::json& j, const std::filesystem::path& base_dir = ".",
+                      double max_samples = max_grid_samples);
 nlohmann::json scene_to_json(const Scene& scene);  // volumes are summarized, not embedded
 
 // A field's smoothness along rays bounds what a rule can reach: a grid's s has kinks at cell faces

@@ -56,7 +56,7 @@ std::string where(const char* who, const fs::path& file) {
 
 }  // namespace
 
-Volume read_nrrd(const fs::path& file) {
+Volume read_nrrd(const fs::path& file, double max_samples) {
   const auto io_error = [&](const std::string& why) { return std::runtime_error(where("read_nrrd", file) + why); };
   const auto bad = [&](const std::string& why) { return std::invalid_argument(where("read_nrrd", file) + why); };
   std::error_code ec;
@@ -76,9 +76,9 @@ Volume read_nrrd(const fs::path& file) {
     if (head.get()->dim != 3) throw bad("dimension " + std::to_string(head.get()->dim) + ", expected 3");
     double samples = 1;
     for (unsigned a = 0; a < 3; ++a) samples *= double(head.get()->axis[a].size);
-    if (samples > max_grid_samples)
-      throw bad("the header's sizes give " + std::to_string(samples) + " samples, more than vrquad allocates (" +
-                std::to_string(max_grid_samples) + "); refused");
+    if (samples > max_samples)
+      throw bad("the header's sizes give " + std::to_string(std::llround(samples)) + " samples, more than this reader allocates (" +
+                std::to_string(std::llround(max_samples)) + "); refused");
     // Teem allocates the header's whole data size before reading a byte of it, so a 100-byte file
     // claiming 8e8 samples would cost 6.4 GB. The data must be able to hold what is claimed: raw
     // and hex need at least its bytes, text at least a byte per sample, and compressed data at

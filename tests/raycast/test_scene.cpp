@@ -321,6 +321,51 @@ TEST_CASE("A huge grid is refused before it is allocated", "[raycast][scene]") {
   CHECK_THAT(error_of(j), Contains("scene.field.size") && Contains("refused"));
 }
 
+TEST_CASE("A caller's own grid limit is applied before anything is allocated", "[raycast][scene]") {
+  // The fuzzer's case (tests/fuzz/corpus/scene/oom_random_grid.json): 281948252 x 2 x 2 samples
+  // are under field.hpp's 12 GB limit, so the reader filled 9 GB while the harness allows 2 GB.
+  // A caller with less memory passes its limit; every grid source honours it.
+  json j = json::parse(R"({"field": {"type": "grid", "source": "random", "size": [281948252, 2, 2]}})");
+  const auto refused = [](const json& scene) {
+    try {
+      (void)scene_from_json(scene, ".", 1e6);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  CHECK_THAT(refused(j), Contains("scene.field.size") && Contains("1127793008 samples") && Contains("(1000000)"));
+  j["field"]["source"] = "sampled";
+  j["field"]["polynomial"] = {0, 1, 0, 0, 0, 0, 0, 0};
+  CHECK_THAT(refused(j), Contains("scene.field.size") && Contains("(1000000)"));
+  j["field"]["size"] = {100, 100, 100};  // exactly the limit is allowed
+  CHECK(refused(j) == "accepted");
+  j["field"]["size"] = {100, 100, 101};
+  CHECK_THAT(refused(j), Contains("1010000 samples"));
+
+  Scratch scratch;
+  Volume v;
+  v.size = {200, 100, 100};
+  v.values.assign(2000000, 0.5);
+  write_nrrd(scratch / "big.nrrd", v);
+  const json n = {{"field", {{"type", "grid"}, {"source", "nrrd"}, {"file", "big.nrrd"}}}};
+  std::string error = "accepted";
+  try {
+    (void)scene_from_json(n, scratch.dir, 1e6);
+  } catch (const std::invalid_argument& e) {
+    error = e.what();
+  }
+  CHECK_THAT(error, Contains("scene.field.file") && Contains("2000000 samples") && Contains("(1000000)"));
+  CHECK(std::get<Grid>(scene_from_json(n, scratch.dir).field).sizes() == Grid::Sizes{200, 100, 100});
+}
+
+TEST_CASE("A grid's keys are checked before its samples are filled", "[raycast][scene]") {
+  // A typo beside a valid size is reported as the typo (not after allocating the grid; the order
+  // is what read_field guarantees, this checks the key named).
+  const json j = json::parse(R"({"field": {"type": "grid", "source": "random", "size": [4, 4, 4], "seenge": [0, 2]}})");
+  CHECK_THAT(error_of(j), Contains("scene.field.seenge") && Contains("unknown key"));
+}
+
 TEST_CASE("Back-to-front compositing with loop effects is refused", "[raycast][scene]") {
   json j = minimal();
   j["compositing"] = "back_to_front";
