@@ -17,10 +17,17 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(hwy 1.0 REQUIRED CONFIG)  # Google Highway: the packet kernel per instruction set, chosen at run time
 
-add_library(vrquad_raycast STATIC image_io.cpp volume_io.cpp scene.cpp render.cpp packet.cpp verify.cpp process.cpp external.cpp)
+# The file formats alone (scenes, volumes, images): all the fuzz targets link, so the fuzz build
+# compiles three units instead of the casters' thirty.
+add_library(vrquad_raycast_files OBJECT image_io.cpp volume_io.cpp scene.cpp)
+target_include_directories(vrquad_raycast_files PUBLIC $<BUILD_INTERFACE:${VRQUAD_BUILD_INCLUDE}>)
+target_link_libraries(vrquad_raycast_files
+  PUBLIC vrquad::quadrature nlohmann_json::nlohmann_json
+  PRIVATE OpenEXR::OpenEXR PNG::PNG teem vrquad_warnings)
+
+add_library(vrquad_raycast STATIC $<TARGET_OBJECTS:vrquad_raycast_files> render.cpp packet.cpp verify.cpp process.cpp external.cpp)
 add_library(vrquad::raycast ALIAS vrquad_raycast)
-target_include_directories(vrquad_raycast PUBLIC $<BUILD_INTERFACE:${VRQUAD_BUILD_INCLUDE}>
-)
+target_include_directories(vrquad_raycast PUBLIC $<BUILD_INTERFACE:${VRQUAD_BUILD_INCLUDE}>)
 target_link_libraries(vrquad_raycast
   PUBLIC vrquad::quadrature nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE OpenEXR::OpenEXR PNG::PNG teem hwy::hwy vrquad_warnings)
@@ -47,6 +54,9 @@ foreach(rule RANGE ${_last})
                                ${VRQUAD_HWY_DISABLED})
     target_link_libraries(vrquad_${part}_rule_${rule} PRIVATE vrquad::quadrature nlohmann_json::nlohmann_json hwy::hwy vrquad_warnings)
     target_include_directories(vrquad_${part}_rule_${rule} PRIVATE ${VRQUAD_BUILD_INCLUDE})
+    # GCC notes, for every function taking AVX vectors by value, that GCC 4.6 changed how they are
+    # passed; these are internal to the unit, so nothing compiled elsewhere can disagree.
+    target_compile_options(vrquad_${part}_rule_${rule} PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-psabi>)
     target_sources(vrquad_raycast PRIVATE $<TARGET_OBJECTS:vrquad_${part}_rule_${rule}>)
   endforeach()
 endforeach()

@@ -217,10 +217,10 @@ class Path {
 // Pre-integration's segment integrals (preintegrated.hpp) on this ISA, compiled once here instead of
 // inlined into every composition that uses them (found by argument-dependent lookup from the rule:
 // 64 nested lookups per step made each such composition minutes to compile).
-inline HWY_NOINLINE HWY_FLATTEN Real segment_mean_tau(const Path<Real>& path, Real s_a, Real s_b) {
+[[maybe_unused]] inline HWY_NOINLINE HWY_FLATTEN Real segment_mean_tau(const Path<Real>& path, Real s_a, Real s_b) {
   return vrquad::segment_mean_tau(path, s_a, s_b);
 }
-inline HWY_NOINLINE HWY_FLATTEN Real segment_emission(const Path<Real>& path, Real s_a, Real s_b, Real d) {
+[[maybe_unused]] inline HWY_NOINLINE HWY_FLATTEN Real segment_emission(const Path<Real>& path, Real s_a, Real s_b, Real d) {
   return vrquad::segment_emission(path, s_a, s_b, d);
 }
 

@@ -26,17 +26,17 @@ TEMPLATE_LIST_TEST_CASE("node rules integrate the polynomials they should exactl
     CHECK_THAT(got, WithinRel(exact, 16 * std::numeric_limits<double>::epsilon()));
   }
   // One degree more is not exact: the test above can fail.
-  const int p = TestType::exact_degree + 1;
+  constexpr int p = TestType::exact_degree + 1;
   const double exact = monomial_integral(p, a, b);
-  const double got = TestType::integrate([p](double x) { return std::pow(x, p); }, a, b, 5);
+  const double got = TestType::integrate([](double x) { return std::pow(x, p); }, a, b, 5);
   CHECK(std::abs(got - exact) > 1e3 * std::numeric_limits<double>::epsilon() * exact);
 }
 
 TEMPLATE_LIST_TEST_CASE("as inner rules the node rules give the exact optical depth of polynomial tau",
                         "[rules][exact]", DeterministicNodeRules) {
   // tau(s) = sum_{q <= exact_degree} (q + 1) s^q / 4 along s = l: t(D) = sum D^{q+1} / 4.
-  const int deg = TestType::exact_degree;
-  const auto tau = [deg](double s) {
+  constexpr int deg = TestType::exact_degree;
+  const auto tau = [](double s) {
     double v = 0;
     for (int q = 0; q <= deg; ++q) v += (q + 1) * std::pow(s, q) / 4;
     return v;
