@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <csignal>
+#include <mutex>
 #include <optional>
 #include <chrono>
 #include <cstdio>
@@ -28,10 +29,17 @@ namespace {
 volatile std::sig_atomic_t pending_signal = 0;
 extern "C" void hold_signal(int sig) { pending_signal = sig; }
 
+// Children may run on several threads at once (the VTK study runs two renders at a time): the
+// first to start installs the handlers, the last to end restores vrquad's and raises what was held,
+// so every running group is signalled and none restores a handler another still needs.
 struct HeldSignals {
   static constexpr int kinds[3] = {SIGINT, SIGTERM, SIGHUP};
-  struct sigaction old[3]{};
+  static inline std::mutex mutex;
+  static inline int holders = 0;
+  static inline struct sigaction old[3]{};
   HeldSignals() {
+    const std::lock_guard lock(mutex);
+    if (holders++ > 0) return;
     pending_signal = 0;
     struct sigaction sa{};
     sa.sa_handler = hold_signal;
@@ -39,6 +47,8 @@ struct HeldSignals {
     for (int k = 0; k < 3; ++k) ::sigaction(kinds[k], &sa, &old[k]);
   }
   ~HeldSignals() {
+    const std::lock_guard lock(mutex);
+    if (--holders > 0) return;
     for (int k = 0; k < 3; ++k) ::sigaction(kinds[k], &old[k], nullptr);
     if (pending_signal) ::raise(pending_signal);  // now with vrquad's own disposition
   }

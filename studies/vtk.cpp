@@ -33,6 +33,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -41,6 +42,7 @@
 #include <nlohmann/json.hpp>
 #include <vrquad/raycast/exact.hpp>
 #include <vrquad/raycast/external.hpp>
+#include <vrquad/raycast/parallel.hpp>
 #include <vrquad/raycast/process.hpp>
 #include <vrquad/raycast/render.hpp>
 #include <vrquad/raycast/verify.hpp>
@@ -215,8 +217,11 @@ int run(const Options& o) {
     }
   std::cout << "vrquad vtk" << (o.quick ? " --quick" : "") << ": " << runs.size() << " refinement runs ("
             << renderers.size() << " renderers)\n";
-  bool controls_pass = true, all_ran = true;
-  for (auto& r : runs) {
+  // Two runs at a time: a mapper render is a second of Python and VTK start-up on one core, and
+  // its X server's start-up another second of waiting (the speed runs below stay alone).
+  std::mutex print_mutex;
+  parallel_for(runs.size(), 2, [&](std::size_t k) {
+    Run& r = runs[k];
     std::string field = r.field;
     std::replace(field.begin(), field.end(), ' ', '_');
     std::erase(field, '^');
@@ -224,12 +229,17 @@ int run(const Options& o) {
     const auto t0 = std::chrono::steady_clock::now();
     r.v = verify(r.scene, r.vo, renderer_for(o, r.renderer, r.scene, work));
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (is_control(r)) controls_pass = controls_pass && r.v.pass;
-    all_ran = all_ran && r.v.failure.empty();
+    const std::lock_guard lock(print_mutex);  // each run's line as it ends; the table below is in order
     std::cout << "  " << r.renderer << " " << r.refine << " " << r.projection << " " << r.field << ": k = "
               << (r.v.fit_count ? num(r.v.fit.order, 3) : "-") << " expected " << expected_text(r.v.expected)
               << (r.v.pass ? "" : is_control(r) ? "  MISSED" : "  (not met)") << " [" << num(r.seconds, 3) << " s]\n";
     if (!r.v.failure.empty()) std::cout << "  the renderer FAILED:\n" << r.v.failure << "\n";
+    std::cout.flush();
+  });
+  bool controls_pass = true, all_ran = true;
+  for (const auto& r : runs) {
+    if (is_control(r)) controls_pass = controls_pass && r.v.pass;
+    all_ran = all_ran && r.v.failure.empty();
   }
 
   // Traversal: tau = 1, C = 1 on a random grid (its values do not matter, tau ignores them).

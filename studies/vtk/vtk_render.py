@@ -147,7 +147,16 @@ def build(sc, vol, kind):
     img.GetPointData().SetScalars(numpy_to_vtk(vol.ravel(), deep=1))  # x fastest, as in the NRRD
     otf, ctf = vtkPiecewiseFunction(), vtkColorTransferFunction()
     otf.FillFromDataPointer(TF_POINTS, np.column_stack([s, alpha]).ravel())
-    ctf.FillFromDataPointer(TF_POINTS, np.column_stack([s, *rgb]).ravel())
+    # FillFromDataPointer would add the colour nodes one by one, re-sorting every time (2 s of each
+    # render at 16384 nodes). A table of evenly spaced nodes is built at once; its positions can
+    # differ from np.linspace's in the last bit (the last node does), and those are set to s.
+    ctf.BuildFunctionFromTable(s[0], s[-1], TF_POINTS, np.column_stack(rgb).ravel())
+    node = [0.0] * 6
+    for i in range(TF_POINTS):
+        ctf.GetNodeValue(i, node)
+        want = [s[i], rgb[0][i], rgb[1][i], rgb[2][i], 0.5, 0.0]  # midpoint, sharpness: AddRGBPoint's
+        if node != want and ctf.SetNodeValue(i, want) != 1:
+            raise VtkFailure(f"colour node {i} cannot be set to {want}")
     prop = vtkVolumeProperty()
     prop.SetScalarOpacity(otf); prop.SetColor(ctf); prop.SetScalarOpacityUnitDistance(d)
     prop.SetInterpolationTypeToLinear(); prop.ShadeOff()
