@@ -8,7 +8,10 @@
 #include <vrquad/raycast/render.hpp>
 #include <vrquad/raycast/verify.hpp>
 
+#include <signal.h>
+
 #include <chrono>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -57,6 +60,29 @@ TEST_CASE("run_process kills a command past its timeout, its children too", "[pr
   CHECK(file_tail(dir / "o").empty());
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   CHECK_FALSE(fs::exists(witness));
+}
+
+extern "C" void test_sigint_handler(int) {}
+
+TEST_CASE("run_process on two threads at once leaves the caller's signal handlers as they were", "[process]") {
+  // With a timeout each child gets its own group and SIGINT is held meanwhile (process.hpp). The
+  // runs overlap with the first ending first: per call, the second would save the first's holding
+  // handler as "old" and restore it last, leaving Ctrl-C held for good.
+  Scratch dir;
+  struct sigaction mine{}, before{}, after{};
+  mine.sa_handler = test_sigint_handler;
+  sigemptyset(&mine.sa_mask);
+  ::sigaction(SIGINT, &mine, &before);
+  ProcessResult first, second;
+  {
+    std::jthread a([&] { first = run_process({"/bin/sh", "-c", "sleep 0.4"}, dir / "a.o", dir / "a.e", 30); });
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    std::jthread b([&] { second = run_process({"/bin/sh", "-c", "sleep 0.8"}, dir / "b.o", dir / "b.e", 30); });
+  }
+  ::sigaction(SIGINT, &before, &after);
+  CHECK(first.status == 0);
+  CHECK(second.status == 0);
+  CHECK(after.sa_handler == &test_sigint_handler);
 }
 
 TEST_CASE("file_tail keeps the end of a long file from a line start", "[process]") {
