@@ -18,14 +18,17 @@ option(VRQUAD_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; with ASan 
 
 # Sanitizers apply to every target of the build, so a report points into vrquad's own code with
 # the libraries' calls checked too. UBSan aborts on the first report: a test cannot pass over one.
-# -O1 -g1: line tables for the reports at a speed the study tests can run at. The presets use clang:
+# -O2 -g1: line tables for the reports. At -O1 clang inlined neither Eigen's coefficient accessors
+# nor the lane operators, whose by-value copies ASan then checked byte by byte: the sanitized
+# mutation study spent a fifth of its time in such calls; -O2 compiled in the same time or less
+# (clang 14: mutations.cpp 55 s against 62). The presets use clang:
 # GCC 12 needs over 15 minutes for render.cpp (every rule pair instantiated) with ASan, clang 80 s.
 # The packet kernel is compiled for the baseline instruction set only there (its one source, with
 # lane-by-lane corner loads where AVX gathers): the release tests hold every instruction set's
 # image to the one-ray caster's, and three copies of its 14 units would add minutes to each
 # sanitized build.
 if(VRQUAD_SANITIZE OR VRQUAD_FUZZ)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -O1 -g1)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -O2 -g1)
   add_link_options(-fsanitize=address,undefined)
   add_compile_definitions(HWY_COMPILE_ONLY_STATIC)
 endif()
