@@ -151,4 +151,8 @@ if(VRQUAD_BUILD_STUDIES)
            COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=reproduce -DOUT=${PROJECT_BINARY_DIR}/test-results/reproduce
                    "-DFILES=${_files}" "-DLINES=${_lines}" "-DABSENT=${_absent}" "-DFLAGS=${_reproduce_flags}"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
+  # A fresh build has no timings for CTest to order by, and would start the longest tests last
+  # (they are declared last) with the other core idle: COST starts them first.
+  set_tests_properties(study_reproduce_quick PROPERTIES COST 1000)
+  set_tests_properties(cli_external_renderer PROPERTIES COST 100)
 endif()
