@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -24,6 +25,13 @@ namespace vrquad {
 // The largest grid vrquad allocates: 1.5e9 samples are 12 GB of doubles (half this machine's
 // memory). Scene files, volumes and refinement sequences beyond it are refused before allocating.
 inline constexpr double max_grid_samples = 1.5e9;
+
+// A sample count (a product of sizes, held as a double so it cannot wrap) written as an integer.
+inline std::string sample_count_text(double n) {
+  char text[400];  // %.0f of the largest double is 309 digits
+  std::snprintf(text, sizeof text, "%.0f", n);
+  return text;
+}
 
 // c[0] + c[1] l + c[2] l^2 + c[3] l^3.
 struct Cubic {

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <csignal>
 #include <mutex>
@@ -26,7 +27,9 @@ namespace {
 
 // A signal that would end vrquad while a child runs in its own group is held here and passed on
 // to the group, so that Ctrl-C does not leave a renderer (and its X server) running.
-volatile std::sig_atomic_t pending_signal = 0;
+// Atomic, not volatile sig_atomic_t: several threads read it while their children run.
+std::atomic<int> pending_signal{0};
+static_assert(std::atomic<int>::is_always_lock_free, "a signal handler may only touch lock-free atomics");
 extern "C" void hold_signal(int sig) { pending_signal = sig; }
 
 // Children may run on several threads at once (the VTK study runs two renders at a time): the
@@ -47,10 +50,14 @@ struct HeldSignals {
     for (int k = 0; k < 3; ++k) ::sigaction(kinds[k], &sa, &old[k]);
   }
   ~HeldSignals() {
-    const std::lock_guard lock(mutex);
-    if (--holders > 0) return;
-    for (int k = 0; k < 3; ++k) ::sigaction(kinds[k], &old[k], nullptr);
-    if (pending_signal) ::raise(pending_signal);  // now with vrquad's own disposition
+    int held = 0;
+    {
+      const std::lock_guard lock(mutex);
+      if (--holders > 0) return;
+      for (int k = 0; k < 3; ++k) ::sigaction(kinds[k], &old[k], nullptr);
+      held = pending_signal;
+    }
+    if (held) ::raise(held);  // now with vrquad's own disposition, outside the lock
   }
 };
 
@@ -100,6 +107,13 @@ ProcessResult run_process(const std::vector<std::string>& argv, const fs::path& 
   const bool own_group = timeout_seconds > 0;
   std::optional<HeldSignals> held;
   if (own_group) held.emplace();
+  // A signal held while another thread's child still runs: start nothing new (the last holder
+  // raises it once every child is reaped).
+  if (own_group && pending_signal) {
+    close_all();
+    throw std::runtime_error("run_process: interrupted by signal " + std::to_string(int(pending_signal)) +
+                             " before '" + argv[0] + "' started");
+  }
   std::fflush(nullptr);  // the child would otherwise print again anything still buffered
   const auto t0 = std::chrono::steady_clock::now();
   const pid_t pid = ::fork();
@@ -141,11 +155,11 @@ ProcessResult run_process(const std::vector<std::string>& argv, const fs::path& 
     r.seconds = elapsed();
     if (w == 0 && info.si_pid == pid) break;
     if (w < 0 && errno != EINTR) throw std::runtime_error(std::string("run_process: waitid: ") + std::strerror(errno));
-    if (own_group && !stopping && (pending_signal || r.seconds > timeout_seconds)) {
+    if (own_group && !stopping && (pending_signal != 0 || r.seconds > timeout_seconds)) {
       stopping = true;
-      r.timed_out = !pending_signal;
+      r.timed_out = pending_signal == 0;
       killed_at = r.seconds;
-      ::kill(-pid, pending_signal ? int(pending_signal) : SIGTERM);
+      ::kill(-pid, pending_signal != 0 ? int(pending_signal) : SIGTERM);
     }
     if (stopping && r.seconds - killed_at > 1) ::kill(-pid, SIGKILL);  // it had a second to go
     if (poll && r.seconds - last_poll >= poll_seconds) poll(r.seconds), last_poll = r.seconds;

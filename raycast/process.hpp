@@ -23,7 +23,8 @@ struct ProcessResult {
 // when `poll` throws. `poll` is called with the elapsed seconds every
 // `poll_seconds` while it runs. Throws std::runtime_error when it cannot be started at all; a
 // command that is missing or not executable exits with status 127 and says so in `err`. Safe to
-// call from several threads at once (a signal then reaches every running group).
+// call from several threads at once: a signal then reaches every running group, a call made while
+// one is held throws std::runtime_error instead of starting, and it is raised once, after the last.
 ProcessResult run_process(const std::vector<std::string>& argv, const std::filesystem::path& out,
                           const std::filesystem::path& err, double timeout_seconds = 0,
                           const std::function<void(double)>& poll = {}, double poll_seconds = 0.5);

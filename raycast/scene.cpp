@@ -143,8 +143,8 @@ Grid::Sizes read_sizes(Reader& r, double max_samples) {
     total *= double(s[k]);
   }
   if (total > max_samples)
-    r.fail("size", "a grid of " + std::to_string(std::llround(total)) + " samples is more than this reader allocates (" +
-                       std::to_string(std::llround(max_samples)) + "); refused");
+    r.fail("size", "a grid of " + sample_count_text(total) + " samples is more than this reader allocates (" +
+                       sample_count_text(max_samples) + "); refused");
   return s;
 }
 

@@ -176,7 +176,7 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
     for (std::size_t i = 1; i < o.levels; ++i) sizes = Grid::refined_sizes(sizes, g.centering());
     const double nodes = double(sizes[0]) * double(sizes[1]) * double(sizes[2]);
     if (nodes > max_grid_samples)
-      throw std::invalid_argument("verify: the finest grid would have " + std::to_string(nodes) +
+      throw std::invalid_argument("verify: the finest grid would have " + sample_count_text(nodes) +
                                   " samples (more than 12 GB); use fewer --levels");
   }
 

@@ -77,8 +77,8 @@ Volume read_nrrd(const fs::path& file, double max_samples) {
     double samples = 1;
     for (unsigned a = 0; a < 3; ++a) samples *= double(head.get()->axis[a].size);
     if (samples > max_samples)
-      throw bad("the header's sizes give " + std::to_string(std::llround(samples)) + " samples, more than this reader allocates (" +
-                std::to_string(std::llround(max_samples)) + "); refused");
+      throw bad("the header's sizes give " + sample_count_text(samples) + " samples, more than this reader allocates (" +
+                sample_count_text(max_samples) + "); refused");
     // Teem allocates the header's whole data size before reading a byte of it, so a 100-byte file
     // claiming 8e8 samples would cost 6.4 GB. The data must be able to hold what is claimed: raw
     // and hex need at least its bytes, text at least a byte per sample, and compressed data at

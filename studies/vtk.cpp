@@ -218,7 +218,8 @@ int run(const Options& o) {
   std::cout << "vrquad vtk" << (o.quick ? " --quick" : "") << ": " << runs.size() << " refinement runs ("
             << renderers.size() << " renderers)\n";
   // Two runs at a time: a mapper render is a second of Python and VTK start-up on one core, and
-  // its X server's start-up another second of waiting (the speed runs below stay alone).
+  // its X server's start-up another second of waiting (the speed runs below stay alone). Two
+  // `xvfb-run -a` may pick the same display; Debian 12's then tries the next free one.
   std::mutex print_mutex;
   parallel_for(runs.size(), 2, [&](std::size_t k) {
     Run& r = runs[k];

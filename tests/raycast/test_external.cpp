@@ -10,6 +10,7 @@
 
 #include <signal.h>
 
+#include <atomic>
 #include <chrono>
 #include <csignal>
 #include <filesystem>
@@ -62,27 +63,84 @@ TEST_CASE("run_process kills a command past its timeout, its children too", "[pr
   CHECK_FALSE(fs::exists(witness));
 }
 
-extern "C" void test_sigint_handler(int) {}
+std::atomic<int> test_sigint_calls{0};
+extern "C" void test_sigint_handler(int) { ++test_sigint_calls; }
+
+// Installs test_sigint_handler for SIGINT and puts the caller's back on exit.
+struct TestSigint {
+  struct sigaction before{};
+  TestSigint() {
+    struct sigaction mine{};
+    mine.sa_handler = test_sigint_handler;
+    sigemptyset(&mine.sa_mask);
+    ::sigaction(SIGINT, &mine, &before);
+    test_sigint_calls = 0;
+  }
+  ~TestSigint() { ::sigaction(SIGINT, &before, nullptr); }
+  static bool installed() {
+    struct sigaction now{};
+    ::sigaction(SIGINT, nullptr, &now);
+    return now.sa_handler == &test_sigint_handler;
+  }
+};
+
+// /bin/sh -c SCRIPT, waiting (at most 10 s) for `file` to exist before going on.
+std::string after_file(const fs::path& file, const std::string& script) {
+  return "i=0; while [ ! -e '" + file.string() + "' ] && [ $i -lt 1000 ]; do sleep 0.01; i=$((i+1)); done; " + script;
+}
 
 TEST_CASE("run_process on two threads at once leaves the caller's signal handlers as they were", "[process]") {
   // With a timeout each child gets its own group and SIGINT is held meanwhile (process.hpp). The
-  // runs overlap with the first ending first: per call, the second would save the first's holding
-  // handler as "old" and restore it last, leaving Ctrl-C held for good.
+  // runs overlap with the first ending first (it waits for the second to start): per call, the
+  // second would save the first's holding handler as "old" and restore it last, leaving Ctrl-C
+  // held for good.
   Scratch dir;
-  struct sigaction mine{}, before{}, after{};
-  mine.sa_handler = test_sigint_handler;
-  sigemptyset(&mine.sa_mask);
-  ::sigaction(SIGINT, &mine, &before);
+  const TestSigint sigint;
   ProcessResult first, second;
   {
-    std::jthread a([&] { first = run_process({"/bin/sh", "-c", "sleep 0.4"}, dir / "a.o", dir / "a.e", 30); });
-    std::this_thread::sleep_for(std::chrono::milliseconds(150));
-    std::jthread b([&] { second = run_process({"/bin/sh", "-c", "sleep 0.8"}, dir / "b.o", dir / "b.e", 30); });
+    std::jthread a([&] {
+      first = run_process({"/bin/sh", "-c", after_file(dir / "b_started", "exit 0")}, dir / "a.o", dir / "a.e", 30);
+    });
+    std::jthread b([&] {
+      second = run_process({"/bin/sh", "-c", "touch '" + (dir / "b_started").string() + "'; sleep 0.5"}, dir / "b.o",
+                           dir / "b.e", 30);
+    });
   }
-  ::sigaction(SIGINT, &before, &after);
   CHECK(first.status == 0);
   CHECK(second.status == 0);
-  CHECK(after.sa_handler == &test_sigint_handler);
+  CHECK(TestSigint::installed());
+  CHECK(test_sigint_calls == 0);
+}
+
+TEST_CASE("A signal held while one child runs refuses to start another and is raised once, at the end",
+          "[process]") {
+  Scratch dir;
+  const TestSigint sigint;
+  ProcessResult running;
+  std::string refused;
+  {
+    // a's child ignores SIGINT, so its group outlives the held signal by the second run_process
+    // grants before SIGKILL: the call below cannot come after a's has ended.
+    std::jthread a([&] {
+      running = run_process({"/bin/sh", "-c", "trap '' INT; touch '" + (dir / "started").string() + "'; sleep 20"},
+                            dir / "a.o", dir / "a.e", 30);
+    });
+    // Once a's child runs, SIGINT is held (vrquad's handler is installed before the fork).
+    for (int i = 0; i < 1000 && !fs::exists(dir / "started"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    REQUIRE(fs::exists(dir / "started"));
+    ::raise(SIGINT);
+    try {
+      (void)run_process({"/bin/sh", "-c", "exit 0"}, dir / "b.o", dir / "b.e", 30);
+    } catch (const std::runtime_error& e) {
+      refused = e.what();
+    }
+  }
+  CHECK_THAT(refused, Contains("interrupted by signal 2"));
+  CHECK(running.status == 128 + SIGKILL);  // a's group got the held signal, ignored it, and was killed
+  CHECK_FALSE(running.timed_out);
+  CHECK(running.seconds < 10);
+  CHECK(test_sigint_calls == 1);  // raised once, with the caller's handler back in place
+  CHECK(TestSigint::installed());
 }
 
 TEST_CASE("file_tail keeps the end of a long file from a line start", "[process]") {

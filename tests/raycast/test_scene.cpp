@@ -342,6 +342,8 @@ TEST_CASE("A caller's own grid limit is applied before anything is allocated", "
   CHECK(refused(j) == "accepted");
   j["field"]["size"] = {100, 100, 101};
   CHECK_THAT(refused(j), Contains("1010000 samples"));
+  j["field"]["size"] = {3000000, 3000000, 3000000};  // beyond a long long: the count must not wrap
+  CHECK_THAT(refused(j), Contains(" 27000000000000000000 samples"));
 
   Scratch scratch;
   Volume v;
