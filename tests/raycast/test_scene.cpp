@@ -33,9 +33,9 @@ struct Scratch : vrquad::testing::Scratch {
 json minimal() { return {{"field", {{"type", "xyz"}}}}; }
 
 // The message of the std::invalid_argument that scene_from_json throws ("" if none).
-std::string error_of(const json& j, const fs::path& base = ".") {
+std::string error_of(const json& j, const fs::path& base = ".", double max_samples = max_grid_samples) {
   try {
-    scene_from_json(j, base);
+    scene_from_json(j, base, max_samples);
   } catch (const std::invalid_argument& e) {
     return e.what();
   }
@@ -326,20 +326,13 @@ TEST_CASE("A caller's own grid limit is applied before anything is allocated", "
   // are under field.hpp's 12 GB limit, so the reader filled 9 GB while the harness allows 2 GB.
   // A caller with less memory passes its limit; every grid source honours it.
   json j = json::parse(R"({"field": {"type": "grid", "source": "random", "size": [281948252, 2, 2]}})");
-  const auto refused = [](const json& scene) {
-    try {
-      (void)scene_from_json(scene, ".", 1e6);
-    } catch (const std::invalid_argument& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
+  const auto refused = [](const json& scene) { return error_of(scene, ".", 1e6); };
   CHECK_THAT(refused(j), Contains("scene.field.size") && Contains("1127793008 samples") && Contains("(1000000)"));
   j["field"]["source"] = "sampled";
   j["field"]["polynomial"] = {0, 1, 0, 0, 0, 0, 0, 0};
   CHECK_THAT(refused(j), Contains("scene.field.size") && Contains("(1000000)"));
   j["field"]["size"] = {100, 100, 100};  // exactly the limit is allowed
-  CHECK(refused(j) == "accepted");
+  CHECK(refused(j).empty());
   j["field"]["size"] = {100, 100, 101};
   CHECK_THAT(refused(j), Contains("1010000 samples"));
   j["field"]["size"] = {3000000, 3000000, 3000000};  // beyond a long long: the count must not wrap
@@ -351,13 +344,7 @@ TEST_CASE("A caller's own grid limit is applied before anything is allocated", "
   v.values.assign(2000000, 0.5);
   write_nrrd(scratch / "big.nrrd", v);
   const json n = {{"field", {{"type", "grid"}, {"source", "nrrd"}, {"file", "big.nrrd"}}}};
-  std::string error = "accepted";
-  try {
-    (void)scene_from_json(n, scratch.dir, 1e6);
-  } catch (const std::invalid_argument& e) {
-    error = e.what();
-  }
-  CHECK_THAT(error, Contains("scene.field.file") && Contains("2000000 samples") && Contains("(1000000)"));
+  CHECK_THAT(error_of(n, scratch.dir, 1e6), Contains("scene.field.file") && Contains("2000000 samples") && Contains("(1000000)"));
   CHECK(std::get<Grid>(scene_from_json(n, scratch.dir).field).sizes() == Grid::Sizes{200, 100, 100});
 }
 
