@@ -78,6 +78,6 @@ install(EXPORT vrquadTargets NAMESPACE vrquad:: DESTINATION ${CMAKE_INSTALL_LIBD
 configure_package_config_file(quadrature/vrquadConfig.cmake.in
   "${PROJECT_BINARY_DIR}/vrquadConfig.cmake" INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrquad)
 write_basic_package_version_file("${PROJECT_BINARY_DIR}/vrquadConfigVersion.cmake"
-  COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+  COMPATIBILITY SameMinorVersion)
 install(FILES "${PROJECT_BINARY_DIR}/vrquadConfig.cmake" "${PROJECT_BINARY_DIR}/vrquadConfigVersion.cmake"
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrquad)
