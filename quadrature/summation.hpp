@@ -9,6 +9,7 @@
 // Each policy is a class template over the real type with add(x) and value() and a constructor
 // from a start value. Requires IEEE evaluation order: never build with -ffast-math.
 #include <array>
+#include <bit>
 #include <concepts>
 #include <cstddef>
 #include <string_view>
@@ -70,10 +71,11 @@ class PairwiseSum {
     level_[k] = x;
     ++count_;
   }
+  // The casters read t after every step: only the blocks present (the set bits of count_), smallest
+  // first, not all 64 levels (the stability study spent 45% of its time here).
   Real value() const {
     Real v = 0;
-    for (std::size_t k = 0; k < level_.size(); ++k)
-      if (count_ >> k & 1) v += level_[k];  // smallest blocks first
+    for (std::size_t c = count_; c != 0; c &= c - 1) v += level_[std::countr_zero(c)];
     return v;
   }
 
