@@ -79,6 +79,11 @@ std::string packet_isa() {
   return chosen == 0 ? "none" : hwy::TargetName(chosen & -chosen);  // the lowest bit is the best target
 }
 
+bool packet_is_baseline() {
+  const std::int64_t chosen = hwy::SupportedTargets() & HWY_TARGETS;
+  return (chosen & -chosen) == HWY_STATIC_TARGET;
+}
+
 std::vector<std::string> packet_isas() {
   std::vector<std::string> out;
   for (const std::int64_t target : hwy::SupportedAndGeneratedTargets()) out.push_back(hwy::TargetName(target));

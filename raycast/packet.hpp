@@ -42,6 +42,8 @@ Image render_packet(const Scene& scene);
 // EMU128 the portable baseline), and every one compiled in that this CPU can run.
 std::string packet_isa();
 std::vector<std::string> packet_isas();
+// Whether packet_isa() is the baseline the unit is compiled for (no wider instruction set here).
+bool packet_is_baseline();
 
 // render_packet on the named instruction set of packet_isas(), for tests that compare them. It
 // changes which kernel the process dispatches to while it runs: not for use beside other renders.

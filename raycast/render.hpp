@@ -22,8 +22,8 @@ double expected_step_order(const Scene& scene, int scalar_degree);
 // on the packet caster (packet.hpp) where render_vectorized says so, else on caster.hpp's.
 Image render(const Scene& scene);
 
-// Whether render() takes the packet caster: any composition of the casters' rules but i.i.d.
-// Monte Carlo (which gains little in a packet: render.cpp), composited front to back.
+// Whether render() takes the packet caster: any composition of the casters' rules composited front
+// to back, but i.i.d. Monte Carlo on the portable baseline kernel (where it is slower: render.cpp).
 bool render_vectorized(const Scene& scene);
 
 // The image by the one-ray caster (caster.hpp: the same integrate_vri, one ray at a time, no vector

@@ -80,7 +80,7 @@ if(VRQUAD_BUILD_STUDIES)
           "refinement.csv=^grid,perspective," "refinement.csv=^pixel,parallel," "refinement.csv=^pixel,perspective,"
           "cost.csv=^projection,inner,outer,kernel,"
           "cost.csv=^parallel,riemann,riemann,[A-Z0-9]+," "cost.csv=^parallel,riemann,trapezoid,[A-Z0-9]+,"
-          "cost.csv=^perspective,gauss_legendre3,preintegrated,[A-Z0-9]+," "cost.csv=^parallel,riemann,monte_carlo,one ray,")
+          "cost.csv=^perspective,gauss_legendre3,preintegrated,[A-Z0-9]+," "cost.csv=^parallel,riemann,monte_carlo,[A-Za-z0-9 ]+,")  # an ISA or "one ray" (render.cpp)
   # Table 3: every defect detected by vrquad's protocol, and no false alarm on the correct caster
   # (the study exits 1 otherwise); Table 3's own protocol misses exactly #9 to #12, as in the paper,
   # and of section 6.3's issues those its parallel step test cannot see (FP, RCM, ERT), and the
@@ -126,15 +126,16 @@ if(VRQUAD_BUILD_STUDIES)
   endif()
   # What each composition costs: a row per composition and projection with its instruction set,
   # the plain loop beside them, riemann x riemann on a vectorized kernel (its instruction set in
-  # capitals; "baseline" is the generic caster), pre-integration too, i.i.d. Monte Carlo one ray at a
-  # time (render_vectorized). The study fails only when a vectorized image is wrong.
+  # capitals; "baseline" is the generic caster), pre-integration too, i.i.d. Monte Carlo on either
+  # (packets above the baseline instruction set: render_vectorized). The study fails only when a
+  # vectorized image is wrong.
   study_checks(bench
     FILES bench.csv bench.md
     LINES "bench.csv=^composition,projection,isa,samples_per_s_core,scalar_samples_per_s_core,speedup,vs_plain_loop$"
           "bench.csv=^plain_loop,parallel," "bench.csv=^plain_loop,perspective,"
           "bench.csv=^riemann/riemann/exp,parallel,[A-Z0-9]+,"
           "bench.csv=^preintegrated/preintegrated/product,perspective,[A-Z0-9]+,"
-          "bench.csv=^monte_carlo/monte_carlo/exp,parallel,baseline,")
+          "bench.csv=^monte_carlo/monte_carlo/exp,parallel,[A-Za-z0-9]+,")
   # (--quick times rules paired with themselves; the mixed pairs' kernel is held to the generic
   # caster by test_packet.cpp.)
   # The report, with its figures embedded in the HTML: a met line for every expectation and no

@@ -189,6 +189,18 @@ TEST_CASE("packet caster refuses what it does not implement", "[raycast][packet]
   CHECK(!packet_unsupported(s).empty());
 }
 
+TEST_CASE("render takes packets for i.i.d. Monte Carlo only above the baseline instruction set", "[raycast][packet]") {
+  // render.cpp: slower than one ray at a time on the portable kernel, faster on AVX2 and AVX-512.
+  CHECK(packet_is_baseline() == (packet_isa() == packet_isas().back()));
+  Scene s = small_scene("parallel", Centering::node);
+  CHECK(render_vectorized(s));
+  s.rules.outer = RuleChoice::of<MonteCarlo>();
+  CHECK(render_vectorized(s) == !packet_is_baseline());
+  s.rules.outer = RuleChoice::of<Riemann>();
+  s.rules.inner = RuleChoice::of<MonteCarlo>();
+  CHECK(render_vectorized(s) == !packet_is_baseline());
+}
+
 TEST_CASE("packet caster gives the same image on every instruction set the machine has", "[raycast][packet]") {
   // Each instruction set's kernel against the generic caster, with the bound above; the portable
   // fallback (Highway's SCALAR or EMU128) is always the last of them, and render_packet's choice
