@@ -1,6 +1,6 @@
 find_package(CLI11 REQUIRED)
 
-add_executable(vrquad main.cpp table1.cpp render_verify.cpp refinement.cpp mutations.cpp stability.cpp vtk.cpp bench.cpp reproduce.cpp support/output.cpp support/report.cpp)
+add_executable(vrquad main.cpp table1.cpp table1_cost.cpp render_verify.cpp refinement.cpp mutations.cpp mutations/table3.cpp mutations/field.cpp stability.cpp vtk.cpp bench.cpp reproduce.cpp support/output.cpp support/report.cpp)
 target_include_directories(vrquad PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # vrquad vtk runs this adapter unless --adapter names another.
 target_compile_definitions(vrquad PRIVATE VRQUAD_VTK_ADAPTER="${CMAKE_CURRENT_SOURCE_DIR}/vtk/vtk_render.py"

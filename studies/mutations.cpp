@@ -45,7 +45,7 @@
 #include <vrquad/raycast/render.hpp>
 #include <vrquad/raycast/verify.hpp>
 
-#include "mutations/defects.hpp"
+#include "mutations/catalogue.hpp"
 #include "support/output.hpp"
 
 namespace vrquad::studies {
@@ -53,6 +53,7 @@ namespace {
 
 namespace fs = std::filesystem;
 namespace mu = mutations;
+using mu::Defect;
 
 constexpr double detection_tolerance = 0.15;
 constexpr std::size_t controls = 2;  // the first renderers of defects() are correct ones
@@ -62,72 +63,10 @@ struct Options {
   bool quick = false;
 };
 
-// The caster with defective stages (and optionally a defective compositing). Only the protocol's
-// two compositions are compiled with each defect: riemann/riemann/product (Table 3's, and the R and
-// grid tests) and trapezoid/trapezoid/exp (the T and pixel tests).
-template <class Defective, class Default>
-using OrDefault = std::conditional_t<std::is_void_v<Defective>, Default, Defective>;
-
-template <class Stages, class Trans = void>
-Image render_with(const Scene& s) {
-  Stages stages = [&] {
-    if constexpr (std::is_constructible_v<Stages, const Scene&>) return Stages(s);
-    else return Stages{};
-  }();
-  static const Composition riemann = parse_composition("riemann/riemann/product"),
-                           trapezoid = parse_composition("trapezoid/trapezoid/exp");
-  if (s.rules == riemann) return render_image<Riemann, Riemann, OrDefault<Trans, ProductTransmittance>>(s, {}, {}, stages);
-  if (s.rules == trapezoid)
-    return render_image<Trapezoid, Trapezoid, OrDefault<Trans, ExactExp>>(s, {}, {}, stages);
-  throw std::invalid_argument("mutations: the protocol renders riemann/riemann/product and trapezoid/trapezoid/exp, not " +
-                              to_string(s.rules));
-}
-
-struct Defect {
-  std::string id, name, stage;
-  std::string paper_detected, paper_k;  // Table 3; empty for the issues of section 6.3
-  std::string blind_spot;               // why Table 3's protocol can miss it (the analysis, before the run)
-  Renderer render;
-};
-
 std::vector<Defect> defects() {
-  return {
-      {"ok", "correct caster (no defect)", "-", "", "", "", render_with<StandardStages>},
-      // The production path: render() sends these grid scenes to the packet caster (packet.hpp).
-      {"render", "production render() (packet caster)", "-", "", "", "", [](const Scene& s) { return render(s); }},
-      {"1", "Incorrect opacity accumulation", "compositing", "Yes", "0.0", "", render_with<StandardStages, mu::AdditiveOpacity>},
-      {"2", "Incorrect ray increment", "sample position", "Yes", "0.0", "", render_with<mu::DoubleIncrement>},
-      {"3", "Small changes to early ray termination", "termination", "Yes", "0.1", "", render_with<mu::TerminationOnTransmittance>},
-      {"4", "Piecewise constant tau", "tau lookup", "Yes", "0.0", "", render_with<mu::TruncatedTauTable>},
-      {"5", "Incorrect matrix-point multiplication", "ray to voxels", "Yes", "0.0", "", render_with<mu::PointTransformTypo>},
-      {"6", "Incorrect evaluation of trilinear interpolant", "interpolation", "Yes", "0.0", "", render_with<mu::CornerWeightTypo>},
-      {"7", "Uninitialized pixel center offset", "pixel centre", "Yes", "0.0", "", render_with<mu::PixelCornerRays>},
-      {"8", "Incorrect coefficients computation 1", "coefficients", "Yes", "0.0", "", render_with<mu::CoefficientTypo<1>>},
-      {"9", "Incorrect coefficients computation 2", "coefficients", "No", "1.0",
-       "on its one cell at the origin S has equal local x and y coefficients, so swapping them changes nothing",
-       render_with<mu::CoefficientTypo<2>>},
-      {"10", "Incorrect color lookup (G and B)", "colour lookup", "No", "1.0", "only R is checked",
-       render_with<mu::RedTableForGreenBlue>},
-      {"11", "Incorrect matrix-viewpoint multiplication", "ray to voxels", "No", "1.0",
-       "the paper's was dead code; this live one is missed because parallel rays have no viewpoint and the volume "
-       "starts at the origin", render_with<mu::ViewpointAsVector>},
-      {"12", "Incorrect loop range (one step short)", "loop range", "No", "0.95",
-       "the missing step is an O(d) error, the same order as Riemann's", render_with<mu::OneStepShort>},
-      {"FP", "Rays traverse half the volume in perspective (VTK FP)", "step count", "", "", "only perspective rays are affected",
-       render_with<mu::HalfTraversal>},
-      {"RCM", "Step count a few short from an epsilon (VTK RCM)", "step count", "", "",
-       "a fixed number of missing steps is an O(d) error, and on one cell none is missing",
-       render_with<mu::StepCountEpsilon>},
-      {"ENT", "Ray-box entry 1e-3 inside the box", "clipping", "", "",
-       "the lost 1e-3 of each ray is an error that does not shrink with d, about 1e-3 tau = 1e-4 to 5e-4 here, the "
-       "size of Riemann's own error at Table 3's finest steps, so its fit sees it only partly",
-       render_with<mu::EntryInside>},
-      {"DIR", "Perspective directions not normalized", "pixel ray", "", "", "only perspective rays are affected",
-       render_with<mu::UnnormalizedDirections>},
-      {"ERT", "Early termination at opacity 0.95 (Voreen)", "termination", "", "", "opacity stays below 0.53 in Table 3's scene",
-       render_with<mu::TerminationThreshold>},
-      {"TEX", "Cell-centred texture coordinates without eq. 51 (Voreen)", "texture coordinates", "", "", "", render_with<mu::CellCentredTexcoords>},
-  };
+  auto all = mu::table3_defects();
+  for (auto& d : mu::field_defects()) all.push_back(std::move(d));
+  return all;
 }
 
 struct Test {

@@ -213,94 +213,6 @@ class Study {
   std::vector<StepConvergence> results_;
 };
 
-// Work-precision in double, the type a renderer uses: time per ray and error at each n, measured
-// in the same run.
-class Cost {
- public:
-  explicit Cost(const Options& o) : opt_(o), ray_(o.length), exact_(ray_.exact()) {}
-
-  template <class I, class O>
-  void pair() {
-    Curve c{std::string(I::name), std::string(O::name), {}, {}, {}};
-    const std::size_t seeds = (I::stochastic || O::stochastic) ? 8 : 1;
-    const std::size_t max_level = opt_.quick ? 16 : 20;
-    for (std::size_t level = 0; level <= max_level; ++level) {
-      const std::size_t n = std::size_t(1) << level;
-      double sq = 0, seconds = 0;
-      std::size_t calls = 0;
-      for (std::size_t s = 0; s < seeds; ++s) {
-        const auto t0 = std::chrono::steady_clock::now();
-        double elapsed = 0;
-        double value = 0;
-        std::size_t reps = 0;
-        do {  // repeat cheap rays until the clock resolves them well
-          value = integrate_vri<I, O>(ray_, n, default_rule<I>(s, n), default_rule<O>(s, n)).intensity;
-          ++reps;
-          elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        } while (elapsed < 2e-3);
-        seconds += elapsed;
-        calls += reps;
-        sq += (value - exact_) * (value - exact_);
-      }
-      c.steps.push_back(double(n));
-      c.seconds.push_back(seconds / double(calls));
-      c.error.push_back(std::sqrt(sq / double(seeds)));
-      if (c.error.back() < 1e-10 || c.seconds.back() > 0.25) break;  // every target reached, or too slow
-    }
-    curves_.push_back(std::move(c));
-  }
-
-  void report(std::ostream& os, std::string& md) const {
-    const double targets[] = {1e-3, 1e-6, 1e-9};
-    std::vector<Row> rows;
-    for (const auto& c : curves_) {
-      Row r{c.inner, c.outer};
-      for (double t : targets) {
-        std::string cell;
-        for (std::size_t i = 0; i < c.error.size(); ++i)
-          if (c.error[i] <= t) {
-            cell = num(c.seconds[i], 3);
-            break;
-          }
-        r.push_back(cell);
-      }
-      rows.push_back(r);
-    }
-    os << "\nWhat accuracy costs (double precision, one ray, D = " << opt_.length
-       << "): seconds per ray at the first n = 2^j whose error (RMS over 8 seeds if stochastic)\n"
-       << "is at or below the target; empty: not reached by n = 2^" << (opt_.quick ? 16 : 20) << "\n";
-    const Row header{"inner", "outer", "1e-3 [s]", "1e-6 [s]", "1e-9 [s]"};
-    print_table(os, header, rows);
-    md += "\n## What accuracy costs on one ray\n\nSeconds per ray (double) at the first n = 2^j whose error is at or "
-          "below the target (RMS over 8 seeds for stochastic rules); empty: not reached by n = 2^" +
-          std::to_string(opt_.quick ? 16 : 20) + ".\n\n" + markdown_table(header, rows) + "\n![cost](cost.png)\n";
-    write_csv(opt_.out / "cost.csv", {"inner", "outer", "seconds_to_1e-3", "seconds_to_1e-6", "seconds_to_1e-9"}, rows);
-    std::vector<Row> curve;
-    for (const auto& c : curves_)
-      for (std::size_t i = 0; i < c.steps.size(); ++i)
-        curve.push_back({c.inner, c.outer, num(c.steps[i], 10), num(c.seconds[i], 6), num(c.error[i], 10)});
-    write_csv(opt_.out / "cost_curve.csv", {"inner", "outer", "steps", "seconds", "error"}, curve);
-  }
-
-  void plot() const {
-    std::vector<Panel> panels;
-    for (const auto& c : curves_) {
-      panel_for(panels, "inner: " + c.inner, "seconds per ray", "|I_d - I|").series.push_back({c.outer, c.seconds, c.error});
-    }
-    plot_png(opt_.out / "cost.png", "Work-precision on Table 1's ray: error against time per ray (double)", panels, 4);
-  }
-
- private:
-  struct Curve {
-    std::string inner, outer;
-    std::vector<double> steps, seconds, error;
-  };
-  Options opt_;
-  Table1Ray<double> ray_;
-  double exact_;
-  std::vector<Curve> curves_;
-};
-
 template <class Real>
 int run(const Options& opt) {
   fs::create_directories(opt.out);
@@ -324,12 +236,7 @@ int run(const Options& opt) {
   std::cerr << "table1: orders done after " << num(seconds(), 3) << " s\n";
   if (opt.cost) {
     std::cerr << "table1: timing the rule pairs\n";
-    Cost cost(opt);
-    for_each_type<StepRules>([&]<class I>(std::type_identity<I>) {
-      for_each_type<StepRules>([&]<class O>(std::type_identity<O>) { cost.template pair<I, O>(); });
-    });
-    cost.report(std::cout, md);
-    cost.plot();
+    table1_cost(opt.length, opt.quick, opt.out, std::cout, md);
   }
   md += "\nRun time: " + num(seconds(), 3) + " s. Verdict: " +
         (ok ? "every expected order met" : "an expected order was MISSED") + ".\n";

@@ -1,0 +1,51 @@
+#pragma once
+// The mutation study's catalogue (mutations.cpp): each defect of defects.hpp as a renderer, the
+// templated caster with the defective stages. Its instances are compiled in two units, Table 3's
+// defects (table3.cpp) and the field's (field.cpp): in one, with the study, they took 50 s.
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include <vrquad/quadrature/riemann.hpp>
+#include <vrquad/quadrature/trapezoid.hpp>
+#include <vrquad/raycast/render.hpp>
+#include <vrquad/raycast/verify.hpp>
+
+#include "defects.hpp"
+
+namespace vrquad::studies::mutations {
+
+// The caster with defective stages (and optionally a defective compositing). Only the protocol's
+// two compositions are compiled with each defect: riemann/riemann/product (Table 3's, and the R and
+// grid tests) and trapezoid/trapezoid/exp (the T and pixel tests).
+template <class Defective, class Default>
+using OrDefault = std::conditional_t<std::is_void_v<Defective>, Default, Defective>;
+
+template <class Stages, class Trans = void>
+Image render_with(const Scene& s) {
+  Stages stages = [&] {
+    if constexpr (std::is_constructible_v<Stages, const Scene&>) return Stages(s);
+    else return Stages{};
+  }();
+  static const Composition riemann = parse_composition("riemann/riemann/product"),
+                           trapezoid = parse_composition("trapezoid/trapezoid/exp");
+  if (s.rules == riemann) return render_image<Riemann, Riemann, OrDefault<Trans, ProductTransmittance>>(s, {}, {}, stages);
+  if (s.rules == trapezoid)
+    return render_image<Trapezoid, Trapezoid, OrDefault<Trans, ExactExp>>(s, {}, {}, stages);
+  throw std::invalid_argument("mutations: the protocol renders riemann/riemann/product and trapezoid/trapezoid/exp, not " +
+                              to_string(s.rules));
+}
+
+struct Defect {
+  std::string id, name, stage;
+  std::string paper_detected, paper_k;  // Table 3; empty for the issues of section 6.3
+  std::string blind_spot;               // why Table 3's protocol can miss it (the analysis, before the run)
+  Renderer render;
+};
+
+// The two correct renderers (the controls), then Table 3's twelve defects.
+std::vector<Defect> table3_defects();
+// The defects found in the field's renderers (section 6.3) and in vrquad's own stages.
+std::vector<Defect> field_defects();
+
+}  // namespace vrquad::studies::mutations

@@ -1,0 +1,25 @@
+// The field's defects (catalogue.hpp).
+#include "catalogue.hpp"
+
+namespace vrquad::studies::mutations {
+
+std::vector<Defect> field_defects() {
+  return {
+      {"FP", "Rays traverse half the volume in perspective (VTK FP)", "step count", "", "", "only perspective rays are affected",
+       render_with<HalfTraversal>},
+      {"RCM", "Step count a few short from an epsilon (VTK RCM)", "step count", "", "",
+       "a fixed number of missing steps is an O(d) error, and on one cell none is missing",
+       render_with<StepCountEpsilon>},
+      {"ENT", "Ray-box entry 1e-3 inside the box", "clipping", "", "",
+       "the lost 1e-3 of each ray is an error that does not shrink with d, about 1e-3 tau = 1e-4 to 5e-4 here, the "
+       "size of Riemann's own error at Table 3's finest steps, so its fit sees it only partly",
+       render_with<EntryInside>},
+      {"DIR", "Perspective directions not normalized", "pixel ray", "", "", "only perspective rays are affected",
+       render_with<UnnormalizedDirections>},
+      {"ERT", "Early termination at opacity 0.95 (Voreen)", "termination", "", "", "opacity stays below 0.53 in Table 3's scene",
+       render_with<TerminationThreshold>},
+      {"TEX", "Cell-centred texture coordinates without eq. 51 (Voreen)", "texture coordinates", "", "", "", render_with<CellCentredTexcoords>},
+  };
+}
+
+}  // namespace vrquad::studies::mutations
