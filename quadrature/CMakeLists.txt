@@ -3,7 +3,8 @@
 # compiled once because their Eigen and Boost.Math parts cost every including unit seconds.
 add_library(vrquad_quadrature STATIC order_fit.cpp)
 add_library(vrquad::quadrature ALIAS vrquad_quadrature)
-set_target_properties(vrquad_quadrature PROPERTIES EXPORT_NAME quadrature OUTPUT_NAME vrquad_quadrature)
+# Position-independent, so that a consumer's shared library or Python module can link it.
+set_target_properties(vrquad_quadrature PROPERTIES EXPORT_NAME quadrature POSITION_INDEPENDENT_CODE ON)
 target_compile_features(vrquad_quadrature PUBLIC cxx_std_20)
 target_include_directories(vrquad_quadrature PUBLIC
   $<BUILD_INTERFACE:${VRQUAD_BUILD_INCLUDE}>

@@ -39,31 +39,39 @@ void check_levels(std::span<const double> r, std::span<const double> e, const ch
 OrderFit fit_order(std::span<const double> r, std::span<const double> error) {
   check_levels(r, error, "fit_order");
   // Least squares for a line in (log r, log E): the centred normal equations of two unknowns, the
-  // textbook closed form (centring keeps them well conditioned; r is strictly monotone, so the
-  // spread of log r is > 0).
+  // textbook closed form. Both coordinates are taken relative to the first level before centring,
+  // so equal errors (the expected result of grid refinement) give differences of exactly 0, a
+  // slope of 0 and nothing to explain, whatever the rounding of a mean.
   const std::size_t m = r.size();
+  const double x0 = std::log(r[0]), y0 = std::log(error[0]);
   std::vector<double> x(m), y(m);
   double x_mean = 0, y_mean = 0;
   for (std::size_t i = 0; i < m; ++i) {
-    x[i] = std::log(r[i]);
-    y[i] = std::log(error[i]);
-    x_mean += x[i] / double(m);
-    y_mean += y[i] / double(m);
+    x[i] = std::log(r[i]) - x0;
+    y[i] = std::log(error[i]) - y0;
+    x_mean += x[i];
+    y_mean += y[i];
   }
+  x_mean /= double(m);
+  y_mean /= double(m);
   double sxx = 0, sxy = 0, ss_tot = 0;
   for (std::size_t i = 0; i < m; ++i) {
     sxx += (x[i] - x_mean) * (x[i] - x_mean);
     sxy += (x[i] - x_mean) * (y[i] - y_mean);
     ss_tot += (y[i] - y_mean) * (y[i] - y_mean);
   }
-  const double slope = sxy / sxx, intercept = y_mean - slope * x_mean;
+  if (!(sxx > 0))  // r is strictly monotone, but neighbours within an ulp of log r have one logarithm
+    throw std::invalid_argument("vrquad::fit_order: the parameters r are too close together for a fit in log r");
+  const double slope = sxy / sxx, intercept = y0 + y_mean - slope * (x0 + x_mean);
   double ss_res = 0;
-  for (std::size_t i = 0; i < m; ++i) ss_res += (y[i] - intercept - slope * x[i]) * (y[i] - intercept - slope * x[i]);
+  for (std::size_t i = 0; i < m; ++i) {
+    const double residual = (y[i] - y_mean) - slope * (x[i] - x_mean);
+    ss_res += residual * residual;
+  }
   OrderFit fit;
   fit.log_intercept = intercept;
   fit.order = slope;
   fit.beta = std::exp(intercept);
-  // Constant errors (the expected result of grid refinement) leave nothing to explain.
   fit.r_squared = ss_tot > 0 ? 1 - ss_res / ss_tot : 1.0;
   fit.levels = r.size();
   for (std::size_t i = 0; i + 1 < r.size(); ++i)

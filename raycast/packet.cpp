@@ -81,7 +81,7 @@ std::string packet_isa() {
 
 bool packet_is_baseline() {
   const std::int64_t chosen = hwy::SupportedTargets() & HWY_TARGETS;
-  return (chosen & -chosen) == HWY_STATIC_TARGET;
+  return ((chosen & -chosen) & (HWY_EMU128 | HWY_SCALAR)) != 0;  // Highway's portable targets
 }
 
 std::vector<std::string> packet_isas() {

@@ -42,7 +42,7 @@ Image render_packet(const Scene& scene);
 // EMU128 the portable baseline), and every one compiled in that this CPU can run.
 std::string packet_isa();
 std::vector<std::string> packet_isas();
-// Whether packet_isa() is the baseline the unit is compiled for (no wider instruction set here).
+// Whether packet_isa() is the portable kernel (Highway's EMU128 or SCALAR: no wider instruction set).
 bool packet_is_baseline();
 
 // render_packet on the named instruction set of packet_isas(), for tests that compare them. It

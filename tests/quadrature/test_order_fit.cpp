@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <vector>
 #include <vrquad/quadrature/order_fit.hpp>
 #include <vrquad/quadrature/random.hpp>
@@ -78,6 +79,23 @@ TEST_CASE("constant errors fit k = 0 (the expected result of grid refinement)", 
   const auto fit = fit_order(std::vector<double>{1, 0.5, 0.25, 0.125}, std::vector<double>{2e-3, 2e-3, 2e-3, 2e-3});
   CHECK_THAT(fit.order, WithinAbs(0.0, 1e-12));
   CHECK(std::isfinite(fit.r_squared));
+  // Equal errors leave nothing to explain, on any number of levels: exactly k = 0 and R^2 = 1 (a
+  // mean of the logarithms rounded by an ulp would make every residual that ulp and R^2 ~ 0).
+  for (const std::size_t m : {2, 3, 5, 7, 8, 11}) {
+    std::vector<double> r, e(m, 3.7e-5);
+    for (std::size_t i = 0; i < m; ++i) r.push_back(std::ldexp(0.3, -int(i)));
+    const auto f = fit_order(r, e);
+    INFO(m << " levels");
+    CHECK(f.order == 0);
+    CHECK(f.r_squared == 1);
+    CHECK_THAT(f.beta, WithinAbs(3.7e-5, 1e-18));
+  }
+}
+
+TEST_CASE("parameters too close for a fit in log r are refused", "[fit]") {
+  // Strictly monotone, but one ulp apart near 1e300: the same logarithm.
+  const double a = 1e300, b = std::nextafter(a, 2e300);
+  CHECK_THROWS_AS(fit_order(std::vector<double>{a, b}, std::vector<double>{1, 2}), std::invalid_argument);
 }
 
 TEST_CASE("norms of error arrays", "[fit]") {

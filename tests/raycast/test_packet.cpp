@@ -191,7 +191,7 @@ TEST_CASE("packet caster refuses what it does not implement", "[raycast][packet]
 
 TEST_CASE("render takes packets for i.i.d. Monte Carlo only above the baseline instruction set", "[raycast][packet]") {
   // render.cpp: slower than one ray at a time on the portable kernel, faster on AVX2 and AVX-512.
-  CHECK(packet_is_baseline() == (packet_isa() == packet_isas().back()));
+  CHECK(packet_is_baseline() == (packet_isa() == "SCALAR" || packet_isa() == "EMU128"));
   Scene s = small_scene("parallel", Centering::node);
   CHECK(render_vectorized(s));
   s.rules.outer = RuleChoice::of<MonteCarlo>();
