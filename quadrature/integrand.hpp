@@ -9,6 +9,7 @@
 // raycast/, which builds integrands from them.
 #include <cmath>
 #include <concepts>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -79,10 +80,17 @@ struct Table1Ray {
   }
   Real length() const { return D; }
   Real scalar(Real l) const { return l; }
-  Real tau(Real s) const { return std::cos(s); }
-  Real color(Real s) const { return std::sin(s); }
+  // cos and sin on [0, pi/2] from arguments in [0, pi/4]: glibc's long double versions reduce any
+  // larger argument with their multi-precision routine, which took a fifth of vrquad table1's run
+  // (its order study runs in long double). pi/2 - s is exact for s >= pi/4 (Sterbenz), so the
+  // only error added is pi/2's rounding, half an ulp.
+  Real tau(Real s) const { return s <= quarter_pi ? std::cos(s) : std::sin(half_pi - s); }
+  Real color(Real s) const { return s <= quarter_pi ? std::sin(s) : std::cos(half_pi - s); }
   bool scalar_is_linear() const { return true; }
   Real exact() const { return 1 - std::exp(-std::sin(D)) * (std::sin(D) + 1); }
+
+ private:
+  static constexpr Real half_pi = std::numbers::pi_v<Real> / 2, quarter_pi = std::numbers::pi_v<Real> / 4;
 };
 
 }  // namespace vrquad

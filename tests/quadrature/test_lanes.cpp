@@ -6,6 +6,7 @@
 #include <string>
 #include <vrquad/quadrature/composition.hpp>
 #include <vrquad/quadrature/convergence.hpp>
+#include <vrquad/quadrature/integrand.hpp>
 #include <vrquad/quadrature/lanes.hpp>
 #include <vrquad/quadrature/vri.hpp>
 
@@ -23,8 +24,8 @@ struct Table1Lanes {
   L D;
   L length() const { return D; }
   L scalar(const L& l) const { return l; }
-  L tau(const L& s) const { return each(s, [](double x) { return std::cos(x); }); }
-  L color(const L& s) const { return each(s, [](double x) { return std::sin(x); }); }
+  L tau(const L& s) const { return each(s, [](double x) { return Table1Ray<double>().tau(x); }); }
+  L color(const L& s) const { return each(s, [](double x) { return Table1Ray<double>().color(x); }); }
   template <class F>
   static L each(const L& s, F f) {
     L r;
