@@ -28,8 +28,9 @@ option(VRQUAD_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; with ASan 
 # image to the one-ray caster's, and three copies of its 14 units would add minutes to each
 # sanitized build.
 if(VRQUAD_SANITIZE OR VRQUAD_FUZZ)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -O2 -g1)
-  add_link_options(-fsanitize=address,undefined)
+  set(VRQUAD_SANITIZERS -fsanitize=address,undefined)  # a program linking this build needs them too
+  add_compile_options(${VRQUAD_SANITIZERS} -fno-sanitize-recover=undefined -fno-omit-frame-pointer -O2 -g1)
+  add_link_options(${VRQUAD_SANITIZERS})
   add_compile_definitions(HWY_COMPILE_ONLY_STATIC)
 endif()
 if(VRQUAD_FUZZ)

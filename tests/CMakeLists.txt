@@ -24,9 +24,12 @@ catch_discover_tests(vrquad_tests)
 
 # The installed package works from another project: install to a scratch prefix, then configure,
 # build and run tests/consumer against it.
+# The consumer is compiled by the same compiler, and links the sanitizers' runtime when the
+# installed library is sanitized.
 add_test(NAME install_and_consume
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
           -DCONSUMER_SOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+          -DCONSUMER_CXX=${CMAKE_CXX_COMPILER} "-DCONSUMER_FLAGS=${VRQUAD_SANITIZERS}"
           -DPREFIX=${PROJECT_BINARY_DIR}/test-install -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 
 if(VRQUAD_BUILD_STUDIES)
