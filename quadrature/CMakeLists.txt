@@ -1,6 +1,6 @@
 # vrquad::quadrature: the rules, order fitting and reference solutions for the VRI along one line.
 # It knows nothing of rays, cameras or images. Headers, except the order fits (order_fit.cpp),
-# compiled once because their Eigen and Boost.Math parts cost every including unit seconds.
+# compiled once because Boost.Math's Student-t cost every including unit seconds.
 add_library(vrquad_quadrature STATIC order_fit.cpp)
 add_library(vrquad::quadrature ALIAS vrquad_quadrature)
 # Position-independent, so that a consumer's shared library or Python module can link it.

@@ -74,15 +74,21 @@ Image render_packet(const Scene& scene) {
   return image;
 }
 
+namespace {
+// The target render_packet dispatches to: the lowest set bit of those compiled and supported is
+// the best one (0 if none).
+std::int64_t chosen_target() {
+  const std::int64_t targets = hwy::SupportedTargets() & HWY_TARGETS;
+  return targets & -targets;
+}
+}  // namespace
+
 std::string packet_isa() {
-  const std::int64_t chosen = hwy::SupportedTargets() & HWY_TARGETS;
-  return chosen == 0 ? "none" : hwy::TargetName(chosen & -chosen);  // the lowest bit is the best target
+  const std::int64_t chosen = chosen_target();
+  return chosen == 0 ? "none" : hwy::TargetName(chosen);
 }
 
-bool packet_is_baseline() {
-  const std::int64_t chosen = hwy::SupportedTargets() & HWY_TARGETS;
-  return ((chosen & -chosen) & (HWY_EMU128 | HWY_SCALAR)) != 0;  // Highway's portable targets
-}
+bool packet_is_baseline() { return (chosen_target() & (HWY_EMU128 | HWY_SCALAR)) != 0; }  // Highway's portable targets
 
 std::vector<std::string> packet_isas() {
   std::vector<std::string> out;
