@@ -27,7 +27,6 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <functional>
 #include <iostream>
 #include <limits>
 #include <memory>
@@ -35,6 +34,7 @@
 #include <type_traits>
 #include <vector>
 
+#include <vrquad/quadrature/integrand.hpp>
 #include <vrquad/quadrature/order_fit.hpp>
 #include <vrquad/quadrature/rules.hpp>
 #include <vrquad/quadrature/vri.hpp>
@@ -53,12 +53,41 @@ struct Options {
   unsigned threads = 0;  // 0: every hardware thread
 };
 
+// What a case's ray passes through, as functions of l (s = l), evaluated in the precision of the
+// policy that samples them: a sweep takes up to 2^28 samples, and each went through a
+// std::function and long double trigonometry (half the study's run), where a float or double
+// policy's own functions round tau and C once, as the bounds below assume.
+struct Medium {
+  enum class Kind { table1, constant, jumps } kind;
+  long double stretch = 1;  // table1: Table 1's ray stretched to length `stretch`
+  long double tau0 = 1;     // constant: tau (C = 1)
+  template <class Real>
+  Real tau(Real l) const {
+    switch (kind) {
+      case Kind::table1: return Table1Ray<Real>().tau(l / Real(stretch)) / Real(stretch);
+      case Kind::constant: return Real(tau0);
+      case Kind::jumps: break;
+    }
+    const long double x = l;  // the jumps at long double 0.3 and 0.7 for every precision
+    return x >= 0.3L && x <= 0.7L ? Real(2) : Real(0);
+  }
+  template <class Real>
+  Real color(Real l) const {
+    switch (kind) {
+      case Kind::table1: return Table1Ray<Real>().color(l / Real(stretch));
+      case Kind::constant: return Real(1);
+      case Kind::jumps: break;
+    }
+    return (long double)l < 0.6L ? Real(1) : Real(0);
+  }
+};
+
 // One hard case: a ray with a closed form, the largest tau and C on it, the levels to run, and the
 // order the rules should show before the floor (with where that comes from).
 struct Case {
   std::string name, what;
   long double D;
-  std::function<long double(long double)> tau, color;  // of l directly (s = l)
+  Medium medium;
   long double exact, tau_max, c_max;
   int max_level;
   double order;  // expected k of riemann x riemann before the floor
@@ -81,29 +110,25 @@ std::vector<Case> cases(bool quick) {
   std::vector<Case> out;
   // Table 1's ray (s = l, tau = cos s, C = sin s), I = 1 - e^{-sin D}(sin D + 1); the baseline.
   const auto t1 = [](long double D) { return 1 - std::exp(-std::sin(D)) * (std::sin(D) + 1); };
-  out.push_back({"table1", "Table 1's ray, D = 1", 1, [](long double l) { return std::cos(l); },
-                 [](long double l) { return std::sin(l); }, t1(1), 1, 1, quick ? 20 : 25, 1, "eq. 29"});
+  out.push_back({"table1", "Table 1's ray, D = 1", 1, {Medium::Kind::table1}, t1(1), 1, 1, quick ? 20 : 25, 1, "eq. 29"});
   // Stiff absorption: constant tau, C = 1, I = 1 - e^{-tau D}. tau d >> 1 at coarse steps.
   for (const long double tau : {1e2L, 1e4L, 1e6L})
     out.push_back({"stiff_" + num(double(tau), 1), "tau = " + num(double(tau), 1) + " per unit length, C = 1", 1,
-                   [tau](long double) { return tau; }, [](long double) { return 1.0L; }, -std::expm1(-tau), tau, 1,
+                   {Medium::Kind::constant, 1, tau}, -std::expm1(-tau), tau, 1,
                    L + (tau > 1e3L ? 4 : 0), 1, "eq. 29, once tau d < 1", true});
   // The same ray (Table 1's, scaled) at lengths 1e-6 and 1e6: the rules are scale invariant.
   for (const long double D : {1e-6L, 1e6L})
     out.push_back({"length_" + num(double(D), 1), "Table 1's ray stretched to D = " + num(double(D), 1), D,
-                   [D](long double l) { return std::cos(l / D) / D; }, [D](long double l) { return std::sin(l / D); },
-                   t1(1), 1 / D, 1, L, 1, "eq. 29"});
+                   {Medium::Kind::table1, D}, t1(1), 1 / D, 1, L, 1, "eq. 29"});
   // Underflow: tau D = 800, so T runs through the subnormals (below e^-708) to 0 (below e^-745).
   // 1.3e8 steps on one ray (the constant medium, whose Riemann sum has a closed form).
-  out.push_back({"many_steps", "tau = 1, C = 1, to 1.3e8 steps", 1, [](long double) { return 1.0L; },
-                 [](long double) { return 1.0L; }, -std::expm1(-1.0L), 1, 1, quick ? 18 : 27, 1, "eq. 29", true});
-  out.push_back({"underflow", "tau = 800, C = 1: T underflows to subnormal and 0", 1, [](long double) { return 800.0L; },
-                 [](long double) { return 1.0L; }, -std::expm1(-800.0L), 800, 1, L, 1, "eq. 29, once tau d < 1", true});
+  out.push_back({"many_steps", "tau = 1, C = 1, to 1.3e8 steps", 1, {Medium::Kind::constant, 1, 1}, -std::expm1(-1.0L), 1, 1, quick ? 18 : 27, 1, "eq. 29", true});
+  out.push_back({"underflow", "tau = 800, C = 1: T underflows to subnormal and 0", 1, {Medium::Kind::constant, 1, 800},
+                 -std::expm1(-800.0L), 800, 1, L, 1, "eq. 29, once tau d < 1", true});
   // Empty regions and jumps: tau = 2 on [0.3, 0.7] and 0 elsewhere, C = 0 beyond 0.6. A jump inside
   // a step costs O(d) there (smoothness_order): k = 1 for every rule.
   out.push_back({"jumps", "tau = 2 on [0.3, 0.7], 0 elsewhere; C = 1 below 0.6, 0 above", 1,
-                 [](long double l) { return (l >= 0.3L && l <= 0.7L) ? 2.0L : 0.0L; },
-                 [](long double l) { return l < 0.6L ? 1.0L : 0.0L; }, -std::expm1(-2 * 0.3L), 2, 1, L, 1,
+                 {Medium::Kind::jumps}, -std::expm1(-2 * 0.3L), 2, 1, L, 1,
                  "a jump in a step costs O(d) (scene.hpp, smoothness_order)"});
   return out;
 }
@@ -124,8 +149,8 @@ struct Ray {
   const Case* c;
   Real length() const { return Real(c->D); }
   Real scalar(Real l) const { return l; }
-  Real tau(Real s) const { return Real(c->tau(s)); }
-  Real color(Real s) const { return Real(c->color(s)); }
+  Real tau(Real s) const { return c->medium.tau(s); }
+  Real color(Real s) const { return c->medium.color(s); }
 };
 
 struct Point {

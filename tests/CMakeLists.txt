@@ -7,6 +7,7 @@ target_link_libraries(vrquad_test_main PUBLIC Catch2::Catch2)
 add_executable(vrquad_tests
   quadrature/test_rules.cpp
   quadrature/test_lanes.cpp
+  quadrature/test_lanes_rules.cpp
   quadrature/test_order_fit.cpp
   quadrature/test_table1.cpp
   quadrature/test_stability.cpp
