@@ -8,8 +8,8 @@
 // d = 1/1024, tau = s, C = 1; parallel rays along +z, and perspective from 1 before the z = 0 face,
 // which the image covers. Only the middle rows are rendered (the same rays, so the same memory
 // traffic per sample), and on the generic caster only the middle one. Rates are samples per CPU
-// second of the process: other load on the machine does not dilute them, but they vary by ~15%
-// between runs on a shared machine. The issue's
+// second of the process, of the fastest frame rendered in 0.1 s (see rate()): other load on the
+// machine does not dilute them, but they vary by ~15% between runs on a shared machine. The issue's
 // targets are printed as findings; the study fails (exit 1) only when a vectorized image differs
 // from the generic caster's by more than packet.hpp's bound, since a wrong image is not worth timing.
 #include "bench.hpp"
@@ -61,19 +61,22 @@ Scene bench_scene(Projection projection, std::size_t rows) {
   return s;
 }
 
-// Samples per CPU second: frames are rendered until `seconds` of CPU time have passed.
+// Samples per CPU second of the fastest frame among those rendered in `seconds` of CPU time (at
+// least one). The fastest, not the mean: on a shared machine a neighbour's burst slows some frames
+// (the bench's rates moved by up to 1.5x between rows of one run when they were means over 0.2 s),
+// and what is compared here is the kernels, not the load.
 template <class Render>
 double rate(const Scene& s, Render render, double seconds, Image* last = nullptr) {
   const double samples = frame_samples(s), start = cpu_seconds();
-  std::size_t frames = 0;
-  double used = 0;
+  double fastest = HUGE_VAL, now = start;
   do {
+    const double t0 = now;
     Image image = render(s);
+    now = cpu_seconds();
+    fastest = std::min(fastest, now - t0);
     if (last) *last = std::move(image);
-    ++frames;
-    used = cpu_seconds() - start;
-  } while (used < seconds);
-  return samples * double(frames) / used;
+  } while (now - start < seconds);
+  return samples / fastest;
 }
 
 // packet.hpp's bound: 1e-12 relative plus 1e-15 absolute.
@@ -88,9 +91,9 @@ int run(const Options& o) {
   const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(o.out);
   const std::size_t rows = o.quick ? 2 : 4;
-  const double seconds = o.quick ? 0.02 : 0.2;
+  const double seconds = o.quick ? 0.02 : 0.1;
   const std::string isa = packet_isa();
-  std::cout << "vrquad bench: samples per CPU second on one thread; packet kernel " << isa << "; 512 x " << rows
+  std::cout << "vrquad bench: samples per CPU second on one thread (the fastest frame of " << seconds << " s); packet kernel " << isa << "; 512 x " << rows
             << " rays of the 256^3 scene at d = 1/1024\n";
 
   std::vector<Composition> compositions;
@@ -112,7 +115,8 @@ int run(const Options& o) {
   std::vector<std::string> findings;
   for (const Projection p : {Projection::parallel, Projection::perspective}) {
     const Scene base = bench_scene(p, rows);
-    const double plain = rate(base, plain_loop, seconds);
+    // Every ratio to the plain loop rests on this one rate: five times as many frames to pick from.
+    const double plain = rate(base, plain_loop, 5 * seconds);
     rows_out.push_back({"plain_loop", to_string(p), "baseline", num(plain, 3), num(plain, 3), "1", "1"});
     // The generic caster's rate on the middle row alone (the same rays as one row of the frame): its
     // slowest compositions take over a second per frame of four rows, and a rate needs whole frames.
@@ -150,7 +154,7 @@ int run(const Options& o) {
   write_csv(o.out / "bench.csv", header, rows_out);
 
   const double run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::string md = "# vrquad bench\n\nSamples per CPU second on one thread (`samples_per_s_core`) of each composition "
+  std::string md = "# vrquad bench\n\nSamples per CPU second on one thread, of the fastest frame rendered in " + num(seconds, 2) + " s of CPU time (`samples_per_s_core`), of each composition "
                    "as `render()` runs it, beside the same composition on the generic caster, one ray at a time without "
                    "vector lanes (`scalar_samples_per_s_core`), and the plain scalar loop (`plain_loop`). Packet kernel: " +
                    isa + " (`isa` baseline: the generic caster's portable code). Scene: 256^3 random node grid, 512 x " +

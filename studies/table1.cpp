@@ -10,6 +10,7 @@
 // its local orders settle; long double moves the floor to ~1e-17. Stochastic pairs stay in double.
 #include "table1.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -19,6 +20,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <vrquad/quadrature/convergence.hpp>
@@ -77,6 +79,14 @@ class Study {
     plan_.seeds = o.seeds;
     plan_.tolerance = 0.1;
     plan_.confidence = 0.99;
+    // Pre-integration as the outer rule costs some 190 evaluations of tau and C per step in long
+    // double (its nested Gauss-Legendre, preintegrated.hpp): with an inner rule of order 1 or 2 the
+    // error stays above the floor, and the four such pairs refined to n = 2^20 took 36 s each, 60%
+    // of the order study. They stop at n = 2^18: the fitted orders moved from 1 and 2 (five digits,
+    // fitted up to 2^20) to 0.99998 for riemann x preintegrated and not at all for the other three
+    // (the pre-asymptotic bias shrinks like d), and the order study took 62 s instead of 126.
+    preintegrated_plan_ = plan_;
+    preintegrated_plan_.levels = std::min<std::size_t>(o.levels, 19);
     stochastic_plan_ = plan_;
     stochastic_plan_.levels = o.stochastic_levels;
     stochastic_plan_.stochastic_skip = o.stochastic_levels > 10 ? o.stochastic_levels - 10 : 2;
@@ -91,17 +101,27 @@ class Study {
     jobs_.push_back([this] {
       if constexpr (I::stochastic || O::stochastic)
         return step_convergence<I, O, T>(ray_double_, ray_double_.exact(), stochastic_plan_);
+      else if constexpr (std::is_same_v<O, PreIntegrated>)
+        return step_convergence<I, O, T>(ray_, exact_, preintegrated_plan_);
       else
         return step_convergence<I, O, T>(ray_, exact_, plan_);
     });
   }
   void run_pairs() {
     results_.assign(jobs_.size(), {});
-    parallel_for(jobs_.size(), opt_.threads, [&](std::size_t k) { results_[k] = jobs_[k](); });
+    std::vector<double> seconds(jobs_.size());
+    parallel_for(jobs_.size(), opt_.threads, [&](std::size_t k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      results_[k] = jobs_[k]();
+      seconds[k] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    });
     jobs_.clear();
-    for (const auto& r : results_)
+    for (std::size_t k = 0; k < results_.size(); ++k) {
+      const auto& r = results_[k];
       std::cerr << "  " << r.inner << " x " << r.outer << " (" << r.transmittance << "): "
-                << (r.exact() ? "exact" : num(r.observed, 3)) << (r.pass ? "" : "  MISSED") << "\n";
+                << (r.exact() ? "exact" : num(r.observed, 3)) << (r.pass ? "" : "  MISSED") << " [" << num(seconds[k], 3)
+                << " s]\n";
+    }
   }
 
   // Pre-integration table of resolution M at fixed d: the error is the table's (s is linear, so
@@ -208,7 +228,7 @@ class Study {
   Table1Ray<Real> ray_;
   Real exact_;
   Table1Ray<double> ray_double_;
-  RefinementPlan plan_, stochastic_plan_;
+  RefinementPlan plan_, preintegrated_plan_, stochastic_plan_;
   std::vector<std::function<StepConvergence()>> jobs_;  // one call per composition, not per sample
   std::vector<StepConvergence> results_;
 };
@@ -258,7 +278,7 @@ void add_table1(CLI::App& app, int& result) {
   cmd->add_option("--length", opt->length, "Ray length D (0 < D <= pi/2 keeps tau = cos s >= 0)")
       ->capture_default_str()
       ->check(CLI::Range(1e-3, 1.5707963267948966));
-  cmd->add_option("--levels", opt->levels, "Deterministic rules: steps n = 2^0 .. 2^(levels-1)")
+  cmd->add_option("--levels", opt->levels, "Deterministic rules: steps n = 2^0 .. 2^(levels-1) (at most 2^18 with pre-integration as outer rule)")
       ->capture_default_str()
       ->check(CLI::Range(4, 24));
   cmd->add_option("--stochastic-levels", opt->stochastic_levels, "Stochastic rules: n = 2^0 .. 2^(levels-1)")
