@@ -98,7 +98,8 @@ class GridLanes {
     held_ = Real(0);
     for (const Axis& a : axis_)
       if (a.held) held_ += a.index;
-    index_ = Real(-1);  // no cell yet
+    index_ = Real(-1);  // no cell yet: the first load fills every lane
+    for (Real& v : v_) v = Real(0);
   }
 
   Real operator()(const Real& l) {
@@ -142,6 +143,31 @@ class GridLanes {
   // so the result is the same as reloading only the others).
   void load(const Real& index) {
     const std::ptrdiff_t at[4] = {0, nx_, nxy_, nxy_ + nx_};
+#if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3  // AVX-512 and its extensions (lower is better in Highway)
+    // Only the lanes that entered another cell, by AVX-512's merging gather: in perspective the
+    // lanes change cells at different steps (a quarter of them per step at d = cell / 4), and the
+    // gathers of all of them took a third of the kernel. The others keep their corners.
+    alignas(64) double now[lanes], before[lanes];
+    index.store(now);
+    index_.store(before);
+    for (std::size_t c = 0; c < Real::C; ++c) {
+      const __m512d at_now = _mm512_load_pd(now + c * Real::W);
+      const __mmask8 moved = _mm512_cmp_pd_mask(at_now, _mm512_load_pd(before + c * Real::W), _CMP_NEQ_UQ);
+      if (moved == 0) continue;
+      const __m512i cell = _mm512_cvttpd_epi64(at_now);
+      for (int e = 0; e < 4; ++e) {
+        double* lo_of = reinterpret_cast<double*>(&v_[2 * e].v[c]);
+        double* diff_of = reinterpret_cast<double*>(&v_[2 * e + 1].v[c]);
+        const __m512d kept = _mm512_load_pd(lo_of);
+        const __m512d lo = _mm512_mask_i64gather_pd(kept, moved, cell, base_ + at[e], 8);
+        const __m512d hi = _mm512_mask_i64gather_pd(kept, moved, cell, base_ + at[e] + 1, 8);
+        _mm512_store_pd(lo_of, lo);
+        _mm512_store_pd(diff_of, _mm512_mask_sub_pd(_mm512_load_pd(diff_of), moved, hi, lo));
+      }
+    }
+    index_ = index;
+    return;
+#endif
     if constexpr (HWY_LANES(double) == Real::W) {
       const hn::ScalableTag<double> d;
       const hn::RebindToSigned<decltype(d)> di;
