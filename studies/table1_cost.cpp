@@ -1,5 +1,7 @@
 // vrquad table1's work-precision part (table1.hpp): its own unit, since its 49 rule pairs in double
-// beside the order study's made table1.cpp the build's slowest unit.
+// beside the order study's made table1.cpp the build's slowest unit. Each pair is timed one ray at a
+// time (integrate_vri, every level) and, at the level reaching each target, as render() casts the
+// same rays (the packet kernel at the CPU's instruction set).
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -11,6 +13,10 @@
 #include <vrquad/quadrature/convergence.hpp>
 #include <vrquad/quadrature/integrand.hpp>
 #include <vrquad/quadrature/rules.hpp>
+#include <vrquad/raycast/packet.hpp>
+#include <vrquad/raycast/packet_path.hpp>
+#include <vrquad/raycast/render.hpp>
+#include <vrquad/raycast/scene.hpp>
 
 #include "support/output.hpp"
 #include "table1.hpp"
@@ -24,11 +30,21 @@ namespace fs = std::filesystem;
 // in the same run.
 class Cost {
  public:
-  Cost(double length, bool quick, fs::path out) : quick_(quick), out_(std::move(out)), length_(length), ray_(length), exact_(ray_.exact()) {}
+  Cost(double length, bool quick, fs::path out) : quick_(quick), out_(std::move(out)), length_(length), ray_(length), exact_(ray_.exact()) {
+    // Table 1's ray as a scene: s = z on the box [0, 1]^2 x [0, D], tau = cos s, C = sin s, one
+    // packet of 16 parallel rays along +z, each of length D from the z = 0 face (l = s).
+    scene_.field = TrilinearPolynomial{{0, 0, 0, 1, 0, 0, 0, 0}};
+    scene_.box.hi = Vec3(1, 1, length);
+    scene_.tau = TransferFunction::cosine();
+    scene_.color.rgb = {TransferFunction::sine(), TransferFunction::sine(), TransferFunction::sine()};
+    scene_.width = rays_per_frame;
+    scene_.height = 1;
+    scene_.threads = 1;
+  }
 
   template <class I, class O>
   void pair() {
-    Curve c{std::string(I::name), std::string(O::name), {}, {}, {}};
+    Curve c{std::string(I::name), std::string(O::name), {}, {}, {}, {}, {}};
     const std::size_t seeds = (I::stochastic || O::stochastic) ? 8 : 1;
     const std::size_t max_level = quick_ ? 16 : 20;
     for (std::size_t level = 0; level <= max_level; ++level) {
@@ -54,11 +70,25 @@ class Cost {
       c.error.push_back(std::sqrt(sq / double(seeds)));
       if (c.error.back() < 1e-10 || c.seconds.back() > 0.25) break;  // every target reached, or too slow
     }
+    // The same rays as render() casts them, at the first n reaching each target: the packet kernel
+    // on this CPU's instruction set where render_vectorized says so (kernel_ names it per pair).
+    Scene scene = scene_;
+    scene.rules.inner = RuleChoice::of<I>();
+    scene.rules.outer = RuleChoice::of<O>();
+    c.kernel = render_vectorized(scene) ? packet_isa() : "one ray";
+    for (const double target : targets) {
+      c.render_seconds.push_back(NAN);
+      for (std::size_t i = 0; i < c.error.size(); ++i)
+        if (c.error[i] <= target) {
+          scene.step = length_ / c.steps[i];
+          c.render_seconds.back() = seconds_per_ray(scene);
+          break;
+        }
+    }
     curves_.push_back(std::move(c));
   }
 
   void report(std::ostream& os, std::string& md) const {
-    const double targets[] = {1e-3, 1e-6, 1e-9};
     std::vector<Row> rows;
     for (const auto& c : curves_) {
       Row r{c.inner, c.outer};
@@ -71,17 +101,26 @@ class Cost {
           }
         r.push_back(cell);
       }
+      r.push_back(c.kernel);
+      for (const double s : c.render_seconds) r.push_back(std::isnan(s) ? "" : num(s, 3));
       rows.push_back(r);
     }
-    os << "\nWhat accuracy costs (double precision, one ray, D = " << length_
+    os << "\nWhat accuracy costs (double precision, D = " << length_
        << "): seconds per ray at the first n = 2^j whose error (RMS over 8 seeds if stochastic)\n"
-       << "is at or below the target; empty: not reached by n = 2^" << (quick_ ? 16 : 20) << "\n";
-    const Row header{"inner", "outer", "1e-3 [s]", "1e-6 [s]", "1e-9 [s]"};
+       << "is at or below the target, one ray at a time and as render() casts it (kernel: the packet kernel's\n"
+       << "instruction set, " << rays_per_frame << " rays a frame); empty: not reached by n = 2^" << (quick_ ? 16 : 20) << "\n";
+    const Row header{"inner", "outer", "1e-3 [s]", "1e-6 [s]", "1e-9 [s]", "kernel", "render 1e-3 [s]", "render 1e-6 [s]",
+                     "render 1e-9 [s]"};
     print_table(os, header, rows);
     md += "\n## What accuracy costs on one ray\n\nSeconds per ray (double) at the first n = 2^j whose error is at or "
-          "below the target (RMS over 8 seeds for stochastic rules); empty: not reached by n = 2^" +
-          std::to_string(quick_ ? 16 : 20) + ".\n\n" + markdown_table(header, rows) + "\n![cost](cost.png)\n";
-    write_csv(out_ / "cost.csv", {"inner", "outer", "seconds_to_1e-3", "seconds_to_1e-6", "seconds_to_1e-9"}, rows);
+          "below the target (RMS over 8 seeds for stochastic rules), one ray at a time (`integrate_vri`) and as `render()` "
+          "casts the same rays (`kernel`: the packet kernel's instruction set, or one ray; " + std::to_string(rays_per_frame) +
+          " rays a frame, s = z, tau = cos s, C = sin s); empty: not reached by n = 2^" + std::to_string(quick_ ? 16 : 20) +
+          ".\n\n" + markdown_table(header, rows) + "\n![cost](cost.png)\n";
+    write_csv(out_ / "cost.csv",
+              {"inner", "outer", "seconds_to_1e-3", "seconds_to_1e-6", "seconds_to_1e-9", "kernel", "render_seconds_to_1e-3",
+               "render_seconds_to_1e-6", "render_seconds_to_1e-9"},
+              rows);
     std::vector<Row> curve;
     for (const auto& c : curves_)
       for (std::size_t i = 0; i < c.steps.size(); ++i)
@@ -98,15 +137,32 @@ class Cost {
   }
 
  private:
+  static constexpr double targets[] = {1e-3, 1e-6, 1e-9};
+  static constexpr std::size_t rays_per_frame = packet::lanes;  // one packet
   struct Curve {
     std::string inner, outer;
     std::vector<double> steps, seconds, error;
+    std::string kernel;                  // what render() ran
+    std::vector<double> render_seconds;  // per target: seconds per ray by render(), NaN if not reached
   };
+  // Frames rendered until the clock resolves them well, per ray.
+  static double seconds_per_ray(const Scene& scene) {
+    const auto t0 = std::chrono::steady_clock::now();
+    double elapsed = 0;
+    std::size_t frames = 0;
+    do {
+      render(scene);
+      ++frames;
+      elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    } while (elapsed < 2e-3);
+    return elapsed / double(frames * rays_per_frame);
+  }
   bool quick_;
   fs::path out_;
   double length_;
   Table1Ray<double> ray_;
   double exact_;
+  Scene scene_;
   std::vector<Curve> curves_;
 };
 

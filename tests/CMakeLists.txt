@@ -75,7 +75,7 @@ if(VRQUAD_BUILD_STUDIES)
   study_checks(table1
     FILES table1.csv table1_convergence.csv table1_convergence.png pretable.csv cost.csv cost_curve.csv cost.png table1.md
     LINES "table1.csv=^inner,outer,.*expected_order,observed_order,.*paper_order.*,pass"
-          "cost.csv=^inner,outer,seconds_to_1e-3,seconds_to_1e-6,seconds_to_1e-9$")
+          "cost.csv=^inner,outer,seconds_to_1e-3,seconds_to_1e-6,seconds_to_1e-9,kernel,render_seconds_to_1e-3,render_seconds_to_1e-6,render_seconds_to_1e-9$" "cost.csv=^riemann,riemann,[^,]*,[^,]*,[^,]*,[A-Z0-9]+,[0-9]")
   # Fig. 7 for vrquad, small: every expected order met in both projections, every file written.
   study_checks(refinement
     FILES refinement.csv refinement_levels.csv refinement.png cost.csv cost.png refinement.md
