@@ -71,19 +71,15 @@ class Cost {
       if (c.error.back() < 1e-10 || c.seconds.back() > 0.25) break;  // every target reached, or too slow
     }
     // The same rays as render() casts them, at the first n reaching each target: the packet kernel
-    // on this CPU's instruction set where render_vectorized says so (kernel_ names it per pair).
+    // on this CPU's instruction set where render_vectorized says so (Curve::kernel names it).
     Scene scene = scene_;
     scene.rules.inner = RuleChoice::of<I>();
     scene.rules.outer = RuleChoice::of<O>();
     c.kernel = render_vectorized(scene) ? packet_isa() : "one ray";
     for (const double target : targets) {
-      c.render_seconds.push_back(NAN);
-      for (std::size_t i = 0; i < c.error.size(); ++i)
-        if (c.error[i] <= target) {
-          scene.step = length_ / c.steps[i];
-          c.render_seconds.back() = seconds_per_ray(scene);
-          break;
-        }
+      const std::size_t i = c.first_reaching(target);
+      if (i < c.steps.size()) scene.step = length_ / c.steps[i];
+      c.render_seconds.push_back(i < c.steps.size() ? seconds_per_ray(scene) : NAN);
     }
     curves_.push_back(std::move(c));
   }
@@ -92,14 +88,9 @@ class Cost {
     std::vector<Row> rows;
     for (const auto& c : curves_) {
       Row r{c.inner, c.outer};
-      for (double t : targets) {
-        std::string cell;
-        for (std::size_t i = 0; i < c.error.size(); ++i)
-          if (c.error[i] <= t) {
-            cell = num(c.seconds[i], 3);
-            break;
-          }
-        r.push_back(cell);
+      for (const double t : targets) {
+        const std::size_t i = c.first_reaching(t);
+        r.push_back(i < c.steps.size() ? num(c.seconds[i], 3) : "");
       }
       r.push_back(c.kernel);
       for (const double s : c.render_seconds) r.push_back(std::isnan(s) ? "" : num(s, 3));
@@ -144,6 +135,12 @@ class Cost {
     std::vector<double> steps, seconds, error;
     std::string kernel;                  // what render() ran
     std::vector<double> render_seconds;  // per target: seconds per ray by render(), NaN if not reached
+    // The first level whose error is at or below `target`, or steps.size() if none is.
+    std::size_t first_reaching(double target) const {
+      std::size_t i = 0;
+      while (i < error.size() && !(error[i] <= target)) ++i;
+      return i;
+    }
   };
   // Frames rendered until the clock resolves them well, per ray.
   static double seconds_per_ray(const Scene& scene) {
