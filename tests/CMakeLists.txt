@@ -111,10 +111,13 @@ if(VRQUAD_BUILD_STUDIES)
   # control runs meet their orders and every mapper render succeeds (the study's exit status);
   # both mappers appear in every table, with no renderer failure recorded. The sanitizer build
   # leaves the study out: its time is VTK's, Python's and Xvfb's, which are not instrumented, and
-  # vrquad's side of the protocol is checked under the sanitizers by cli_external_renderer.
+  # vrquad's side of the protocol is checked under the sanitizers by cli_external_renderer. The
+  # sanitizer build leaves out the bench too: its rates would be the sanitizers', and its one check,
+  # every vectorized image against the generic caster's, is test_packet.cpp's on every composition
+  # (47 of the sanitized suite's 352 s, the suite's critical path).
   set(_reproduce_flags "")
   if(VRQUAD_SANITIZE)
-    set(_reproduce_flags "--skip=vtk")
+    set(_reproduce_flags "--skip=vtk,bench")
   else()
     study_checks(vtk
       FILES vtk.csv vtk_levels.csv traversal.csv speed.csv vtk.png traversal.png errors.png vtk.md
@@ -127,27 +130,29 @@ if(VRQUAD_BUILD_STUDIES)
     list(APPEND _lines "report.md=^## vrquad vtk" "report.md=^- met: VTK study control, vrquad pixel refinement, perspective"
          "report.md=^- finding .*: VTK vtkFixedPointVolumeRayCastMapper step refinement"
          "report.md=^- finding .*: VTK vtkGPUVolumeRayCastMapper grid refinement")
+    # What each composition costs: a row per composition and projection with its instruction set,
+    # the plain loop beside them, riemann x riemann on a vectorized kernel (its instruction set in
+    # capitals; "baseline" is the generic caster), pre-integration too, i.i.d. Monte Carlo on either
+    # (packets above the baseline instruction set: render_vectorized). The study fails only when a
+    # vectorized image is wrong.
+    study_checks(bench
+      FILES bench.csv bench.md
+      LINES "bench.csv=^composition,projection,isa,samples_per_s_core,scalar_samples_per_s_core,speedup,vs_plain_loop$"
+            "bench.csv=^plain_loop,parallel," "bench.csv=^plain_loop,perspective,"
+            "bench.csv=^riemann/riemann/exp,parallel,[A-Z0-9]+,"
+            "bench.csv=^preintegrated/preintegrated/product,perspective,[A-Z0-9]+,"
+            "bench.csv=^monte_carlo/monte_carlo/exp,parallel,[A-Za-z0-9]+,")
+    # (--quick times rules paired with themselves; the mixed pairs' kernel is held to the generic
+    # caster by test_packet.cpp.)
+    list(APPEND _files bench.log)
+    list(APPEND _lines "report.md=^## vrquad bench")
   endif()
-  # What each composition costs: a row per composition and projection with its instruction set,
-  # the plain loop beside them, riemann x riemann on a vectorized kernel (its instruction set in
-  # capitals; "baseline" is the generic caster), pre-integration too, i.i.d. Monte Carlo on either
-  # (packets above the baseline instruction set: render_vectorized). The study fails only when a
-  # vectorized image is wrong.
-  study_checks(bench
-    FILES bench.csv bench.md
-    LINES "bench.csv=^composition,projection,isa,samples_per_s_core,scalar_samples_per_s_core,speedup,vs_plain_loop$"
-          "bench.csv=^plain_loop,parallel," "bench.csv=^plain_loop,perspective,"
-          "bench.csv=^riemann/riemann/exp,parallel,[A-Z0-9]+,"
-          "bench.csv=^preintegrated/preintegrated/product,perspective,[A-Z0-9]+,"
-          "bench.csv=^monte_carlo/monte_carlo/exp,parallel,[A-Za-z0-9]+,")
-  # (--quick times rules paired with themselves; the mixed pairs' kernel is held to the generic
-  # caster by test_packet.cpp.)
   # The report, with its figures embedded in the HTML: a met line for every expectation and no
   # MISSED one, every study's section and log.
-  list(APPEND _files report.md report.html table1.log refinement.log mutations.log stability.log bench.log)
+  list(APPEND _files report.md report.html table1.log refinement.log mutations.log stability.log)
   list(APPEND _lines "report.md=^- met: Table 1, riemann x riemann" "report.md=^- met: Fig. 7 pixel refinement"
        "report.md=^- met: Table 3, defect 12" "report.md=^## vrquad mutations" "report.md=^## vrquad stability"
-       "report.md=^## vrquad bench" "report.html=data:image/png.base64,")
+       "report.html=data:image/png.base64,")
   list(APPEND _absent "report.md=MISSED" "report.html=missing image")
   list(JOIN _files "|" _files)
   list(JOIN _lines "|" _lines)
