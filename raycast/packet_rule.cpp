@@ -165,9 +165,7 @@ class GridLanes {
         _mm512_store_pd(diff_of, _mm512_mask_sub_pd(_mm512_load_pd(diff_of), moved, hi, lo));
       }
     }
-    index_ = index;
-    return;
-#endif
+#else
     if constexpr (HWY_LANES(double) == Real::W) {
       const hn::ScalableTag<double> d;
       const hn::RebindToSigned<decltype(d)> di;
@@ -191,6 +189,7 @@ class GridLanes {
         }
       }
     }
+#endif
     index_ = index;
   }
   const double* base_;

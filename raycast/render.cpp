@@ -44,6 +44,8 @@ bool render_vectorized(const Scene& scene) {
   return (!monte_carlo || !packet_is_baseline()) && packet_unsupported(scene).empty();  // which refuses exact rays
 }
 
+std::string render_kernel(const Scene& scene) { return render_vectorized(scene) ? packet_isa() : "one ray"; }
+
 Image render_generic(const Scene& scene) {
   return scene.rules.inner.visit([&]<class I>(std::type_identity<I>) { return detail::render_inner<I>(scene); });
 }

@@ -2,6 +2,7 @@
 // Rendering a Scene whose composition is chosen at run time (scene files, the command line): it is
 // dispatched once per image to the compile-time policies of caster.hpp (quadrature/composition.hpp).
 #include <cstdint>
+#include <string>
 
 #include "caster.hpp"
 #include "image.hpp"
@@ -25,6 +26,9 @@ Image render(const Scene& scene);
 // Whether render() takes the packet caster: any composition of the casters' rules composited front
 // to back, but i.i.d. Monte Carlo on the portable baseline kernel (where it is slower: render.cpp).
 bool render_vectorized(const Scene& scene);
+// What render() casts this scene's rays on, as the cost tables name it: the packet kernel's
+// instruction set (packet_isa()), or "one ray".
+std::string render_kernel(const Scene& scene);
 
 // The image by the one-ray caster (caster.hpp: the same integrate_vri, one ray at a time, no vector
 // lanes) whatever the composition: what the packet kernel is measured and tested against.

@@ -23,12 +23,12 @@
 
 #include <vrquad/raycast/exact.hpp>
 #include <vrquad/raycast/image_io.hpp>
-#include <vrquad/raycast/packet.hpp>
 #include <vrquad/raycast/render.hpp>
 #include <vrquad/raycast/verify.hpp>
 
 #include "render_verify.hpp"
 #include "support/output.hpp"
+#include "support/speed.hpp"
 
 namespace vrquad::studies {
 namespace {
@@ -127,22 +127,10 @@ Row summary_row(const Run& r) {
 const Row summary_header{"refine", "projection", "scene", "inner", "outer", "transmittance", "reference",
                          "expected_order", "observed_order", "fit_levels", "pass"};
 
-double seconds_per_image(const Scene& s, double at_least) {
-  const auto t0 = std::chrono::steady_clock::now();
-  std::size_t renders = 0;
-  double elapsed = 0;
-  do {
-    render(s);
-    ++renders;
-    elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  } while (elapsed < at_least);
-  return elapsed / double(renders);
-}
-
 // Seconds per image to reach each target error, from a run's levels (empty: not reached).
-// The kernel column names what ran: the packet kernel's instruction set, or "one ray" (render.hpp).
+// The kernel column names what ran (render_kernel).
 Row cost_row(const Run& r) {
-  Row row{r.projection, r.inner(), r.outer(), render_vectorized(r.sc) ? packet_isa() : "one ray"};
+  Row row{r.projection, r.inner(), r.outer(), render_kernel(r.sc)};
   for (double target : {1e-2, 1e-4, 1e-6, 1e-8}) {
     std::string cell;
     for (const auto& l : r.v.levels)

@@ -13,12 +13,12 @@
 #include <vrquad/quadrature/convergence.hpp>
 #include <vrquad/quadrature/integrand.hpp>
 #include <vrquad/quadrature/rules.hpp>
-#include <vrquad/raycast/packet.hpp>
 #include <vrquad/raycast/packet_path.hpp>
 #include <vrquad/raycast/render.hpp>
 #include <vrquad/raycast/scene.hpp>
 
 #include "support/output.hpp"
+#include "support/speed.hpp"
 #include "table1.hpp"
 
 namespace vrquad::studies {
@@ -71,15 +71,19 @@ class Cost {
       if (c.error.back() < 1e-10 || c.seconds.back() > 0.25) break;  // every target reached, or too slow
     }
     // The same rays as render() casts them, at the first n reaching each target: the packet kernel
-    // on this CPU's instruction set where render_vectorized says so (Curve::kernel names it).
+    // on this CPU's instruction set where render_vectorized says so (Curve::kernel names it, render_kernel).
     Scene scene = scene_;
     scene.rules.inner = RuleChoice::of<I>();
     scene.rules.outer = RuleChoice::of<O>();
-    c.kernel = render_vectorized(scene) ? packet_isa() : "one ray";
+    c.kernel = render_kernel(scene);
     for (const double target : targets) {
       const std::size_t i = c.first_reaching(target);
-      if (i < c.steps.size()) scene.step = length_ / c.steps[i];
-      c.render_seconds.push_back(i < c.steps.size() ? seconds_per_ray(scene) : NAN);
+      if (i == c.steps.size()) {
+        c.render_seconds.push_back(NAN);
+        continue;
+      }
+      scene.step = length_ / c.steps[i];
+      c.render_seconds.push_back(seconds_per_image(scene, 2e-3) / double(rays_per_frame));  // as the one-ray timing
     }
     curves_.push_back(std::move(c));
   }
@@ -142,18 +146,6 @@ class Cost {
       return i;
     }
   };
-  // Frames rendered until the clock resolves them well, per ray.
-  static double seconds_per_ray(const Scene& scene) {
-    const auto t0 = std::chrono::steady_clock::now();
-    double elapsed = 0;
-    std::size_t frames = 0;
-    do {
-      render(scene);
-      ++frames;
-      elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    } while (elapsed < 2e-3);
-    return elapsed / double(frames * rays_per_frame);
-  }
   bool quick_;
   fs::path out_;
   double length_;

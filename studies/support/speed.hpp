@@ -1,8 +1,9 @@
 #pragma once
-// What speeds are measured with: CPU time, the samples of a frame, and the plain scalar loop every
+// What speeds are measured with: CPU time, wall time per image, the samples of a frame, and the plain scalar loop every
 // speed is compared with. The plain loop: one ray at a time, Grid's trilinear
 // lookup, std::exp per sample, plain left Riemann sums. No packets, no compensation, no policies:
 // what a first renderer would write for the Riemann x Riemann VRI of eqs. (2) and (3).
+#include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <ctime>
@@ -10,6 +11,7 @@
 
 #include <vrquad/raycast/scene.hpp>
 #include <vrquad/raycast/image.hpp>
+#include <vrquad/raycast/render.hpp>
 
 namespace vrquad::studies {
 
@@ -46,6 +48,20 @@ inline double frame_samples(const Scene& s) {
       if (const auto seg = intersect(s.camera.pixel_ray(i, j, s.width, s.height), s.box))
         n += double(step_count(seg->length(), s.step));
   return n;
+}
+
+// Wall seconds per image by render(): re-rendered until `at_least` seconds have passed (a small
+// image is a few ms, where the clock's resolution would dominate one render), and the mean taken.
+inline double seconds_per_image(const Scene& s, double at_least) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::size_t renders = 0;
+  double elapsed = 0;
+  do {
+    render(s);
+    ++renders;
+    elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  } while (elapsed < at_least);
+  return elapsed / double(renders);
 }
 
 // CPU seconds of the whole process, all its threads: a per-core rate over it is not diluted by
