@@ -146,23 +146,47 @@ class GridLanes {
 #if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3  // AVX-512 and its extensions (lower is better in Highway)
     // Only the lanes that entered another cell, by AVX-512's merging gather: in perspective the
     // lanes change cells at different steps (a quarter of them per step at d = cell / 4), and the
-    // gathers of all of them took a third of the kernel. The others keep their corners.
+    // gathers of all of them took a third of the kernel. The others keep their corners. A lane that
+    // stepped one cell along z (most moves: the paper's rays run along z) finds one face of its new
+    // cell in the old cell's other face, so only the other face is gathered for it.
     alignas(64) double now[lanes], before[lanes];
     index.store(now);
     index_.store(before);
+    const __m512d layer = _mm512_set1_pd(double(nxy_));
     for (std::size_t c = 0; c < Real::C; ++c) {
-      const __m512d at_now = _mm512_load_pd(now + c * Real::W);
-      const __mmask8 moved = _mm512_cmp_pd_mask(at_now, _mm512_load_pd(before + c * Real::W), _CMP_NEQ_UQ);
+      const __m512d at_now = _mm512_load_pd(now + c * Real::W), at_before = _mm512_load_pd(before + c * Real::W);
+      const __mmask8 moved = _mm512_cmp_pd_mask(at_now, at_before, _CMP_NEQ_UQ);
       if (moved == 0) continue;
+      const __mmask8 up = _mm512_cmp_pd_mask(at_now, _mm512_add_pd(at_before, layer), _CMP_EQ_OQ);
+      const __mmask8 down = _mm512_cmp_pd_mask(at_now, _mm512_sub_pd(at_before, layer), _CMP_EQ_OQ);
+      const __mmask8 gather_face[2] = {__mmask8(moved & ~up), __mmask8(moved & ~down)};  // z face, z + 1 face
       const __m512i cell = _mm512_cvttpd_epi64(at_now);
+      double* lo_of[4];
+      double* diff_of[4];
+      __m512d lo[4], diff[4];
       for (int e = 0; e < 4; ++e) {
-        double* lo_of = reinterpret_cast<double*>(&v_[2 * e].v[c]);
-        double* diff_of = reinterpret_cast<double*>(&v_[2 * e + 1].v[c]);
-        const __m512d kept = _mm512_load_pd(lo_of);
-        const __m512d lo = _mm512_mask_i64gather_pd(kept, moved, cell, base_ + at[e], 8);
-        const __m512d hi = _mm512_mask_i64gather_pd(kept, moved, cell, base_ + at[e] + 1, 8);
-        _mm512_store_pd(lo_of, lo);
-        _mm512_store_pd(diff_of, _mm512_mask_sub_pd(_mm512_load_pd(diff_of), moved, hi, lo));
+        lo_of[e] = reinterpret_cast<double*>(&v_[2 * e].v[c]);
+        diff_of[e] = reinterpret_cast<double*>(&v_[2 * e + 1].v[c]);
+        lo[e] = _mm512_load_pd(lo_of[e]);
+        diff[e] = _mm512_load_pd(diff_of[e]);
+      }
+      for (int e = 0; e < 2; ++e) {  // edge e of the z face is edge e + 2 of the z + 1 face
+        const __m512d lo_z = lo[e], diff_z = diff[e];
+        lo[e] = _mm512_mask_mov_pd(lo[e], up, lo[e + 2]);
+        diff[e] = _mm512_mask_mov_pd(diff[e], up, diff[e + 2]);
+        lo[e + 2] = _mm512_mask_mov_pd(lo[e + 2], down, lo_z);
+        diff[e + 2] = _mm512_mask_mov_pd(diff[e + 2], down, diff_z);
+      }
+      for (int e = 0; e < 4; ++e) {
+        const __mmask8 m = gather_face[e / 2];
+        if (m != 0) {
+          const __m512d l = _mm512_mask_i64gather_pd(lo[e], m, cell, base_ + at[e], 8);
+          const __m512d h = _mm512_mask_i64gather_pd(lo[e], m, cell, base_ + at[e] + 1, 8);
+          lo[e] = l;
+          diff[e] = _mm512_mask_sub_pd(diff[e], m, h, l);
+        }
+        _mm512_store_pd(lo_of[e], lo[e]);
+        _mm512_store_pd(diff_of[e], diff[e]);
       }
     }
 #else

@@ -23,8 +23,9 @@ Scene small_scene(const std::string& camera, Centering centering) {
   s.height = 13;
   s.step = 1.0 / 40;
   s.threads = 1;
-  if (camera == "oblique") {  // parallel, but D and n differ between rays and corner rays miss
-    s.camera.forward = Vec3(0.3, 0.2, 1).normalized();
+  if (camera == "oblique" || camera == "backward") {  // parallel, but D and n differ between rays and corner rays miss
+    // backward: against every axis, so the grid lookup's cells change towards lower indices
+    s.camera.forward = (camera == "oblique" ? 1 : -1) * Vec3(0.3, 0.2, 1).normalized();
     s.camera.right = (Vec3(1, 0, 0) - s.camera.forward.x() * s.camera.forward).normalized();
     s.camera.up = s.camera.forward.cross(s.camera.right);
     s.camera.center = Vec3(0.5, 0.5, 0.5) - 2 * s.camera.forward;
@@ -69,7 +70,7 @@ const std::vector<std::string>& rules() {
 
 TEST_CASE("packet caster equals the generic caster on small grids", "[raycast][packet]") {
   int hits = 0, misses = 0;
-  for (const std::string camera : {"parallel", "oblique", "perspective"})
+  for (const std::string camera : {"parallel", "oblique", "backward", "perspective"})
     for (const Centering centering : {Centering::node, Centering::cell})
       for (const std::string& rule : rules())
         for (const std::string trans : {"exp", "product"})
@@ -209,7 +210,7 @@ TEST_CASE("packet caster gives the same image on every instruction set the machi
   REQUIRE(!isas.empty());
   CHECK(isas.front() == packet_isa());
   CHECK((isas.back() == "SCALAR" || isas.back() == "EMU128"));
-  for (const std::string camera : {"parallel", "perspective", "oblique"})
+  for (const std::string camera : {"parallel", "perspective", "oblique", "backward"})
     for (const std::string rules : {"riemann/riemann/exp", "trapezoid/trapezoid/product", "simpson/simpson/exp",
                                     "monte_carlo/monte_carlo/product", "jittered/jittered/exp",
                                     "preintegrated/preintegrated/exp", "gauss_legendre3/gauss_legendre3/product"}) {
