@@ -14,6 +14,7 @@
 #include <string>
 
 #include "lanes.hpp"
+#include "text.hpp"
 
 namespace vrquad {
 
@@ -45,7 +46,7 @@ class LineIntegrand {
       : length_(length), scalar_(scalar), tau_(tau), color_(color), linear_(linear_scalar) {
     if (!(std::isfinite(length) && length >= 0))
       throw std::invalid_argument("vrquad::LineIntegrand: length must be finite and >= 0, got " +
-                                  std::to_string(length));
+                                  to_text(double(length)));
   }
   Real length() const { return length_; }
   Real scalar(Real l) const { return scalar_(l); }

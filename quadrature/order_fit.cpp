@@ -1,5 +1,6 @@
 // The fits of order_fit.hpp.
 #include "order_fit.hpp"
+#include "text.hpp"
 
 #include <algorithm>
 #include <boost/math/distributions/students_t.hpp>
@@ -22,7 +23,7 @@ void check_levels(std::span<const double> r, std::span<const double> e, const ch
   if (r.size() < 2) fail("an order needs at least 2 levels, got " + std::to_string(r.size()));
   for (std::size_t i = 0; i < r.size(); ++i) {
     if (!(std::isfinite(r[i]) && r[i] > 0))
-      fail("parameter r[" + std::to_string(i) + "] = " + std::to_string(r[i]) + " is not finite and > 0");
+      fail("parameter r[" + std::to_string(i) + "] = " + to_text(r[i]) + " is not finite and > 0");
     if (!std::isfinite(e[i])) fail("error E[" + std::to_string(i) + "] is not finite");
     if (!(e[i] > 0))
       fail("error E[" + std::to_string(i) + "] = " + std::to_string(e[i]) +
@@ -32,7 +33,7 @@ void check_levels(std::span<const double> r, std::span<const double> e, const ch
   for (std::size_t i = 1; i < r.size(); ++i)
     if ((r[i] > r[i - 1]) != increasing || r[i] == r[i - 1])
       fail("parameters r must be strictly monotone; r[" + std::to_string(i - 1) + "] = " +
-           std::to_string(r[i - 1]) + ", r[" + std::to_string(i) + "] = " + std::to_string(r[i]));
+           to_text(r[i - 1]) + ", r[" + std::to_string(i) + "] = " + to_text(r[i]));
 }
 }  // namespace
 

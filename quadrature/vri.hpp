@@ -27,6 +27,7 @@
 #include "rule.hpp"
 #include "summation.hpp"
 #include "transmittance.hpp"
+#include "text.hpp"
 
 namespace vrquad {
 
@@ -210,7 +211,7 @@ void start_ray(const Path& path, const count_t<typename Path::real_type>& n, Inn
   for (std::size_t k = 0; k < lane_count<Real>; ++k)
     if (!(std::isfinite(lane(D, k)) && lane(D, k) >= 0))
       throw std::invalid_argument("vrquad::integrate_vri: the ray length must be finite and >= 0, got " +
-                                  std::to_string(static_cast<double>(lane(D, k))));
+                                  to_text(static_cast<double>(lane(D, k))));
   start_rule(inner, RayPlan<Real>{D, n, role_stream<Real>(stream, 1)});
   start_rule(outer, RayPlan<Real>{D, n, role_stream<Real>(stream, 2)});
 }

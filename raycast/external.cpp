@@ -6,6 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <vrquad/quadrature/text.hpp>
+
 #include "image_io.hpp"
 #include "process.hpp"
 
@@ -79,7 +81,7 @@ Renderer external_renderer(const ExternalRenderer& o, const Scene& scene) {
       return RendererFailure(dir.filename().string() + ": the renderer " + why + "\n  command: " + command +
                              (tail.empty() ? "\n  (its stderr is empty)" : "\n  its stderr (" + err.string() + "):\n" + tail));
     };
-    if (r.timed_out) throw fail("ran past the timeout of " + std::to_string(o.timeout_seconds) + " s and was killed");
+    if (r.timed_out) throw fail("ran past the timeout of " + to_text(o.timeout_seconds) + " s and was killed");
     if (r.status != 0) throw fail("exited with status " + std::to_string(r.status));
     if (!fs::exists(image_file)) throw fail("exited 0 but wrote no image " + image_file.string());
     Image image;

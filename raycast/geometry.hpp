@@ -10,6 +10,8 @@
 
 #include <Eigen/Core>
 
+#include <vrquad/quadrature/text.hpp>
+
 namespace vrquad {
 
 using Vec3 = Eigen::Vector3d;
@@ -58,11 +60,11 @@ inline std::optional<Segment> intersect(const Ray& ray, const Box& box) {
 // is m steps, not m + 1. A segment of length 0 takes one step of length 0.
 inline std::size_t step_count(double D, double d) {
   if (!(d > 0) || !std::isfinite(d))
-    throw std::invalid_argument("vrquad::step_count: the step d must be finite and > 0, got " + std::to_string(d));
+    throw std::invalid_argument("vrquad::step_count: the step d must be finite and > 0, got " + to_text(d));
   if (!(D >= 0) || !std::isfinite(D))
-    throw std::invalid_argument("vrquad::step_count: the length D must be finite and >= 0, got " + std::to_string(D));
+    throw std::invalid_argument("vrquad::step_count: the length D must be finite and >= 0, got " + to_text(D));
   const double q = D / d;
-  if (q > 1e12) throw std::invalid_argument("vrquad::step_count: D / d = " + std::to_string(q) + " steps is too many");
+  if (q > 1e12) throw std::invalid_argument("vrquad::step_count: D / d = " + to_text(q) + " steps is too many");
   const double m = std::round(q);
   const double n = (std::abs(q - m) <= 1e-9 * std::max(1.0, m)) ? m : std::ceil(q);
   return std::max<std::size_t>(1, static_cast<std::size_t>(n));

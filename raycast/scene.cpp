@@ -8,6 +8,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <vrquad/quadrature/text.hpp>
+
 #include "render.hpp"
 #include "volume_io.hpp"
 
@@ -89,13 +91,42 @@ class Reader {
   std::set<std::string> used_;
 };
 
+// An opacity is a probability of absorption per reference step, in [0, 1]. Where alpha's values
+// are known without the field (tables, constants, ramps), a value outside is refused here, naming
+// the key; alpha = identity, sin or cos can leave [0, 1] only on some field's values, and is
+// checked where it is evaluated (TransferFunction, at the sample).
+void check_opacity(const Reader& r, const TransferFunction& alpha) {
+  using K = TransferFunction::Kind;
+  const auto in_range = [](double a) { return a >= 0 && a <= 1; };
+  const double scale = alpha.scale();
+  switch (alpha.kind()) {
+    case K::constant:
+      if (!in_range(scale)) r.fail("alpha.value", "an opacity must lie in [0, 1], got " + to_text(scale));
+      break;
+    case K::ramp:
+      if (!in_range(scale)) r.fail("alpha.scale", "a ramp of opacity rises from 0 to its scale, which must lie in [0, 1], got " + to_text(scale));
+      break;
+    case K::piecewise_linear:
+    case K::piecewise_constant:
+      for (std::size_t i = 0; i < alpha.table_y().size(); ++i)
+        if (const double a = scale * alpha.table_y()[i]; !in_range(a))
+          r.fail("alpha.y", "an opacity must lie in [0, 1], got " + to_text(a) + " at y[" + std::to_string(i) + "]" +
+                                (scale == 1 ? std::string() : " (times scale " + to_text(scale) + ")"));
+      break;
+    case K::opacity: r.fail("alpha", "alpha is an opacity, not itself an opacity-corrected table"); break;
+    default: break;
+  }
+}
+
 TransferFunction read_tf(Reader r) {
   const std::string type = r.text("type");
   TransferFunction tf = TransferFunction::identity();
   if (type == "opacity") {
     const double d_ref = r.number("reference_step");
     if (!(d_ref > 0)) r.fail("reference_step", "must be > 0");
-    tf = TransferFunction::opacity_corrected(read_tf(r.child("alpha")), d_ref);
+    const TransferFunction alpha = read_tf(r.child("alpha"));
+    check_opacity(r, alpha);
+    tf = TransferFunction::opacity_corrected(alpha, d_ref);
   } else {
     const double scale = r.number("scale", 1.0);
     if (type == "identity") tf = TransferFunction::identity(scale);
@@ -235,7 +266,7 @@ void require_caster_composition(const Composition& c) {
 
 void Scene::validate() const {
   const auto bad = [](const std::string& what) { throw std::invalid_argument("scene: " + what); };
-  if (!(step > 0) || !std::isfinite(step)) bad("step must be finite and > 0, got " + std::to_string(step));
+  if (!(step > 0) || !std::isfinite(step)) bad("step must be finite and > 0, got " + to_text(step));
   if (width == 0 || height == 0) bad("the image must be at least 1 x 1 pixels");
   if (double(width) * double(height) > double(1 << 28)) bad("an image of more than 2^28 pixels is refused");
   for (int k = 0; k < 3; ++k)

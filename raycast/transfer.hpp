@@ -20,6 +20,8 @@
 #include <string>
 #include <vector>
 
+#include <vrquad/quadrature/text.hpp>
+
 namespace vrquad {
 
 class TransferFunction {
@@ -62,7 +64,7 @@ class TransferFunction {
       case Kind::opacity: {
         const double a = (*inner_)(s);
         if (!(a >= 0 && a <= 1))
-          throw std::domain_error("vrquad::TransferFunction: an opacity " + std::to_string(a) + " outside [0, 1]");
+          throw std::domain_error("vrquad::TransferFunction: an opacity " + to_text(a) + " outside [0, 1]");
         return a == 1 ? HUGE_VAL : -std::log1p(-a) * scale_;
       }
     }

@@ -6,6 +6,8 @@
 #include <span>
 #include <stdexcept>
 
+#include <vrquad/quadrature/text.hpp>
+
 #include "exact.hpp"
 #include "render.hpp"
 
@@ -150,7 +152,7 @@ VerifyResult fit_over_seeds(const Scene& scene, const VerifyOptions& o, const Re
   out.fit.order = out.over_seeds->mean_order;
   out.pass = std::abs(out.over_seeds->mean_order - out.expected) <= o.tolerance + out.over_seeds->half_width;
   out.verdict = "mean over " + std::to_string(o.seeds) + " seeds, " + std::to_string(int(o.confidence * 100)) +
-                "% interval +-" + std::to_string(out.over_seeds->half_width) + ", levels " +
+                "% interval +-" + to_text(out.over_seeds->half_width) + ", levels " +
                 std::to_string(out.fit_first) + ".." + std::to_string(measured - 1);
   return out;
 }
@@ -214,18 +216,18 @@ static VerifyResult fit_levels(const VerifyOptions& o, VerifyResult out) {
   const bool exact_expected = std::isinf(out.expected);
   if (exact_expected) {
     out.pass = above.empty();
-    out.verdict = above.empty() ? "exact: every error at or below the floor " + std::to_string(o.floor)
+    out.verdict = above.empty() ? "exact: every error at or below the floor " + to_text(o.floor)
                            : "expected exact, but errors above the floor remain";
     return out;
   }
   if (o.refine == Refine::grid && !o.known_solution && above.empty()) {
     out.pass = true;  // the refined grids hold the same function: images agree to rounding
-    out.verdict = "constant: consecutive images agree to the floor " + std::to_string(o.floor);
+    out.verdict = "constant: consecutive images agree to the floor " + to_text(o.floor);
     return out;
   }
   if (above.size() < 2) {
     out.pass = false;
-    out.verdict = "too few levels above the floor " + std::to_string(o.floor) + " to fit an order";
+    out.verdict = "too few levels above the floor " + to_text(o.floor) + " to fit an order";
     return out;
   }
   std::size_t first = above.size() > o.fit_window ? above.size() - o.fit_window : 0;

@@ -16,6 +16,8 @@
 #include <string>
 #include <system_error>
 
+#include <vrquad/quadrature/text.hpp>
+
 namespace vrquad {
 namespace {
 
@@ -121,7 +123,7 @@ Volume read_nrrd(const fs::path& file, double max_samples) {
   for (std::size_t s = 0; s < volume.values.size(); ++s) {
     volume.values[s] = nrrdDLookup[n->type](n->data, s);
     if (!std::isfinite(volume.values[s]))
-      throw bad("non-finite sample " + std::to_string(volume.values[s]) + " at index " + std::to_string(s) +
+      throw bad("non-finite sample " + to_text(volume.values[s]) + " at index " + std::to_string(s) +
                 " (i, j, k) = (" + std::to_string(s % nx) + ", " + std::to_string(s / nx % ny) + ", " +
                 std::to_string(s / nx / ny) + ")");
   }

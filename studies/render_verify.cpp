@@ -148,13 +148,19 @@ int run_verify(const VerifyCli& c) {
     const double x0 = measured.x.front(), y0 = measured.y.front();
     for (double x : measured.x) slope.x.push_back(x), slope.y.push_back(y0 * std::pow(x / x0, v.expected));
   }
-  plot_png(c.out / "verify.png", "vrquad verify: " + c.refine + " refinement",
-           {Panel{c.scene.filename().string(), c.refine == "step" ? "d" : c.refine == "grid" ? "cell size" : "h",
-                  "E_i", true, true, {measured, slope}}},
-           1, 900, 650);
+  // A renderer that failed at level 0 leaves nothing to plot (and an exact image no error above 0):
+  // no figure then, rather than gnuplot's complaint about an empty range.
+  const bool plotted = !measured.x.empty();
+  fs::remove(c.out / "verify.png");
+  if (plotted)
+    plot_png(c.out / "verify.png", "vrquad verify: " + c.refine + " refinement",
+             {Panel{c.scene.filename().string(), c.refine == "step" ? "d" : c.refine == "grid" ? "cell size" : "h",
+                    "E_i", true, true, {measured, slope}}},
+             1, 900, 650);
   if (c.images)
     for (std::size_t i = 0; i < v.levels.size(); ++i) write_level_image(c.out, "level_" + std::to_string(i), scene, v.levels[i]);
-  std::cout << "wrote " << (c.out / "verify.csv").string() << (c.images ? ", verify.png and the images of every level\n" : " and verify.png\n");
+  std::cout << "wrote " << (c.out / "verify.csv").string() << (plotted ? ", verify.png" : " (no verify.png: no error above 0 to plot)")
+            << (c.images && !v.levels.empty() ? " and the images of every level\n" : "\n");
   return v.pass ? 0 : 1;
 }
 

@@ -1,6 +1,7 @@
 #include "output.hpp"
 
 #include <vrquad/raycast/image_io.hpp>
+#include <vrquad/quadrature/text.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -15,10 +16,7 @@
 namespace vrquad::studies {
 
 std::string num(double v, int digits) {
-  if (std::isnan(v)) return "";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-  return buf;
+  return std::isnan(v) ? "" : to_text(v, digits);
 }
 
 void print_table(std::ostream& os, const Row& header, const std::vector<Row>& rows) {

@@ -218,6 +218,9 @@ TEST_CASE("step_count rounds non-multiples up and handles degenerate input", "[r
   CHECK_THROWS_AS(step_count(-1, 0.1), std::invalid_argument);
   CHECK_THROWS_AS(step_count(nan, 0.1), std::invalid_argument);
   CHECK_THROWS_AS(step_count(1, 1e-13), std::invalid_argument);  // 1e13 steps: refused
+  // The message gives the quotient in significant digits, not the 301 of "%f" at d = 1e-300.
+  CHECK_THROWS_WITH(step_count(1, 1e-300), Catch::Matchers::Contains("D / d = 1e+300 steps is too many"));
+  CHECK_THROWS_WITH(step_count(1, -1e-300), Catch::Matchers::Contains("got -1e-300"));
 }
 
 // A constant field with the product transmittance and Riemann rules: each step contributes

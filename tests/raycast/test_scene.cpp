@@ -271,6 +271,19 @@ TEST_CASE("Scene errors name the key path", "[raycast][scene]") {
   CHECK_THAT(error_of(j), Contains("scene.tau.reference_step"));
   j["tau"] = {{"type", "opacity"}, {"reference_step", 0.1}, {"alpha", {{"type", "sin"}, {"scael", 1}}}};
   CHECK_THAT(error_of(j), Contains("scene.tau.alpha.scael"));
+  // An opacity outside [0, 1] is refused where the scene says it, not at the first sample.
+  j["tau"]["alpha"] = {{"type", "piecewise_linear"}, {"x", {0, 1}}, {"y", {0.1, 1.5}}};
+  CHECK_THAT(error_of(j), Contains("scene.tau.alpha.y") && Contains("[0, 1], got 1.5 at y[1]"));
+  j["tau"]["alpha"] = {{"type", "piecewise_linear"}, {"x", {0, 1}}, {"y", {0.1, 0.5}}, {"scale", 4}};
+  CHECK_THAT(error_of(j), Contains("scene.tau.alpha.y") && Contains("got 2 at y[1] (times scale 4)"));
+  j["tau"]["alpha"] = {{"type", "constant"}, {"value", -0.1}};
+  CHECK_THAT(error_of(j), Contains("scene.tau.alpha.value") && Contains("got -0.1"));
+  j["tau"]["alpha"] = {{"type", "ramp"}, {"lo", 0}, {"hi", 1}, {"scale", 2}};
+  CHECK_THAT(error_of(j), Contains("scene.tau.alpha.scale"));
+  j["tau"]["alpha"] = {{"type", "opacity"}, {"reference_step", 1}, {"alpha", {{"type", "constant"}, {"value", 0.5}}}};
+  CHECK_THAT(error_of(j), Contains("scene.tau.alpha") && Contains("not itself"));
+  j["tau"]["alpha"] = {{"type", "piecewise_linear"}, {"x", {0, 1}}, {"y", {0, 1}}};  // both ends of [0, 1]
+  CHECK(error_of(j).empty());
 
   j = minimal();
   j["color"] = {{"r", {{"type", "constant"}, {"value", 1}}}, {"g", {{"type", "constant"}, {"value", 1}}}};

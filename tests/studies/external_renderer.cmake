@@ -155,13 +155,22 @@ require(zcosxy "${out}" "z cos\\(xy\\) has no exact grid")
 run(2 no_image ${SCENES}/xyz.json --renderer "${VRQUAD} render {scene}")
 require(no_image "${out}" "must name the output image with \\{image\\}")
 
+# A renderer that fails at level 0 leaves no level: exit 1 as for any failing renderer, and no
+# figure (gnuplot refused the empty range and the run exited 3).
+run(1 broken_at_0 ${SCENES}/xyz.json --renderer "test -z {image} || exit 4")
+require(broken_at_0 "${out}" "level_0: the renderer exited with status 4")
+require(broken_at_0 "${out}" "no verify.png: no error above 0 to plot")
+if(out MATCHES "gnuplot" OR EXISTS "${OUT}/broken_at_0/verify.png")
+  message(FATAL_ERROR "[broken_at_0] plotted an empty figure")
+endif()
+
 # Broken renderers: exit 1, the reason and its stderr named, levels 0-2 kept and fitted.
 set(broken "${BROKEN} MODE ${VRQUAD} {scene} {image}")
 foreach(c "crash|exited with status 3.*simulated crash while reading"
           "size|wrote an unreadable image: .*read_raw.*16368 bytes, expected 32 x 32 RGBA float32 = 16384"
           "none|exited 0 but wrote no image.*its stderr is empty"
           "nan|wrote a non-finite value at pixel 0, 0 channel R"
-          "hang|ran past the timeout of 2.0+ s and was killed.*broken_renderer: hanging")
+          "hang|ran past the timeout of 2 s and was killed.*broken_renderer: hanging")
   string(FIND "${c}" "|" at)
   string(SUBSTRING "${c}" 0 ${at} mode)
   math(EXPR at "${at} + 1")
