@@ -45,6 +45,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)            # Boost.Math is header-only
 
 include(GNUInstallDirs)
+set(VRQUAD_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/vrquad)  # example scenes, the VTK adapter
 
 # Warnings for our own targets only (never -ffast-math: compensated sums depend on IEEE order).
 add_library(vrquad_warnings INTERFACE)
@@ -73,11 +74,15 @@ if(VRQUAD_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
 
-# Package export: find_package(vrquad) then link vrquad::quadrature.
+# Package export: find_package(vrquad) then link vrquad::quadrature and vrquad::raycast. The
+# example scenes and the VTK adapter go to share/vrquad, where the installed vrquad looks for them.
 include(CMakePackageConfigHelpers)
 install(EXPORT vrquadTargets NAMESPACE vrquad:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrquad)
+install(DIRECTORY studies/scenes/ DESTINATION ${VRQUAD_INSTALL_DATADIR}/scenes)
+install(PROGRAMS studies/vtk/vtk_render.py DESTINATION ${VRQUAD_INSTALL_DATADIR}/vtk)
 configure_package_config_file(quadrature/vrquadConfig.cmake.in
-  "${PROJECT_BINARY_DIR}/vrquadConfig.cmake" INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrquad)
+  "${PROJECT_BINARY_DIR}/vrquadConfig.cmake" INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrquad
+  PATH_VARS VRQUAD_INSTALL_DATADIR)
 write_basic_package_version_file("${PROJECT_BINARY_DIR}/vrquadConfigVersion.cmake"
   COMPATIBILITY SameMinorVersion)
 install(FILES "${PROJECT_BINARY_DIR}/vrquadConfig.cmake" "${PROJECT_BINARY_DIR}/vrquadConfigVersion.cmake"

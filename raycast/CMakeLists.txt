@@ -4,15 +4,7 @@
 find_package(OpenEXR 3 CONFIG REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(PNG REQUIRED)
-find_package(Teem REQUIRED CONFIG)
-# Debian's Teem export points the imported target at the package's build tree (/build/teem-*/...);
-# where that path is missing, use the installed library instead.
-get_target_property(_vrquad_teem_location teem IMPORTED_LOCATION_RELWITHDEBINFO)
-if(NOT EXISTS "${_vrquad_teem_location}")
-  find_library(VRQUAD_TEEM_LIBRARY teem HINTS "${Teem_ROOT_DIR}/lib" REQUIRED)
-  set_target_properties(teem PROPERTIES IMPORTED_LOCATION "${VRQUAD_TEEM_LIBRARY}"
-                        IMPORTED_LOCATION_RELWITHDEBINFO "${VRQUAD_TEEM_LIBRARY}")
-endif()
+include(${CMAKE_CURRENT_LIST_DIR}/vrquadTeem.cmake)  # find_package(Teem), mended; installed for the package's users too
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(hwy 1.0 REQUIRED CONFIG)  # Google Highway: the packet kernel per instruction set, chosen at run time
@@ -27,10 +19,18 @@ target_link_libraries(vrquad_raycast_files
 
 add_library(vrquad_raycast STATIC $<TARGET_OBJECTS:vrquad_raycast_files> render.cpp packet.cpp verify.cpp process.cpp external.cpp)
 add_library(vrquad::raycast ALIAS vrquad_raycast)
-target_include_directories(vrquad_raycast PUBLIC $<BUILD_INTERFACE:${VRQUAD_BUILD_INCLUDE}>)
+set_target_properties(vrquad_raycast PROPERTIES EXPORT_NAME raycast)
+target_include_directories(vrquad_raycast PUBLIC
+  $<BUILD_INTERFACE:${VRQUAD_BUILD_INCLUDE}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# A static library: its private dependencies are linked by whoever links it (vrquadConfig.cmake
+# finds them).
 target_link_libraries(vrquad_raycast
   PUBLIC vrquad::quadrature nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE OpenEXR::OpenEXR PNG::PNG teem hwy::hwy vrquad_warnings)
+  PRIVATE OpenEXR::OpenEXR PNG::PNG teem hwy::hwy $<BUILD_INTERFACE:vrquad_warnings>)
+install(TARGETS vrquad_raycast EXPORT vrquadTargets)
+install(DIRECTORY ./ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/vrquad/raycast FILES_MATCHING PATTERN "*.hpp")
+install(FILES vrquadTeem.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrquad)
 # The generic caster's instances, one translation unit per inner rule of StepRules (render_rule.hpp).
 set(VRQUAD_INNER_RULES 7)
 target_compile_definitions(vrquad_raycast PRIVATE VRQUAD_INNER_RULES=${VRQUAD_INNER_RULES})

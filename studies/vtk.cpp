@@ -29,6 +29,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <system_error>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -53,16 +54,31 @@
 #ifndef VRQUAD_VTK_ADAPTER
 #define VRQUAD_VTK_ADAPTER "studies/vtk/vtk_render.py"
 #endif
+#ifndef VRQUAD_DATA_FROM_BIN
+#define VRQUAD_DATA_FROM_BIN "../share/vrquad"
+#endif
 
 namespace vrquad::studies {
 namespace {
 
 namespace fs = std::filesystem;
 
+// The adapter installed with this binary (cmake --install puts it under share/vrquad), else the
+// source tree's, for a binary run from its build tree.
+fs::path default_adapter() {
+  std::error_code error;
+  const fs::path self = fs::read_symlink("/proc/self/exe", error);
+  if (!error) {
+    const fs::path installed = (self.parent_path() / VRQUAD_DATA_FROM_BIN / "vtk" / "vtk_render.py").lexically_normal();
+    if (fs::exists(installed, error)) return installed;
+  }
+  return VRQUAD_VTK_ADAPTER;
+}
+
 struct Options {
   fs::path out = "results/vtk";
   bool quick = false;
-  fs::path adapter = VRQUAD_VTK_ADAPTER;
+  fs::path adapter = default_adapter();
   std::string python = "/usr/bin/python3";
   double timeout = 1200;
   std::vector<std::string> mappers{"fp", "gpu"};
