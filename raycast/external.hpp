@@ -1,11 +1,11 @@
 #pragma once
 // External renderers: any program, verified as a black box by Algorithm 1 (verify.hpp).
 //
-// The protocol (README.md, "Verifying your own renderer"). For every level vrquad makes a folder
+// The protocol (raycast/README.md, "Verifying your own renderer"). For every level vrquad makes a folder
 // work_dir/level_<n>/ and writes into it
 //   volume.nrrd  the scalar field as a 3-D NRRD of doubles, x fastest, node- or cell-centred as the
 //                scene says (an analytic trilinear polynomial is written as its exact 2^3 node grid)
-//   scene.json   the level's scene in vrquad's scene format (README, "Scene files"), its field
+//   scene.json   the level's scene in vrquad's scene format (raycast/README.md, "Scene files"), its field
 //                {"type": "grid", "source": "nrrd", "file": "volume.nrrd", "centering": ...}
 // then runs `command` through /bin/sh with the placeholders {scene}, {volume}, {image} and {dir}
 // replaced by those paths, shell-quoted ({image} is level_<n>/image.exr|.png|.raw). The program

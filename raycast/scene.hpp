@@ -1,6 +1,6 @@
 #pragma once
 // A scene: everything one image depends on. Built in code or read from JSON (scene.cpp; the keys
-// are documented in README.md, "Scene files").
+// are documented in raycast/README.md, "Scene files").
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>

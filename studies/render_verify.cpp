@@ -169,14 +169,14 @@ int run_verify(const VerifyCli& c) {
 void add_render_verify(CLI::App& app, int& result) {
   auto ro = std::make_shared<RenderOptions>();
   auto* r = app.add_subcommand("render", "Render one scene to an OpenEXR image (float32 RGBA) and a PNG preview");
-  r->add_option("scene", ro->scene, "Scene file (JSON, see README)")->required();
+  r->add_option("scene", ro->scene, "Scene file (JSON, see raycast/README.md)")->required();
   r->add_option("-o,--output", ro->output, "Output .exr; the .png preview goes beside it")->capture_default_str();
   r->add_option("--threads", ro->threads, "Threads (0: the scene's setting)");
   r->callback([ro, &result] { result = run_render(*ro); });
 
   auto vo = std::make_shared<VerifyCli>();
   auto* v = app.add_subcommand("verify", "Algorithm 1 on one scene: refine, measure E_i, fit k, PASS or FAIL");
-  v->add_option("scene", vo->scene, "Scene file (JSON, see README)")->required();
+  v->add_option("scene", vo->scene, "Scene file (JSON, see raycast/README.md)")->required();
   v->add_option("--refine", vo->refine, "What to refine")->check(CLI::IsMember({"step", "grid", "pixel"}))->capture_default_str();
   v->add_option("--levels", vo->levels, "Number of images")->check(CLI::Range(3, 24))->capture_default_str();
   v->add_option("--reference", vo->reference, "exact: against the known solution (eq. 38); none: consecutive images (eq. 46)")
@@ -189,7 +189,7 @@ void add_render_verify(CLI::App& app, int& result) {
   v->add_flag("!--no-images", vo->images, "Do not write the image of every level");
   v->add_option("--renderer", vo->renderer,
                 "Verify this program instead of vrquad's renderer: a shell command with {scene}, {volume}, {image} "
-                "(and {dir}) for the files of each level (README, \"Verifying your own renderer\")");
+                "(and {dir}) for the files of each level (raycast/README.md, \"Verifying your own renderer\")");
   v->add_option("--image-format", vo->image_format, "What the --renderer writes: exr, png16 (16-bit PNG) or raw (float32 RGBA)")
       ->check(CLI::IsMember({"exr", "png16", "raw"}))
       ->capture_default_str();

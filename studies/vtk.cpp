@@ -396,7 +396,7 @@ int run(const Options& o) {
   image_sheet_png(o.out / "errors.png", "|I - exact| at the finest step d = " + num(runs.front().v.levels.back().step, 3) +
                   ", x 100 (white: 0.01 or more)", error_tiles, 4, 200);
 
-  // What the numbers say, renderer by renderer, each line from the tables above (README discusses
+  // What the numbers say, renderer by renderer, each line from the tables above (studies/README.md discusses
   // the causes).
   std::string found;
   for (const auto& name : o.mappers) {
@@ -434,7 +434,7 @@ int run(const Options& o) {
       if (sp[0] == name) found += "- speed: " + sp[6] + " samples/s, " + sp[7] + " times vrquad's\n";
   }
 
-  // The report section: what was measured, then what it means (README has the discussion).
+  // The report section: what was measured, then what it means (studies/README.md has the discussion).
   std::string md = "# vrquad vtk: VTK 9.1's volume mappers verified\n\n";
   md += "Step refinement on s = xyz (tau = s, C = 1) as a 2^3 and as a 33^3 grid, grid refinement of the paper's random "
         "2^3 grid at d = 1/100, pixel refinement between consecutive images (eq. 46) at d = 1/256; windows inside the box's "
