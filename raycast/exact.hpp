@@ -220,15 +220,45 @@ double adaptive_integral(const F& f, double a, double b) {
   return boost::math::quadrature::gauss_kronrod<double, 31>::integrate(f, a, b, 10, 1e-12);
 }
 
+// int_a^b f for f a cubic: 2-point Gauss-Legendre, exact to degree 3.
+template <class F>
+double gauss_legendre2(const F& f, double a, double b) {
+  const double m = (a + b) / 2, r = (b - a) / (2 * std::sqrt(3.0));
+  return (b - a) / 2 * (f(m - r) + f(m + r));
+}
+
+// The range of a cubic s over [a, b]: its values at the ends and where s' = 0 inside.
+inline std::pair<double, double> range_of(const Cubic& s, double a, double b) {
+  double lo = std::min(s(a), s(b)), hi = std::max(s(a), s(b));
+  const double qa = 3 * s.c[3], qb = 2 * s.c[2], qc = s.c[1];  // s' = qa l^2 + qb l + qc
+  std::array<double, 2> roots{a, a};
+  if (qa != 0) {
+    const double disc = qb * qb - 4 * qa * qc;
+    if (disc >= 0) roots = {(-qb - std::sqrt(disc)) / (2 * qa), (-qb + std::sqrt(disc)) / (2 * qa)};
+  } else if (qb != 0) {
+    roots = {-qc / qb, -qc / qb};
+  }
+  for (double l : roots)
+    if (l > a && l < b) lo = std::min(lo, s(l)), hi = std::max(hi, s(l));
+  return {lo, hi};
+}
+
+// Whether tau(s(l)) is a cubic in l on [a, b]: s a cubic there and tau affine on its range. The
+// pieces end where s crosses a breakpoint of tau (smooth_pieces), found to 1e-15 of the piece, so
+// s at an end may lie a rounding beyond it: the range is taken over [a, b] less 1e-9 of it at each
+// end, where a kink would move the integral by O(1e-18) of the piece's square.
+inline bool cubic_depth(const TransferFunction& tau, const Cubic& s, double a, double b) {
+  const double margin = 1e-9 * (b - a);
+  const auto [lo, hi] = range_of(s, a + margin, b - margin);
+  return tau.affine_on(lo, hi);
+}
+
 // int_a^b tau(s(l)) dl for s a cubic in l on [a, b].
 inline double depth_of_cubic(const TransferFunction& tau, const Cubic& s, double a, double b) {
   using K = TransferFunction::Kind;
   const double w = b - a;
   if (w <= 0) return 0;
-  if (tau.kind() == K::identity || tau.kind() == K::constant) {
-    const double m = (a + b) / 2, r = w / (2 * std::sqrt(3.0));  // Gauss-Legendre 2, exact to degree 3
-    return w / 2 * (tau(s(m - r)) + tau(s(m + r)));
-  }
+  if (cubic_depth(tau, s, a, b)) return gauss_legendre2([&](double l) { return tau(s(l)); }, a, b);
   if ((tau.kind() == K::sin || tau.kind() == K::cos) && s.degree() <= 1) {
     const double slope = s.c[1], s_mid = s((a + b) / 2), half = slope * w / 2;
     const double mean = half == 0 ? 1 : std::sin(half) / half;  // int over [a, b] = w mean f(s_mid)
@@ -287,39 +317,62 @@ inline std::vector<double> smooth_pieces(const Scene& scene, const Ray& ray, Seg
   return out;
 }
 
+// The optical depth along the smooth pieces of a clipped segment (cuts from smooth_pieces, segment-
+// relative): each piece's depth, and the depth from a piece's start to any point of it in closed
+// form where tau(s(l)) is a cubic there.
+class PieceDepths {
+ public:
+  PieceDepths(const Scene& scene, const Ray& ray, Segment seg)
+      : tau_(scene.tau), path_(scene, ray, seg, 0),
+        cubic_(reference_cubic(scene, Ray{ray.at(seg.enter) + scene.effects.sample_offset, ray.direction}, seg.length())),
+        // Between two sample planes a grid's s is its cell's trilinear polynomial on the ray: a cubic.
+        grid_cubic_(std::holds_alternative<Grid>(scene.field) && tau_.affine_on(-HUGE_VAL, HUGE_VAL)) {}
+
+  // A piece shorter than 1e-12 of the segment (where the ray grazes a breakpoint, s may straddle it
+  // by rounding along the whole piece) counts as cubic: anything integrates it to within its
+  // weight, while the nested reference's relative tolerance is never met there.
+  bool cubic_on(double a, double b) const {
+    if (b - a <= 1e-12 * path_.length()) return true;
+    return cubic_ ? cubic_depth(tau_, *cubic_, a, b) : grid_cubic_;
+  }
+  // int_a^b tau(s(l)) dl for a piece [a, b].
+  double piece(double a, double b) const {
+    if (b <= a) return 0;
+    if (cubic_) return depth_of_cubic(tau_, *cubic_, a, b);
+    const auto f = [this](double l) { return path_.tau(path_.scalar(l)); };
+    return grid_cubic_ ? gauss_legendre2(f, a, b) : adaptive_integral(f, a, b);
+  }
+  // int_a^l tau(s) for l in a piece [a, b] on which cubic_on(a, b).
+  double within(double a, double l) const {
+    if (cubic_) return gauss_legendre2([this](double x) { return tau_((*cubic_)(x)); }, a, l);
+    return gauss_legendre2([this](double x) { return path_.tau(path_.scalar(x)); }, a, l);
+  }
+
+ private:
+  const TransferFunction& tau_;
+  ReferencePath path_;
+  std::optional<Cubic> cubic_;
+  bool grid_cubic_;
+};
+
 }  // namespace detail
 
 // The optical depth of each smooth piece of the clipped segment (cuts from smooth_pieces).
 inline std::vector<double> exact_piece_depths(const Scene& scene, const Ray& ray, Segment seg,
                                               const std::vector<double>& cuts) {
-  const Ray local{ray.at(seg.enter) + scene.effects.sample_offset, ray.direction};
-  const detail::ReferencePath path(scene, ray, seg, 0);
-  const std::optional<Cubic> cubic = detail::reference_cubic(scene, local, seg.length());
-  // Between two sample planes a grid's s is its cell's trilinear polynomial on the ray: a cubic.
-  const bool grid_cubic = std::holds_alternative<Grid>(scene.field) &&
-                          (scene.tau.kind() == TransferFunction::Kind::identity ||
-                           scene.tau.kind() == TransferFunction::Kind::constant);
-  const auto f = [&](double l) { return path.tau(path.scalar(l)); };
+  const detail::PieceDepths depths(scene, ray, seg);
   std::vector<double> depth;
-  for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
-    const double a = cuts[k], b = cuts[k + 1];
-    if (b <= a) {
-      depth.push_back(0);
-    } else if (cubic) {
-      depth.push_back(detail::depth_of_cubic(scene.tau, *cubic, a, b));
-    } else if (grid_cubic) {
-      const double m = (a + b) / 2, r = (b - a) / (2 * std::sqrt(3.0));
-      depth.push_back((b - a) / 2 * (f(m - r) + f(m + r)));
-    } else {
-      depth.push_back(detail::adaptive_integral(f, a, b));
-    }
-  }
+  for (std::size_t k = 0; k + 1 < cuts.size(); ++k) depth.push_back(depths.piece(cuts[k], cuts[k + 1]));
   return depth;
 }
 
 // The exact colour and alpha of one ray (its direction is scaled to unit length first, so l is arc
 // length whatever the caller passes). A non-constant colour is integrated piece by piece,
-// I = sum_k exp(-t(l_k)) I_k with I_k the nested reference over piece k from its own start.
+// I = sum_k exp(-t(l_k)) I_k, I_k the emission over piece k from its own start. Where tau(s(l)) is a
+// cubic on the piece, the depth from its start has a closed form (PieceDepths::within) and I_k is
+// one adaptive integral; elsewhere the nested reference of quadrature/reference.hpp, which
+// integrates t again at each of its nodes (a 64 x 48 perspective image with three varying colours
+// took over 10 minutes that way, 0.06 s with the closed form).
 inline Rgba exact_ray(const Scene& scene, Ray ray) {
   ray.direction /= ray.direction.norm();
   const auto seg = detail::reference_clip(ray, scene.box);
@@ -327,6 +380,7 @@ inline Rgba exact_ray(const Scene& scene, Ray ray) {
   bool constant_colour = true;
   for (const auto& c : scene.color.rgb) constant_colour = constant_colour && c.kind() == TransferFunction::Kind::constant;
   const auto cuts = detail::smooth_pieces(scene, ray, *seg, !constant_colour);
+  const detail::PieceDepths depths(scene, ray, *seg);
   const auto depth = exact_piece_depths(scene, ray, *seg, cuts);
   double t = 0;
   for (double dt : depth) t += dt;
@@ -339,10 +393,19 @@ inline Rgba exact_ray(const Scene& scene, Ray ray) {
     } else if (c > 0 && C == scene.color[c - 1]) {
       out[c] = out[c - 1];
     } else {
+      const detail::ReferencePath path(scene, ray, *seg, c);
       double I = 0, t_k = 0;
       for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
-        if (cuts[k + 1] > cuts[k]) {
-          const Segment piece{seg->enter + cuts[k], seg->enter + cuts[k + 1]};
+        const double a = cuts[k], b = cuts[k + 1];
+        if (b > a && depths.cubic_on(a, b)) {
+          I += std::exp(-t_k) * detail::adaptive_integral(
+                                    [&](double l) {
+                                      const double s = path.scalar(l), g = path.color(s) * path.tau(s);
+                                      return g == 0 ? 0.0 : g * std::exp(-depths.within(a, l));
+                                    },
+                                    a, b);
+        } else if (b > a) {
+          const Segment piece{seg->enter + a, seg->enter + b};
           I += std::exp(-t_k) * reference_vri(detail::ReferencePath(scene, ray, piece, c), 1e-12).value;
         }
         t_k += depth[k];

@@ -99,12 +99,19 @@ class TransferFunction {
   const TransferFunction* opacity() const { return inner_.get(); }
   Kind kind() const { return kind_; }
   double scale() const { return scale_; }
-  // True when f is affine in s on [lo, hi] (the exact solutions use it).
+  // True when f is affine in s on [lo, hi]: then tau(s(l)) is a cubic wherever s is (the exact
+  // solutions integrate it in closed form). A ramp or a linear table is affine within one of its
+  // pieces, the constant ends included.
   bool affine_on(double lo, double hi) const {
     switch (kind_) {
       case Kind::identity:
       case Kind::constant: return true;
-      case Kind::ramp: return lo >= x_[0] && hi <= x_[1];
+      case Kind::ramp: return hi <= x_[0] || lo >= x_[1] || (lo >= x_[0] && hi <= x_[1]);
+      case Kind::piecewise_linear: {
+        if (hi <= x_.front() || lo >= x_.back() || x_.size() < 2) return true;
+        const std::size_t k = segment(lo);
+        return lo >= x_[k] && hi <= x_[k + 1];
+      }
       default: return false;
     }
   }

@@ -184,3 +184,66 @@ TEST_CASE("verify fails defects in the caster's clipping and pixel rays", "[rayc
   CHECK_FALSE(dir.pass);
   CHECK(dir.levels.back().error > 0.01);
 }
+
+TEST_CASE("The closed-form depth in one outer quadrature agrees with the nested reference", "[raycast][known]") {
+  // Where tau(s(l)) is a cubic on a piece of the ray, exact_ray integrates the emission once, with
+  // the depth from the piece's start in closed form. The oracle here is the nested reference
+  // (quadrature/reference.hpp) on the same pieces, I = sum_k exp(-t_k) I_k, which integrates that
+  // depth again at each node; at exact_ray's 1e-12 its inner integrals on short spans run to
+  // Boost's depth limit (minutes per ray), so it runs at 1e-10. Each I_k is then within about 1e-10
+  // of its share, the fast one within 1e-12, and the colours here are at most 1, so the two agree
+  // to 1e-9 (ten times the nominal sum). The scenes: the example perspective_rgb.json (a trilinear
+  // polynomial, a ramp tau cut at its ends, colours identity, sin and a linear table), a random grid
+  // (cubic pieces between sample planes, tau = s), and a linear table tau on s = xyz.
+  std::vector<Scene> scenes(3);
+  {
+    Scene& s = scenes[0];
+    s.field = TrilinearPolynomial{{1, 2, 3, 4, 5, 6, 7, 8}};
+    s.tau = TransferFunction::ramp(0, 36, 2);
+    s.color.rgb = {TransferFunction::identity(0.0277), TransferFunction::sine(0.5),
+                   TransferFunction::piecewise_linear({0, 10, 36}, {1, 0.2, 0.6})};
+    s.camera = perspective();
+    s.camera.u_lo = s.camera.v_lo = -0.5;
+    s.camera.u_hi = s.camera.v_hi = 0.5;
+  }
+  {
+    Scene& s = scenes[1];
+    s.field = Grid::random(Box{}, {4, 4, 4}, 3);
+    s.tau = TransferFunction::identity(3);
+    s.color.rgb = {TransferFunction::sine(2), TransferFunction::identity(), TransferFunction::ramp(0.2, 0.7)};
+    s.camera = perspective();
+  }
+  {
+    Scene& s = scenes[2];
+    s.field = TrilinearPolynomial{};  // s = xyz
+    s.tau = TransferFunction::piecewise_linear({0, 0.1, 0.5, 1}, {0.5, 4, 1, 6});  // tau > 0: see below
+    s.color.rgb = {TransferFunction::cosine(3), TransferFunction::constant(0.5), TransferFunction::identity()};
+    s.camera = perspective();
+  }
+  int compared = 0;
+  for (std::size_t n = 0; n < scenes.size(); ++n) {
+    const Scene& s = scenes[n];
+    for (const auto& [i, j] : {std::pair{1, 2}, {7, 4}, {12, 13}, {15, 9}}) {
+      const Ray ray = detail::reference_pixel_ray(s.camera, std::size_t(i), std::size_t(j), 16, 16);
+      const Rgba fast = exact_ray(s, ray);
+      const auto seg = detail::reference_clip(ray, s.box);
+      REQUIRE(seg);
+      const auto cuts = detail::smooth_pieces(s, ray, *seg, true);
+      const auto depth = exact_piece_depths(s, ray, *seg, cuts);
+      INFO("scene " << n << ", pixel " << i << ", " << j);
+      for (int c = 0; c < 3; ++c) {
+        double nested = 0, t_k = 0;
+        for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
+          const Segment piece{seg->enter + cuts[k], seg->enter + cuts[k + 1]};
+          // (A piece shorter than 1e-12 of the ray adds at most 1e-12 x max C tau D: left out.)
+          if (piece.length() > 1e-12 * seg->length())
+            nested += std::exp(-t_k) * reference_vri(detail::ReferencePath(s, ray, piece, c), 1e-10).value;
+          t_k += depth[k];
+        }
+        CHECK(std::abs(fast[c] - nested) <= 1e-9);
+      }
+      compared += fast[3] > 0.1;
+    }
+  }
+  CHECK(compared >= 8);  // most of these rays cross the box and absorb
+}

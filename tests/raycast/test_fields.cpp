@@ -454,8 +454,19 @@ TEST_CASE("affine_on and equality of transfer functions", "[raycast][fields]") {
   CHECK_FALSE(TF::ramp(0, 1).affine_on(0.5, 1.1));
   CHECK_FALSE(TF::sine().affine_on(0, 0.1));
   CHECK_FALSE(TF::cosine().affine_on(0, 0.1));
-  CHECK_FALSE(TF::piecewise_linear({0, 1}, {0, 1}).affine_on(0.2, 0.3));
-  CHECK_FALSE(TF::piecewise_constant({0, 1}, {0, 1}).affine_on(0.2, 0.3));
+  CHECK(TF::ramp(0, 1).affine_on(-3, -1));  // the constant ends of a ramp
+  CHECK(TF::ramp(0, 1).affine_on(1, 4));
+  // A linear table is affine within one of its pieces and on its constant ends, not across a node.
+  const TF table = TF::piecewise_linear({0, 1, 2}, {0, 1, 0});
+  CHECK(table.affine_on(0.2, 0.3));
+  CHECK(table.affine_on(1, 2));
+  CHECK(table.affine_on(-5, 0));
+  CHECK(table.affine_on(2, 7));
+  CHECK_FALSE(table.affine_on(0.5, 1.5));
+  CHECK_FALSE(table.affine_on(-0.5, 0.5));
+  CHECK_FALSE(table.affine_on(1.5, 2.5));
+  CHECK_FALSE(table.affine_on(-1, 3));
+  CHECK_FALSE(TF::piecewise_constant({0, 1}, {0, 1}).affine_on(0.2, 0.3));  // not continuous: not claimed
   // Equality compares kind, scale and tables (the caster reuses a channel when equal).
   CHECK(TF::constant(1) == TF::constant(1));
   CHECK_FALSE(TF::constant(1) == TF::constant(0.5));
