@@ -117,7 +117,7 @@ int run(const Options& o) {
     const Scene base = bench_scene(p, rows);
     // Every ratio to the plain loop rests on this one rate: five times as many frames to pick from.
     const double plain = rate(base, plain_loop, 5 * seconds);
-    rows_out.push_back({"plain_loop", to_string(p), "baseline", num(plain, 3), num(plain, 3), "1", "1"});
+    rows_out.push_back({"plain_loop", to_string(p), "one ray", num(plain, 3), num(plain, 3), "1", "1"});
     // The generic caster's rate on the middle row alone (the same rays as one row of the frame): its
     // slowest compositions take over a second per frame of four rows, and a rate needs whole frames.
     const Scene middle = bench_scene(p, 1);
@@ -133,7 +133,7 @@ int run(const Options& o) {
         wrong = true;
         std::cout << "WRONG: " << name << " " << to_string(p) << ": the vectorized image leaves packet.hpp's bound\n";
       }
-      rows_out.push_back({name, to_string(p), packet ? isa : "baseline", num(fast, 3), num(scalar, 3),
+      rows_out.push_back({name, to_string(p), render_kernel(s), num(fast, 3), num(scalar, 3),
                           num(fast / scalar, 3), num(fast / plain, 3)});
       return fast / plain;
     };
@@ -157,7 +157,7 @@ int run(const Options& o) {
   std::string md = "# vrquad bench\n\nSamples per CPU second on one thread, of the fastest frame rendered in " + num(seconds, 2) + " s of CPU time (`samples_per_s_core`), of each composition "
                    "as `render()` runs it, beside the same composition on the generic caster, one ray at a time without "
                    "vector lanes (`scalar_samples_per_s_core`), and the plain scalar loop (`plain_loop`). Packet kernel: " +
-                   isa + " (`isa` baseline: the generic caster's portable code). Scene: 256^3 random node grid, 512 x " +
+                   isa + " (`isa` one ray: render() casts that composition one ray at a time, as the cost tables name it). Scene: 256^3 random node grid, 512 x " +
                    std::to_string(rows) + " rays (the generic caster timed on the middle row), d = 1/1024, tau = s, C = 1.\n\n" +
                    markdown_table(header, rows_out) +
                    "\nFindings:\n\n";

@@ -131,14 +131,10 @@ const Row summary_header{"refine", "projection", "scene", "inner", "outer", "tra
 // The kernel column names what ran (render_kernel).
 Row cost_row(const Run& r) {
   Row row{r.projection, r.inner(), r.outer(), render_kernel(r.sc)};
+  const auto& levels = r.v.levels;
   for (double target : {1e-2, 1e-4, 1e-6, 1e-8}) {
-    std::string cell;
-    for (const auto& l : r.v.levels)
-      if (l.error <= target) {
-        cell = num(l.seconds, 3);
-        break;
-      }
-    row.push_back(cell);
+    const std::size_t i = first_reaching(levels, target, [](const VerifyLevel& l) { return l.error; });
+    row.push_back(i < levels.size() ? num(levels[i].seconds, 3) : "");
   }
   return row;
 }

@@ -77,7 +77,7 @@ class Cost {
     scene.rules.outer = RuleChoice::of<O>();
     c.kernel = render_kernel(scene);
     for (const double target : targets) {
-      const std::size_t i = c.first_reaching(target);
+      const std::size_t i = first_reaching(c.error, target);
       if (i == c.steps.size()) {
         c.render_seconds.push_back(NAN);
         continue;
@@ -93,7 +93,7 @@ class Cost {
     for (const auto& c : curves_) {
       Row r{c.inner, c.outer};
       for (const double t : targets) {
-        const std::size_t i = c.first_reaching(t);
+        const std::size_t i = first_reaching(c.error, t);
         r.push_back(i < c.steps.size() ? num(c.seconds[i], 3) : "");
       }
       r.push_back(c.kernel);
@@ -139,12 +139,6 @@ class Cost {
     std::vector<double> steps, seconds, error;
     std::string kernel;                  // what render() ran
     std::vector<double> render_seconds;  // per target: seconds per ray by render(), NaN if not reached
-    // The first level whose error is at or below `target`, or steps.size() if none is.
-    std::size_t first_reaching(double target) const {
-      std::size_t i = 0;
-      while (i < error.size() && !(error[i] <= target)) ++i;
-      return i;
-    }
   };
   bool quick_;
   fs::path out_;

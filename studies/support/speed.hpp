@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstddef>
 #include <ctime>
+#include <functional>
 #include <variant>
 
 #include <vrquad/raycast/scene.hpp>
@@ -62,6 +63,19 @@ inline double seconds_per_image(const Scene& s, double at_least) {
     elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   } while (elapsed < at_least);
   return elapsed / double(renders);
+}
+
+// The first of a refinement's levels whose error (error(level)) is at or below `target`, or
+// levels.size() if none is (a NaN error reaches nothing): where the cost tables of table1 and
+// refinement read what an accuracy costs.
+template <class Levels, class Error = std::identity>
+std::size_t first_reaching(const Levels& levels, double target, Error error = {}) {
+  std::size_t i = 0;
+  for (const auto& level : levels) {
+    if (error(level) <= target) return i;
+    ++i;
+  }
+  return i;
 }
 
 // CPU seconds of the whole process, all its threads: a per-core rate over it is not diluted by
