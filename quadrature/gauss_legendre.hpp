@@ -7,22 +7,29 @@
 // [a, a + theta d] with its own m nodes, so GL inside GL costs m^2 tau evaluations per step.
 // Nodes and weights are Boost.Math's (boost::math::quadrature::gauss), mapped from [-1, 1] to [0, 1].
 #include <array>
-#include <boost/math/quadrature/gauss.hpp>
 #include <cstddef>
 #include <string_view>
+#include <vector>
 
 #include "node_rule.hpp"
 
 namespace vrquad {
 
 namespace detail {
+// Boost.Math's m-point Gauss-Legendre rule on [-1, 1] as Boost states it: the non-negative
+// abscissae, ascending (x[0] = 0 when m is odd), and their weights; 1 <= m <= 20, else
+// std::invalid_argument. Compiled once, in gauss_legendre.cpp: Boost's header cost every unit
+// that included it 1.6 s.
+struct GaussHalf {
+  std::vector<long double> abscissa, weights;
+};
+const GaussHalf& gauss_legendre_half(unsigned m);
+
 template <std::size_t M>
 struct GaussLegendreTable {
   std::array<long double, M> nodes{}, weights{};
   GaussLegendreTable() {
-    using G = boost::math::quadrature::gauss<long double, M>;
-    const auto& x = G::abscissa();  // non-negative half, x[0] = 0 when M is odd
-    const auto& w = G::weights();
+    const auto& [x, w] = gauss_legendre_half(M);
     std::size_t k = 0;
     for (std::size_t i = x.size(); i-- > 0;) {  // negative abscissae, ascending
       if (x[i] == 0) continue;

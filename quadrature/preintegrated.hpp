@@ -16,7 +16,6 @@
 // (h^2 / 8)(|g_aa| + |g_bb|) per entry, h = (s_hi - s_lo)/(M - 1); for the mean extinction g it adds
 // up along the ray to a floor ~ D h^2 max|tau''| / 16, independent of d. So the table converges at
 // order 2 in h, and refining d alone stops at that floor (see studies/table1.cpp).
-#include <boost/math/quadrature/gauss.hpp>
 #include <algorithm>
 #include <cmath>
 #include <concepts>
@@ -29,25 +28,17 @@
 #include <utility>
 #include <vector>
 
+#include "gauss_legendre.hpp"
 #include "lanes.hpp"
 
 namespace vrquad {
 
 namespace detail {
-// Boost's Gauss-Legendre abscissae and weights (the non-negative half) for P points. Out of line:
-// a caller that inlines everything (the packet kernel) would otherwise inline Boost's root finding.
-template <unsigned P>
-[[gnu::noinline]] const auto& gauss_unit_table() {
-  using G = boost::math::quadrature::gauss<long double, P>;
-  static const std::pair<const std::vector<long double>&, const std::vector<long double>&> table{G::abscissa(), G::weights()};
-  return table;
-}
-
 // Gauss-Legendre on [0, 1], with enough points for Real (see above).
 template <class Real, class F>
 Real gauss_unit(F&& f) {
   using Scalar = lane_scalar_t<Real>;
-  const auto& [x, w] = gauss_unit_table<(std::numeric_limits<Scalar>::digits > 53 ? 12 : 8)>();
+  const auto& [x, w] = gauss_legendre_half(std::numeric_limits<Scalar>::digits > 53 ? 12 : 8);
   Real sum = 0;
   for (std::size_t i = 0; i < x.size(); ++i) {
     const Real xi = Real(Scalar(x[i]) / 2), wi = Real(Scalar(w[i]) / 2);

@@ -23,8 +23,6 @@
 
 namespace vrquad {
 
-using Rgba = std::array<double, 4>;
-
 // The stages of a ray caster around the quadrature, Table 3's right column: find the pixel's ray
 // in volume space (#5, #7, #11), clip it to the box, choose how many steps to march over what
 // length (#2, #12), interpolate the scalar (#6, #8, #9), look up the transfer functions (#4, #10).

@@ -16,6 +16,9 @@
 
 namespace vrquad {
 
+// One pixel: R, G, B, A.
+using Rgba = std::array<double, 4>;
+
 struct Image {
   std::size_t width = 0, height = 0;
   std::vector<double> data;  // (j * width + i) * 4 + channel

@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <vrquad/quadrature/random.hpp>
+#include <vrquad/quadrature/reference.hpp>
 #include <vrquad/quadrature/riemann.hpp>
 #include <vrquad/quadrature/trapezoid.hpp>
 #include <vrquad/raycast/caster.hpp>
