@@ -39,11 +39,17 @@ math(EXPR _last "${VRQUAD_INNER_RULES} - 1")
 # would add two more copies of every kernel for a few percent over SSE2 on the CPUs that lack AVX2.
 set(VRQUAD_HWY_DISABLED "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SSE4)")
 target_compile_definitions(vrquad_raycast PRIVATE ${VRQUAD_HWY_DISABLED})
+# The rules (indices of StepRules) whose pair with itself has a fused unit: packet::FusedRules.
+set(VRQUAD_FUSED_RULES 0 1 3 5)
 foreach(rule RANGE ${_last})
   # The one-ray caster's instances with this inner rule (render_rule.hpp), and the packet kernel's
-  # with it as outer rule (packet_rule.cpp), twice: paired with itself (fused) and with the others
-  # (mixed).
-  foreach(part render packet packet_mixed)
+  # with it as outer rule (packet_rule.cpp): with any inner rule through a table (mixed) and, for
+  # the fused rules, paired with itself inlined (fused).
+  set(_parts render packet_mixed)
+  if(rule IN_LIST VRQUAD_FUSED_RULES)
+    list(APPEND _parts packet)
+  endif()
+  foreach(part ${_parts})
     string(REGEX REPLACE "_mixed$" "" _source ${part})
     set(_mixed 0)
     if(part STREQUAL "packet_mixed")

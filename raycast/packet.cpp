@@ -66,7 +66,9 @@ Image render_packet(const Scene& scene) {
   // pixels of `image`.
   scene.rules.outer.visit([&]<class Outer>(std::type_identity<Outer>) {
     for_each_pixel(1, scene.height, scene.threads, [&](std::size_t, std::size_t j) {
-      if (scene.rules.inner == scene.rules.outer) packet::shade_row<Outer, true>(scene, j, image);
+      constexpr bool fused = []<class... R>(std::tuple<R...>*) { return (std::is_same_v<Outer, R> || ...); }(
+          static_cast<packet::FusedRules*>(nullptr));
+      if (fused && scene.rules.inner == scene.rules.outer) packet::shade_row<Outer, fused>(scene, j, image);
       else packet::shade_row<Outer, false>(scene, j, image);
       return Rgba{};
     });

@@ -22,7 +22,10 @@
 // Assumed: finite tau (an opacity table with alpha = 1 gives tau = inf and NaN in both casters).
 #include <cstddef>
 #include <string>
+#include <tuple>
 #include <vector>
+
+#include <vrquad/quadrature/rules.hpp>
 
 #include "image.hpp"
 #include "packet_path.hpp"
@@ -51,9 +54,16 @@ Image render_packet_on(const Scene& scene, const std::string& isa);
 
 namespace packet {
 // Row j of the image by the kernel of outer rule Outer (packet_rule.cpp): the fused unit's if the
-// scene's inner rule is Outer too, the mixed unit's otherwise.
+// scene's inner rule is Outer too and Outer is one of FusedRules, the mixed unit's otherwise.
 template <class Outer, bool Fused>
 void shade_row(const Scene& scene, std::size_t j, Image& image);
+// The rules whose pair with themselves has a fused unit (raycast/CMakeLists.txt builds one for each
+// of these indices of StepRules). Fused against the mixed unit's table (vrquad bench --quick, 6
+// alternating pairs, AVX-512, parallel and perspective): jittered 1.15 to 1.29 times as fast,
+// Gauss-Legendre 1.07 to 1.18, Riemann up to 1.2 in earlier runs; Simpson 1.0 to 1.1,
+// pre-integration 1.06 to 1.09 and Monte Carlo 0.96 to 1.0, where a step's work dwarfs the call:
+// those three have no fused unit (one each took 12 to 24 s of a clean build on 2 cores).
+using FusedRules = std::tuple<Riemann, Trapezoid, GaussLegendre3, Jittered>;
 }  // namespace packet
 
 }  // namespace vrquad

@@ -14,7 +14,8 @@
 // The inner rule reaches the kernel through a table of four functions (InnerOps), compiled in the
 // inner rule's own unit: 7 outer + 7 inner instances per transmittance and ISA instead of the
 // 7 x 7 compositions, which would take some 15 minutes to compile on 2 cores. A rule paired with
-// itself is compiled as one piece (the fused unit), the same arithmetic without the calls.
+// itself is compiled as one piece (the fused unit, for packet::FusedRules), the same arithmetic
+// without the calls.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -337,8 +338,8 @@ const InnerOps<Trans>& inner_ops() {
                                        &Erased<I, Trans>::depth_lanes};
   return ops;
 }
-// The mixed unit of a rule defines its table (VRQUAD_PACKET_MIXED: this file is compiled twice per
-// rule, fused and mixed, to keep each unit's compile time under a minute).
+// The mixed unit of a rule defines its table (VRQUAD_PACKET_MIXED: this file is compiled twice for
+// a fused rule, fused and mixed, to keep each unit's compile time under a minute).
 #define VRQUAD_INNER_OPS(I, T) template const InnerOps<T>& inner_ops<std::tuple_element_t<I, StepRules>, T>();
 #define VRQUAD_INNER_OPS_ALL(X, I) X(I, ExactExp) X(I, ProductTransmittance)
 #define VRQUAD_EACH_RULE(X, Y) Y(X, 0) Y(X, 1) Y(X, 2) Y(X, 3) Y(X, 4) Y(X, 5) Y(X, 6)

@@ -3,6 +3,9 @@ include(Catch)
 
 add_library(vrquad_test_main OBJECT test_main.cpp)
 target_link_libraries(vrquad_test_main PUBLIC Catch2::Catch2)
+# Catch2's runner and reporters, all of Catch2's compiled code: at -O3 the largest unit of the
+# tests (21 s alone), at -O1 12 s, and what it runs is bookkeeping around the tests' own code.
+target_compile_options(vrquad_test_main PRIVATE $<$<CONFIG:Release>:-O1>)
 
 add_executable(vrquad_tests
   quadrature/test_rules.cpp
