@@ -8,6 +8,14 @@ file(RELATIVE_PATH _vrquad_data_from_bin "/${CMAKE_INSTALL_BINDIR}" "/${VRQUAD_I
 target_compile_definitions(vrquad PRIVATE VRQUAD_VTK_ADAPTER="${CMAKE_CURRENT_SOURCE_DIR}/vtk/vtk_render.py"
                            VRQUAD_DATA_FROM_BIN="${_vrquad_data_from_bin}" VRQUAD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(vrquad PRIVATE vrquad::quadrature vrquad::raycast CLI11::CLI11 vrquad_warnings)
+# The units that only orchestrate (flags, runs of the library's casters and verify, tables, files)
+# are compiled at -O1 in a release build: their work is in the library, and -O3 spent some 30 CPU-s
+# of a 5-minute build on 2 cores on them. Those with loops of their own stay at -O3: the Table 1 and
+# stability rays, the cost tables and the bench's plain loop (what every speedup is measured
+# against), the mutated casters.
+set_source_files_properties(main.cpp render_verify.cpp refinement.cpp mutations.cpp vtk.cpp reproduce.cpp
+                            support/output.cpp support/report.cpp
+                            PROPERTIES COMPILE_OPTIONS $<$<CONFIG:Release>:-O1>)
 set_target_properties(vrquad PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 install(TARGETS vrquad)
 

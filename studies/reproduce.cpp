@@ -21,7 +21,6 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -112,8 +111,21 @@ std::string machine() {
 std::string section_of(const std::string& study, const fs::path& dir) {
   const fs::path md = dir / study / (study + ".md");
   if (!fs::exists(md)) return "## " + study + "\n\nThe study wrote no report (see " + study + ".log).\n";
-  std::string text = std::regex_replace(read_text(md), std::regex(R"(!\[([^\]]*)\]\(([^)]+)\))"), "![$1](" + study + "/$2)");
-  return std::regex_replace(text, std::regex("^#", std::regex::multiline), "##");
+  std::istringstream in(read_text(md));
+  std::string out, line;
+  while (std::getline(in, line)) {
+    if (line.starts_with('#')) line.insert(0, "#");
+    // ![alt](path), alt without ']' and path non-empty without ')': the path gets the study's folder.
+    for (std::size_t at = line.find("!["); at != std::string::npos; at = line.find("![", at + 2)) {
+      const std::size_t close = line.find(']', at + 2);
+      if (close == std::string::npos) break;
+      const std::size_t end = line.find(')', close);
+      if (line.compare(close, 2, "](") != 0 || end == std::string::npos || end == close + 2) continue;
+      line.insert(close + 2, study + "/");
+    }
+    out += line + "\n";
+  }
+  return out;
 }
 
 // One line per expectation, read back from what the studies wrote. Rows of a width other than the

@@ -3,9 +3,13 @@ include(Catch)
 
 add_library(vrquad_test_main OBJECT test_main.cpp)
 target_link_libraries(vrquad_test_main PUBLIC Catch2::Catch2)
-# Catch2's runner and reporters, all of Catch2's compiled code: at -O3 the largest unit of the
-# tests (21 s alone), at -O1 12 s, and what it runs is bookkeeping around the tests' own code.
-target_compile_options(vrquad_test_main PRIVATE $<$<CONFIG:Release>:-O1>)
+# The tests check values, not speed: in a release build they are compiled at -O1 (the library they
+# link stays at -O3, and without -ffast-math every level computes the same IEEE results). At -O3
+# their 16 units took 165 CPU-s of a 5-minute build on 2 cores, a third of it instantiating
+# integrate_vri for every rule pair on one lane and on sixteen; the binary runs for 13 s either way.
+# Catch2's runner (test_main.cpp, all of Catch2's compiled code) was the largest: 21 s alone at -O3.
+set(VRQUAD_TEST_OPTIMIZATION $<$<CONFIG:Release>:-O1>)
+target_compile_options(vrquad_test_main PRIVATE ${VRQUAD_TEST_OPTIMIZATION})
 
 add_executable(vrquad_tests
   quadrature/test_rules.cpp
@@ -24,6 +28,12 @@ add_executable(vrquad_tests
   raycast/test_external.cpp
   raycast/test_exact.cpp)
 target_link_libraries(vrquad_tests PRIVATE vrquad_test_main vrquad::quadrature vrquad::raycast vrquad_warnings)
+target_compile_options(vrquad_tests PRIVATE ${VRQUAD_TEST_OPTIMIZATION})
+# What most of the 15 units include, parsed once: Catch2 and the casters' headers took 2 to 4 s of
+# each unit.
+target_precompile_headers(vrquad_tests PRIVATE <catch2/catch.hpp> <vrquad/quadrature/rules.hpp>
+                          <vrquad/raycast/caster.hpp> <vrquad/raycast/render.hpp> <cmath> <filesystem> <limits>
+                          <string> <vector>)
 catch_discover_tests(vrquad_tests)
 
 # The installed package works from another project: install to a scratch prefix, then configure,
