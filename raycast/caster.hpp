@@ -4,8 +4,8 @@
 //
 // A ray is clipped to the scene's box in double precision (geometry.hpp), its segment of length D
 // is cut into n = ceil(D / d) equal steps (step_count), and each colour channel is the VRI of
-// eq. (1) along it by integrate_vri, with alpha = 1 - T(D). Effects the scene does not name are
-// not compiled into the step loop (integrate_vri's Effects parameter is NoEffects then).
+// eq. (1) along it by integrate_vri, with alpha = 1 - T(D). Effects the scene does not name cost a
+// branch per step on their settings (RendererEffects::active), as in the packet kernel.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -167,8 +167,12 @@ Image for_each_pixel(std::size_t width, std::size_t height, unsigned threads, co
   return image;
 }
 
-// The image by the caster. The scene's loop effects are compiled in only when it sets one; a stage
-// policy with its own after_step (a defect's termination test) adds it to them.
+// The image by the caster. The scene's loop effects are always in the loop, tested after each step
+// only when the scene sets one: one instance of the loop per composition. A second without them
+// took a third of the generic caster's compile time and bought nothing measurable (vrquad bench
+// --quick, 6 alternating pairs: the one-ray column moved by 0.96 in geometric mean, the unchanged
+// packet kernel by 0.97 in the same runs). A stage policy with its own after_step (a defect's
+// termination test) adds it to them.
 template <InnerRule Inner, OuterRule Outer, Transmittance Trans, class Stages = StandardStages>
 Image render_image(const Scene& scene, Inner inner = {}, Outer outer = {}, const Stages& stages = {}) {
   scene.validate();
@@ -181,12 +185,8 @@ Image render_image(const Scene& scene, Inner inner = {}, Outer outer = {}, const
   constexpr bool stage_effects = requires(const Stages& st, typename Stages::real_type& x) { st.after_step(x, x); };
   if (stage_effects && scene.compositing == Compositing::back_to_front)
     throw std::invalid_argument("render_image: a stage with a loop effect needs front-to-back compositing");
-  if (scene.effects.loop_effects()) {
-    if constexpr (stage_effects) return shade_with(BothEffects<RendererEffects, const Stages&>{RendererEffects(scene.effects), stages});
-    else return shade_with(RendererEffects(scene.effects));
-  }
-  if constexpr (stage_effects) return shade_with(BothEffects<NoEffects, const Stages&>{{}, stages});
-  else return shade_with(NoEffects{});
+  if constexpr (stage_effects) return shade_with(BothEffects<RendererEffects, const Stages&>{RendererEffects(scene.effects), stages});
+  else return shade_with(RendererEffects(scene.effects));
 }
 
 }  // namespace vrquad

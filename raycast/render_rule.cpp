@@ -28,9 +28,7 @@ Image render_inner(const Scene& scene) {
 template <class Inner>
 Rgba cast_inner(const Scene& scene, const Ray& ray, std::uint64_t stream) {
   return with_outer<Inner>(scene, [&]<class I, class O, class T>(I inner, O outer, T) {
-    if (scene.effects.loop_effects())
-      return cast_ray<I, O, T>(scene, ray, stream, inner, outer, StandardStages{}, RendererEffects(scene.effects));
-    return cast_ray<I, O, T>(scene, ray, stream, inner, outer);
+    return cast_ray<I, O, T>(scene, ray, stream, inner, outer, StandardStages{}, RendererEffects(scene.effects));
   });
 }
 
