@@ -53,8 +53,10 @@ std::string substitute(std::string command, const std::map<std::string, fs::path
 
 Renderer external_renderer(const ExternalRenderer& o, const Scene& scene) {
   if (o.command.find("{image}") == std::string::npos)
-    throw std::invalid_argument("--renderer: the command must name the output image with {image}, got '" + o.command + "'");
-  if (!(o.timeout_seconds > 0)) throw std::invalid_argument("--timeout: must be > 0 seconds");
+    throw std::invalid_argument("vrquad::external_renderer: the command must name the output image with {image}, got '" +
+                                o.command + "'");
+  if (!(o.timeout_seconds > 0))
+    throw std::invalid_argument("vrquad::external_renderer: timeout_seconds must be > 0, got " + to_text(o.timeout_seconds));
   volume_of(scene);  // refuses fields without a volume before anything runs
   auto level = std::make_shared<std::size_t>(0);
   const fs::path work = fs::absolute(o.work_dir);

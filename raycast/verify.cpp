@@ -19,7 +19,7 @@ Refine parse_refine(const std::string& s) {
   if (s == "step") return Refine::step;
   if (s == "grid") return Refine::grid;
   if (s == "pixel") return Refine::pixel;
-  throw std::invalid_argument("--refine: expected step, grid or pixel, got '" + s + "'");
+  throw std::invalid_argument("vrquad::parse_refine: expected step, grid or pixel, got '" + s + "'");
 }
 
 double max_difference(const Image& a, const Image& b, bool all_channels) {
@@ -113,7 +113,7 @@ std::vector<VerifyLevel> render_levels(const Scene& scene, const VerifyOptions& 
       } else {
         if (!truth) truth = std::make_shared<const Image>(exact_image(s));
         if (truth->width != s.width || truth->height != s.height)
-          throw std::invalid_argument("verify: the given known-solution image does not match the image size");
+          throw std::invalid_argument("vrquad::verify: the given known-solution image does not match the image size");
         level.error = max_difference(level.image, *truth, o.all_channels);
       }
     } else {
@@ -163,14 +163,14 @@ static VerifyResult fit_levels(const VerifyOptions& o, VerifyResult out);
 
 VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& renderer) {
   scene.validate();
-  if (o.levels < 3) throw std::invalid_argument("verify: --levels must be >= 3, got " + std::to_string(o.levels));
+  if (o.levels < 3) throw std::invalid_argument("vrquad::verify: VerifyOptions::levels must be >= 3, got " + std::to_string(o.levels));
   if (o.refine == Refine::grid && !std::holds_alternative<Grid>(scene.field))
-    throw std::invalid_argument("verify: grid refinement needs a gridded field (field.type \"grid\")");
+    throw std::invalid_argument("vrquad::verify: grid refinement needs a gridded field (field.type \"grid\")");
   if (o.refine == Refine::pixel) {
     const double pixels = double(scene.width) * double(scene.height) * std::pow(4.0, double(o.levels - 1));
     if (pixels > double(1 << 26))
-      throw std::invalid_argument("verify: the finest image would have " + std::to_string(pixels) +
-                                  " pixels (more than 2^26); use fewer --levels or a smaller start");
+      throw std::invalid_argument("vrquad::verify: the finest image would have " + std::to_string(pixels) +
+                                  " pixels (more than 2^26); use fewer levels or a smaller first image");
   }
   if (o.refine == Refine::grid) {
     const auto& g = std::get<Grid>(scene.field);
@@ -178,8 +178,8 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
     for (std::size_t i = 1; i < o.levels; ++i) sizes = Grid::refined_sizes(sizes, g.centering());
     const double nodes = double(sizes[0]) * double(sizes[1]) * double(sizes[2]);
     if (nodes > max_grid_samples)
-      throw std::invalid_argument("verify: the finest grid would have " + sample_count_text(nodes) +
-                                  " samples (more than 12 GB); use fewer --levels");
+      throw std::invalid_argument("vrquad::verify: the finest grid would have " + sample_count_text(nodes) +
+                                  " samples (more than 12 GB); use fewer levels");
   }
 
   VerifyResult out;

@@ -189,7 +189,11 @@ void add_render_verify(CLI::App& app, int& result) {
   v->add_flag("!--no-images", vo->images, "Do not write the image of every level");
   v->add_option("--renderer", vo->renderer,
                 "Verify this program instead of vrquad's renderer: a shell command with {scene}, {volume}, {image} "
-                "(and {dir}) for the files of each level (raycast/README.md, \"Verifying your own renderer\")");
+                "(and {dir}) for the files of each level (raycast/README.md, \"Verifying your own renderer\")")
+      ->check([](const std::string& command) {
+        return command.find("{image}") == std::string::npos ? std::string("the command must name the output image with {image}")
+                                                            : std::string();
+      });
   v->add_option("--image-format", vo->image_format, "What the --renderer writes: exr, png16 (16-bit PNG) or raw (float32 RGBA)")
       ->check(CLI::IsMember({"exr", "png16", "raw"}))
       ->capture_default_str();
