@@ -38,7 +38,9 @@ namespace detail {
 template <class Real, class F>
 Real gauss_unit(F&& f) {
   using Scalar = lane_scalar_t<Real>;
-  const auto& [x, w] = gauss_legendre_half(std::numeric_limits<Scalar>::digits > 53 ? 12 : 8);
+  // Looked up once per instance: a pre-integrated step calls this ten times (segment_emission nests it).
+  static const GaussHalf& table = gauss_legendre_half(std::numeric_limits<Scalar>::digits > 53 ? 12 : 8);
+  const auto& [x, w] = table;
   Real sum = 0;
   for (std::size_t i = 0; i < x.size(); ++i) {
     const Real xi = Real(Scalar(x[i]) / 2), wi = Real(Scalar(w[i]) / 2);
