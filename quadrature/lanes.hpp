@@ -10,8 +10,9 @@
 // the copies apart (no ODR clash between ISAs).
 //
 // The policies write the few operations that differ between one lane and many with the functions
-// below: select(mask, a, b), any(mask), all(mask), lane(x, k), lane_count<T>, and exp, abs, fmin,
-// fmax, round, ceil found by argument-dependent lookup (a policy says `using std::exp; exp(x)`).
+// below: select(mask, a, b), any(mask), all(mask), lane(x, k), lane_count<T>, and exp, log, log1p,
+// abs, fmin, fmax, round, ceil found by argument-dependent lookup (a policy says
+// `using std::exp; exp(x)`).
 // Comparisons of lanes give a LaneMask; ! & | combine masks.
 #include <bit>
 #include <concepts>
@@ -206,6 +207,19 @@ struct Lanes {
     for (std::size_t c = 0; c < C; ++c) exp_lanes(a.v[c], r.v[c]);
     return r;
   }
+  friend Lanes log(const Lanes& a) {
+    Lanes r;
+    for (std::size_t c = 0; c < C; ++c) log_lanes(a.v[c], r.v[c]);
+    return r;
+  }
+  // log(1 + x) by Goldberg's correction: with u = 1 + x rounded, x / (u - 1) undoes the rounding of
+  // u to first order, so the result is within a few ulp where log(u) alone would lose the digits of
+  // a small x (Goldberg, "What every computer scientist should know about floating-point
+  // arithmetic", theorem 4). Within 4 ulp of std::log1p (tests/quadrature/test_lanes.cpp).
+  friend Lanes log1p(const Lanes& x) {
+    const Lanes u = x + Lanes(1.0);
+    return select((u == Lanes(1.0)) | (u == Lanes(std::numeric_limits<double>::infinity())), x, log(u) * (x / (u - Lanes(1.0))));
+  }
   friend Lanes abs(const Lanes& a) { VRQUAD_LANE_EACH((Vector)((Bits)a.v[c] & std::numeric_limits<std::int64_t>::max())); }
   // As std::fmin / std::fmax: a NaN operand gives the other one.
   friend Lanes fmin(const Lanes& a, const Lanes& b) { return select((a <= b) | (b != b), a, b); }
@@ -244,6 +258,35 @@ struct Lanes {
     const Bits k1 = k >> 1, k2 = k - k1;  // each in [-538, 513]: a normal power of two
     const Vector s1 = (Vector)((k1 + 1023) << 52), s2 = (Vector)((k2 + 1023) << 52);
     out = p * s1 * s2;
+  }
+  // log(x) for x = 2^k m with m in [sqrt(1/2), sqrt(2)): with f = m - 1 (exact) and s = f / (2 + f),
+  // log m = 2 atanh s = f - f^2/2 + s (f^2/2 + R), R = sum_j 2 s^2j / (2j + 1), |s| < 0.172. R's
+  // Taylor series to j = 11 (truncation s^24 / 25 < 1e-19 relative), and k ln 2 in two parts, the
+  // high part exact. Within 2 ulp of std::log; 0 gives -inf, inf inf, a negative or NaN x NaN, and a
+  // subnormal x is scaled by 2^54 first. A member, so its symbol is the ISA's.
+  static void log_lanes(const Vector& in, Vector& out) {
+    const Bits subnormal = in < 0x1p-1022;
+    const Vector x = subnormal ? in * 0x1p54 : in;
+    // Offsetting the bits by those of sqrt(1/2) moves the exponent's step from m = 2 to m = sqrt(2).
+    constexpr std::int64_t root_half = 0x3fe6a09e667f3bcdLL, one = 0x3ff0000000000000LL;
+    const Bits shifted = (Bits)x + (one - root_half);
+    const Bits k = (shifted >> 52) - 1023 - (subnormal & 54);
+    const Vector m = (Vector)((shifted & 0x000fffffffffffffLL) + root_half);
+    const Vector f = m - 1.0;
+    const Vector half_f2 = 0.5 * f * f;
+    const Vector s = f / (2.0 + f);
+    const Vector z = s * s;
+    Vector R = Vector{} + 2.0 / 23.0;
+    for (int j = 10; j >= 1; --j) R = R * z + 2.0 / (2 * j + 1);
+    R = R * z;
+    constexpr std::int64_t bias = 2048;  // k + bias >= 0: as the low bits of 2^52 it is exact
+    const Vector kd = (Vector)((k + bias) + std::bit_cast<std::int64_t>(0x1p52)) - (0x1p52 + bias);
+    const Vector r = kd * 0x1.62e42fee00000p-1 + (f - (half_f2 - (s * (half_f2 + R) + kd * 0x1.a39ef35793c76p-33)));
+    const Vector inf = Vector{} + std::numeric_limits<double>::infinity();
+    const Vector nan = Vector{} + std::numeric_limits<double>::quiet_NaN();
+    out = in > 0.0 ? r : nan;
+    out = in == 0.0 ? -inf : out;
+    out = in == inf ? inf : out;
   }
   template <class F>
   Lanes each(F f) const {
@@ -296,11 +339,16 @@ double lane(const Lanes<N, Tag>& x, std::size_t k) {
   return x[k];
 }
 
-// A Real made from lane_count<Real> doubles at p.
+// A Real made from lane_count<Real> doubles at p, and stored back.
 template <class Real>
 Real load_lanes(const double* p) {
   if constexpr (is_lanes_v<Real>) return Real::load(p);
   else return Real(p[0]);
+}
+template <class Real>
+void store_lanes(const Real& x, double* p) {
+  if constexpr (is_lanes_v<Real>) x.store(p);
+  else p[0] = static_cast<double>(x);
 }
 
 // Per-lane integer counts and random streams of a ray packet: the step counts n are carried as

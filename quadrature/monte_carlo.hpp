@@ -27,7 +27,9 @@
 namespace vrquad {
 
 // On a packet of rays (lanes.hpp) each lane draws from its own ray's stream in the order one ray
-// would, so lane k of a packet gets the numbers the ray alone would get.
+// would, so lane k of a packet gets the numbers the ray alone would get. The counts are drawn for
+// all lanes at once (one vector exp and log1p per step); a packet evaluates as many point slots as
+// its busiest lane has.
 class MonteCarlo {
  public:
   static constexpr std::string_view name = "monte_carlo";
@@ -41,8 +43,8 @@ class MonteCarlo {
   void start(const RayPlan<Real>& plan) {
     lanes_ = lane_count<Real>;
     for (std::size_t k = 0; k < lanes_; ++k) {
-      rng_[k] = Xoshiro256(mix_seed(seed_, lane(plan.stream, k)));
-      points_left_[k] = steps_left_[k] = static_cast<std::uint64_t>(lane(plan.steps, k));
+      rng_.seed(k, mix_seed(seed_, lane(plan.stream, k)));
+      points_left_[k] = steps_left_[k] = static_cast<double>(lane(plan.steps, k));
       weight_[k] = static_cast<double>(lane(plan.length, k)) / static_cast<double>(lane(plan.steps, k));
     }
   }
@@ -51,18 +53,18 @@ class MonteCarlo {
   // (unused slots hold 0, a valid position, and are masked).
   template <class S>
   void begin_step(S&) {
-    std::uint64_t most = 0;
-    for (std::size_t k = 0; k < lanes_; ++k) {
-      // A lane past its n has no steps left: p = inf gives its 0 remaining points.
-      const std::uint64_t c = binomial(rng_[k], points_left_[k], 1.0 / static_cast<double>(steps_left_[k]));
-      points_left_[k] -= c;
-      if (steps_left_[k] > 0) --steps_left_[k];
-      count_[k] = static_cast<double>(c);
-      most = c > most ? c : most;
-    }
-    points_.assign(most * lanes_, 0.0);
-    for (std::size_t k = 0; k < lanes_; ++k)
-      for (std::size_t p = 0; p < static_cast<std::size_t>(count_[k]); ++p) points_[p * lanes_ + k] = rng_[k].uniform();
+    using Real = typename S::real_type;
+    std::array<double, max_lanes> u;
+    rng_.uniform(lanes_, u.data());
+    const Real left = load_lanes<Real>(points_left_.data()), steps = load_lanes<Real>(steps_left_.data());
+    // A lane past its n has no steps left: p = inf gives its 0 remaining points.
+    const Real count = inverse_binomial(left, Real(1) / steps, load_lanes<Real>(u.data()));
+    store_lanes<Real>(left - count, points_left_.data());
+    store_lanes<Real>(select(steps > Real(0), steps - Real(1), steps), steps_left_.data());
+    store_lanes<Real>(count, count_.data());
+    const std::size_t slots = max_count(count);
+    points_.resize(slots * lanes_);
+    for (std::size_t p = 0; p < slots; ++p) rng_.uniform(lanes_, double(p), count_.data(), points_.data() + p * lanes_);
   }
 
   template <class S, class Theta>
@@ -96,9 +98,8 @@ class MonteCarlo {
   }
   std::uint64_t seed_;
   std::size_t lanes_ = 1;
-  std::array<Xoshiro256, max_lanes> rng_;
-  std::array<std::uint64_t, max_lanes> points_left_{}, steps_left_{};
-  std::array<double, max_lanes> weight_{}, count_{};
+  Xoshiro256Lanes rng_;
+  std::array<double, max_lanes> points_left_{}, steps_left_{}, weight_{}, count_{};
   std::vector<double> points_;
 };
 
@@ -113,11 +114,11 @@ class Jittered {
 
   template <class Real>
   void start(const RayPlan<Real>& plan) {
-    for (std::size_t k = 0; k < lane_count<Real>; ++k) rng_[k] = Xoshiro256(mix_seed(seed_, lane(plan.stream, k)));
+    for (std::size_t k = 0; k < lane_count<Real>; ++k) rng_.seed(k, mix_seed(seed_, lane(plan.stream, k)));
   }
   template <class S>
   void begin_step(S&) {
-    for (std::size_t k = 0; k < lane_count<typename S::real_type>; ++k) xi_[k] = rng_[k].uniform();
+    rng_.uniform(lane_count<typename S::real_type>, xi_.data());
   }
 
   template <class S, class Theta>
@@ -137,7 +138,7 @@ class Jittered {
 
  private:
   std::uint64_t seed_;
-  std::array<Xoshiro256, max_lanes> rng_;
+  Xoshiro256Lanes rng_;
   std::array<double, max_lanes> xi_{};
 };
 

@@ -5,9 +5,13 @@
 // the same seed gives different numbers on different standard libraries. vrquad's stochastic
 // results are a function of (seed, stream) alone: xoshiro256** (Blackman & Vigna) seeded through
 // SplitMix64, uniforms from the top 53 bits, binomials by CDF inversion.
+#include <bit>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <stdexcept>
+
+#include "lanes.hpp"
 
 namespace vrquad {
 
@@ -23,49 +27,94 @@ constexpr std::uint64_t mix_seed(std::uint64_t seed, std::uint64_t stream) {
   return splitmix64(seed ^ splitmix64(stream + 0x632be59bd9b4e019ULL));
 }
 
+namespace detail {
+constexpr std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+// One step of xoshiro256** on the state (s0, s1, s2, s3): its output, and the state advanced.
+constexpr std::uint64_t xoshiro_next(std::uint64_t& s0, std::uint64_t& s1, std::uint64_t& s2, std::uint64_t& s3) {
+  const std::uint64_t result = rotl(s1 * 5, 7) * 9;
+  const std::uint64_t t = s1 << 17;
+  s2 ^= s0;
+  s3 ^= s1;
+  s1 ^= s2;
+  s0 ^= s3;
+  s2 ^= t;
+  s3 = rotl(s3, 45);
+  return result;
+}
+// Uniform in [0, 1) from the top 53 bits.
+constexpr double unit_uniform(std::uint64_t bits) { return static_cast<double>(bits >> 11) * 0x1.0p-53; }
+}  // namespace detail
+
 class Xoshiro256 {
  public:
   explicit Xoshiro256(std::uint64_t seed = 0) {
     for (auto& w : s_) w = seed = splitmix64(seed);
   }
-  std::uint64_t next() {
-    const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
-    const std::uint64_t t = s_[1] << 17;
-    s_[2] ^= s_[0];
-    s_[3] ^= s_[1];
-    s_[1] ^= s_[2];
-    s_[0] ^= s_[3];
-    s_[2] ^= t;
-    s_[3] = rotl(s_[3], 45);
-    return result;
-  }
+  std::uint64_t next() { return detail::xoshiro_next(s_[0], s_[1], s_[2], s_[3]); }
   // Uniform in [0, 1) with 53 random bits.
-  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+  double uniform() { return detail::unit_uniform(next()); }
 
  private:
-  static constexpr std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  friend class Xoshiro256Lanes;
   std::uint64_t s_[4];
 };
 
-// Binomial(trials, p) by inversion of the CDF: O(1 + trials*p) work, meant for small means (the
-// i.i.d. Monte Carlo rules draw about one sample per step).
-inline std::uint64_t binomial(Xoshiro256& rng, std::uint64_t trials, double p) {
-  if (trials == 0 || p <= 0) return 0;
-  if (p >= 1) return trials;
-  // Past a mean of ~700, P(K = 0) underflows and inversion cannot start.
-  if (static_cast<double>(trials) * p > 100)
-    throw std::domain_error("vrquad::binomial: inversion is for means up to 100");
-  const double q = 1 - p;
-  double pk = std::exp(static_cast<double>(trials) * std::log1p(-p));  // P(K = 0)
-  double cdf = pk;
-  const double u = rng.uniform();
-  std::uint64_t k = 0;
-  while (u >= cdf && k < trials) {
-    pk *= static_cast<double>(trials - k) / static_cast<double>(k + 1) * (p / q);
-    ++k;
-    cdf += pk;
+// max_lanes Xoshiro256 streams side by side (structure of arrays): drawing from the streams that a
+// count selects is one loop without branches, which the compiler vectorizes, where one stream at
+// a time cost a mispredicted branch per lane (a Monte Carlo step draws a different number of
+// points in each lane). Stream k gives the numbers of Xoshiro256(seed) for the seed it was given.
+class Xoshiro256Lanes {
+ public:
+  static constexpr std::size_t capacity = max_lanes;
+  void seed(std::size_t k, std::uint64_t seed) {
+    const Xoshiro256 one(seed);
+    s0_[k] = one.s_[0], s1_[k] = one.s_[1], s2_[k] = one.s_[2], s3_[k] = one.s_[3];
   }
-  return k;
+  // out[k] = the next uniform of stream k, for every k < lanes.
+  void uniform(std::size_t lanes, double* out) {
+    for (std::size_t k = 0; k < lanes; ++k) out[k] = detail::unit_uniform(detail::xoshiro_next(s0_[k], s1_[k], s2_[k], s3_[k]));
+  }
+  // out[k] = the next uniform of stream k, for k < lanes with slot < count[k]; out[k] = 0 and the
+  // stream unchanged for the others.
+  void uniform(std::size_t lanes, double slot, const double* count, double* out) {
+    for (std::size_t k = 0; k < lanes; ++k) {
+      std::uint64_t a = s0_[k], b = s1_[k], c = s2_[k], d = s3_[k];
+      const double x = detail::unit_uniform(detail::xoshiro_next(a, b, c, d));
+      // Selects as bit masks: a conditional assignment here is a branch the vectorizer refuses.
+      const std::uint64_t take = std::uint64_t(0) - static_cast<std::uint64_t>(slot < count[k]);
+      s0_[k] = (a & take) | (s0_[k] & ~take);
+      s1_[k] = (b & take) | (s1_[k] & ~take);
+      s2_[k] = (c & take) | (s2_[k] & ~take);
+      s3_[k] = (d & take) | (s3_[k] & ~take);
+      out[k] = std::bit_cast<double>(std::bit_cast<std::uint64_t>(x) & take);
+    }
+  }
+
+ private:
+  alignas(64) std::uint64_t s0_[capacity]{}, s1_[capacity]{}, s2_[capacity]{}, s3_[capacity]{};
+};
+
+// Binomial(trials, p) by inversion of the CDF: the smallest k with u < P(K <= k) for a uniform u,
+// O(1 + trials p) work, meant for small means (the i.i.d. Monte Carlo rules draw about one sample
+// per step). Real may be a packet of lanes (lanes.hpp), each lane its own (trials, p, u); counts
+// are carried as doubles (exact up to 2^53). p <= 0 or trials = 0 gives 0, p >= 1 all trials.
+template <class Real>
+Real inverse_binomial(const Real& trials, const Real& p, const Real& u) {
+  using std::exp, std::log1p;
+  if (any(trials * p > Real(100)))  // past a mean of ~700, P(K = 0) underflows and inversion cannot start
+    throw std::domain_error("vrquad::inverse_binomial: inversion is for means up to 100");
+  const auto drawn = (trials > Real(0)) & (p > Real(0)) & (p < Real(1));
+  const Real q = Real(1) - p;
+  Real pk = exp(trials * log1p(-p));  // P(K = 0)
+  Real cdf = pk, k = 0;
+  auto more = drawn & (u >= cdf) & (k < trials);
+  while (any(more)) {
+    pk = pk * ((trials - k) / (k + Real(1)) * (p / q));
+    k = select(more, k + Real(1), k);
+    cdf = select(more, cdf + pk, cdf);
+    more = more & (u >= cdf) & (k < trials);
+  }
+  return select(p >= Real(1), trials, select(drawn, k, Real(0)));
 }
 
 }  // namespace vrquad

@@ -35,11 +35,11 @@ Image render(const Scene& scene) {
 }
 
 bool render_vectorized(const Scene& scene) {
-  // i.i.d. Monte Carlo draws a Poisson(1) number of points per step in each lane (each lane's
-  // binomial in scalar code), and a packet evaluates as many as its busiest lane has (about 3.5 of
-  // 16). Against the one-ray caster (the bench scene, 512 x 8 rays, both projections, monte_carlo
-  // with itself, riemann and trapezoid): AVX-512 1.3 to 2.0 times as fast, AVX2 1.04 to 1.7, the
-  // portable baseline 0.88 to 1.36. So it takes packets where the kernel is wider than the baseline.
+  // i.i.d. Monte Carlo draws a Poisson(1) number of points per step in each lane, and a packet
+  // evaluates as many as its busiest lane has (about 3.5 of 16). Against the one-ray caster (the
+  // bench's 256^3 grid, 128 x 32 parallel rays, d = 1/1024, monte_carlo inner under monte_carlo,
+  // riemann and trapezoid outer): AVX-512 3.1 to 4.8 times as fast, AVX2 1.5 to 2.4, the portable
+  // baseline 0.87 to 1.39. So it takes packets where the kernel is wider than the baseline.
   const bool monte_carlo = scene.rules.inner == RuleChoice::of<MonteCarlo>() || scene.rules.outer == RuleChoice::of<MonteCarlo>();
   return (!monte_carlo || !packet_is_baseline()) && packet_unsupported(scene).empty();  // which refuses exact rays
 }

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <vrquad/quadrature/lanes.hpp>
 #include <vrquad/quadrature/rules.hpp>
@@ -42,6 +43,79 @@ TEST_CASE("lane exp is within 2 ulp of std::exp over the whole range", "[quadrat
   CHECK(exp(L(-HUGE_VAL))[3] == 0);
   CHECK(std::isinf(exp(L(HUGE_VAL))[7]));
   CHECK(exp(L(0))[0] == 1);
+}
+
+TEST_CASE("lane log and log1p are within 2 and 4 ulp of std::log and std::log1p", "[quadrature][lanes]") {
+  // Derived bounds (lanes.hpp): log's reduction is exact (f = m - 1 by Sterbenz, k ln 2's high part
+  // exact), R's truncation below eps / 1000, and the last additions round once each: 2 ulp. log1p
+  // by Goldberg's correction: log(u) (2 ulp), the quotient and the product (1 each): 4 ulp.
+  Xoshiro256 rng(6);
+  double worst = 0, worst1 = 0;
+  for (int i = 0; i < 20000; ++i) {
+    double x[16], y[16];
+    for (double& v : x) v = std::ldexp(1 + rng.uniform(), static_cast<int>(-1074 + 2097 * rng.uniform()));  // subnormal to huge
+    for (double& v : y) v = -1 + std::ldexp(1 + rng.uniform(), static_cast<int>(-60 + 70 * rng.uniform()));  // (-1, 1e3)
+    const L a = log(from(x)), b = log1p(from(y));
+    for (std::size_t k = 0; k < 16; ++k) {
+      const double e = std::log(x[k]), e1 = std::log1p(y[k]);
+      if (e != 0) worst = std::max(worst, std::abs(a[k] - e) / (std::abs(e) * std::numeric_limits<double>::epsilon()));
+      if (e1 != 0) worst1 = std::max(worst1, std::abs(b[k] - e1) / (std::abs(e1) * std::numeric_limits<double>::epsilon()));
+    }
+  }
+  CHECK(worst <= 2);
+  CHECK(worst1 <= 4);
+  CHECK(log(L(1))[0] == 0);
+  CHECK(log(L(0))[1] == -HUGE_VAL);
+  CHECK(std::isnan(log(L(-1))[2]));
+  CHECK(std::isnan(log(L(std::nan("")))[3]));
+  CHECK(log(L(HUGE_VAL))[4] == HUGE_VAL);
+  CHECK(log(L(std::numeric_limits<double>::denorm_min()))[5] == Approx(std::log(std::numeric_limits<double>::denorm_min())).epsilon(4e-16));
+  CHECK(log1p(L(-1))[6] == -HUGE_VAL);
+  CHECK(log1p(L(1e-300))[7] == 1e-300);  // a small x is its own log1p, not log(1) = 0
+  CHECK(log1p(L(HUGE_VAL))[8] == HUGE_VAL);
+  CHECK(std::isnan(log1p(L(-2))[9]));
+}
+
+TEST_CASE("side-by-side xoshiro streams give each stream's own numbers, and draw only where counted", "[quadrature][random]") {
+  Xoshiro256Lanes lanes;
+  Xoshiro256 one[16] = {Xoshiro256(0), Xoshiro256(1), Xoshiro256(2), Xoshiro256(3), Xoshiro256(4), Xoshiro256(5),
+                        Xoshiro256(6), Xoshiro256(7), Xoshiro256(8), Xoshiro256(9), Xoshiro256(10), Xoshiro256(11),
+                        Xoshiro256(12), Xoshiro256(13), Xoshiro256(14), Xoshiro256(15)};
+  for (std::size_t k = 0; k < 16; ++k) lanes.seed(k, k);
+  double count[16], out[16];
+  for (std::size_t k = 0; k < 16; ++k) count[k] = static_cast<double>(k % 3);  // 0, 1 or 2 draws
+  for (int round = 0; round < 3; ++round) {
+    lanes.uniform(16, out);
+    for (std::size_t k = 0; k < 16; ++k) REQUIRE(out[k] == one[k].uniform());
+    for (double slot : {0.0, 1.0, 2.0}) {
+      lanes.uniform(16, slot, count, out);
+      for (std::size_t k = 0; k < 16; ++k) REQUIRE(out[k] == (slot < count[k] ? one[k].uniform() : 0.0));
+    }
+  }
+}
+
+TEST_CASE("binomial inversion on lanes draws each lane's count as one ray does", "[quadrature][random]") {
+  // The counts agree unless u falls within a few ulp of a CDF value (the lanes' exp and log1p are not
+  // std's): with 16 x 5000 draws that has probability ~1e-11.
+  Xoshiro256 rng(7);
+  for (int i = 0; i < 5000; ++i) {
+    double trials[16], p[16], u[16];
+    for (std::size_t k = 0; k < 16; ++k) {
+      trials[k] = std::floor(101 * rng.uniform());  // means up to 100
+      p[k] = 1 / std::floor(1 + 300 * rng.uniform());
+      u[k] = rng.uniform();
+    }
+    const L c = inverse_binomial(from(trials), from(p), from(u));
+    for (std::size_t k = 0; k < 16; ++k) REQUIRE(c[k] == inverse_binomial(trials[k], p[k], u[k]));
+  }
+  // P(K = 0) = (1 - p)^trials: u just below it gives 0, just above it 1 or more.
+  CHECK(inverse_binomial(10.0, 0.1, 0.34) == 0);  // 0.9^10 = 0.3487
+  CHECK(inverse_binomial(10.0, 0.1, 0.35) == 1);  // P(K <= 1) = 0.7361
+  CHECK(inverse_binomial(0.0, 0.5, 0.9) == 0);
+  CHECK(inverse_binomial(7.0, 1.0, 0.9) == 7);
+  CHECK(inverse_binomial(0.0, HUGE_VAL, 0.9) == 0);  // a lane past its last step
+  CHECK(inverse_binomial(7.0, 0.0, 0.9) == 0);
+  CHECK_THROWS_AS(inverse_binomial(1e6, 0.5, 0.5), std::domain_error);
 }
 
 TEST_CASE("lane masks, selects and reductions act lane by lane", "[quadrature][lanes]") {
