@@ -12,6 +12,7 @@
 #include <hwy/targets.h>
 
 #include "caster.hpp"
+#include "parallel.hpp"
 
 namespace vrquad {
 
@@ -62,15 +63,15 @@ Image render_packet(const Scene& scene) {
   if (const std::string why = packet_unsupported(scene); !why.empty())
     throw std::invalid_argument("vrquad::render_packet: " + why);
   Image image(scene.width, scene.height);
-  // Rows are handed to the threads by for_each_pixel, one "pixel" per row; each row writes its own
-  // pixels of `image`.
+  // Bands of band_rows rows are handed to the threads; each writes its own pixels of `image`.
+  const std::size_t bands = (scene.height + packet::band_rows - 1) / packet::band_rows;
   scene.rules.outer.visit([&]<class Outer>(std::type_identity<Outer>) {
-    for_each_pixel(1, scene.height, scene.threads, [&](std::size_t, std::size_t j) {
+    parallel_for(bands, scene.threads, [&](std::size_t b) {
+      const std::size_t j0 = b * packet::band_rows, j1 = std::min(j0 + packet::band_rows, scene.height);
       constexpr bool fused = []<class... R>(std::tuple<R...>*) { return (std::is_same_v<Outer, R> || ...); }(
           static_cast<packet::FusedRules*>(nullptr));
-      if (fused && scene.rules.inner == scene.rules.outer) packet::shade_row<Outer, fused>(scene, j, image);
-      else packet::shade_row<Outer, false>(scene, j, image);
-      return Rgba{};
+      if (fused && scene.rules.inner == scene.rules.outer) packet::shade_rows<Outer, fused>(scene, j0, j1, image);
+      else packet::shade_rows<Outer, false>(scene, j0, j1, image);
     });
   });
   return image;

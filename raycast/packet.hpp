@@ -53,10 +53,17 @@ bool packet_is_baseline();
 Image render_packet_on(const Scene& scene, const std::string& isa);
 
 namespace packet {
-// Row j of the image by the kernel of outer rule Outer (packet_rule.cpp): the fused unit's if the
-// scene's inner rule is Outer too and Outer is one of FusedRules, the mixed unit's otherwise.
+// Rows [j0, j1) of the image by the kernel of outer rule Outer (packet_rule.cpp): the fused unit's
+// if the scene's inner rule is Outer too and Outer is one of FusedRules, the mixed unit's otherwise.
+// The packets go column by column: those of one column, on adjacent rows, step through the same
+// cells, so each finds the grid lines the one before it loaded still in cache.
 template <class Outer, bool Fused>
-void shade_row(const Scene& scene, std::size_t j, Image& image);
+void shade_rows(const Scene& scene, std::size_t j0, std::size_t j1, Image& image);
+// The rows a thread takes at a time (see shade_rows). On the VTK study's speed scene (256^3 grid,
+// 512^2 parallel rays, d = 1/1024, 2 threads) bands of 4 rendered in 0.62 s, of 8 in 0.64 s, and
+// one row at a time in 0.69 s (three alternating runs); perspective rays through the same grid
+// 0.55 s against 0.60 s one row at a time.
+inline constexpr std::size_t band_rows = 4;
 // The rules whose pair with themselves has a fused unit (raycast/CMakeLists.txt builds one for each
 // of these indices of StepRules). Fused against the mixed unit's table (vrquad bench --quick, 6
 // alternating pairs, AVX-512, parallel and perspective): jittered 1.15 to 1.29 times as fast,

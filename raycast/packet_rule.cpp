@@ -387,23 +387,25 @@ HWY_FLATTEN void shade(const Scene& scene, std::size_t j, std::size_t i0, Image&
   }
 }
 
-// Row j of the image with the scene's transmittance and this unit's rule as outer rule (in the
-// unnamed namespace: each unit has its own). The fused unit takes the rule as inner rule too,
+// Rows [j0, j1) of the image with the scene's transmittance and this unit's rule as outer rule (in
+// the unnamed namespace: each unit has its own), a column of packets at a time (see band_rows). The fused unit takes the rule as inner rule too,
 // inlined; the mixed unit any other inner rule, through its table. Inlined, Riemann's own pair ran
 // 1.2 times as fast as through the table (vrquad bench, parallel); the richer rules within noise.
-void ShadeRow(const Scene& scene, std::size_t j, Image& image) {
+void ShadeRows(const Scene& scene, std::size_t j0, std::size_t j1, Image& image) {
 #if VRQUAD_PACKET_MIXED
   dispatch<StepRules, std::tuple<Outer>, CasterTransmittances, CasterSummations>(
       scene.rules, [&]<class I, class O, class T, class S>(I, O, T, S) {
         I rule = default_rule<I>(scene.seed, 0);
         const AnyInner<T> any(&rule, inner_ops<I, T>());  // one kernel for every inner rule
-        for (std::size_t i0 = 0; i0 < scene.width; i0 += lanes) shade<O, T>(scene, j, i0, image, any);
+        for (std::size_t i0 = 0; i0 < scene.width; i0 += lanes)
+          for (std::size_t j = j0; j < j1; ++j) shade<O, T>(scene, j, i0, image, any);
       });
 #else
   dispatch<std::tuple<Outer>, std::tuple<Outer>, CasterTransmittances, CasterSummations>(
       scene.rules, [&]<class I, class O, class T, class S>(I, O, T, S) {
         const I rule = default_rule<I>(scene.seed, 0);
-        for (std::size_t i0 = 0; i0 < scene.width; i0 += lanes) shade<O, T>(scene, j, i0, image, rule);
+        for (std::size_t i0 = 0; i0 < scene.width; i0 += lanes)
+          for (std::size_t j = j0; j < j1; ++j) shade<O, T>(scene, j, i0, image, rule);
       });
 #endif
 }
@@ -414,14 +416,14 @@ HWY_AFTER_NAMESPACE();
 
 #if HWY_ONCE
 namespace vrquad::packet {
-HWY_EXPORT(ShadeRow);
+HWY_EXPORT(ShadeRows);
 
 template <class Outer, bool Fused>
-void shade_row(const Scene& scene, std::size_t j, Image& image) {
-  HWY_DYNAMIC_DISPATCH(ShadeRow)(scene, j, image);
+void shade_rows(const Scene& scene, std::size_t j0, std::size_t j1, Image& image) {
+  HWY_DYNAMIC_DISPATCH(ShadeRows)(scene, j0, j1, image);
 }
-template void shade_row<std::tuple_element_t<VRQUAD_INNER_RULE, StepRules>, !VRQUAD_PACKET_MIXED>(const Scene&, std::size_t,
-                                                                                                 Image&);
+template void shade_rows<std::tuple_element_t<VRQUAD_INNER_RULE, StepRules>, !VRQUAD_PACKET_MIXED>(const Scene&, std::size_t,
+                                                                                                  std::size_t, Image&);
 
 }  // namespace vrquad::packet
 #endif  // HWY_ONCE
