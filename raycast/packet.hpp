@@ -14,7 +14,8 @@
 // 1 - T first reaches the threshold, and each stochastic rule's stream per pixel. Only rounding
 // differs:
 //   * exp is the lanes' own (within 2 ulp of std::exp, lanes.hpp), a relative 2 eps (1 + t) in T;
-//   * the compiler may fuse a multiply and an add on one ISA and not on another.
+//   * the compiler may fuse a multiply and an add on one ISA and not on another;
+//   * a grid's coordinate along each axis is w0 + l slope (packet_rule.cpp), not (o + l u - lo) / h.
 // (A lane that is done, a shorter ray in perspective or a stopped one, marches steps of length 0
 // that leave its I and T as they are.)
 // So I and alpha agree to a few (1 + t(D)) eps; the tests hold them to 1e-12 relative + 1e-15 on

@@ -68,8 +68,12 @@ struct Isa {
 };
 using Real = Lanes<lanes, Isa>;
 
-// Grid::operator() at origin + l direction for a packet, operation for operation. Two savings
-// that leave every value as it was:
+// Grid::operator() at origin + l direction for a packet, with its trilinear arithmetic, except that
+// the grid coordinate along each axis is one multiply-add, w0 + l slope, precomputed from the
+// ray's start and direction (Grid forms the point, then its coordinate): a few ulp of the
+// coordinate, and in perspective, where all three axes move, riemann/riemann/exp ran 1.07x as fast
+// (vrquad bench --quick, 9 alternating pairs, 8 won: median ratio 1.07). Two savings that leave
+// every value as it was:
 //   * an axis along which no ray moves (the paper's rays along z) is located once per packet;
 //   * the eight corner values (x-differences precomputed) are gathered only when a lane entered
 //     another cell: at d = cell / 4 a ray stays four steps in a cell.
@@ -91,10 +95,12 @@ class GridLanes {
       a.inv = cells / (g.box().hi[k] - g.box().lo[k]);  // the expression Grid uses
       a.top = double(n[k] - 1);
       a.stride = stride[k];
-      a.o = Real::load(rays.origin[k]);
-      a.u = Real::load(rays.direction[k]);
-      a.held = all(a.u == Real(0));
-      if (a.held) locate(a, a.o, a.f, a.index);
+      const Real o = Real::load(rays.origin[k]), u = Real::load(rays.direction[k]);
+      a.w0 = (o - Real(a.lo)) * Real(a.inv);
+      if (cell_) a.w0 -= Real(0.5);
+      a.slope = u * Real(a.inv);
+      a.held = all(u == Real(0));
+      if (a.held) locate(a, a.w0, a.f, a.index);
     }
     held_ = Real(0);
     for (const Axis& a : axis_)
@@ -112,7 +118,7 @@ class GridLanes {
         continue;
       }
       Real part;
-      locate(a, a.o + l * a.u, f[k], part);
+      locate(a, a.w0 + l * a.slope, f[k], part);
       index += part;
     }
     if (any(index != index_)) load(index);
@@ -125,13 +131,11 @@ class GridLanes {
  private:
   struct Axis {
     double lo, inv, top, stride;
-    Real o, u, f, index;
+    Real w0, slope, f, index;  // the grid coordinate at l is w0 + l slope
     bool held;
   };
-  // Cell (as its offset in the value array) and fraction along one axis, per lane.
-  void locate(const Axis& a, const Real& x, Real& f, Real& index) const {
-    Real w = (x - Real(a.lo)) * Real(a.inv);
-    if (cell_) w -= Real(0.5);
+  // Cell (as its offset in the value array) and fraction along one axis at grid coordinate w, per lane.
+  void locate(const Axis& a, Real w, Real& f, Real& index) const {
     w = select(w < Real(0), Real(0), select(w > Real(a.top), Real(a.top), w));  // edge values outside
     // floor(w) for 0 <= w < 2^52: adding and taking away 2^52 rounds to an integer, exactly.
     const Real nearest = (w + Real(0x1p52)) - Real(0x1p52);
