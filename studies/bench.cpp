@@ -87,6 +87,68 @@ double excess(const Image& a, const Image& b) {
   return worst;
 }
 
+// Every composition the bench times, written inner/outer/transmittance (--quick: equal rules only).
+std::vector<Composition> bench_compositions(bool quick) {
+  std::vector<Composition> compositions;
+  for (std::size_t i = 0; i < RuleChoice::size; ++i)
+    for (std::size_t k = 0; k < RuleChoice::size; ++k)
+      for (std::size_t t = 0; t < std::tuple_size_v<CasterTransmittances>; ++t) {
+        if (quick && i != k) continue;
+        Composition c;
+        c.inner = RuleChoice::at(i);
+        c.outer = RuleChoice::at(k);
+        c.transmittance = TransmittanceChoice::parse(PolicyChoice<CasterTransmittances>::at(t).name(), "transmittance");
+        compositions.push_back(c);
+      }
+  return compositions;
+}
+
+const Row header{"composition", "projection", "isa", "samples_per_s_core", "scalar_samples_per_s_core", "speedup", "vs_plain_loop"};
+
+struct Measured {
+  std::vector<Row> rows;
+  std::vector<std::string> findings;
+  bool wrong = false;  // a vectorized image left packet.hpp's bound
+};
+
+// The rows of one projection: the plain loop, then each composition as render() runs it beside the
+// generic caster, then an effect that is set but never reached.
+void measure(Projection p, const std::vector<Composition>& compositions, std::size_t rows, double seconds, Measured& m) {
+  const Scene base = bench_scene(p, rows);
+  // Every ratio to the plain loop rests on this one rate: five times as many frames to pick from.
+  const double plain = rate(base, plain_loop, 5 * seconds);
+  m.rows.push_back({"plain_loop", to_string(p), "one ray", num(plain, 3), num(plain, 3), "1", "1"});
+  // The generic caster's rate on the middle row alone (the same rays as one row of the frame): its
+  // slowest compositions take over a second per frame of four rows, and a rate needs whole frames.
+  const Scene middle = bench_scene(p, 1);
+  const auto add = [&](const std::string& name, const Scene& s) {
+    Scene row = middle;
+    row.rules = s.rules;
+    row.effects = s.effects;
+    Image generic_image;
+    const bool packet = render_vectorized(s);
+    const double scalar = rate(row, render_generic, seconds, &generic_image);
+    const double fast = packet ? rate(s, render, seconds) : scalar;
+    if (packet && excess(render(row), generic_image) > 1) {
+      m.wrong = true;
+      std::cout << "WRONG: " << name << " " << to_string(p) << ": the vectorized image leaves packet.hpp's bound\n";
+    }
+    m.rows.push_back({name, to_string(p), render_kernel(s), num(fast, 3), num(scalar, 3), num(fast / scalar, 3), num(fast / plain, 3)});
+    return fast / plain;
+  };
+  for (const Composition& c : compositions) {
+    Scene s = base;
+    s.rules = c;
+    const double vs_plain = add(to_string(c), s);
+    if (c == Composition{})
+      m.findings.push_back("riemann/riemann/exp " + std::string(to_string(p)) + ": " + num(vs_plain, 3) +
+                           "x the plain loop per core (target: " + (p == Projection::parallel ? "5" : "4") + "x)");
+  }
+  Scene ert = base;
+  ert.effects.early_termination = 0.999;  // the opacity here stays below 0.75
+  add("riemann/riemann/exp early_termination=0.999", ert);
+}
+
 int run(const Options& o) {
   const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(o.out);
@@ -95,63 +157,11 @@ int run(const Options& o) {
   const std::string isa = packet_isa();
   std::cout << "vrquad bench: samples per CPU second on one thread (the fastest frame of " << seconds << " s); packet kernel " << isa << "; 512 x " << rows
             << " rays of the 256^3 scene at d = 1/1024\n";
-
-  std::vector<Composition> compositions;
-  for (std::size_t i = 0; i < RuleChoice::size; ++i)
-    for (std::size_t k = 0; k < RuleChoice::size; ++k)
-      for (std::size_t t = 0; t < std::tuple_size_v<CasterTransmittances>; ++t) {
-        if (o.quick && i != k) continue;
-        Composition c;
-        c.inner = RuleChoice::at(i);
-        c.outer = RuleChoice::at(k);
-        c.transmittance = TransmittanceChoice::parse(PolicyChoice<CasterTransmittances>::at(t).name(), "transmittance");
-        compositions.push_back(c);
-      }
-
-  const Row header{"composition", "projection", "isa", "samples_per_s_core", "scalar_samples_per_s_core", "speedup",
-                   "vs_plain_loop"};
-  std::vector<Row> rows_out;
-  bool wrong = false;
-  std::vector<std::string> findings;
-  for (const Projection p : {Projection::parallel, Projection::perspective}) {
-    const Scene base = bench_scene(p, rows);
-    // Every ratio to the plain loop rests on this one rate: five times as many frames to pick from.
-    const double plain = rate(base, plain_loop, 5 * seconds);
-    rows_out.push_back({"plain_loop", to_string(p), "one ray", num(plain, 3), num(plain, 3), "1", "1"});
-    // The generic caster's rate on the middle row alone (the same rays as one row of the frame): its
-    // slowest compositions take over a second per frame of four rows, and a rate needs whole frames.
-    const Scene middle = bench_scene(p, 1);
-    const auto add = [&](const std::string& name, const Scene& s) {
-      Scene row = middle;
-      row.rules = s.rules;
-      row.effects = s.effects;
-      Image generic_image;
-      const bool packet = render_vectorized(s);
-      const double scalar = rate(row, render_generic, seconds, &generic_image);
-      const double fast = packet ? rate(s, render, seconds) : scalar;
-      if (packet && excess(render(row), generic_image) > 1) {
-        wrong = true;
-        std::cout << "WRONG: " << name << " " << to_string(p) << ": the vectorized image leaves packet.hpp's bound\n";
-      }
-      rows_out.push_back({name, to_string(p), render_kernel(s), num(fast, 3), num(scalar, 3),
-                          num(fast / scalar, 3), num(fast / plain, 3)});
-      return fast / plain;
-    };
-    for (const Composition& c : compositions) {
-      Scene s = base;
-      s.rules = c;
-      const double vs_plain = add(to_string(c), s);
-      if (c == Composition{})
-        findings.push_back("riemann/riemann/exp " + std::string(to_string(p)) + ": " + num(vs_plain, 3) +
-                           "x the plain loop per core (target: " + (p == Projection::parallel ? "5" : "4") + "x)");
-    }
-    // An effect that is set but never reached: its cost when named, the bound on it when not.
-    Scene ert = base;
-    ert.effects.early_termination = 0.999;  // the opacity here stays below 0.75
-    add("riemann/riemann/exp early_termination=0.999", ert);
-  }
-  print_table(std::cout, header, rows_out);
-  write_csv(o.out / "bench.csv", header, rows_out);
+  const std::vector<Composition> compositions = bench_compositions(o.quick);
+  Measured m;
+  for (const Projection p : {Projection::parallel, Projection::perspective}) measure(p, compositions, rows, seconds, m);
+  print_table(std::cout, header, m.rows);
+  write_csv(o.out / "bench.csv", header, m.rows);
 
   const double run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::string md = "# vrquad bench\n\nSamples per CPU second on one thread, of the fastest frame rendered in " + num(seconds, 2) + " s of CPU time (`samples_per_s_core`), of each composition "
@@ -159,16 +169,16 @@ int run(const Options& o) {
                    "vector lanes (`scalar_samples_per_s_core`), and the plain scalar loop (`plain_loop`). Packet kernel: " +
                    isa + " (`isa` one ray: render() casts that composition one ray at a time, as the cost tables name it). Scene: 256^3 random node grid, 512 x " +
                    std::to_string(rows) + " rays (the generic caster timed on the middle row), d = 1/1024, tau = s, C = 1.\n\n" +
-                   markdown_table(header, rows_out) +
+                   markdown_table(header, m.rows) +
                    "\nFindings:\n\n";
-  for (const auto& f : findings) md += "- " + f + "\n";
+  for (const auto& f : m.findings) md += "- " + f + "\n";
   md += "\nRun time " + num(run_seconds, 3) + " s.\n";
   write_file(o.out / "bench.md", md);
   std::cout << "\n";
-  for (const auto& f : findings) std::cout << f << "\n";
-  std::cout << (wrong ? "FAIL: a vectorized image was wrong" : "every vectorized image within packet.hpp's bound") << " ("
+  for (const auto& f : m.findings) std::cout << f << "\n";
+  std::cout << (m.wrong ? "FAIL: a vectorized image was wrong" : "every vectorized image within packet.hpp's bound") << " ("
             << num(run_seconds, 3) << " s); wrote " << (o.out / "bench.csv").string() << " and bench.md\n";
-  return wrong ? 1 : 0;
+  return m.wrong ? 1 : 0;
 }
 
 }  // namespace

@@ -169,75 +169,61 @@ std::vector<Test> with_truth(std::vector<Test> tests) {
   return tests;
 }
 
-int run(const Options& o) {
-  const auto t0 = std::chrono::steady_clock::now();
-  fs::create_directories(o.out);
-  const auto all = defects();
-  const auto paper = with_truth(paper_protocol(o.quick));
-  const auto full = with_truth(full_protocol(o.quick));
-  std::cout << "vrquad mutations: " << all.size() - controls << " defects, Table 3's protocol (1 test) and vrquad's ("
-            << full.size() << " tests); a test detects a defect when |k - k_expected| > " << detection_tolerance << "\n";
+// The outcome of every test of a protocol on every defect: [defect][test].
+using Outcomes = std::vector<std::vector<Outcome>>;
 
-  std::vector<std::vector<Outcome>> paper_out, full_out;  // [defect][test]
-  for (const auto& d : all) {
-    auto& po = paper_out.emplace_back();
-    for (const auto& t : paper) po.push_back(run_test(t, d));
-    auto& fo = full_out.emplace_back();
-    for (const auto& t : full) fo.push_back(run_test(t, d));
-    std::cout << "  " << d.id << " done\n" << std::flush;
-  }
-
-  // The table: one row per defect, Table 3's columns beside both protocols.
+// The table: one row per defect, Table 3's columns beside both protocols, for the terminal (and the
+// report) and for the CSV; and the verdicts.
+struct Tables {
   Row header{"#", "defect", "Table 3", "k Table 3", "paper protocol", "k paper"};
-  for (const auto& t : full) header.push_back("k " + t.name);
-  header.push_back("detected by");
   Row csv_header{"defect", "name", "stage", "paper_detected", "paper_k", "detected_paper_protocol", "k_paper_protocol",
                  "detected", "k_full_protocol", "detected_by"};
-  for (const auto& t : full) {
-    std::string column = "k_" + t.name;
-    std::replace(column.begin(), column.end(), ' ', '_');
-    csv_header.push_back(column);
-  }
   std::vector<Row> rows, csv;
   bool false_alarm = false, missed = false;
   std::vector<std::string> misses;
+};
+
+Tables tabulate(const std::vector<Defect>& all, const std::vector<Test>& full, const Outcomes& paper_out, const Outcomes& full_out) {
+  Tables t;
+  for (const auto& test : full) {
+    t.header.push_back("k " + test.name);
+    std::string column = "k_" + test.name;
+    std::replace(column.begin(), column.end(), ' ', '_');
+    t.csv_header.push_back(column);
+  }
+  t.header.push_back("detected by");
   for (std::size_t i = 0; i < all.size(); ++i) {
     const auto& d = all[i];
     const bool correct = i < controls;
     const Outcome& p = paper_out[i][0];
     std::string by;
     std::size_t first = full.size();
-    for (std::size_t t = 0; t < full.size(); ++t)
-      if (!full_out[i][t].pass) {
-        by += (by.empty() ? "" : "; ") + full[t].name;
-        if (first == full.size()) first = t;
+    for (std::size_t k = 0; k < full.size(); ++k)
+      if (!full_out[i][k].pass) {
+        by += (by.empty() ? "" : "; ") + full[k].name;
+        if (first == full.size()) first = k;
       }
     const bool detected = first < full.size();
-    if (correct && (detected || !p.pass)) false_alarm = true;
-    if (!correct && !detected) {
-      missed = true;
-      misses.push_back(d.id);
-    }
+    if (correct && (detected || !p.pass)) t.false_alarm = true;
+    if (!correct && !detected) t.missed = true, t.misses.push_back(d.id);
     const double k_full = full_out[i][detected ? first : 0].k;
     Row r{d.id, d.name, d.paper_detected.empty() ? "-" : d.paper_detected, d.paper_k.empty() ? "-" : d.paper_k,
           correct ? (p.pass ? "pass" : "FALSE ALARM") : (p.pass ? "missed" : "detected"), num(p.k, 3)};
     for (const auto& f : full_out[i]) r.push_back(num(f.k, 3) + (f.pass ? "" : "*"));
     r.push_back(correct ? (detected ? "FALSE ALARM: " + by : "passes every test") : (detected ? by : "NOT DETECTED"));
-    rows.push_back(r);
+    t.rows.push_back(r);
     Row c{d.id, d.name, d.stage, d.paper_detected, d.paper_k,
           correct ? (p.pass ? "" : "false alarm") : (p.pass ? "no" : "yes"), num(p.k, 4),
           correct ? (detected ? "false alarm" : "") : (detected ? "yes" : "no"), num(k_full, 4), by};
     for (const auto& f : full_out[i]) c.push_back(num(f.k, 4));
-    csv.push_back(c);
+    t.csv.push_back(c);
   }
-  std::cout << "\nExpected k per test:";
-  for (std::size_t t = 0; t < full.size(); ++t) std::cout << " " << full[t].name << " " << num(full_out[0][t].expected, 3) << ";";
-  std::cout << " paper step " << num(paper_out[0][0].expected, 3) << ". * = failed (detected).\n";
-  print_table(std::cout, header, rows);
-  write_csv(o.out / "mutations.csv", csv_header, csv);
+  return t;
+}
 
-  // Contact sheet (Table 3's bottom rows): each renderer's image of the full protocol's
-  // perspective scene at d = 1/64, and its error against the exact image, x10.
+// Contact sheet (Table 3's bottom rows): each renderer's image of the full protocol's perspective
+// scene at d = 1/64, and its error against the exact image, x10.
+void contact_sheet(const Options& o, const std::vector<Defect>& all) {
   Scene sheet = distinct_scene(Projection::perspective, false, false);
   sheet.width = sheet.height = o.quick ? 32 : 64;
   sheet.step = 1.0 / 64;
@@ -257,8 +243,18 @@ int run(const Options& o) {
         tiles.push_back(k < v->size() ? (*v)[k] : Tile{"", Image(exact.width, exact.height), 1});
   image_sheet_png(o.out / "mutations.png", "Images and errors x10 (perspective, distinct coefficients, d = 1/64)", tiles,
                   int(columns));
+}
 
-  // The report section.
+// The expected k of each test, as the first defect's (the control's) runs found it.
+std::string expected_orders(const std::vector<Test>& full, const Outcomes& paper_out, const Outcomes& full_out) {
+  std::string text;
+  for (std::size_t t = 0; t < full.size(); ++t) text += " " + full[t].name + " " + num(full_out[0][t].expected, 3) + ";";
+  return text + " paper step " + num(paper_out[0][0].expected, 3) + ".";
+}
+
+// The report section.
+std::string report(const std::vector<Defect>& all, const Tables& t, const std::string& expected, const Outcomes& paper_out,
+                   double seconds) {
   std::string md = "# vrquad mutations (Table 3)\n\nDetection rule (stated before the run): a test detects a defect when "
                    "Algorithm 1's fitted order misses the expected one by more than " + num(detection_tolerance, 3) +
                    ". Table 3's protocol: step refinement, known solution, S = xyz + xy + xz + yz + x + y + z + 1, "
@@ -267,9 +263,7 @@ int run(const Options& o) {
                    "a box away from the origin, opacity 0.86 to 0.983. Two correct renderers are checked for false "
                    "alarms: the generic caster the defects are plugged into (ok) and production render(), which runs "
                    "these grid scenes on the packet caster (render).\n\nExpected k:";
-  for (std::size_t t = 0; t < full.size(); ++t) md += " " + full[t].name + " " + num(full_out[0][t].expected, 3) + ";";
-  md += " paper step " + num(paper_out[0][0].expected, 3) + ". A `*` marks a failed test (a detection).\n\n" +
-        markdown_table(header, rows);
+  md += expected + " A `*` marks a failed test (a detection).\n\n" + markdown_table(t.header, t.rows);
   md += "\nWhy Table 3's protocol misses what it misses (the analysis behind each addition to vrquad's protocol):\n\n";
   for (std::size_t i = controls; i < all.size(); ++i)
     if (paper_out[i][0].pass)
@@ -278,21 +272,46 @@ int run(const Options& o) {
   md += "\nLimit: early termination changes a ray only once its opacity passes the threshold, so a threshold above "
         "the scene's largest opacity (0.983 here) changes no image and no image-based test can see it.\n";
   md += "\n![images and errors](mutations.png)\n\n";
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  md += "Verdict: " + std::string(false_alarm ? "the correct caster FAILED a test (false alarm)"
-                                  : missed     ? "NOT every defect was detected"
-                                               : "the correct caster passes every test and every defect is detected") +
+  md += "Verdict: " + std::string(t.false_alarm ? "the correct caster FAILED a test (false alarm)"
+                                  : t.missed    ? "NOT every defect was detected"
+                                                : "the correct caster passes every test and every defect is detected") +
         ". Run time " + num(seconds, 3) + " s.\n";
-  write_file(o.out / "mutations.md", md);
+  return md;
+}
+
+int run(const Options& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  fs::create_directories(o.out);
+  const auto all = defects();
+  const auto paper = with_truth(paper_protocol(o.quick));
+  const auto full = with_truth(full_protocol(o.quick));
+  std::cout << "vrquad mutations: " << all.size() - controls << " defects, Table 3's protocol (1 test) and vrquad's ("
+            << full.size() << " tests); a test detects a defect when |k - k_expected| > " << detection_tolerance << "\n";
+  Outcomes paper_out, full_out;
+  for (const auto& d : all) {
+    auto& po = paper_out.emplace_back();
+    for (const auto& t : paper) po.push_back(run_test(t, d));
+    auto& fo = full_out.emplace_back();
+    for (const auto& t : full) fo.push_back(run_test(t, d));
+    std::cout << "  " << d.id << " done\n" << std::flush;
+  }
+  const Tables t = tabulate(all, full, paper_out, full_out);
+  const std::string expected = expected_orders(full, paper_out, full_out);
+  std::cout << "\nExpected k per test:" << expected << " * = failed (detected).\n";
+  print_table(std::cout, t.header, t.rows);
+  write_csv(o.out / "mutations.csv", t.csv_header, t.csv);
+  contact_sheet(o, all);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  write_file(o.out / "mutations.md", report(all, t, expected, paper_out, seconds));
 
   std::cout << "\n";
-  if (false_alarm) std::cout << "FAIL: the correct caster failed a test of the protocol (false alarm)\n";
-  for (const auto& id : misses) std::cout << "FAIL: defect " << id << " was not detected by vrquad's protocol\n";
-  if (!false_alarm && !missed)
+  if (t.false_alarm) std::cout << "FAIL: the correct caster failed a test of the protocol (false alarm)\n";
+  for (const auto& id : t.misses) std::cout << "FAIL: defect " << id << " was not detected by vrquad's protocol\n";
+  if (!t.false_alarm && !t.missed)
     std::cout << "PASS: no false alarm; every one of the " << all.size() - controls << " defects detected by vrquad's protocol\n";
   std::cout << "(" << num(seconds, 3) << " s); wrote " << (o.out / "mutations.csv").string()
             << ", mutations.md and mutations.png\n";
-  return false_alarm || missed ? 1 : 0;
+  return t.false_alarm || t.missed ? 1 : 0;
 }
 
 }  // namespace

@@ -28,6 +28,8 @@
 
 #include "render_verify.hpp"
 #include "support/output.hpp"
+#include "support/scenes.hpp"
+#include "support/verdict.hpp"
 #include "support/speed.hpp"
 
 namespace vrquad::studies {
@@ -51,13 +53,7 @@ Scene base_scene(const std::string& name, Projection projection) {
     s.tau = TransferFunction::sine();
   }
   s.color.rgb = {TransferFunction::constant(1), TransferFunction::constant(1), TransferFunction::constant(1)};
-  if (projection == Projection::perspective) {
-    s.camera.projection = Projection::perspective;
-    s.camera.center = Vec3(0.5, 0.5, 0);
-    s.camera.u_lo = s.camera.v_lo = -0.5;
-    s.camera.u_hi = s.camera.v_hi = 0.5;
-    s.camera.focal = 2;
-  }
+  s.camera = paper_camera(projection);
   return s;
 }
 
@@ -99,16 +95,15 @@ class Study {
       r.v = verify(r.sc, r.vo);
       const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       all = all && r.v.pass;
-      os << "  " << r.refine << " " << r.projection << " " << r.scene << " " << rules_of(r) << " (" << r.reference << "): k = " << (r.v.fit_count ? num(r.v.fit.order, 3) : "-")
-                << " expected " << expected_text(r.v.expected) << (r.v.pass ? "" : "  MISSED") << " [" << num(sec, 3)
+      os << "  " << r.refine << " " << r.projection << " " << r.scene << " " << rules_of(r) << " (" << r.reference << "): k = " << observed_text(r.v, "-")
+                << " expected " << order_text(r.v.expected) << (r.v.pass ? "" : "  MISSED") << " [" << num(sec, 3)
                 << " s]\n";
     }
     return all;
   }
 
-  static std::string expected_text(double k) { return std::isinf(k) ? "exact" : num(k, 3); }
-
   std::vector<Run>& runs() { return runs_; }
+  const std::vector<Run>& runs() const { return runs_; }
 
  private:
   const Options& o_;
@@ -119,9 +114,7 @@ Row summary_row(const Run& r) {
   const std::string inner = r.sc.exact_rays ? "exact_ray" : r.inner(),
                     outer = r.sc.exact_rays ? "exact_ray" : r.outer();
   return {r.refine, r.projection, r.scene, inner, outer, std::string(r.sc.rules.transmittance.name()), r.reference,
-          Study::expected_text(r.v.expected), r.v.fit_count ? num(r.v.fit.order, 3) : "",
-          r.v.fit_count ? std::to_string(r.v.fit_first) + ".." + std::to_string(r.v.fit_first + r.v.fit_count - 1) : "",
-          r.v.pass ? "true" : "false"};
+          order_text(r.v.expected), observed_text(r.v), fit_levels_text(r.v), r.v.pass ? "true" : "false"};
 }
 
 const Row summary_header{"refine", "projection", "scene", "inner", "outer", "transmittance", "reference",
@@ -139,10 +132,8 @@ Row cost_row(const Run& r) {
   return row;
 }
 
-int run(const Options& o) {
-  fs::create_directories(o.out);
-  const auto t_start = std::chrono::steady_clock::now();
-  Study fig7(o), rules(o);
+// Fig. 7 for vrquad: step, grid and pixel refinement in both projections.
+void add_fig7(Study& fig7, const Options& o) {
   const std::size_t step_levels = o.quick ? 7 : 11, grid_levels = o.quick ? 5 : 10, pixel_levels = o.quick ? 4 : 6;
   for (Projection p : {Projection::parallel, Projection::perspective}) {
     const auto small = [&](Scene& s) { s.width = s.height = o.quick ? 16 : 32; s.step = 0.5; };
@@ -168,51 +159,51 @@ int run(const Options& o) {
       s.step = 1.0 / 32;
     });
   }
-  std::cerr << "Fig. 7 for vrquad (" << fig7.runs().size() << " refinement runs)\n";
-  bool pass = fig7.run_all(std::cerr);
+}
 
-  // Every rule pair of Table 1 through the full renderer: step refinement on s = xyz with tau = 16 s
-  // (optical depths up to 8, so that high-order rules reach their asymptotic range above the rounding floor:
-  // with tau = 4 s Gauss-Legendre meets the floor while its local orders are still 5.1, 5.5, 5.7). Stochastic pairs need finer steps to leave the pre-asymptotic range, where a
-  // deterministic O(d) term or the O(d) bias of the other rule still dominates their noise.
-  if (o.rules) {
-    for (Projection p : {Projection::parallel, Projection::perspective})
-      for (std::size_t i = 0; i < RuleChoice::size; ++i)
-        for (std::size_t o_ = 0; o_ < RuleChoice::size; ++o_) {
-          const RuleChoice in = RuleChoice::at(i), out = RuleChoice::at(o_);
-          const bool stochastic = in.facts().stochastic || out.facts().stochastic;
-          const std::size_t levels = stochastic ? (o.quick ? 12 : 14) : (o.quick ? 9 : 12);
-          rules.add(Refine::step, p, "xyz", true, levels, [&](Scene& s) {
-            s.width = s.height = stochastic ? 8 : 16;  // stochastic: seeds, not pixels, give the statistics
-            s.step = 0.5;
-            s.tau = TransferFunction::identity(16);
-            s.rules.inner = in;
-            s.rules.outer = out;
-            s.seed = 1;
-          });
-          if (stochastic) {
-            rules.runs().back().vo.fit_window = 8;
-            rules.runs().back().vo.seeds = o.quick ? 8 : 16;
-          }
+// Every rule pair of Table 1 through the full renderer: step refinement on s = xyz with tau = 16 s
+// (optical depths up to 8, so that high-order rules reach their asymptotic range above the rounding
+// floor: with tau = 4 s Gauss-Legendre meets the floor while its local orders are still 5.1, 5.5,
+// 5.7). Stochastic pairs need finer steps to leave the pre-asymptotic range, where a deterministic
+// O(d) term or the O(d) bias of the other rule still dominates their noise.
+void add_rule_pairs(Study& rules, const Options& o) {
+  for (Projection p : {Projection::parallel, Projection::perspective})
+    for (std::size_t i = 0; i < RuleChoice::size; ++i)
+      for (std::size_t k = 0; k < RuleChoice::size; ++k) {
+        const RuleChoice in = RuleChoice::at(i), out = RuleChoice::at(k);
+        const bool stochastic = in.facts().stochastic || out.facts().stochastic;
+        const std::size_t levels = stochastic ? (o.quick ? 12 : 14) : (o.quick ? 9 : 12);
+        rules.add(Refine::step, p, "xyz", true, levels, [&](Scene& s) {
+          s.width = s.height = stochastic ? 8 : 16;  // stochastic: seeds, not pixels, give the statistics
+          s.step = 0.5;
+          s.tau = TransferFunction::identity(16);
+          s.rules.inner = in;
+          s.rules.outer = out;
+          s.seed = 1;
+        });
+        if (stochastic) {
+          rules.runs().back().vo.fit_window = 8;
+          rules.runs().back().vo.seeds = o.quick ? 8 : 16;
         }
-    std::cerr << "Rule pairs through the renderer (" << rules.runs().size() << " runs)\n";
-    pass = rules.run_all(std::cerr) && pass;
-    // Work-precision: one render of a small image is a few ms, where the clock and the start of
-    // the threads dominate; so each level is re-rendered on one thread until 20 ms have passed
-    // (5 ms with --quick), and the time per image is the mean.
-    std::cerr << "Timing every level on one thread\n";
-    for (auto& r : rules.runs())
-      for (auto& l : r.v.levels) {
-        Scene s = r.sc;
-        s.threads = 1;
-        s.step = l.r;
-        l.seconds = seconds_per_image(s, o.quick ? 5e-3 : 2e-2);
       }
-  }
+}
 
-  // Tables and files.
+// Work-precision: one render of a small image is a few ms, where the clock and the start of the
+// threads dominate; so each level is re-rendered on one thread until 20 ms have passed (5 ms with
+// --quick), and the time per image is the mean.
+void time_levels(Study& rules, const Options& o) {
+  for (auto& r : rules.runs())
+    for (auto& l : r.v.levels) {
+      Scene s = r.sc;
+      s.threads = 1;
+      s.step = l.r;
+      l.seconds = seconds_per_image(s, o.quick ? 5e-3 : 2e-2);
+    }
+}
+
+void write_tables(const Options& o, const Study& fig7, const Study& rules) {
   std::vector<Row> summary, levels;
-  for (auto* study : {&fig7, &rules})
+  for (const Study* study : {&fig7, &rules})
     for (const auto& r : study->runs()) {
       summary.push_back(summary_row(r));
       for (std::size_t i = 0; i < r.v.levels.size(); ++i) {
@@ -229,26 +220,25 @@ int run(const Options& o) {
             {"refine", "projection", "scene", "inner", "outer", "reference", "level", "r", "width", "grid_nodes",
              "error", "seconds"},
             levels);
+}
 
-  // Fig. 7 style: a panel per refinement, a line per projection and scene, the expected slopes.
+// Fig. 7 style: a panel per refinement, a line per projection and scene, the expected slopes; and
+// the finest image of each run beside its error against the exact image (x 1000).
+void write_fig7_figures(const Options& o, const Study& fig7) {
   std::vector<Panel> panels;
-  for (const char* refine : {"step", "grid", "pixel"}) {
-    Panel p{std::string(refine) + " refinement", refine == std::string("step") ? "d" : refine == std::string("grid") ? "cell size" : "h",
-            "E_i (L-infinity)", true, true, {}};
-    std::optional<std::pair<double, double>> anchor;
+  for (const std::string refine : {"step", "grid", "pixel"}) {
+    Panel p = refinement_panel(refine);
+    std::optional<std::pair<double, double>> anchor;  // the first point drawn, and its run's expected order
     double expected = 0;
     for (const auto& r : fig7.runs()) {
       if (r.refine != refine) continue;
-      Series s{r.projection + " " + r.scene + (r.sc.exact_rays ? " exact rays" : " " + r.inner()) + " (" + r.reference + ")", {}, {}};
-      for (const auto& l : r.v.levels)
-        if (l.error > 0 && std::isfinite(l.error)) s.x.push_back(l.r), s.y.push_back(l.error);
+      Series s = error_series(r.projection + " " + r.scene + (r.sc.exact_rays ? " exact rays" : " " + r.inner()) + " (" + r.reference + ")", r.v);
       if (!anchor && !s.x.empty()) anchor = {s.x.front(), s.y.front()}, expected = r.v.expected;
       p.series.push_back(std::move(s));
     }
     if (anchor) {
       Series slope{"expected slope k = " + num(expected, 2), {}, {}, "lines dashtype 2 lw 2 lc rgb 'black'"};
-      for (const auto& s : p.series)
-        for (double x : s.x) slope.x.push_back(x);
+      for (const auto& s : p.series) slope.x.insert(slope.x.end(), s.x.begin(), s.x.end());
       std::sort(slope.x.begin(), slope.x.end());
       slope.x.erase(std::unique(slope.x.begin(), slope.x.end()), slope.x.end());
       for (double x : slope.x) slope.y.push_back(anchor->second * 2 * std::pow(x / anchor->first, expected));
@@ -258,56 +248,76 @@ int run(const Options& o) {
   }
   plot_png(o.out / "refinement.png", "vrquad's renderer under step, grid and pixel refinement (cf. Fig. 7)", panels, 3,
            1800, 600);
-
-  // The finest image of each Fig. 7 run beside its error against the exact image (x 1000).
   for (const auto& r : fig7.runs()) {
     const auto& last = r.v.levels.back();
     const std::string name = r.refine + "_" + r.projection + "_" + r.scene + (r.sc.exact_rays ? "_exact" : "");
     write_level_image(o.out, name, r.sc, last);
-    Scene s = r.sc;
-    s.width = last.width, s.height = last.height, s.step = last.step;
-    if (r.refine != "grid") {
-      Scene exact = s;
-      exact.exact_rays = true;
-      Image err = render(exact);
-      for (std::size_t k = 0; k < err.data.size(); ++k) err.data[k] = std::abs(err.data[k] - last.image.data[k]);
-      for (std::size_t k = 3; k < err.data.size(); k += 4) err.data[k] = 1;
-      write_png(o.out / (name + "_error_x1000.png"), err, 1000);
-    }
+    if (r.refine == "grid") continue;
+    Scene exact = r.sc;
+    exact.width = last.width, exact.height = last.height, exact.step = last.step, exact.exact_rays = true;
+    Image err = render(exact);
+    for (std::size_t k = 0; k < err.data.size(); ++k) err.data[k] = std::abs(err.data[k] - last.image.data[k]);
+    for (std::size_t k = 3; k < err.data.size(); k += 4) err.data[k] = 1;
+    write_png(o.out / (name + "_error_x1000.png"), err, 1000);
   }
+}
+
+// What accuracy costs per image: the table, its CSV and figure, and the report's section.
+std::string cost_section(const Options& o, const Study& rules) {
+  std::vector<Row> cost_rows;
+  for (const auto& r : rules.runs()) cost_rows.push_back(cost_row(r));
+  const Row cost_header{"projection", "inner", "outer", "kernel", "s to 1e-2", "s to 1e-4", "s to 1e-6", "s to 1e-8"};
+  std::cout << "\nWhat accuracy costs: seconds per image (one thread) at the first d = 2^-j reaching the error\n";
+  print_table(std::cout, cost_header, cost_rows);
+  write_csv(o.out / "cost.csv", cost_header, cost_rows);
+  std::vector<Panel> cost_panels;
+  for (const auto& r : rules.runs()) {
+    if (r.projection != "parallel") continue;
+    Panel& panel = panel_for(cost_panels, "inner: " + r.inner(), "seconds per image", "E (L-infinity)");
+    Series s{r.outer(), {}, {}};
+    for (const auto& l : r.v.levels)
+      if (l.error > 0 && l.seconds > 0) s.x.push_back(l.seconds), s.y.push_back(l.error);
+    panel.series.push_back(std::move(s));
+  }
+  plot_png(o.out / "cost.png", "Work-precision per image: L-infinity error against render time (parallel, s = xyz)",
+           cost_panels, 4);
+  return "\n## What accuracy costs per image\n\nSeconds per image on one thread (" + std::to_string(rules.runs().front().sc.width) +
+         "^2 pixels; 8^2 for stochastic pairs) at the first step of the sequence d = 1/2, 1/4, ... whose L-infinity error is at or below the target. "
+         "kernel: the instruction set of the packet kernel that rendered it, or one ray at a time (compositions the kernel does not take).\n\n" +
+         markdown_table(cost_header, cost_rows) + "\n![cost](cost.png)\n";
+}
+
+int run(const Options& o) {
+  fs::create_directories(o.out);
+  const auto t_start = std::chrono::steady_clock::now();
+  Study fig7(o), rules(o);
+  add_fig7(fig7, o);
+  std::cerr << "Fig. 7 for vrquad (" << fig7.runs().size() << " refinement runs)\n";
+  bool pass = fig7.run_all(std::cerr);
+  if (o.rules) {
+    add_rule_pairs(rules, o);
+    std::cerr << "Rule pairs through the renderer (" << rules.runs().size() << " runs)\n";
+    pass = rules.run_all(std::cerr) && pass;
+    std::cerr << "Timing every level on one thread\n";
+    time_levels(rules, o);
+  }
+  write_tables(o, fig7, rules);
+  write_fig7_figures(o, fig7);
 
   std::string md = "# vrquad refinement\n\n## Fig. 7 for vrquad\n\n";
-  std::vector<Row> fig_rows, rule_rows, cost_rows;
+  std::vector<Row> fig_rows, rule_rows;
   for (const auto& r : fig7.runs()) fig_rows.push_back(summary_row(r));
-  for (const auto& r : rules.runs()) rule_rows.push_back(summary_row(r)), cost_rows.push_back(cost_row(r));
+  for (const auto& r : rules.runs()) rule_rows.push_back(summary_row(r));
   md += markdown_table(summary_header, fig_rows) + "\n![refinement](refinement.png)\n";
-  if (o.rules) {
-    md += "\n## Every rule pair through the renderer (step refinement, s = xyz)\n\n" + markdown_table(summary_header, rule_rows);
-    const Row cost_header{"projection", "inner", "outer", "kernel", "s to 1e-2", "s to 1e-4", "s to 1e-6", "s to 1e-8"};
-    md += "\n## What accuracy costs per image\n\nSeconds per image on one thread (" + std::to_string(rules.runs().front().sc.width) +
-          "^2 pixels; 8^2 for stochastic pairs) at the first step of the sequence d = 1/2, 1/4, ... whose L-infinity error is at or below the target. "
-          "kernel: the instruction set of the packet kernel that rendered it, or one ray at a time (compositions the kernel does not take).\n\n" +
-          markdown_table(cost_header, cost_rows) + "\n![cost](cost.png)\n";
-    std::cout << "\nWhat accuracy costs: seconds per image (one thread) at the first d = 2^-j reaching the error\n";
-    print_table(std::cout, cost_header, cost_rows);
-    write_csv(o.out / "cost.csv", cost_header, cost_rows);
-    std::vector<Panel> cost_panels;
-    for (const auto& r : rules.runs()) {
-      if (r.projection != "parallel") continue;
-      Panel& panel = panel_for(cost_panels, "inner: " + r.inner(), "seconds per image", "E (L-infinity)");
-      Series s{r.outer(), {}, {}};
-      for (const auto& l : r.v.levels)
-        if (l.error > 0 && l.seconds > 0) s.x.push_back(l.seconds), s.y.push_back(l.error);
-      panel.series.push_back(std::move(s));
-    }
-    plot_png(o.out / "cost.png", "Work-precision per image: L-infinity error against render time (parallel, s = xyz)",
-             cost_panels, 4);
-  }
+  if (o.rules)
+    md += "\n## Every rule pair through the renderer (step refinement, s = xyz)\n\n" + markdown_table(summary_header, rule_rows) +
+          cost_section(o, rules);
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  md += "\nRun time: " + num(total, 3) + " s. Verdict: " + std::string(pass ? "every expected order met" : "an expected order was MISSED") + ".\n";
+  const std::string verdict = pass ? "every expected order met" : "an expected order was MISSED";
+  md += "\nRun time: " + num(total, 3) + " s. Verdict: " + verdict + ".\n";
   write_file(o.out / "refinement.md", md);
-  std::cout << "\n" << (pass ? "every expected order met" : "an expected order was MISSED") << " (" << num(total, 3)
-            << " s); wrote " << (o.out / "refinement.csv").string() << ", refinement_levels.csv, refinement.png, cost.csv, cost.png, refinement.md and images\n";
+  std::cout << "\n" << verdict << " (" << num(total, 3) << " s); wrote " << (o.out / "refinement.csv").string()
+            << ", refinement_levels.csv, refinement.png, cost.csv, cost.png, refinement.md and images\n";
   return pass ? 0 : 1;
 }
 

@@ -13,6 +13,8 @@
 #include <vrquad/raycast/image_io.hpp>
 #include <vrquad/raycast/render.hpp>
 
+#include "support/verdict.hpp"
+
 namespace vrquad::studies {
 
 namespace fs = std::filesystem;
@@ -70,8 +72,8 @@ void print_verification(std::ostream& os, const VerifyResult& v, Refine refine) 
   print_table(os, {"level", refine == Refine::step ? "d" : refine == Refine::grid ? "cell" : "h", "image", "nodes",
                    "E_i", "local k", "seconds", "fit"},
               verification_rows(v));
-  os << "observed k = " << (v.fit_count ? num(v.fit.order, 3) : std::string("-")) << ", expected k = "
-     << (std::isinf(v.expected) ? std::string("exact") : num(v.expected, 3)) << ": " << (v.pass ? "PASS" : "FAIL")
+  os << "observed k = " << observed_text(v, "-") << ", expected k = "
+     << order_text(v.expected) << ": " << (v.pass ? "PASS" : "FAIL")
      << " (" << v.verdict << ")\n";
 }
 

@@ -128,91 +128,101 @@ std::string section_of(const std::string& study, const fs::path& dir) {
   return out;
 }
 
+// A study's CSV read back: rows[0] is the header, cells are found by column name.
+struct CsvTable {
+  std::vector<Row> rows;
+  std::size_t column(const std::string& name) const {
+    for (std::size_t i = 0; i < rows.front().size(); ++i)
+      if (rows.front()[i] == name) return i;
+    throw std::runtime_error("reproduce: no column " + name);
+  }
+  const std::string& at(std::size_t r, const std::string& name) const { return rows[r][column(name)]; }
+};
+
+std::string met(bool ok) { return ok ? "met" : "**MISSED**"; }
+
+void table1_lines(const CsvTable& t, std::vector<std::string>& out) {
+  for (std::size_t r = 1; r < t.rows.size(); ++r)
+    out.push_back(met(t.at(r, "pass") == "true") + ": Table 1, " + t.at(r, "inner") + " x " + t.at(r, "outer") + " (" +
+                  t.at(r, "transmittance") + "): expected k " + t.at(r, "expected_order") + ", observed " +
+                  (t.at(r, "observed_order").empty() ? "exact" : t.at(r, "observed_order")) +
+                  (t.at(r, "paper_order").empty() ? "" : " (paper " + t.at(r, "paper_order") + ")"));
+}
+
+void refinement_lines(const CsvTable& t, std::vector<std::string>& out) {
+  for (std::size_t r = 1; r < t.rows.size(); ++r)
+    out.push_back(met(t.at(r, "pass") == "true") + ": Fig. 7 " + t.at(r, "refine") + " refinement, " + t.at(r, "projection") +
+                  ", " + t.at(r, "scene") + ", " + t.at(r, "inner") + " x " + t.at(r, "outer") + ": expected k " +
+                  t.at(r, "expected_order") + ", observed " + t.at(r, "observed_order"));
+}
+
+void mutation_lines(const CsvTable& t, std::vector<std::string>& out) {
+  for (std::size_t r = 1; r < t.rows.size(); ++r) {
+    const std::string& id = t.at(r, "defect");
+    if (id == "ok" || id == "render")
+      out.push_back(met(t.at(r, "detected").empty() && t.at(r, "detected_paper_protocol").empty()) + ": Table 3, " +
+                    t.at(r, "name") + " passes every test of both protocols (no false alarm)");
+    else
+      out.push_back(met(t.at(r, "detected") == "yes") + ": Table 3, defect " + id + " (" + t.at(r, "name") + ") detected" +
+                    (t.at(r, "detected_by").empty() ? "" : " by " + t.at(r, "detected_by")));
+  }
+}
+
+void stability_order_lines(const CsvTable& t, std::vector<std::string>& out) {
+  for (std::size_t r = 1; r < t.rows.size(); ++r)
+    if (t.at(r, "verdict") != "-")
+      out.push_back(met(t.at(r, "verdict") == "met") + ": stability, " + t.at(r, "case") + ": expected k " +
+                    t.at(r, "expected_order") + " before the floor, observed " + t.at(r, "observed_order"));
+}
+
+void stability_lines(const CsvTable& t, std::vector<std::string>& out) {
+  for (std::size_t r = 1; r < t.rows.size(); ++r)
+    out.push_back(met(t.at(r, "stable") == "yes") + ": stability, " + t.at(r, "case") + ", " + t.at(r, "precision") + " " +
+                  t.at(r, "summation") + " sums, " + t.at(r, "transmittance") + " transmittance: stable (floor " +
+                  t.at(r, "min_error") + " at d = " + t.at(r, "step_at_min") + ")");
+}
+
+// VTK's mappers are the subjects of the verification: their orders are findings, listed but not
+// counted; vrquad's runs beside them are controls and are expectations like any other.
+void vtk_lines(const CsvTable& t, std::vector<std::string>& out) {
+  for (std::size_t r = 1; r < t.rows.size(); ++r) {
+    const std::string what = t.at(r, "refine") + " refinement, " + t.at(r, "projection") + ", " + t.at(r, "field") +
+                             ": expected k " + t.at(r, "expected_order") + ", observed " +
+                             (t.at(r, "observed_order").empty() ? "-" : t.at(r, "observed_order")) +
+                             (t.at(r, "failure").empty() ? "" : " (" + t.at(r, "failure") + ")");
+    if (t.at(r, "role") == "control")
+      out.push_back(met(t.at(r, "pass") == "true") + ": VTK study control, vrquad " + what);
+    else
+      out.push_back("finding (" + std::string(t.at(r, "pass") == "true" ? "as expected" : "not as expected") + "): VTK " +
+                    (t.at(r, "renderer") == "fp" ? "vtkFixedPointVolumeRayCastMapper" : "vtkGPUVolumeRayCastMapper") + " " + what);
+  }
+}
+
 // One line per expectation, read back from what the studies wrote. Rows of a width other than the
 // header's are skipped (a study that died mid-file), and a study whose CSV cannot be read gets one
 // MISSED line saying so instead of losing the report.
 std::vector<std::string> expectations(const fs::path& dir, const std::vector<Stage>& stages) {
-  std::vector<std::string> out;
-  const auto rows_of = [&](const std::string& study, const std::string& file) {
-    std::vector<Row> rows;
+  const auto table = [&](const std::string& study, const std::string& file) {
+    CsvTable t;
     for (const auto& s : stages)
-      if (s.study == study && (s.status == 0 || s.status == 1) && fs::exists(dir / study / file)) rows = read_csv(dir / study / file);
-    if (rows.empty()) return rows;
-    std::erase_if(rows, [&](const Row& r) { return r.size() != rows.front().size(); });
-    return rows;
+      if (s.study == study && (s.status == 0 || s.status == 1) && fs::exists(dir / study / file)) t.rows = read_csv(dir / study / file);
+    if (!t.rows.empty()) std::erase_if(t.rows, [&](const Row& r) { return r.size() != t.rows.front().size(); });
+    return t;
   };
-  const auto column = [](const std::vector<Row>& rows, const std::string& name) {
-    for (std::size_t i = 0; i < rows.front().size(); ++i)
-      if (rows.front()[i] == name) return i;
-    throw std::runtime_error("reproduce: no column " + name);
-  };
-  const auto met = [](bool ok) { return std::string(ok ? "met" : "**MISSED**"); };
-  if (auto t = rows_of("table1", "table1.csv"); !t.empty()) {
-    const auto in = column(t, "inner"), ou = column(t, "outer"), tr = column(t, "transmittance"),
-               ex = column(t, "expected_order"), ob = column(t, "observed_order"), pa = column(t, "paper_order"),
-               ok = column(t, "pass");
-    for (std::size_t r = 1; r < t.size(); ++r)
-      out.push_back(met(t[r][ok] == "true") + ": Table 1, " + t[r][in] + " x " + t[r][ou] + " (" + t[r][tr] +
-                    "): expected k " + t[r][ex] + ", observed " + (t[r][ob].empty() ? "exact" : t[r][ob]) +
-                    (t[r][pa].empty() ? "" : " (paper " + t[r][pa] + ")"));
-  }
-  if (auto t = rows_of("refinement", "refinement.csv"); !t.empty()) {
-    const auto rf = column(t, "refine"), pr = column(t, "projection"), sc = column(t, "scene"), in = column(t, "inner"),
-               ou = column(t, "outer"), ex = column(t, "expected_order"), ob = column(t, "observed_order"),
-               ok = column(t, "pass");
-    for (std::size_t r = 1; r < t.size(); ++r)
-      out.push_back(met(t[r][ok] == "true") + ": Fig. 7 " + t[r][rf] + " refinement, " + t[r][pr] + ", " + t[r][sc] +
-                    ", " + t[r][in] + " x " + t[r][ou] + ": expected k " + t[r][ex] + ", observed " + t[r][ob]);
-  }
-  if (auto t = rows_of("mutations", "mutations.csv"); !t.empty()) {
-    const auto id = column(t, "defect"), nm = column(t, "name"), de = column(t, "detected"), by = column(t, "detected_by"),
-               dp = column(t, "detected_paper_protocol");
-    for (std::size_t r = 1; r < t.size(); ++r) {
-      if (t[r][id] == "ok" || t[r][id] == "render")
-        out.push_back(met(t[r][de].empty() && t[r][dp].empty()) + ": Table 3, " + t[r][nm] +
-                      " passes every test of both protocols (no false alarm)");
-      else
-        out.push_back(met(t[r][de] == "yes") + ": Table 3, defect " + t[r][id] + " (" + t[r][nm] + ") detected" +
-                      (t[r][by].empty() ? "" : " by " + t[r][by]));
-    }
-  }
-  if (auto t = rows_of("stability", "stability_orders.csv"); !t.empty()) {
-    const auto ca = column(t, "case"), ex = column(t, "expected_order"), ob = column(t, "observed_order"),
-               ve = column(t, "verdict");
-    for (std::size_t r = 1; r < t.size(); ++r)
-      if (t[r][ve] != "-")
-        out.push_back(met(t[r][ve] == "met") + ": stability, " + t[r][ca] + ": expected k " + t[r][ex] + " before the floor, observed " + t[r][ob]);
-  }
-  if (auto t = rows_of("stability", "stability.csv"); !t.empty()) {
-    const auto ca = column(t, "case"), pr = column(t, "precision"), su = column(t, "summation"),
-               tr = column(t, "transmittance"), mi = column(t, "min_error"), at = column(t, "step_at_min"),
-               st = column(t, "stable");
-    for (std::size_t r = 1; r < t.size(); ++r)
-      out.push_back(met(t[r][st] == "yes") + ": stability, " + t[r][ca] + ", " + t[r][pr] + " " + t[r][su] + " sums, " +
-                    t[r][tr] + " transmittance: stable (floor " + t[r][mi] + " at d = " + t[r][at] + ")");
-  }
-  // VTK's mappers are the subjects of the verification: their orders are findings, listed but not
-  // counted; vrquad's runs beside them are controls and are expectations like any other.
-  if (auto t = rows_of("vtk", "vtk.csv"); !t.empty()) {
-    const auto re = column(t, "renderer"), rf = column(t, "refine"), pr = column(t, "projection"),
-               ex = column(t, "expected_order"), ob = column(t, "observed_order"), ok = column(t, "pass"),
-               ro = column(t, "role"), fa = column(t, "failure"), fi = column(t, "field");
-    for (std::size_t r = 1; r < t.size(); ++r) {
-      const std::string what = t[r][rf] + " refinement, " + t[r][pr] + ", " + t[r][fi] + ": expected k " + t[r][ex] + ", observed " +
-                               (t[r][ob].empty() ? "-" : t[r][ob]) + (t[r][fa].empty() ? "" : " (" + t[r][fa] + ")");
-      if (t[r][ro] == "control")
-        out.push_back(met(t[r][ok] == "true") + ": VTK study control, vrquad " + what);
-      else
-        out.push_back("finding (" + std::string(t[r][ok] == "true" ? "as expected" : "not as expected") + "): VTK " +
-                      (t[r][re] == "fp" ? "vtkFixedPointVolumeRayCastMapper" : "vtkGPUVolumeRayCastMapper") + " " + what);
-    }
-  }
+  const struct {
+    const char *study, *file;
+    void (*lines)(const CsvTable&, std::vector<std::string>&);
+  } sources[] = {{"table1", "table1.csv", table1_lines},       {"refinement", "refinement.csv", refinement_lines},
+                 {"mutations", "mutations.csv", mutation_lines}, {"stability", "stability_orders.csv", stability_order_lines},
+                 {"stability", "stability.csv", stability_lines}, {"vtk", "vtk.csv", vtk_lines}};
+  std::vector<std::string> out;
+  for (const auto& source : sources)
+    if (const CsvTable t = table(source.study, source.file); !t.rows.empty()) source.lines(t, out);
   return out;
 }
 
-int run(const Options& o) {
-  const auto t0 = std::chrono::steady_clock::now();
-  fs::create_directories(o.out);
+// The studies in the paper's order, less those --skip names.
+std::vector<Stage> stages_to_run(const Options& o) {
   std::vector<Stage> stages{{"table1", "Table 1: inner x outer rules, cost of accuracy on one ray"},
                             {"refinement", "Fig. 7: step, grid and pixel refinement; rule pairs; cost per image"},
                             {"mutations", "Table 3: defects injected and detected"},
@@ -224,11 +234,11 @@ int run(const Options& o) {
     if (at == stages.end()) throw std::invalid_argument("--skip: no study '" + name + "'");
     stages.erase(at);
   }
-  std::cout << "vrquad reproduce" << (o.quick ? " --quick" : "") << ": " << stages.size() << " studies into "
-            << o.out.string() << "\n";
-  for (std::size_t i = 0; i < stages.size(); ++i) run_stage(stages[i], o, i + 1, stages.size());
-  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return stages;
+}
 
+// The report's head: when, where, how long, and each study's verdict.
+std::string report_head(const Options& o, const std::vector<Stage>& stages, double total) {
   const std::time_t now = std::time(nullptr);
   char date[64];
   std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
@@ -237,29 +247,46 @@ int run(const Options& o) {
   md += "- Machine: " + machine() + "\n";
   md += "- Run time: " + num(total, 4) + " s in all\n";
   for (const auto& name : o.skip) md += "- Left out (`--skip`): " + name + "\n";
-  md += "\n";
-  md += "| study | what | verdict | seconds |\n|---|---|---|---|\n";
-  bool ok = true;
-  for (const auto& s : stages) {
-    ok = ok && s.status == 0;
+  md += "\n| study | what | verdict | seconds |\n|---|---|---|---|\n";
+  for (const auto& s : stages)
     md += "| " + s.study + " | " + s.what + " | " +
           (s.status == 0 ? "every expectation met" : s.status == 1 ? "**an expectation MISSED**" : "**failed to run** (see " + s.study + ".log)") +
           " | " + num(s.seconds, 4) + " |\n";
-  }
+  return md;
+}
+
+// Every expectation's line, and the counts of those met and of the findings about VTK.
+struct Tally {
   std::vector<std::string> lines;
+  std::size_t expected = 0, missed = 0, findings = 0;
+};
+Tally tally(const Options& o, const std::vector<Stage>& stages) {
+  Tally t;
   try {
-    lines = expectations(o.out, stages);
+    t.lines = expectations(o.out, stages);
   } catch (const std::exception& e) {
-    lines.push_back(std::string("**MISSED**: the studies' CSV files could not be read back: ") + e.what());
+    t.lines.push_back(std::string("**MISSED**: the studies' CSV files could not be read back: ") + e.what());
   }
   for (const auto& s : stages)
-    if (s.status != 0 && s.status != 1) lines.push_back("**MISSED**: " + s.study + " did not run to the end (see " + s.study + ".log)");
-  std::size_t missed = 0;
-  std::size_t findings = 0;
-  for (const auto& l : lines) missed += l.rfind("**MISSED**", 0) == 0, findings += l.rfind("finding", 0) == 0;
-  const std::size_t expected = lines.size() - findings;
-  md += "\n" + std::to_string(expected - missed) + " of " + std::to_string(expected) +
-        " expectations met, and " + std::to_string(findings) + " findings about VTK; each is listed under [Every "
+    if (s.status != 0 && s.status != 1) t.lines.push_back("**MISSED**: " + s.study + " did not run to the end (see " + s.study + ".log)");
+  for (const auto& l : t.lines) t.missed += l.rfind("**MISSED**", 0) == 0, t.findings += l.rfind("finding", 0) == 0;
+  t.expected = t.lines.size() - t.findings;
+  return t;
+}
+
+int run(const Options& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  fs::create_directories(o.out);
+  std::vector<Stage> stages = stages_to_run(o);
+  std::cout << "vrquad reproduce" << (o.quick ? " --quick" : "") << ": " << stages.size() << " studies into "
+            << o.out.string() << "\n";
+  for (std::size_t i = 0; i < stages.size(); ++i) run_stage(stages[i], o, i + 1, stages.size());
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const bool ok = std::all_of(stages.begin(), stages.end(), [](const Stage& s) { return s.status == 0; });
+  const Tally t = tally(o, stages);
+  std::string md = report_head(o, stages, total);
+  md += "\n" + std::to_string(t.expected - t.missed) + " of " + std::to_string(t.expected) +
+        " expectations met, and " + std::to_string(t.findings) + " findings about VTK; each is listed under [Every "
         "expectation](#every-expectation) at the end. The sections follow the paper: Table 1 (section 5, the inner and "
         "outer rules), Fig. 7 (section 6, refinement of step, grid and pixel size, here for vrquad's renderer), Table 3 "
         "(section 7.1, the mutation study), then vrquad's own stability study of the hard cases, and section 6.3's "
@@ -267,11 +294,11 @@ int run(const Options& o) {
         "sample on the kernel render() runs.\n";
   for (const auto& s : stages) md += "\n" + section_of(s.study, o.out);
   md += "\n## Every expectation\n\n";
-  for (const auto& l : lines) md += "- " + l + "\n";
+  for (const auto& l : t.lines) md += "- " + l + "\n";
   write_file(o.out / "report.md", md);
   write_file(o.out / "report.html", markdown_to_html(md, o.out, "vrquad: the paper reproduced"));
-  std::cout << (ok ? "Every expectation met" : "Some expectations were MISSED or a study failed") << " (" << expected - missed
-            << " of " << expected << " met, " << findings << " findings about VTK, " << num(total, 4) << " s). Wrote " << (o.out / "report.md").string()
+  std::cout << (ok ? "Every expectation met" : "Some expectations were MISSED or a study failed") << " (" << t.expected - t.missed
+            << " of " << t.expected << " met, " << t.findings << " findings about VTK, " << num(total, 4) << " s). Wrote " << (o.out / "report.md").string()
             << " and report.html\n";
   return ok ? 0 : 1;
 }

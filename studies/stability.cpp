@@ -205,25 +205,14 @@ std::vector<Policy> policies() {
   return p;
 }
 
-int run(const Options& o) {
-  const auto t0 = std::chrono::steady_clock::now();
-  fs::create_directories(o.out);
-  const auto all_cases = cases(o.quick);
-  const auto all_policies = policies();
-  Row header{"case", "precision", "summation", "T", "min error", "at d", "error at finest d", "finite", "0<=T<=1",
-             "I bound", "rounding bounded", "stable"};
-  std::vector<Row> rows, levels;
-  std::vector<Panel> panels;
-  bool all_stable = true, all_orders = true;
-  std::vector<Row> order_rows;
-  // Every sweep is independent of the others: all of them first, on o.threads threads (jobs
-  // handed out one at a time, those of most levels first), then the checks in order. The numbers
-  // are the same on any number of threads.
-  // The references: each transmittance's own discretization, without rounding (long double,
-  // compensated sums). Long double is slow (x87), so the references stop at 2^24 steps; finer
-  // levels are checked against Riemann's closed form where the case has one, else only for
-  // finiteness and the bounds on T and I.
-  const std::size_t per_case = 2 + all_policies.size();  // the two references, then each policy
+// Every sweep, independent of the others: per case the two references, then each policy, on
+// o.threads threads (jobs handed out one at a time, those of most levels first); the numbers are
+// the same on any number of threads. The references are each transmittance's own discretization
+// without rounding (long double, compensated sums). Long double is slow (x87), so the references
+// stop at 2^24 steps; finer levels are checked against Riemann's closed form where the case has
+// one, else only for finiteness and the bounds on T and I.
+std::vector<std::vector<Point>> sweep_all(const Options& o, const std::vector<Case>& all_cases, const std::vector<Policy>& all_policies) {
+  const std::size_t per_case = 2 + all_policies.size();
   std::vector<std::vector<Point>> swept(all_cases.size() * per_case);
   std::vector<std::size_t> order(swept.size());
   const auto levels_of = [&](std::size_t job) {
@@ -243,94 +232,126 @@ int run(const Options& o) {
                  : slot == 1 ? sweep<long double, CompensatedSum, ProductTransmittance>(c, levels_of(job))
                              : all_policies[slot - 2].run(c, levels_of(job));
   });
-  for (std::size_t ci = 0; ci < all_cases.size(); ++ci) {
-    const Case& c = all_cases[ci];
-    const auto& ref = swept[ci * per_case];
-    const auto& ref_product = swept[ci * per_case + 1];
-    // The rule's order before any floor: fitted on the exp reference over every level with
-    // tau_max d <= 0.1 (before that a stiff step is not yet asymptotic) and n >= 16; k is expected
-    // from the analysis named in the case. Every level, not the finest few: at a jump the error is
-    // d g(x_jump / d) with g bounded but oscillating as the jump moves inside its step, so local
-    // orders scatter and only a long range shows the slope.
-    std::vector<double> r, e;
-    for (std::size_t j = 4; j < ref.size(); ++j)
-      if (c.tau_max * c.D / (long double)ref[j].n <= 0.1L)
-        r.push_back(double(c.D / (long double)ref[j].n)), e.push_back(double(std::abs(ref[j].I - c.exact)));
-    const bool fitted = r.size() >= 3;
-    const double k = fitted ? fit_order(r, e).order : std::nan("");
-    const bool order_met = !fitted || std::abs(k - c.order) <= 0.15;
-    all_orders = all_orders && order_met;
-    order_rows.push_back({c.name, c.what, num(c.order, 3), c.order_source,
-                          fitted ? num(k, 3) : "not asymptotic by d = " + num(double(c.D / (long double)ref.back().n), 2),
-                          fitted ? (order_met ? "met" : "MISSED") : "-"});
-    Panel& panel = panel_for(panels, c.name + ": " + c.what, "step d", "|I_d - I|");
-    for (std::size_t pi = 0; pi < all_policies.size(); ++pi) {
-      const Policy& p = all_policies[pi];
-      const bool fixed = p.fixed, product = p.product;
-      const auto& pts = swept[ci * per_case + 2 + pi];
-      const auto& own = product ? ref_product : ref;
-      bool finite = true, t_ok = true, i_ok = true, bounded = true;
-      long double best = INFINITY, best_d = 0;
-      Series s{p.precision + " " + p.summation + " " + p.transmittance, {}, {}};
-      for (std::size_t j = 0; j < pts.size(); ++j) {
-        const auto& q = pts[j];
-        const long double d = c.D / (long double)q.n, err = std::abs(q.I - c.exact);
-        finite = finite && std::isfinite(q.I) && std::isfinite(q.T);
-        t_ok = t_ok && q.T >= 0 && q.T <= 1;
-        // The rounding bound of this policy. I <= 1 here, and a relative error u t in the optical
-        // depth moves I by at most u int t e^{-t} dt <= u, so the scale is 1.
-        const long double n = (long double)q.n, scale = 1;
-        // Compensated: 2u plus the second-order term. The compensation is itself a plain sum of the
-        // lost low parts (each <= u S, so |c| <= n u S) and carries up to n u |c| <= (n u)^2 S: the
-        // bound 2u S + O(n u^2) S of Higham (4.10) needs n u << 1, and fails once n ~ 1/u (float at
-        // 2^24 steps).
-        long double grow = p.growth == "n" ? n : p.growth == "log n" ? std::log2(n) + 1 : 1 + n * n * p.u;
-        if (product && p.compensated) grow = n;  // the running product: (p + 2) n u (transmittance.hpp)
-        long double bound = 16 * p.u * grow * scale;
-        if (fixed) bound = (n + 1) * p.u * 2 + 16 * std::numeric_limits<double>::epsilon() * n * scale;
-        const long double I_ref = j < own.size()        ? own[j].I
-                                  : c.constant && !fixed ? riemann_closed_form(c, q.n, product)
-                                                         : NAN;
-        if (!std::isnan(I_ref)) bounded = bounded && std::abs(q.I - I_ref) <= bound + 1e-300L;
-        i_ok = i_ok && q.I >= 0 && q.I <= c.c_max * (1 + c.tau_max * d) + bound;
-        if (err < best) best = err, best_d = d;
-        s.x.push_back(double(d));
-        s.y.push_back(double(err));
-        levels.push_back({c.name, p.precision, p.summation, p.transmittance, std::to_string(q.n), num(double(d), 6),
+  return swept;
+}
+
+// The rule's order before any floor: fitted on the exp reference over every level with
+// tau_max d <= 0.1 (before that a stiff step is not yet asymptotic) and n >= 16; k is expected from
+// the analysis named in the case. Every level, not the finest few: at a jump the error is
+// d g(x_jump / d) with g bounded but oscillating as the jump moves inside its step, so local orders
+// scatter and only a long range shows the slope.
+Row order_row(const Case& c, const std::vector<Point>& ref, bool& met) {
+  std::vector<double> r, e;
+  for (std::size_t j = 4; j < ref.size(); ++j)
+    if (c.tau_max * c.D / (long double)ref[j].n <= 0.1L)
+      r.push_back(double(c.D / (long double)ref[j].n)), e.push_back(double(std::abs(ref[j].I - c.exact)));
+  const bool fitted = r.size() >= 3;
+  const double k = fitted ? fit_order(r, e).order : std::nan("");
+  met = !fitted || std::abs(k - c.order) <= 0.15;
+  return {c.name, c.what, num(c.order, 3), c.order_source,
+          fitted ? num(k, 3) : "not asymptotic by d = " + num(double(c.D / (long double)ref.back().n), 2),
+          fitted ? (met ? "met" : "MISSED") : "-"};
+}
+
+// The checks of one policy's sweep on one case: a row of verdicts, a row per level, and the series
+// of its errors. `own` is the reference of its transmittance.
+struct Checked {
+  std::vector<Row> rows, levels;
+  bool all_stable = true;
+};
+Series check(const Case& c, const Policy& p, const std::vector<Point>& pts, const std::vector<Point>& own, Checked& out) {
+  bool finite = true, t_ok = true, i_ok = true, bounded = true;
+  long double best = INFINITY, best_d = 0;
+  Series s{p.precision + " " + p.summation + " " + p.transmittance, {}, {}};
+  for (std::size_t j = 0; j < pts.size(); ++j) {
+    const auto& q = pts[j];
+    const long double d = c.D / (long double)q.n, err = std::abs(q.I - c.exact);
+    finite = finite && std::isfinite(q.I) && std::isfinite(q.T);
+    t_ok = t_ok && q.T >= 0 && q.T <= 1;
+    // The rounding bound of this policy. I <= 1 here, and a relative error u t in the optical depth
+    // moves I by at most u int t e^{-t} dt <= u, so the scale is 1.
+    const long double n = (long double)q.n, scale = 1;
+    // Compensated: 2u plus the second-order term. The compensation is itself a plain sum of the lost
+    // low parts (each <= u S, so |c| <= n u S) and carries up to n u |c| <= (n u)^2 S: the bound
+    // 2u S + O(n u^2) S of Higham (4.10) needs n u << 1, and fails once n ~ 1/u (float at 2^24 steps).
+    long double grow = p.growth == "n" ? n : p.growth == "log n" ? std::log2(n) + 1 : 1 + n * n * p.u;
+    if (p.product && p.compensated) grow = n;  // the running product: (p + 2) n u (transmittance.hpp)
+    long double bound = 16 * p.u * grow * scale;
+    if (p.fixed) bound = (n + 1) * p.u * 2 + 16 * std::numeric_limits<double>::epsilon() * n * scale;
+    const long double I_ref = j < own.size()          ? own[j].I
+                              : c.constant && !p.fixed ? riemann_closed_form(c, q.n, p.product)
+                                                       : NAN;
+    if (!std::isnan(I_ref)) bounded = bounded && std::abs(q.I - I_ref) <= bound + 1e-300L;
+    i_ok = i_ok && q.I >= 0 && q.I <= c.c_max * (1 + c.tau_max * d) + bound;
+    if (err < best) best = err, best_d = d;
+    s.x.push_back(double(d));
+    s.y.push_back(double(err));
+    out.levels.push_back({c.name, p.precision, p.summation, p.transmittance, std::to_string(q.n), num(double(d), 6),
                           num(double(q.I), 17), num(double(q.T), 6), num(double(err), 6),
                           num(double(std::abs(q.I - I_ref)), 6), num(double(bound), 6)});
-      }
-      const bool stable = finite && t_ok && i_ok && bounded;
-      all_stable = all_stable && stable;
-      rows.push_back({c.name, p.precision, p.summation, p.transmittance, num(double(best), 3), num(double(best_d), 3),
+  }
+  const bool stable = finite && t_ok && i_ok && bounded;
+  out.all_stable = out.all_stable && stable;
+  out.rows.push_back({c.name, p.precision, p.summation, p.transmittance, num(double(best), 3), num(double(best_d), 3),
                       num(double(std::abs(pts.back().I - c.exact)), 3), finite ? "yes" : "NO", t_ok ? "yes" : "NO",
                       i_ok ? "yes" : "NO", bounded ? "yes" : "NO", stable ? "yes" : "NO"});
-      if (p.summation != PairwiseSum<double>::name) panel.series.push_back(std::move(s));
-    }
-  }
-  const Row order_header{"case", "what", "expected k", "from", "k before the floor", "verdict"};
+  return s;
+}
+
+const Row header{"case", "precision", "summation", "T", "min error", "at d", "error at finest d", "finite", "0<=T<=1",
+                 "I bound", "rounding bounded", "stable"};
+const Row order_header{"case", "what", "expected k", "from", "k before the floor", "verdict"};
+
+void write_tables(const Options& o, const std::vector<Row>& order_rows, const Checked& checked) {
   std::cout << "Orders of riemann x riemann before the precision floor (long double, compensated, exp; every asymptotic level):\n";
   print_table(std::cout, order_header, order_rows);
   std::cout << "\n";
-  print_table(std::cout, header, rows);
+  print_table(std::cout, header, checked.rows);
   write_csv(o.out / "stability.csv",
             {"case", "precision", "summation", "transmittance", "min_error", "step_at_min", "error_at_finest", "finite",
              "transmittance_in_0_1", "intensity_bounded", "rounding_bounded", "stable"},
-            rows);
+            checked.rows);
   write_csv(o.out / "stability_orders.csv", {"case", "what", "expected_order", "from", "observed_order", "verdict"},
             order_rows);
   write_csv(o.out / "stability_levels.csv",
             {"case", "precision", "summation", "transmittance", "steps", "step", "intensity", "transmittance_value",
              "error", "rounding", "rounding_bound"},
-            levels);
+            checked.levels);
+}
+
+int run(const Options& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  fs::create_directories(o.out);
+  const auto all_cases = cases(o.quick);
+  const auto all_policies = policies();
+  const std::size_t per_case = 2 + all_policies.size();  // the two references, then each policy
+  const auto swept = sweep_all(o, all_cases, all_policies);
+  std::vector<Row> order_rows;
+  Checked checked;
+  std::vector<Panel> panels;
+  bool all_orders = true;
+  for (std::size_t ci = 0; ci < all_cases.size(); ++ci) {
+    const Case& c = all_cases[ci];
+    bool met = true;
+    order_rows.push_back(order_row(c, swept[ci * per_case], met));
+    all_orders = all_orders && met;
+    Panel& panel = panel_for(panels, c.name + ": " + c.what, "step d", "|I_d - I|");
+    for (std::size_t pi = 0; pi < all_policies.size(); ++pi) {
+      const Policy& p = all_policies[pi];
+      Series s = check(c, p, swept[ci * per_case + 2 + pi], swept[ci * per_case + (p.product ? 1 : 0)], checked);
+      if (p.summation != PairwiseSum<double>::name) panel.series.push_back(std::move(s));
+    }
+  }
+  write_tables(o, order_rows, checked);
   plot_png(o.out / "stability.png", "Error against step per precision and policy (riemann x riemann); the floor is where rounding takes over",
            panels, 3, 1800, 1400);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const bool all_stable = checked.all_stable;
   std::string md = "# vrquad stability (hard cases on one ray)\n\nRiemann x Riemann on rays with closed forms, every "
                    "precision x summation x transmittance. Stable: finite, 0 <= T <= 1, 0 <= I <= C_max (1 + tau_max d), "
                    "and the difference to the same rule without rounding within the policy's derived rounding bound "
                    "(growing like n, log n or not at all). min error / at d: the precision floor.\n\n" +
-                   markdown_table(order_header, order_rows) + "\n" + markdown_table(header, rows) + "\n![stability](stability.png)\n\nVerdict: " +
+                   markdown_table(order_header, order_rows) + "\n" + markdown_table(header, checked.rows) + "\n![stability](stability.png)\n\nVerdict: " +
                    (all_stable ? "every policy stable on every case" : "a policy was NOT stable (see the NO cells)") +
                    (all_orders ? ", every expected order met" : ", an expected order MISSED") +
                    ". Run time " + num(seconds, 3) + " s.\n";

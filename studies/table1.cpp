@@ -29,6 +29,7 @@
 #include <vrquad/raycast/parallel.hpp>
 
 #include "support/output.hpp"
+#include "support/verdict.hpp"
 
 namespace vrquad::studies {
 namespace {
@@ -56,9 +57,6 @@ std::optional<double> paper_order(std::string_view inner, std::string_view outer
   const auto it = table.find({inner, outer});
   return it == table.end() ? std::nullopt : std::optional<double>(it->second);
 }
-
-std::string order_text(double k) { return std::isinf(k) ? "exact" : num(k, 3); }
-
 
 template <class Real>
 class Study {

@@ -50,6 +50,8 @@
 
 #include "render_verify.hpp"
 #include "support/output.hpp"
+#include "support/scenes.hpp"
+#include "support/verdict.hpp"
 
 #ifndef VRQUAD_VTK_ADAPTER
 #define VRQUAD_VTK_ADAPTER "studies/vtk/vtk_render.py"
@@ -111,19 +113,9 @@ Scene base_scene(Projection projection, bool interior) {
   Scene s;
   s.field = TrilinearPolynomial{};  // s = xyz; written to the mappers as its exact 2^3 node grid
   s.color.rgb = {TransferFunction::constant(1), TransferFunction::constant(1), TransferFunction::constant(1)};
-  const double half = interior ? 0.4 : 0.5;
-  if (projection == Projection::parallel) {
-    s.camera.u_lo = s.camera.v_lo = 0.5 - half;
-    s.camera.u_hi = s.camera.v_hi = 0.5 + half;
-  } else {
-    // Inside the face every ray enters through it, so the image has no silhouette where I drops
-    // steeply to 0; rays near the edges still leave through the sides (chords 0.5 to 1).
-    s.camera.projection = Projection::perspective;
-    s.camera.center = Vec3(0.5, 0.5, 0);
-    s.camera.u_lo = s.camera.v_lo = -half;
-    s.camera.u_hi = s.camera.v_hi = half;
-    s.camera.focal = 2;
-  }
+  // In perspective inside the face every ray enters through it, so the image has no silhouette
+  // where I drops steeply to 0; rays near the edges still leave through the sides (chords 0.5 to 1).
+  s.camera = paper_camera(projection, interior ? 0.4 : 0.5);
   return s;
 }
 
@@ -186,17 +178,9 @@ Image diverging(const std::vector<double>& v, std::size_t width, std::size_t hei
   return im;
 }
 
-std::string expected_text(double k) { return std::isinf(k) ? "exact" : num(k, 3); }
-
-int run(const Options& o) {
-  const auto t_start = std::chrono::steady_clock::now();
-  fs::create_directories(o.out);
-  check_prerequisites(o);
-  std::vector<std::string> renderers{"vrquad"};
-  for (const auto& m : o.mappers) renderers.push_back(m);
-
-  // The refinement runs. Windows inside the box's front face: the images hold no silhouette, so
-  // the orders measure the integration; the traversal maps below look at the silhouette.
+// The refinement runs. Windows inside the box's front face: the images hold no silhouette, so the
+// orders measure the integration; the traversal maps look at the silhouette.
+std::vector<Run> refinement_runs(const Options& o, const std::vector<std::string>& renderers) {
   std::vector<Run> runs;
   const std::size_t step_levels = o.quick ? 5 : 7, grid_levels = o.quick ? 4 : 6, pixel_levels = o.quick ? 4 : 5;
   for (const auto& name : renderers)
@@ -231,11 +215,13 @@ int run(const Options& o) {
       add(Refine::pixel, "xyz 2^3", pixel_levels, [&](Scene& s) { s.width = s.height = 32, s.step = 1.0 / 256; });
       runs.back().vo.known_solution = false;
     }
-  std::cout << "vrquad vtk" << (o.quick ? " --quick" : "") << ": " << runs.size() << " refinement runs ("
-            << renderers.size() << " renderers)\n";
-  // Two runs at a time: a mapper render is a second of Python and VTK start-up on one core, and
-  // its X server's start-up another second of waiting (the speed runs below stay alone). Two
-  // `xvfb-run -a` may pick the same display; Debian 12's then tries the next free one.
+  return runs;
+}
+
+// Two runs at a time: a mapper render is a second of Python and VTK start-up on one core, and its X
+// server's start-up another second of waiting (the speed runs stay alone). Two `xvfb-run -a` may
+// pick the same display; Debian 12's then tries the next free one.
+void execute(const Options& o, std::vector<Run>& runs) {
   std::mutex print_mutex;
   parallel_for(runs.size(), 2, [&](std::size_t k) {
     Run& r = runs[k];
@@ -246,22 +232,34 @@ int run(const Options& o) {
     const auto t0 = std::chrono::steady_clock::now();
     r.v = verify(r.scene, r.vo, renderer_for(o, r.renderer, r.scene, work));
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const std::lock_guard lock(print_mutex);  // each run's line as it ends; the table below is in order
+    const std::lock_guard lock(print_mutex);  // each run's line as it ends; the tables are in order
     std::cout << "  " << r.renderer << " " << r.refine << " " << r.projection << " " << r.field << ": k = "
-              << (r.v.fit_count ? num(r.v.fit.order, 3) : "-") << " expected " << expected_text(r.v.expected)
+              << observed_text(r.v, "-") << " expected " << order_text(r.v.expected)
               << (r.v.pass ? "" : is_control(r) ? "  MISSED" : "  (not met)") << " [" << num(r.seconds, 3) << " s]\n";
     if (!r.v.failure.empty()) std::cout << "  the renderer FAILED:\n" << r.v.failure << "\n";
     std::cout.flush();
   });
-  bool controls_pass = true, all_ran = true;
-  for (const auto& r : runs) {
-    if (is_control(r)) controls_pass = controls_pass && r.v.pass;
-    all_ran = all_ran && r.v.failure.empty();
-  }
+}
 
-  // Traversal: tau = 1, C = 1 on a random grid (its values do not matter, tau ignores them).
-  std::vector<Row> traversal_rows;
-  std::vector<Tile> traversal_tiles;
+const Row summary_header{"renderer", "refine", "projection", "field", "expected_order", "observed_order", "fit_levels", "pass", "role", "failure"};
+const Row levels_header{"renderer", "refine", "projection", "field", "level", "r", "width", "grid_nodes", "error", "seconds"};
+const Row traversal_header{"renderer", "projection", "d", "pixels_hit", "min_steps_off", "max_steps_off", "mean_steps_off",
+                           "percent_off_by_half_a_step", "pixels_dropped"};
+const Row speed_header{"renderer", "grid", "image", "d", "samples", "render_seconds", "samples_per_second", "ratio_to_vrquad"};
+
+Row summary_row(const Run& r) {
+  return {r.renderer, r.refine, r.projection, r.field, order_text(r.v.expected), observed_text(r.v), fit_levels_text(r.v),
+          r.v.pass ? "true" : "false", is_control(r) ? "control" : "subject", failure_line(r.v)};
+}
+
+// The traversal maps: tau = 1, C = 1 on a random grid (its values do not matter, tau ignores them).
+struct Traversal {
+  std::vector<Row> rows;
+  std::vector<Tile> tiles;
+  bool all_ran = true;
+};
+Traversal traversal(const Options& o, const std::vector<std::string>& renderers) {
+  Traversal t;
   for (const auto& name : renderers)
     for (Projection p : {Projection::parallel, Projection::perspective}) {
       Scene s = base_scene(p, false);  // the whole face: the silhouette is in the image
@@ -269,14 +267,13 @@ int run(const Options& o) {
       s.tau = TransferFunction::constant(1);
       s.width = s.height = o.quick ? 32 : 64;
       s.step = 1.0 / 64;
-      const fs::path work = o.out / "levels" / (name + "_traversal_" + to_string(p));
-      const Renderer render_with = renderer_for(o, name, s, work);
+      const Renderer render_with = renderer_for(o, name, s, o.out / "levels" / (name + "_traversal_" + to_string(p)));
       Image image;
       try {
         image = render_with ? render_with(s) : render(s);
       } catch (const RendererFailure& e) {
         std::cout << "  " << name << " traversal FAILED:\n" << e.what() << "\n";
-        all_ran = false;
+        t.all_ran = false;
         continue;
       }
       const auto off = steps_off(s, image);
@@ -288,100 +285,69 @@ int run(const Options& o) {
         lo = std::min(lo, v), hi = std::max(hi, v), sum += v, ++hit, wrong += std::abs(v) > 0.5;
         dropped += image.data[q * 4 + 3] < 1 - std::exp(-0.5 * s.step) && v < -1;  // L < d/2 on a chord of > 1 step
       }
-      traversal_rows.push_back({name, to_string(p), num(s.step, 4), std::to_string(hit), num(lo, 4), num(hi, 4),
-                                num(sum / double(hit), 4), num(100.0 * double(wrong) / double(hit), 3),
-                                std::to_string(dropped)});
-      traversal_tiles.push_back({name + " " + to_string(p) + " [" + num(lo, 3) + ", " + num(hi, 3) + "]",
-                                 diverging(off, s.width, s.height, 4.0)});
+      t.rows.push_back({name, to_string(p), num(s.step, 4), std::to_string(hit), num(lo, 4), num(hi, 4),
+                        num(sum / double(hit), 4), num(100.0 * double(wrong) / double(hit), 3), std::to_string(dropped)});
+      t.tiles.push_back({name + " " + to_string(p) + " [" + num(lo, 3) + ", " + num(hi, 3) + "]", diverging(off, s.width, s.height, 4.0)});
     }
+  return t;
+}
 
-  // Speed on one scene, every renderer in this run on this machine.
-  std::vector<Row> speed_rows;
-  {
-    Scene s = base_scene(Projection::parallel, false);
-    const std::size_t n = o.quick ? 64 : 256;
-    s.field = Grid::random(Box{}, {n, n, n}, 2);
-    s.width = s.height = o.quick ? 256 : 512;
-    s.step = o.quick ? 1.0 / 256 : 1.0 / 1024;
-    double samples = 0;
-    for (std::size_t j = 0; j < s.height; ++j)
-      for (std::size_t i = 0; i < s.width; ++i)
-        if (const auto seg = intersect(s.camera.pixel_ray(i, j, s.width, s.height), s.box))
-          samples += double(step_count(seg->exit - seg->enter, s.step));
-    double vrquad_rate = NAN;
-    for (const auto& name : renderers) {
-      double seconds = NAN;
-      if (name == "vrquad") {
-        render(s);  // warm: pages in the grid
-        const auto t0 = std::chrono::steady_clock::now();
-        render(s);
-        seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      } else {
-        const fs::path work = o.out / "levels" / (name + "_speed");
-        try {
-          renderer_for(o, name, s, work)(s);
-          seconds = adapter_render_seconds(work / "level_0");
-          if (!std::isfinite(seconds)) {
-            std::cout << "  " << name << " speed: the adapter printed no render_seconds (" << (work / "level_0" / "stdout.txt").string() << ")\n";
-            all_ran = false;
-          }
-        } catch (const RendererFailure& e) {
-          std::cout << "  " << name << " speed FAILED:\n" << e.what() << "\n";
+// Speed on one scene, every renderer in this run on this machine; all_ran turns false where a
+// renderer failed or printed no time.
+std::vector<Row> speed(const Options& o, const std::vector<std::string>& renderers, bool& all_ran) {
+  std::vector<Row> rows;
+  Scene s = base_scene(Projection::parallel, false);
+  const std::size_t n = o.quick ? 64 : 256;
+  s.field = Grid::random(Box{}, {n, n, n}, 2);
+  s.width = s.height = o.quick ? 256 : 512;
+  s.step = o.quick ? 1.0 / 256 : 1.0 / 1024;
+  double samples = 0;
+  for (std::size_t j = 0; j < s.height; ++j)
+    for (std::size_t i = 0; i < s.width; ++i)
+      if (const auto seg = intersect(s.camera.pixel_ray(i, j, s.width, s.height), s.box))
+        samples += double(step_count(seg->exit - seg->enter, s.step));
+  double vrquad_rate = NAN;
+  for (const auto& name : renderers) {
+    double seconds = NAN;
+    if (name == "vrquad") {
+      render(s);  // warm: pages in the grid
+      const auto t0 = std::chrono::steady_clock::now();
+      render(s);
+      seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    } else {
+      const fs::path work = o.out / "levels" / (name + "_speed");
+      try {
+        renderer_for(o, name, s, work)(s);
+        seconds = adapter_render_seconds(work / "level_0");
+        if (!std::isfinite(seconds)) {
+          std::cout << "  " << name << " speed: the adapter printed no render_seconds (" << (work / "level_0" / "stdout.txt").string() << ")\n";
           all_ran = false;
         }
+      } catch (const RendererFailure& e) {
+        std::cout << "  " << name << " speed FAILED:\n" << e.what() << "\n";
+        all_ran = false;
       }
-      const double rate = samples / seconds;
-      if (name == "vrquad") vrquad_rate = rate;
-      speed_rows.push_back({name, std::to_string(n) + "^3", std::to_string(s.width) + "^2", num(s.step, 4), num(samples, 4),
-                            num(seconds, 4), num(rate, 4), num(rate / vrquad_rate, 3)});
     }
+    const double rate = samples / seconds;
+    if (name == "vrquad") vrquad_rate = rate;
+    rows.push_back({name, std::to_string(n) + "^3", std::to_string(s.width) + "^2", num(s.step, 4), num(samples, 4),
+                    num(seconds, 4), num(rate, 4), num(rate / vrquad_rate, 3)});
   }
+  return rows;
+}
 
-  // Tables and files.
-  const Row header{"renderer", "refine", "projection", "field", "expected_order", "observed_order", "fit_levels", "pass", "role", "failure"};
-  std::vector<Row> summary, levels;
-  for (const auto& r : runs) {
-    summary.push_back({r.renderer, r.refine, r.projection, r.field, expected_text(r.v.expected),
-                       r.v.fit_count ? num(r.v.fit.order, 3) : "",
-                       r.v.fit_count ? std::to_string(r.v.fit_first) + ".." + std::to_string(r.v.fit_first + r.v.fit_count - 1) : "",
-                       r.v.pass ? "true" : "false", is_control(r) ? "control" : "subject",
-                       r.v.failure.empty() ? "" : r.v.failure.substr(0, r.v.failure.find('\n'))});
-    for (std::size_t i = 0; i < r.v.levels.size(); ++i) {
-      const auto& l = r.v.levels[i];
-      levels.push_back({r.renderer, r.refine, r.projection, r.field, std::to_string(i), num(l.r, 10), std::to_string(l.width),
-                        std::to_string(l.grid_nodes), num(l.error, 10), num(l.seconds, 6)});
-    }
-  }
-  const Row traversal_header{"renderer", "projection", "d", "pixels_hit", "min_steps_off", "max_steps_off", "mean_steps_off",
-                             "percent_off_by_half_a_step", "pixels_dropped"};
-  const Row speed_header{"renderer", "grid", "image", "d", "samples", "render_seconds", "samples_per_second", "ratio_to_vrquad"};
-  std::cout << "\nVTK's volume mappers and vrquad under step, grid and pixel refinement\n";
-  print_table(std::cout, header, summary);
-  std::cout << "\nTraversal: (L - D) / d per pixel, L = -ln(1 - A) measured with tau = 1, D the true chord\n";
-  print_table(std::cout, traversal_header, traversal_rows);
-  std::cout << "\nSpeed (render time alone; samples = sum over pixels of ceil(D / d))\n";
-  print_table(std::cout, speed_header, speed_rows);
-  write_csv(o.out / "vtk.csv", header, summary);
-  write_csv(o.out / "vtk_levels.csv", {"renderer", "refine", "projection", "field", "level", "r", "width", "grid_nodes", "error", "seconds"}, levels);
-  write_csv(o.out / "traversal.csv", traversal_header, traversal_rows);
-  write_csv(o.out / "speed.csv", speed_header, speed_rows);
-
+// The convergence plot (cf. Fig. 7), the traversal maps and the errors at the finest step.
+void write_figures(const Options& o, const std::vector<Run>& runs, const Traversal& t) {
   std::vector<Panel> panels;
-  for (const char* refine : {"step", "grid", "pixel"}) {
-    Panel p{std::string(refine) + " refinement", refine == std::string("step") ? "d" : refine == std::string("grid") ? "cell size" : "h",
-            "E_i (L-infinity)", true, true, {}};
-    for (const auto& r : runs) {
-      if (r.refine != refine) continue;
-      Series s{r.renderer + " " + r.projection + (r.refine == "step" ? " " + r.field : ""), {}, {}};
-      for (const auto& l : r.v.levels)
-        if (l.error > 0 && std::isfinite(l.error)) s.x.push_back(l.r), s.y.push_back(l.error);
-      p.series.push_back(std::move(s));
-    }
+  for (const std::string refine : {"step", "grid", "pixel"}) {
+    Panel p = refinement_panel(refine);
+    for (const auto& r : runs)
+      if (r.refine == refine) p.series.push_back(error_series(r.renderer + " " + r.projection + (r.refine == "step" ? " " + r.field : ""), r.v));
     panels.push_back(std::move(p));
   }
   plot_png(o.out / "vtk.png", "VTK 9.1's mappers (fp, gpu) and vrquad under refinement (cf. Fig. 7)", panels, 3, 1800, 600);
-  if (!traversal_tiles.empty())
-    image_sheet_png(o.out / "traversal.png", "(L - D) / d per pixel, [min, max]: short (blue) or long (red), full colour at 4 steps", traversal_tiles,
+  if (!t.tiles.empty())
+    image_sheet_png(o.out / "traversal.png", "(L - D) / d per pixel, [min, max]: short (blue) or long (red), full colour at 4 steps", t.tiles,
                     2, 240);
   std::vector<Tile> error_tiles;
   for (const auto& r : runs) {
@@ -395,66 +361,117 @@ int run(const Options& o) {
   }
   image_sheet_png(o.out / "errors.png", "|I - exact| at the finest step d = " + num(runs.front().v.levels.back().step, 3) +
                   ", x 100 (white: 0.01 or more)", error_tiles, 4, 200);
+}
 
-  // What the numbers say, renderer by renderer, each line from the tables above (studies/README.md discusses
-  // the causes).
+// One run's line of findings: its order, and where its error stopped falling or (grid refinement,
+// expected constant) how far it ranged.
+std::string finding(const Run& r) {
+  const auto& L = r.v.levels;
+  std::string line = "- " + r.refine + " refinement, " + r.projection + ", " + r.field + ": k = " + observed_text(r.v, "-") +
+                     " (expected " + order_text(r.v.expected) + (r.v.pass ? ", met" : ", **not met**") + ")";
+  std::size_t best = 0, measured = 0;
+  double highest = 0;
+  for (std::size_t i = 0; i < L.size(); ++i)
+    if (std::isfinite(L[i].error)) {
+      ++measured;
+      highest = std::max(highest, L[i].error);
+      if (L[i].error < L[best].error) best = i;
+    }
+  if (r.refine == "grid" && measured) {
+    line += "; the error, expected constant, ranges over a factor " + num(highest / L[best].error, 3) + " (" +
+            num(L[best].error, 3) + " to " + num(highest, 3) + ")";
+  } else if (measured && best + 1 < measured) {
+    line += "; the error stops falling at " + std::string(r.refine == "step" ? "d" : "h") + " = " + num(L[best].r, 3) +
+            " (E = " + num(L[best].error, 3) + ") and is " + num(L[measured - 1].error, 3) + " at the finest level";
+  }
+  if (!r.v.failure.empty()) line += "; the renderer failed: " + failure_line(r.v);
+  return line + "\n";
+}
+
+// What the numbers say, mapper by mapper, each line from the tables (studies/README.md discusses
+// the causes).
+std::string findings(const Options& o, const std::vector<Run>& runs, const Traversal& t, const std::vector<Row>& speed_rows) {
   std::string found;
   for (const auto& name : o.mappers) {
     found += "\n**" + std::string(name == "fp" ? "vtkFixedPointVolumeRayCastMapper" : "vtkGPUVolumeRayCastMapper") + "**\n\n";
-    for (const auto& r : runs) {
-      if (r.renderer != name || r.v.levels.empty()) continue;
-      const auto& L = r.v.levels;
-      std::string line = "- " + r.refine + " refinement, " + r.projection + ", " + r.field + ": k = " +
-                         (r.v.fit_count ? num(r.v.fit.order, 3) : "-") + " (expected " + expected_text(r.v.expected) +
-                         (r.v.pass ? ", met" : ", **not met**") + ")";
-      std::size_t best = 0, measured = 0;
-      for (std::size_t i = 0; i < L.size(); ++i)
-        if (std::isfinite(L[i].error)) {
-          ++measured;
-          if (L[i].error < L[best].error) best = i;
-        }
-      if (r.refine == "grid" && measured) {
-        double hi_e = 0;
-        for (const auto& l : L)
-          if (std::isfinite(l.error)) hi_e = std::max(hi_e, l.error);
-        line += "; the error, expected constant, ranges over a factor " + num(hi_e / L[best].error, 3) + " (" +
-                num(L[best].error, 3) + " to " + num(hi_e, 3) + ")";
-      } else if (measured && best + 1 < measured) {
-        line += "; the error stops falling at " + std::string(r.refine == "step" ? "d" : "h") + " = " + num(L[best].r, 3) +
-                " (E = " + num(L[best].error, 3) + ") and is " + num(L[measured - 1].error, 3) + " at the finest level";
-      }
-      if (!r.v.failure.empty()) line += "; the renderer failed: " + r.v.failure.substr(0, r.v.failure.find('\n'));
-      found += line + "\n";
-    }
-    for (const auto& t : traversal_rows)
-      if (t[0] == name)
-        found += "- traversal, " + t[1] + ": rays " + t[6] + " steps off on average (" + t[4] + " to " + t[5] + "; " + t[7] +
-                 "% of pixels off by more than half a step), " + t[8] + " of " + t[3] + " pixels integrate less than half a step\n";
+    for (const auto& r : runs)
+      if (r.renderer == name && !r.v.levels.empty()) found += finding(r);
+    for (const auto& row : t.rows)
+      if (row[0] == name)
+        found += "- traversal, " + row[1] + ": rays " + row[6] + " steps off on average (" + row[4] + " to " + row[5] + "; " + row[7] +
+                 "% of pixels off by more than half a step), " + row[8] + " of " + row[3] + " pixels integrate less than half a step\n";
     for (const auto& sp : speed_rows)
       if (sp[0] == name) found += "- speed: " + sp[6] + " samples/s, " + sp[7] + " times vrquad's\n";
   }
+  return found;
+}
 
-  // The report section: what was measured, then what it means (studies/README.md has the discussion).
+// The report section: what was measured, then what it means (studies/README.md has the discussion).
+std::string report(const std::vector<Row>& summary, const std::string& found, const Traversal& t,
+                   const std::vector<Row>& speed_rows) {
   std::string md = "# vrquad vtk: VTK 9.1's volume mappers verified\n\n";
   md += "Step refinement on s = xyz (tau = s, C = 1) as a 2^3 and as a 33^3 grid, grid refinement of the paper's random "
         "2^3 grid at d = 1/100, pixel refinement between consecutive images (eq. 46) at d = 1/256; windows inside the box's "
         "front face; parallel rays along +z and perspective from (0.5, 0.5, -2). vrquad's renderer is the "
         "control; `fp` is vtkFixedPointVolumeRayCastMapper, `gpu` vtkGPUVolumeRayCastMapper on Mesa's software OpenGL "
         "under Xvfb, both through the external-renderer protocol (studies/vtk/vtk_render.py).\n\n";
-  md += markdown_table(header, summary) + "\n![refinement](vtk.png)\n\n";
+  md += markdown_table(summary_header, summary) + "\n![refinement](vtk.png)\n\n";
   md += "## What the verification finds\n\nFrom this run's numbers; the evidence is in the tables and figures below.\n" + found + "\n";
   md += "## Traversal per pixel\n\nWith tau = 1 the image's alpha gives the length L each ray integrated, L = -ln(1 - A); "
         "(L - D) / d counts the steps a ray is short (< 0) or long (> 0) against its true chord D.\n\n" +
-        markdown_table(traversal_header, traversal_rows) + "\n![traversal](traversal.png)\n\n";
+        markdown_table(traversal_header, t.rows) + "\n![traversal](traversal.png)\n\n";
   md += "## Errors at the finest step\n\n![errors](errors.png)\n\n";
   md += "## Speed\n\nSame scene, same machine, same run; render time alone (VTK: the mapper's Render call as the adapter "
         "times it, without Python's start or the read-back).\n\n" + markdown_table(speed_header, speed_rows) + "\n";
+  return md;
+}
+
+int run(const Options& o) {
+  const auto t_start = std::chrono::steady_clock::now();
+  fs::create_directories(o.out);
+  check_prerequisites(o);
+  std::vector<std::string> renderers{"vrquad"};
+  for (const auto& m : o.mappers) renderers.push_back(m);
+  std::vector<Run> runs = refinement_runs(o, renderers);
+  std::cout << "vrquad vtk" << (o.quick ? " --quick" : "") << ": " << runs.size() << " refinement runs ("
+            << renderers.size() << " renderers)\n";
+  execute(o, runs);
+  bool controls_pass = true, all_ran = true;
+  for (const auto& r : runs) {
+    if (is_control(r)) controls_pass = controls_pass && r.v.pass;
+    all_ran = all_ran && r.v.failure.empty();
+  }
+  const Traversal t = traversal(o, renderers);
+  const std::vector<Row> speed_rows = speed(o, renderers, all_ran);
+  all_ran = all_ran && t.all_ran;
+
+  std::vector<Row> summary, levels;
+  for (const auto& r : runs) {
+    summary.push_back(summary_row(r));
+    for (std::size_t i = 0; i < r.v.levels.size(); ++i) {
+      const auto& l = r.v.levels[i];
+      levels.push_back({r.renderer, r.refine, r.projection, r.field, std::to_string(i), num(l.r, 10), std::to_string(l.width),
+                        std::to_string(l.grid_nodes), num(l.error, 10), num(l.seconds, 6)});
+    }
+  }
+  std::cout << "\nVTK's volume mappers and vrquad under step, grid and pixel refinement\n";
+  print_table(std::cout, summary_header, summary);
+  std::cout << "\nTraversal: (L - D) / d per pixel, L = -ln(1 - A) measured with tau = 1, D the true chord\n";
+  print_table(std::cout, traversal_header, t.rows);
+  std::cout << "\nSpeed (render time alone; samples = sum over pixels of ceil(D / d))\n";
+  print_table(std::cout, speed_header, speed_rows);
+  write_csv(o.out / "vtk.csv", summary_header, summary);
+  write_csv(o.out / "vtk_levels.csv", levels_header, levels);
+  write_csv(o.out / "traversal.csv", traversal_header, t.rows);
+  write_csv(o.out / "speed.csv", speed_header, speed_rows);
+  write_figures(o, runs, t);
+
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   const std::string verdict = !all_ran ? "a VTK render FAILED (see the log)"
                               : controls_pass ? "vrquad's control met every expected order; the mappers' results are findings"
                                               : "vrquad's control MISSED an expected order";
-  md += "\nRun time: " + num(total, 3) + " s. Verdict: " + verdict + ".\n";
-  write_file(o.out / "vtk.md", md);
+  write_file(o.out / "vtk.md", report(summary, findings(o, runs, t, speed_rows), t, speed_rows) + "\nRun time: " + num(total, 3) +
+                                   " s. Verdict: " + verdict + ".\n");
   std::cout << "\n" << verdict << " (" << num(total, 3) << " s); wrote " << (o.out / "vtk.csv").string()
             << ", vtk_levels.csv, traversal.csv, speed.csv, vtk.png, traversal.png, errors.png and vtk.md\n";
   return controls_pass && all_ran ? 0 : 1;

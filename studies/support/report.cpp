@@ -226,6 +226,61 @@ constexpr const char* css =
     "pre{background:#f2f2f2;padding:.8em;overflow-x:auto} pre code{padding:0}\n"
     ".missing{color:#b00000;font-weight:bold}\n";
 
+// The table whose header is lines[k] (its separator lines[k + 1]); returns the line after it.
+std::size_t table_html(const std::vector<std::string>& lines, std::size_t k, const fs::path& base, std::string& body) {
+  const auto header = split_row(trim(lines[k]));
+  std::vector<std::string> align;
+  for (const auto& c : split_row(trim(lines[k + 1])))
+    align.push_back(c.back() == ':' ? (c.front() == ':' ? "center" : "right") : (c.front() == ':' ? "left" : ""));
+  const auto cell = [&](const char* tag, const std::string& text, std::size_t c) {
+    // An explicit ':' alignment wins; otherwise numbers line up on the right.
+    auto a = c < align.size() ? align[c] : "";
+    if (a.empty() && tag[1] == 'd' && looks_numeric(text)) a = "right";
+    std::string out = "<";  // appended piecewise: GCC 12 -O3 warns falsely (-Wrestrict) on the + chain
+    out += tag;
+    if (!a.empty()) out += " style=\"text-align:" + a + "\"";
+    out += ">";
+    out += inline_html(text, base);
+    out += "</";
+    out += tag;
+    out += ">";
+    return out;
+  };
+  body += "<div class=\"table\"><table>\n<thead><tr>";
+  for (std::size_t c = 0; c < header.size(); ++c) body += cell("th", header[c], c);
+  body += "</tr></thead>\n<tbody>\n";
+  for (k += 2; k < lines.size() && trim(lines[k]).find('|') != npos; ++k) {
+    const auto row = split_row(trim(lines[k]));
+    body += "<tr>";
+    for (std::size_t c = 0; c < header.size(); ++c) body += cell("td", c < row.size() ? row[c] : "", c);
+    body += "</tr>\n";
+  }
+  body += "</tbody></table></div>\n";
+  return k;
+}
+
+// The list whose first item is `first` (lines[k]); returns the line after it.
+template <class Item>
+std::size_t list_html(const std::vector<std::string>& lines, std::size_t k, const Item& first, const fs::path& base, std::string& body) {
+  std::vector<std::string> items;
+  while (k < lines.size()) {
+    if (const auto it = list_item(lines[k])) {
+      if (it->ordered != first.ordered) break;
+      items.emplace_back(it->text);
+    } else if (trim(lines[k]).empty() || starts_block(lines, k)) {
+      break;
+    } else {
+      items.back() += "\n" + std::string(trim(lines[k]));  // a wrapped item continues
+    }
+    ++k;
+  }
+  const std::string tag = first.ordered ? "ol" : "ul";
+  const bool start = first.ordered && first.number != 1;
+  body += "<" + tag + (start ? " start=\"" + std::to_string(first.number) + "\"" : "") + ">\n";
+  for (const auto& item : items) body += "<li>" + inline_html(item, base) + "</li>\n";
+  body += "</" + tag + ">\n";
+  return k;
+}
 }  // namespace
 
 std::string markdown_to_html(const std::string& markdown, const fs::path& base, const std::string& title) {
@@ -257,52 +312,9 @@ std::string markdown_to_html(const std::string& markdown, const fs::path& base, 
       body += image(alt, src, base, true);
       ++k;
     } else if (t.find('|') != npos && k + 1 < lines.size() && is_separator(lines[k + 1])) {
-      const auto header = split_row(t);
-      std::vector<std::string> align;
-      for (const auto& c : split_row(trim(lines[k + 1])))
-        align.push_back(c.back() == ':' ? (c.front() == ':' ? "center" : "right") : (c.front() == ':' ? "left" : ""));
-      const auto cell = [&](const char* tag, const std::string& text, std::size_t c) {
-        // An explicit ':' alignment wins; otherwise numbers line up on the right.
-        auto a = c < align.size() ? align[c] : "";
-        if (a.empty() && tag[1] == 'd' && looks_numeric(text)) a = "right";
-        std::string out = "<";  // appended piecewise: GCC 12 -O3 warns falsely (-Wrestrict) on the + chain
-        out += tag;
-        if (!a.empty()) out += " style=\"text-align:" + a + "\"";
-        out += ">";
-        out += inline_html(text, base);
-        out += "</";
-        out += tag;
-        out += ">";
-        return out;
-      };
-      body += "<div class=\"table\"><table>\n<thead><tr>";
-      for (std::size_t c = 0; c < header.size(); ++c) body += cell("th", header[c], c);
-      body += "</tr></thead>\n<tbody>\n";
-      for (k += 2; k < lines.size() && trim(lines[k]).find('|') != npos; ++k) {
-        const auto row = split_row(trim(lines[k]));
-        body += "<tr>";
-        for (std::size_t c = 0; c < header.size(); ++c) body += cell("td", c < row.size() ? row[c] : "", c);
-        body += "</tr>\n";
-      }
-      body += "</tbody></table></div>\n";
+      k = table_html(lines, k, base, body);
     } else if (const auto first = list_item(t)) {
-      std::vector<std::string> items;
-      while (k < lines.size()) {
-        if (const auto it = list_item(lines[k])) {
-          if (it->ordered != first->ordered) break;
-          items.emplace_back(it->text);
-        } else if (trim(lines[k]).empty() || starts_block(lines, k)) {
-          break;
-        } else {
-          items.back() += "\n" + std::string(trim(lines[k]));  // a wrapped item continues
-        }
-        ++k;
-      }
-      const std::string tag = first->ordered ? "ol" : "ul";
-      const bool start = first->ordered && first->number != 1;
-      body += "<" + tag + (start ? " start=\"" + std::to_string(first->number) + "\"" : "") + ">\n";
-      for (const auto& item : items) body += "<li>" + inline_html(item, base) + "</li>\n";
-      body += "</" + tag + ">\n";
+      k = list_html(lines, k, *first, base, body);
     } else {
       std::string text(t);
       for (++k; k < lines.size() && !trim(lines[k]).empty() && !starts_block(lines, k); ++k)
