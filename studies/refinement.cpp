@@ -27,6 +27,7 @@
 #include <vrquad/raycast/verify.hpp>
 
 #include "render_verify.hpp"
+#include "support/experiment.hpp"
 #include "support/output.hpp"
 #include "support/scenes.hpp"
 #include "support/verdict.hpp"
@@ -57,19 +58,13 @@ Scene base_scene(const std::string& name, Projection projection) {
   return s;
 }
 
-struct Run {
-  std::string refine, projection, scene, reference;
-  Scene sc;
-  VerifyOptions vo;
-  VerifyResult v;
-  std::string inner() const { return std::string(sc.rules.inner.name()); }
-  std::string outer() const { return std::string(sc.rules.outer.name()); }
-};
+using Run = Experiment;
+std::string inner_of(const Run& r) { return std::string(r.scene.rules.inner.name()); }
+std::string outer_of(const Run& r) { return std::string(r.scene.rules.outer.name()); }
 
 // Runs whose rays are exact name "exact_ray" as their rules: no quadrature was involved.
 std::string rules_of(const Run& r) {
-  return r.sc.exact_rays ? "exact_ray x exact_ray"
-                         : r.inner() + " x " + r.outer();
+  return r.scene.exact_rays ? "exact_ray x exact_ray" : inner_of(r) + " x " + outer_of(r);
 }
 
 class Study {
@@ -78,28 +73,19 @@ class Study {
 
   void add(Refine refine, Projection p, const std::string& scene, bool known, std::size_t levels,
            const std::function<void(Scene&)>& setup = {}) {
-    Run r{to_string(refine), to_string(p), scene, known ? "exact" : "none", base_scene(scene, p), {}, {}};
-    r.sc.threads = o_.threads;
-    if (setup) setup(r.sc);
-    r.vo.refine = refine;
-    r.vo.levels = levels;
-    r.vo.known_solution = known;
-    r.vo.floor = 1e-13;  // images in double: rounding of a pixel is a few eps of I <= 1 times n
+    Run r{"vrquad", to_string(refine), to_string(p), scene, known ? "exact" : "none", base_scene(scene, p), {}, {}};
+    r.scene.threads = o_.threads;
+    if (setup) setup(r.scene);
+    r.options.refine = refine;
+    r.options.levels = levels;
+    r.options.known_solution = known;
+    r.options.floor = 1e-13;  // images in double: rounding of a pixel is a few eps of I <= 1 times n
     runs_.push_back(std::move(r));
   }
 
   bool run_all(std::ostream& os) {
-    bool all = true;
-    for (auto& r : runs_) {
-      const auto t0 = std::chrono::steady_clock::now();
-      r.v = verify(r.sc, r.vo);
-      const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      all = all && r.v.pass;
-      os << "  " << r.refine << " " << r.projection << " " << r.scene << " " << rules_of(r) << " (" << r.reference << "): k = " << observed_text(r.v, "-")
-                << " expected " << order_text(r.v.expected) << (r.v.pass ? "" : "  MISSED") << " [" << num(sec, 3)
-                << " s]\n";
-    }
-    return all;
+    const auto describe = [](const Run& r) { return r.refine + " " + r.projection + " " + r.label + " " + rules_of(r) + " (" + r.reference + ")"; };
+    return run_experiments(runs_, 1, os, describe, [](const Run&) { return Renderer{}; });
   }
 
   std::vector<Run>& runs() { return runs_; }
@@ -111,10 +97,10 @@ class Study {
 };
 
 Row summary_row(const Run& r) {
-  const std::string inner = r.sc.exact_rays ? "exact_ray" : r.inner(),
-                    outer = r.sc.exact_rays ? "exact_ray" : r.outer();
-  return {r.refine, r.projection, r.scene, inner, outer, std::string(r.sc.rules.transmittance.name()), r.reference,
-          order_text(r.v.expected), observed_text(r.v), fit_levels_text(r.v), r.v.pass ? "true" : "false"};
+  const std::string inner = r.scene.exact_rays ? "exact_ray" : inner_of(r),
+                    outer = r.scene.exact_rays ? "exact_ray" : outer_of(r);
+  return {r.refine, r.projection, r.label, inner, outer, std::string(r.scene.rules.transmittance.name()), r.reference,
+          order_text(r.result.expected), observed_text(r.result), fit_levels_text(r.result), r.result.pass ? "true" : "false"};
 }
 
 const Row summary_header{"refine", "projection", "scene", "inner", "outer", "transmittance", "reference",
@@ -123,8 +109,8 @@ const Row summary_header{"refine", "projection", "scene", "inner", "outer", "tra
 // Seconds per image to reach each target error, from a run's levels (empty: not reached).
 // The kernel column names what ran (render_kernel).
 Row cost_row(const Run& r) {
-  Row row{r.projection, r.inner(), r.outer(), render_kernel(r.sc)};
-  const auto& levels = r.v.levels;
+  Row row{r.projection, inner_of(r), outer_of(r), render_kernel(r.scene)};
+  const auto& levels = r.result.levels;
   for (double target : {1e-2, 1e-4, 1e-6, 1e-8}) {
     const std::size_t i = first_reaching(levels, target, [](const VerifyLevel& l) { return l.error; });
     row.push_back(i < levels.size() ? num(levels[i].seconds, 3) : "");
@@ -182,8 +168,8 @@ void add_rule_pairs(Study& rules, const Options& o) {
           s.seed = 1;
         });
         if (stochastic) {
-          rules.runs().back().vo.fit_window = 8;
-          rules.runs().back().vo.seeds = o.quick ? 8 : 16;
+          rules.runs().back().options.fit_window = 8;
+          rules.runs().back().options.seeds = o.quick ? 8 : 16;
         }
       }
 }
@@ -193,8 +179,8 @@ void add_rule_pairs(Study& rules, const Options& o) {
 // --quick), and the time per image is the mean.
 void time_levels(Study& rules, const Options& o) {
   for (auto& r : rules.runs())
-    for (auto& l : r.v.levels) {
-      Scene s = r.sc;
+    for (auto& l : r.result.levels) {
+      Scene s = r.scene;
       s.threads = 1;
       s.step = l.r;
       l.seconds = seconds_per_image(s, o.quick ? 5e-3 : 2e-2);
@@ -206,9 +192,9 @@ void write_tables(const Options& o, const Study& fig7, const Study& rules) {
   for (const Study* study : {&fig7, &rules})
     for (const auto& r : study->runs()) {
       summary.push_back(summary_row(r));
-      for (std::size_t i = 0; i < r.v.levels.size(); ++i) {
-        const auto& l = r.v.levels[i];
-        levels.push_back({r.refine, r.projection, r.scene, r.inner(), r.outer(), r.reference, std::to_string(i),
+      for (std::size_t i = 0; i < r.result.levels.size(); ++i) {
+        const auto& l = r.result.levels[i];
+        levels.push_back({r.refine, r.projection, r.label, inner_of(r), outer_of(r), r.reference, std::to_string(i),
                           num(l.r, 10), std::to_string(l.width), std::to_string(l.grid_nodes), num(l.error, 10),
                           num(l.seconds, 6)});
       }
@@ -232,8 +218,8 @@ void write_fig7_figures(const Options& o, const Study& fig7) {
     double expected = 0;
     for (const auto& r : fig7.runs()) {
       if (r.refine != refine) continue;
-      Series s = error_series(r.projection + " " + r.scene + (r.sc.exact_rays ? " exact rays" : " " + r.inner()) + " (" + r.reference + ")", r.v);
-      if (!anchor && !s.x.empty()) anchor = {s.x.front(), s.y.front()}, expected = r.v.expected;
+      Series s = error_series(r.projection + " " + r.label + (r.scene.exact_rays ? " exact rays" : " " + inner_of(r)) + " (" + r.reference + ")", r.result);
+      if (!anchor && !s.x.empty()) anchor = {s.x.front(), s.y.front()}, expected = r.result.expected;
       p.series.push_back(std::move(s));
     }
     if (anchor) {
@@ -249,11 +235,11 @@ void write_fig7_figures(const Options& o, const Study& fig7) {
   plot_png(o.out / "refinement.png", "vrquad's renderer under step, grid and pixel refinement (cf. Fig. 7)", panels, 3,
            1800, 600);
   for (const auto& r : fig7.runs()) {
-    const auto& last = r.v.levels.back();
-    const std::string name = r.refine + "_" + r.projection + "_" + r.scene + (r.sc.exact_rays ? "_exact" : "");
-    write_level_image(o.out, name, r.sc, last);
+    const auto& last = r.result.levels.back();
+    const std::string name = r.refine + "_" + r.projection + "_" + r.label + (r.scene.exact_rays ? "_exact" : "");
+    write_level_image(o.out, name, r.scene, last);
     if (r.refine == "grid") continue;
-    Scene exact = r.sc;
+    Scene exact = r.scene;
     exact.width = last.width, exact.height = last.height, exact.step = last.step, exact.exact_rays = true;
     Image err = render(exact);
     for (std::size_t k = 0; k < err.data.size(); ++k) err.data[k] = std::abs(err.data[k] - last.image.data[k]);
@@ -273,15 +259,15 @@ std::string cost_section(const Options& o, const Study& rules) {
   std::vector<Panel> cost_panels;
   for (const auto& r : rules.runs()) {
     if (r.projection != "parallel") continue;
-    Panel& panel = panel_for(cost_panels, "inner: " + r.inner(), "seconds per image", "E (L-infinity)");
-    Series s{r.outer(), {}, {}};
-    for (const auto& l : r.v.levels)
+    Panel& panel = panel_for(cost_panels, "inner: " + inner_of(r), "seconds per image", "E (L-infinity)");
+    Series s{outer_of(r), {}, {}};
+    for (const auto& l : r.result.levels)
       if (l.error > 0 && l.seconds > 0) s.x.push_back(l.seconds), s.y.push_back(l.error);
     panel.series.push_back(std::move(s));
   }
   plot_png(o.out / "cost.png", "Work-precision per image: L-infinity error against render time (parallel, s = xyz)",
            cost_panels, 4);
-  return "\n## What accuracy costs per image\n\nSeconds per image on one thread (" + std::to_string(rules.runs().front().sc.width) +
+  return "\n## What accuracy costs per image\n\nSeconds per image on one thread (" + std::to_string(rules.runs().front().scene.width) +
          "^2 pixels; 8^2 for stochastic pairs) at the first step of the sequence d = 1/2, 1/4, ... whose L-infinity error is at or below the target. "
          "kernel: the instruction set of the packet kernel that rendered it, or one ray at a time (compositions the kernel does not take).\n\n" +
          markdown_table(cost_header, cost_rows) + "\n![cost](cost.png)\n";

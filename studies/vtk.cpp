@@ -22,7 +22,8 @@
 //              and traversing half the volume in perspective.
 //   errors     |I - exact| of the finest step level, per renderer and projection.
 //   speed      samples per second on one scene (256^3 grid, 512^2 image, d = 1/1024, parallel),
-//              samples counted alike for all renderers: sum over pixels of ceil(D / d).
+//              samples counted alike for all renderers: sum over pixels of ceil(D / d), the
+//              fastest of three renders after a first, alike for all renderers.
 #include "vtk.hpp"
 
 #include <algorithm>
@@ -34,7 +35,6 @@
 #include <iostream>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -43,12 +43,12 @@
 #include <nlohmann/json.hpp>
 #include <vrquad/raycast/exact.hpp>
 #include <vrquad/raycast/external.hpp>
-#include <vrquad/raycast/parallel.hpp>
 #include <vrquad/raycast/process.hpp>
 #include <vrquad/raycast/render.hpp>
 #include <vrquad/raycast/verify.hpp>
 
 #include "render_verify.hpp"
+#include "support/experiment.hpp"
 #include "support/output.hpp"
 #include "support/scenes.hpp"
 #include "support/verdict.hpp"
@@ -86,10 +86,11 @@ struct Options {
   std::vector<std::string> mappers{"fp", "gpu"};
 };
 
-// xvfb-run gives each render its own X server; the screen is larger than any image rendered.
-std::string adapter_command(const Options& o, const std::string& mapper) {
+// xvfb-run gives each render its own X server; the screen is larger than any image rendered. The
+// adapter times `timed` renders after its first and reports the fastest.
+std::string adapter_command(const Options& o, const std::string& mapper, int timed = 1) {
   return "xvfb-run -a -s '-screen 0 2048x2048x24' " + shell_quote(o.python) + " " + shell_quote(fs::absolute(o.adapter).string()) +
-         " --mapper " + mapper + " {scene} {volume} {image}";
+         " --mapper " + mapper + " --timed " + std::to_string(timed) + " {scene} {volume} {image}";
 }
 
 // Says what is missing and how to install it, before any level runs.
@@ -119,20 +120,18 @@ Scene base_scene(Projection projection, bool interior) {
   return s;
 }
 
-struct Run {
-  std::string renderer, refine, projection, field;
-  Scene scene;
-  VerifyOptions vo;
-  VerifyResult v;
-  double seconds = 0;
-};
+using Run = Experiment;
 
-bool is_control(const Run& r) { return r.renderer == "vrquad"; }
 
-Renderer renderer_for(const Options& o, const std::string& name, const Scene& scene, const fs::path& work) {
+Renderer renderer_for(const Options& o, const std::string& name, const Scene& scene, const fs::path& work, int timed = 1) {
   if (name == "vrquad") return {};
-  return external_renderer({adapter_command(o, name), work, ImageFormat::raw, o.timeout}, scene);
+  return external_renderer({adapter_command(o, name, timed), work, ImageFormat::raw, o.timeout}, scene);
 }
+
+// The speed runs time every renderer alike: a first render (setup: paging in the grid, VTK's
+// shaders and tables), then the fastest of three; one timed render moved VTK FP's rate by 1.5x
+// between two runs on this machine.
+constexpr int timed_renders = 3;
 
 // The adapter's last stdout line is {"render_seconds": ...}: the mapper's render alone, without
 // Python's start, the X server and the read-back.
@@ -186,11 +185,11 @@ std::vector<Run> refinement_runs(const Options& o, const std::vector<std::string
   for (const auto& name : renderers)
     for (Projection p : {Projection::parallel, Projection::perspective}) {
       const auto add = [&](Refine refine, const std::string& scene, std::size_t levels, const std::function<void(Scene&)>& setup) {
-        Run r{name, to_string(refine), to_string(p), scene, base_scene(p, true), {}, {}};
+        Run r{name, to_string(refine), to_string(p), scene, "", base_scene(p, true), {}, {}};
         setup(r.scene);
-        r.vo.refine = refine;
-        r.vo.levels = levels;
-        r.vo.floor = 1e-13;
+        r.options.refine = refine;
+        r.options.levels = levels;
+        r.options.floor = 1e-13;
         runs.push_back(std::move(r));
       };
       const auto image = [&](Scene& s) { s.width = s.height = o.quick ? 16 : 32; };
@@ -213,7 +212,7 @@ std::vector<Run> refinement_runs(const Options& o, const std::vector<std::string
       // above the pixel error (about 0.3 h). 16^2 is left out: perspective is pre-asymptotic there
       // (local k 0.74, then 0.95).
       add(Refine::pixel, "xyz 2^3", pixel_levels, [&](Scene& s) { s.width = s.height = 32, s.step = 1.0 / 256; });
-      runs.back().vo.known_solution = false;
+      runs.back().options.known_solution = false;
     }
   return runs;
 }
@@ -221,23 +220,13 @@ std::vector<Run> refinement_runs(const Options& o, const std::vector<std::string
 // Two runs at a time: a mapper render is a second of Python and VTK start-up on one core, and its X
 // server's start-up another second of waiting (the speed runs stay alone). Two `xvfb-run -a` may
 // pick the same display; Debian 12's then tries the next free one.
-void execute(const Options& o, std::vector<Run>& runs) {
-  std::mutex print_mutex;
-  parallel_for(runs.size(), 2, [&](std::size_t k) {
-    Run& r = runs[k];
-    std::string field = r.field;
+bool execute(const Options& o, std::vector<Run>& runs) {
+  const auto describe = [](const Run& r) { return r.renderer + " " + r.refine + " " + r.projection + " " + r.label; };
+  return run_experiments(runs, 2, std::cout, describe, [&](const Run& r) {
+    std::string field = r.label;
     std::replace(field.begin(), field.end(), ' ', '_');
     std::erase(field, '^');
-    const fs::path work = o.out / "levels" / (r.renderer + "_" + r.refine + "_" + r.projection + "_" + field);
-    const auto t0 = std::chrono::steady_clock::now();
-    r.v = verify(r.scene, r.vo, renderer_for(o, r.renderer, r.scene, work));
-    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const std::lock_guard lock(print_mutex);  // each run's line as it ends; the tables are in order
-    std::cout << "  " << r.renderer << " " << r.refine << " " << r.projection << " " << r.field << ": k = "
-              << observed_text(r.v, "-") << " expected " << order_text(r.v.expected)
-              << (r.v.pass ? "" : is_control(r) ? "  MISSED" : "  (not met)") << " [" << num(r.seconds, 3) << " s]\n";
-    if (!r.v.failure.empty()) std::cout << "  the renderer FAILED:\n" << r.v.failure << "\n";
-    std::cout.flush();
+    return renderer_for(o, r.renderer, r.scene, o.out / "levels" / (r.renderer + "_" + r.refine + "_" + r.projection + "_" + field));
   });
 }
 
@@ -248,8 +237,8 @@ const Row traversal_header{"renderer", "projection", "d", "pixels_hit", "min_ste
 const Row speed_header{"renderer", "grid", "image", "d", "samples", "render_seconds", "samples_per_second", "ratio_to_vrquad"};
 
 Row summary_row(const Run& r) {
-  return {r.renderer, r.refine, r.projection, r.field, order_text(r.v.expected), observed_text(r.v), fit_levels_text(r.v),
-          r.v.pass ? "true" : "false", is_control(r) ? "control" : "subject", failure_line(r.v)};
+  return {r.renderer, r.refine, r.projection, r.label, order_text(r.result.expected), observed_text(r.result), fit_levels_text(r.result),
+          r.result.pass ? "true" : "false", r.is_control() ? "control" : "subject", failure_line(r.result)};
 }
 
 // The traversal maps: tau = 1, C = 1 on a random grid (its values do not matter, tau ignores them).
@@ -310,14 +299,17 @@ std::vector<Row> speed(const Options& o, const std::vector<std::string>& rendere
   for (const auto& name : renderers) {
     double seconds = NAN;
     if (name == "vrquad") {
-      render(s);  // warm: pages in the grid
-      const auto t0 = std::chrono::steady_clock::now();
-      render(s);
-      seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      render(s);  // setup: pages in the grid
+      seconds = HUGE_VAL;
+      for (int k = 0; k < timed_renders; ++k) {
+        const auto t0 = std::chrono::steady_clock::now();
+        render(s);
+        seconds = std::min(seconds, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      }
     } else {
       const fs::path work = o.out / "levels" / (name + "_speed");
       try {
-        renderer_for(o, name, s, work)(s);
+        renderer_for(o, name, s, work, timed_renders)(s);
         seconds = adapter_render_seconds(work / "level_0");
         if (!std::isfinite(seconds)) {
           std::cout << "  " << name << " speed: the adapter printed no render_seconds (" << (work / "level_0" / "stdout.txt").string() << ")\n";
@@ -342,7 +334,7 @@ void write_figures(const Options& o, const std::vector<Run>& runs, const Travers
   for (const std::string refine : {"step", "grid", "pixel"}) {
     Panel p = refinement_panel(refine);
     for (const auto& r : runs)
-      if (r.refine == refine) p.series.push_back(error_series(r.renderer + " " + r.projection + (r.refine == "step" ? " " + r.field : ""), r.v));
+      if (r.refine == refine) p.series.push_back(error_series(r.renderer + " " + r.projection + (r.refine == "step" ? " " + r.label : ""), r.result));
     panels.push_back(std::move(p));
   }
   plot_png(o.out / "vtk.png", "VTK 9.1's mappers (fp, gpu) and vrquad under refinement (cf. Fig. 7)", panels, 3, 1800, 600);
@@ -351,24 +343,24 @@ void write_figures(const Options& o, const std::vector<Run>& runs, const Travers
                     2, 240);
   std::vector<Tile> error_tiles;
   for (const auto& r : runs) {
-    if (r.refine != "step" || r.v.levels.empty()) continue;
-    const auto& last = r.v.levels.back();
+    if (r.refine != "step" || r.result.levels.empty()) continue;
+    const auto& last = r.result.levels.back();
     Scene s = r.scene;
     s.step = last.step;
     Image err = exact_image(s);
     for (std::size_t k = 0; k < err.data.size(); ++k) err.data[k] = k % 4 == 3 ? 1 : std::abs(err.data[k] - last.image.data[k]);
-    error_tiles.push_back({r.renderer + " " + r.projection.substr(0, 5) + ". " + r.field, err, 100});
+    error_tiles.push_back({r.renderer + " " + r.projection.substr(0, 5) + ". " + r.label, err, 100});
   }
-  image_sheet_png(o.out / "errors.png", "|I - exact| at the finest step d = " + num(runs.front().v.levels.back().step, 3) +
+  image_sheet_png(o.out / "errors.png", "|I - exact| at the finest step d = " + num(runs.front().result.levels.back().step, 3) +
                   ", x 100 (white: 0.01 or more)", error_tiles, 4, 200);
 }
 
 // One run's line of findings: its order, and where its error stopped falling or (grid refinement,
 // expected constant) how far it ranged.
 std::string finding(const Run& r) {
-  const auto& L = r.v.levels;
-  std::string line = "- " + r.refine + " refinement, " + r.projection + ", " + r.field + ": k = " + observed_text(r.v, "-") +
-                     " (expected " + order_text(r.v.expected) + (r.v.pass ? ", met" : ", **not met**") + ")";
+  const auto& L = r.result.levels;
+  std::string line = "- " + r.refine + " refinement, " + r.projection + ", " + r.label + ": k = " + observed_text(r.result, "-") +
+                     " (expected " + order_text(r.result.expected) + (r.result.pass ? ", met" : ", **not met**") + ")";
   std::size_t best = 0, measured = 0;
   double highest = 0;
   for (std::size_t i = 0; i < L.size(); ++i)
@@ -384,7 +376,7 @@ std::string finding(const Run& r) {
     line += "; the error stops falling at " + std::string(r.refine == "step" ? "d" : "h") + " = " + num(L[best].r, 3) +
             " (E = " + num(L[best].error, 3) + ") and is " + num(L[measured - 1].error, 3) + " at the finest level";
   }
-  if (!r.v.failure.empty()) line += "; the renderer failed: " + failure_line(r.v);
+  if (!r.result.failure.empty()) line += "; the renderer failed: " + failure_line(r.result);
   return line + "\n";
 }
 
@@ -395,7 +387,7 @@ std::string findings(const Options& o, const std::vector<Run>& runs, const Trave
   for (const auto& name : o.mappers) {
     found += "\n**" + std::string(name == "fp" ? "vtkFixedPointVolumeRayCastMapper" : "vtkGPUVolumeRayCastMapper") + "**\n\n";
     for (const auto& r : runs)
-      if (r.renderer == name && !r.v.levels.empty()) found += finding(r);
+      if (r.renderer == name && !r.result.levels.empty()) found += finding(r);
     for (const auto& row : t.rows)
       if (row[0] == name)
         found += "- traversal, " + row[1] + ": rays " + row[6] + " steps off on average (" + row[4] + " to " + row[5] + "; " + row[7] +
@@ -422,7 +414,7 @@ std::string report(const std::vector<Row>& summary, const std::string& found, co
         markdown_table(traversal_header, t.rows) + "\n![traversal](traversal.png)\n\n";
   md += "## Errors at the finest step\n\n![errors](errors.png)\n\n";
   md += "## Speed\n\nSame scene, same machine, same run; render time alone (VTK: the mapper's Render call as the adapter "
-        "times it, without Python's start or the read-back).\n\n" + markdown_table(speed_header, speed_rows) + "\n";
+        "times it, without Python's start or the read-back; each renderer's fastest of three renders after a first).\n\n" + markdown_table(speed_header, speed_rows) + "\n";
   return md;
 }
 
@@ -435,12 +427,9 @@ int run(const Options& o) {
   std::vector<Run> runs = refinement_runs(o, renderers);
   std::cout << "vrquad vtk" << (o.quick ? " --quick" : "") << ": " << runs.size() << " refinement runs ("
             << renderers.size() << " renderers)\n";
-  execute(o, runs);
-  bool controls_pass = true, all_ran = true;
-  for (const auto& r : runs) {
-    if (is_control(r)) controls_pass = controls_pass && r.v.pass;
-    all_ran = all_ran && r.v.failure.empty();
-  }
+  const bool controls_pass = execute(o, runs);
+  bool all_ran = true;
+  for (const auto& r : runs) all_ran = all_ran && r.result.failure.empty();
   const Traversal t = traversal(o, renderers);
   const std::vector<Row> speed_rows = speed(o, renderers, all_ran);
   all_ran = all_ran && t.all_ran;
@@ -448,9 +437,9 @@ int run(const Options& o) {
   std::vector<Row> summary, levels;
   for (const auto& r : runs) {
     summary.push_back(summary_row(r));
-    for (std::size_t i = 0; i < r.v.levels.size(); ++i) {
-      const auto& l = r.v.levels[i];
-      levels.push_back({r.renderer, r.refine, r.projection, r.field, std::to_string(i), num(l.r, 10), std::to_string(l.width),
+    for (std::size_t i = 0; i < r.result.levels.size(); ++i) {
+      const auto& l = r.result.levels[i];
+      levels.push_back({r.renderer, r.refine, r.projection, r.label, std::to_string(i), num(l.r, 10), std::to_string(l.width),
                         std::to_string(l.grid_nodes), num(l.error, 10), num(l.seconds, 6)});
     }
   }

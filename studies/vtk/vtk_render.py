@@ -300,9 +300,10 @@ def render(args, sc, vol):
         fbpass.SetColorFormat(vtkTextureObject.Float32); fbpass.SetDepthFormat(vtkTextureObject.Fixed32)
         ren.SetPass(fbpass)
     # The first render compiles shaders / builds tables and uploads textures: that is setup.
-    # The second, identical one is timed; WaitForCompletion makes the GPU work part of it.
+    # The --timed identical ones after it are timed, and the fastest is the render time (the speed
+    # study asks for 3, as it times vrquad); WaitForCompletion makes the GPU work part of each.
     times = []
-    for _ in range(2):
+    for _ in range(1 + args.timed):
         t0 = time.perf_counter(); win.Render(); win.WaitForCompletion(); times.append(time.perf_counter() - t0)
     if tuple(win.GetSize()) != (W, H): raise VtkFailure(f"render window is {win.GetSize()}, not {W} x {H}")
     if args.mapper == "gpu" and mapper.GetClassName() != "vtkOpenGLGPUVolumeRayCastMapper":
@@ -317,16 +318,18 @@ def render(args, sc, vol):
     np.ascontiguousarray(img, "<f4").tofile(tmp)
     os.replace(tmp, args.out)
     from vtkmodules.vtkCommonCore import vtkVersion
-    print(json.dumps({"mapper": args.mapper, "class": mapper.GetClassName(), "render_seconds": times[1],
-                      "first_render_seconds": times[0], "width": W, "height": H,
+    print(json.dumps({"mapper": args.mapper, "class": mapper.GetClassName(), "render_seconds": min(times[1:]),
+                      "timed_render_seconds": times[1:], "first_render_seconds": times[0], "width": W, "height": H,
                       "sample_distance": float(sc.get("step", 0.01)), "vtk": vtkVersion.GetVTKVersion()}))
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--mapper", choices=("fp", "gpu"), required=True)
+    p.add_argument("--timed", type=int, default=1, help="timed renders after the first; the fastest is reported")
     p.add_argument("scene"); p.add_argument("volume"); p.add_argument("out")
     args = p.parse_args()
+    if args.timed < 1: p.error("--timed must be at least 1")
     try:
         sc, vol = prepare(args)
     except Refusal as e:

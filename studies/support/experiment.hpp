@@ -1,0 +1,55 @@
+#pragma once
+// A refinement experiment as the studies define and run it.
+#include <chrono>
+#include <cstddef>
+#include <mutex>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include <vrquad/raycast/parallel.hpp>
+#include <vrquad/raycast/scene.hpp>
+#include <vrquad/raycast/verify.hpp>
+
+#include "verdict.hpp"
+
+namespace vrquad::studies {
+
+// The definition (which renderer refines what, in which scene, verified how) and, once run, what
+// verify found. The labels name it in tables and logs: the renderer ("vrquad" is vrquad's own),
+// the refined parameter and projection as to_string names them, the scene's short name and what it
+// is measured against.
+struct Experiment {
+  std::string renderer = "vrquad", refine, projection, label, reference;
+  Scene scene;
+  VerifyOptions options;
+  VerifyResult result;
+  double seconds = 0;  // the verify run's wall time
+  bool is_control() const { return renderer == "vrquad"; }
+};
+
+// Verifies every experiment, `at_once` at a time, with the renderer renderer_for(e) returns (an
+// empty one is vrquad's own), and logs a line per run as it ends: describe(e), the orders, and
+// MISSED where vrquad's own run missed (a control) or "(not met)" where another renderer's did (a
+// finding), then the renderer's failure if it failed. True when every control passed.
+template <class Describe, class RendererFor>
+bool run_experiments(std::vector<Experiment>& runs, unsigned at_once, std::ostream& log, Describe describe,
+                     RendererFor renderer_for) {
+  std::mutex log_mutex;
+  parallel_for(runs.size(), at_once, [&](std::size_t k) {
+    Experiment& e = runs[k];
+    const auto t0 = std::chrono::steady_clock::now();
+    e.result = verify(e.scene, e.options, renderer_for(e));
+    e.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const std::lock_guard lock(log_mutex);
+    log << "  " << describe(e) << ": k = " << observed_text(e.result, "-") << " expected " << order_text(e.result.expected)
+        << (e.result.pass ? "" : e.is_control() ? "  MISSED" : "  (not met)") << " [" << num(e.seconds, 3) << " s]\n";
+    if (!e.result.failure.empty()) log << "  the renderer FAILED:\n" << e.result.failure << "\n";
+    log.flush();
+  });
+  bool pass = true;
+  for (const auto& e : runs) pass = pass && (!e.is_control() || e.result.pass);
+  return pass;
+}
+
+}  // namespace vrquad::studies
