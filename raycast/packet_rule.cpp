@@ -392,9 +392,10 @@ HWY_FLATTEN void shade(const Scene& scene, std::size_t j, std::size_t i0, Image&
 }
 
 // Rows [j0, j1) of the image with the scene's transmittance and this unit's rule as outer rule (in
-// the unnamed namespace: each unit has its own), a column of packets at a time (see band_rows). The fused unit takes the rule as inner rule too,
-// inlined; the mixed unit any other inner rule, through its table. Inlined, Riemann's own pair ran
-// 1.2 times as fast as through the table (vrquad bench, parallel); the richer rules within noise.
+// the unnamed namespace: each unit has its own), a column of packets at a time (see band_rows).
+// The fused unit takes the rule as inner rule too, inlined; the mixed unit any other inner rule,
+// through its table. Inlined, Riemann's own pair ran 1.2 times as fast as through the table (vrquad
+// bench, parallel); the richer rules within noise.
 void ShadeRows(const Scene& scene, std::size_t j0, std::size_t j1, Image& image) {
 #if VRQUAD_PACKET_MIXED
   dispatch<StepRules, std::tuple<Outer>, CasterTransmittances, CasterSummations>(

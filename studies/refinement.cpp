@@ -73,14 +73,10 @@ class Study {
 
   void add(Refine refine, Projection p, const std::string& scene, bool known, std::size_t levels,
            const std::function<void(Scene&)>& setup = {}) {
-    Run r{"vrquad", to_string(refine), to_string(p), scene, known ? "exact" : "none", base_scene(scene, p), {}, {}};
+    Run& r = runs_.emplace_back(refinement_experiment("vrquad", refine, p, scene, known ? "exact" : "none", base_scene(scene, p), levels));
     r.scene.threads = o_.threads;
     if (setup) setup(r.scene);
-    r.options.refine = refine;
-    r.options.levels = levels;
     r.options.known_solution = known;
-    r.options.floor = 1e-13;  // images in double: rounding of a pixel is a few eps of I <= 1 times n
-    runs_.push_back(std::move(r));
   }
 
   bool run_all(std::ostream& os) {

@@ -185,12 +185,8 @@ std::vector<Run> refinement_runs(const Options& o, const std::vector<std::string
   for (const auto& name : renderers)
     for (Projection p : {Projection::parallel, Projection::perspective}) {
       const auto add = [&](Refine refine, const std::string& scene, std::size_t levels, const std::function<void(Scene&)>& setup) {
-        Run r{name, to_string(refine), to_string(p), scene, "", base_scene(p, true), {}, {}};
-        setup(r.scene);
-        r.options.refine = refine;
-        r.options.levels = levels;
-        r.options.floor = 1e-13;
-        runs.push_back(std::move(r));
+        runs.push_back(refinement_experiment(name, refine, p, scene, "", base_scene(p, true), levels));
+        setup(runs.back().scene);
       };
       const auto image = [&](Scene& s) { s.width = s.height = o.quick ? 16 : 32; };
       add(Refine::step, "xyz 2^3", step_levels, [&](Scene& s) { image(s), s.step = 0.25; });

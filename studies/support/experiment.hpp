@@ -5,6 +5,7 @@
 #include <mutex>
 #include <ostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <vrquad/raycast/parallel.hpp>
@@ -27,6 +28,17 @@ struct Experiment {
   double seconds = 0;  // the verify run's wall time
   bool is_control() const { return renderer == "vrquad"; }
 };
+
+// An experiment refining `refine` over `levels` levels of `scene` (verify's defaults otherwise),
+// with the rounding floor of an image in double: a pixel's rounding is a few eps of I <= 1 times n.
+inline Experiment refinement_experiment(const std::string& renderer, Refine refine, Projection projection, const std::string& label,
+                                        const std::string& reference, Scene scene, std::size_t levels) {
+  Experiment e{renderer, to_string(refine), to_string(projection), label, reference, std::move(scene), {}, {}};
+  e.options.refine = refine;
+  e.options.levels = levels;
+  e.options.floor = 1e-13;
+  return e;
+}
 
 // Verifies every experiment, `at_once` at a time, with the renderer renderer_for(e) returns (an
 // empty one is vrquad's own), and logs a line per run as it ends: describe(e), the orders, and
