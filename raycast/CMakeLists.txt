@@ -11,13 +11,14 @@ find_package(hwy 1.0 REQUIRED CONFIG)  # Google Highway: the packet kernel per i
 
 # The file formats alone (scenes, volumes, images): all the fuzz targets link, so the fuzz build
 # compiles three units instead of the casters' thirty.
-add_library(vrquad_raycast_files OBJECT image_io.cpp volume_io.cpp scene.cpp)
+add_library(vrquad_raycast_files OBJECT io/image_io.cpp io/volume_io.cpp io/scene_file.cpp problem/scene.cpp)
 target_include_directories(vrquad_raycast_files PUBLIC $<BUILD_INTERFACE:${VRQUAD_BUILD_INCLUDE}>)
 target_link_libraries(vrquad_raycast_files
   PUBLIC vrquad::quadrature nlohmann_json::nlohmann_json
   PRIVATE OpenEXR::OpenEXR PNG::PNG teem vrquad_warnings)
 
-add_library(vrquad_raycast STATIC $<TARGET_OBJECTS:vrquad_raycast_files> render.cpp exact.cpp packet.cpp verify.cpp process.cpp external.cpp)
+add_library(vrquad_raycast STATIC $<TARGET_OBJECTS:vrquad_raycast_files> cast/render.cpp cast/packet.cpp exact/exact.cpp
+            verify/verify.cpp external/external.cpp external/process.cpp)
 add_library(vrquad::raycast ALIAS vrquad_raycast)
 set_target_properties(vrquad_raycast PROPERTIES EXPORT_NAME raycast)
 target_include_directories(vrquad_raycast PUBLIC
@@ -55,7 +56,7 @@ foreach(rule RANGE ${_last})
     if(part STREQUAL "packet_mixed")
       set(_mixed 1)
     endif()
-    add_library(vrquad_${part}_rule_${rule} OBJECT ${_source}_rule.cpp)
+    add_library(vrquad_${part}_rule_${rule} OBJECT cast/${_source}_rule.cpp)
     target_compile_definitions(vrquad_${part}_rule_${rule} PRIVATE VRQUAD_INNER_RULE=${rule} VRQUAD_PACKET_MIXED=${_mixed}
                                ${VRQUAD_HWY_DISABLED})
     target_link_libraries(vrquad_${part}_rule_${rule} PRIVATE vrquad::quadrature nlohmann_json::nlohmann_json hwy::hwy vrquad_warnings)

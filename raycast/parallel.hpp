@@ -1,7 +1,8 @@
 #pragma once
-// parallel_for: f(k) for every k in [0, count) on a few threads, indices handed out one at a time
-// (so uneven jobs balance). The first exception a job throws stops the jobs not yet started and is
-// rethrown on the caller's thread once every thread has joined.
+// The threads every part of raycast/ runs on. parallel_for: f(k) for every k in [0, count) on a few
+// threads, indices handed out one at a time (so uneven jobs balance). The first exception a job
+// throws stops the jobs not yet started and is rethrown on the caller's thread once every thread
+// has joined. for_each_pixel: an image computed pixel by pixel on them.
 #include <algorithm>
 #include <atomic>
 #include <cstddef>
@@ -9,6 +10,8 @@
 #include <mutex>
 #include <thread>
 #include <vector>
+
+#include <vrquad/raycast/problem/image.hpp>
 
 namespace vrquad {
 
@@ -35,6 +38,19 @@ void parallel_for(std::size_t count, unsigned threads, const F& f) {
     work();
   }
   if (failure) std::rethrow_exception(failure);
+}
+
+// Runs shade(i, j) -> Rgba for every pixel on `threads` threads (rows handed out one at a time).
+template <class Shade>
+Image for_each_pixel(std::size_t width, std::size_t height, unsigned threads, const Shade& shade) {
+  Image image(width, height);
+  parallel_for(height, threads, [&](std::size_t j) {
+    for (std::size_t i = 0; i < width; ++i) {
+      const Rgba v = shade(i, j);
+      for (int c = 0; c < 4; ++c) image.at(i, j, c) = v[c];
+    }
+  });
+  return image;
 }
 
 }  // namespace vrquad

@@ -23,8 +23,8 @@
 #include <string>
 #include <vector>
 
-#include <vrquad/raycast/packet.hpp>
-#include <vrquad/raycast/render.hpp>
+#include <vrquad/raycast/cast/packet.hpp>
+#include <vrquad/raycast/cast/render.hpp>
 
 #include "support/output.hpp"
 #include "support/speed.hpp"

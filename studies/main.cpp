@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <string>
 
-#include <vrquad/raycast/packet.hpp>
+#include <vrquad/raycast/cast/packet.hpp>
 
 #include "bench.hpp"
 #include "mutations.hpp"

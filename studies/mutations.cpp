@@ -41,9 +41,9 @@
 
 #include <vrquad/quadrature/riemann.hpp>
 #include <vrquad/quadrature/trapezoid.hpp>
-#include <vrquad/raycast/exact.hpp>
-#include <vrquad/raycast/render.hpp>
-#include <vrquad/raycast/verify.hpp>
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/exact/exact.hpp>
+#include <vrquad/raycast/verify/verify.hpp>
 
 #include "mutations/catalogue.hpp"
 #include "support/output.hpp"

@@ -21,10 +21,10 @@
 #include <string>
 #include <vector>
 
-#include <vrquad/raycast/exact.hpp>
-#include <vrquad/raycast/image_io.hpp>
-#include <vrquad/raycast/render.hpp>
-#include <vrquad/raycast/verify.hpp>
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/exact/exact.hpp>
+#include <vrquad/raycast/io/image_io.hpp>
+#include <vrquad/raycast/verify/verify.hpp>
 
 #include "render_verify.hpp"
 #include "support/experiment.hpp"

@@ -1,6 +1,6 @@
 // vrquad render SCENE.json -o OUT.exr: one image.
 // vrquad verify SCENE.json --refine step|grid|pixel [--renderer CMD]: Algorithm 1 on that scene, for
-// vrquad's renderer or another program (raycast/external.hpp).
+// vrquad's renderer or another program (raycast/external/external.hpp).
 #include "render_verify.hpp"
 
 #include <chrono>
@@ -9,9 +9,10 @@
 #include <memory>
 
 #include <nlohmann/json.hpp>
-#include <vrquad/raycast/external.hpp>
-#include <vrquad/raycast/image_io.hpp>
-#include <vrquad/raycast/render.hpp>
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/external/external.hpp>
+#include <vrquad/raycast/io/image_io.hpp>
+#include <vrquad/raycast/io/scene_file.hpp>
 
 #include "support/verdict.hpp"
 

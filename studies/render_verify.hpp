@@ -4,9 +4,9 @@
 #include <map>
 #include <string>
 
-#include <vrquad/raycast/image.hpp>
-#include <vrquad/raycast/scene.hpp>
-#include <vrquad/raycast/verify.hpp>
+#include <vrquad/raycast/problem/image.hpp>
+#include <vrquad/raycast/problem/scene.hpp>
+#include <vrquad/raycast/verify/verify.hpp>
 
 #include "support/output.hpp"
 

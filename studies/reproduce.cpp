@@ -26,7 +26,7 @@
 #include <thread>
 #include <vector>
 
-#include <vrquad/raycast/process.hpp>
+#include <vrquad/raycast/external/process.hpp>
 
 #include "support/output.hpp"
 #include "support/report.hpp"

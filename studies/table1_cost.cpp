@@ -13,9 +13,9 @@
 #include <vrquad/quadrature/convergence.hpp>
 #include <vrquad/quadrature/integrand.hpp>
 #include <vrquad/quadrature/rules.hpp>
-#include <vrquad/raycast/packet_path.hpp>
-#include <vrquad/raycast/render.hpp>
-#include <vrquad/raycast/scene.hpp>
+#include <vrquad/raycast/cast/packet_path.hpp>
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/problem/scene.hpp>
 
 #include "support/output.hpp"
 #include "support/speed.hpp"

@@ -1,7 +1,7 @@
 // vrquad vtk: VTK 9.1's volume mappers verified as black boxes (section 6.3 of Etiene et al. did
 // this for VTK 5.6), beside vrquad's own renderer on the same scenes.
 //
-// Each mapper runs through the external-renderer protocol (raycast/external.hpp) with the adapter
+// Each mapper runs through the external-renderer protocol (raycast/external/external.hpp) with the adapter
 // studies/vtk/vtk_render.py under xvfb-run: vtkFixedPointVolumeRayCastMapper ("fp") and
 // vtkGPUVolumeRayCastMapper ("gpu", OpenGL on Mesa's software rasterizer here).
 //
@@ -41,11 +41,11 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
-#include <vrquad/raycast/exact.hpp>
-#include <vrquad/raycast/external.hpp>
-#include <vrquad/raycast/process.hpp>
-#include <vrquad/raycast/render.hpp>
-#include <vrquad/raycast/verify.hpp>
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/exact/exact.hpp>
+#include <vrquad/raycast/external/external.hpp>
+#include <vrquad/raycast/external/process.hpp>
+#include <vrquad/raycast/verify/verify.hpp>
 
 #include "render_verify.hpp"
 #include "support/experiment.hpp"

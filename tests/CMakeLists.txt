@@ -32,9 +32,12 @@ target_compile_options(vrquad_tests PRIVATE ${VRQUAD_TEST_OPTIMIZATION})
 # What most of the 15 units include, parsed once: Catch2 and the casters' headers took 2 to 4 s of
 # each unit.
 target_precompile_headers(vrquad_tests PRIVATE <catch2/catch.hpp> <vrquad/quadrature/rules.hpp>
-                          <vrquad/raycast/caster.hpp> <vrquad/raycast/render.hpp> <cmath> <filesystem> <limits>
+                          <vrquad/raycast/cast/caster.hpp> <vrquad/raycast/cast/render.hpp> <cmath> <filesystem> <limits>
                           <string> <vector>)
 catch_discover_tests(vrquad_tests)
+
+# The parts include one another in one direction only (layout.cmake).
+add_test(NAME layout COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layout.cmake)
 
 # The installed package works from another project: install to a scratch prefix, then configure,
 # build and run tests/consumer against it.

@@ -20,9 +20,9 @@
 #include <string>
 #include <string_view>
 #include <vector>
-#include <vrquad/raycast/caster.hpp>
-#include <vrquad/raycast/render.hpp>
-#include <vrquad/raycast/packet.hpp>
+#include <vrquad/raycast/cast/caster.hpp>
+#include <vrquad/raycast/cast/packet.hpp>
+#include <vrquad/raycast/cast/render.hpp>
 
 #include "../support/speed.hpp"
 

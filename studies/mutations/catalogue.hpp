@@ -8,8 +8,8 @@
 
 #include <vrquad/quadrature/riemann.hpp>
 #include <vrquad/quadrature/trapezoid.hpp>
-#include <vrquad/raycast/render.hpp>
-#include <vrquad/raycast/verify.hpp>
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/verify/verify.hpp>
 
 #include "defects.hpp"
 

@@ -1,7 +1,7 @@
 #pragma once
 // The defects of the mutation study: Table 3 of Etiene et al. (section 7.1) and the issues the
 // paper found in real renderers (section 6.3), each written as a defective stage policy (or
-// transmittance policy) for the caster of raycast/caster.hpp. Each derives from StandardStages and
+// transmittance policy) for the caster of raycast/cast/caster.hpp. Each derives from StandardStages and
 // replaces the one stage it breaks, so a defect is a type the production code never sees.
 //
 // Voxel space is the grid's sample-index space (Grid::to_voxel); the stages that the paper puts in
@@ -13,8 +13,8 @@
 
 #include <Eigen/Geometry>
 
-#include <vrquad/raycast/caster.hpp>
-#include <vrquad/raycast/render.hpp>
+#include <vrquad/raycast/cast/caster.hpp>
+#include <vrquad/raycast/cast/render.hpp>
 
 namespace vrquad::studies::mutations {
 

@@ -9,8 +9,8 @@
 #include <vector>
 
 #include <vrquad/raycast/parallel.hpp>
-#include <vrquad/raycast/scene.hpp>
-#include <vrquad/raycast/verify.hpp>
+#include <vrquad/raycast/problem/scene.hpp>
+#include <vrquad/raycast/verify/verify.hpp>
 
 #include "verdict.hpp"
 

@@ -1,7 +1,7 @@
 #include "output.hpp"
 
-#include <vrquad/raycast/image_io.hpp>
 #include <vrquad/quadrature/text.hpp>
+#include <vrquad/raycast/io/image_io.hpp>
 
 #include <algorithm>
 #include <cmath>

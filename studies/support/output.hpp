@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include <vrquad/raycast/image.hpp>
+#include <vrquad/raycast/problem/image.hpp>
 
 namespace vrquad::studies {
 

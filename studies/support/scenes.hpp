@@ -1,6 +1,6 @@
 #pragma once
 // What the studies' scenes share.
-#include <vrquad/raycast/camera.hpp>
+#include <vrquad/raycast/problem/camera.hpp>
 
 namespace vrquad::studies {
 

@@ -10,9 +10,9 @@
 #include <functional>
 #include <variant>
 
-#include <vrquad/raycast/scene.hpp>
-#include <vrquad/raycast/image.hpp>
-#include <vrquad/raycast/render.hpp>
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/problem/image.hpp>
+#include <vrquad/raycast/problem/scene.hpp>
 
 namespace vrquad::studies {
 

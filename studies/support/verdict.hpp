@@ -1,10 +1,10 @@
 #pragma once
-// How every study writes a verify result (raycast/verify.hpp) in its log lines, tables and CSVs,
+// How every study writes a verify result (raycast/verify/verify.hpp) in its log lines, tables and CSVs,
 // so that an order reads the same wherever it is printed.
 #include <cmath>
 #include <string>
 
-#include <vrquad/raycast/verify.hpp>
+#include <vrquad/raycast/verify/verify.hpp>
 
 #include "output.hpp"
 

@@ -32,7 +32,7 @@ class VtkFailure(Exception):
 # ---------------------------------------------------------------- scene pieces
 
 def tf_eval(tf, s):
-    """vrquad's transfer functions (raycast/transfer.hpp), vectorised over the numpy array s."""
+    """vrquad's transfer functions (raycast/problem/transfer.hpp), vectorised over the numpy array s."""
     t, k = tf.get("type"), float(tf.get("scale", 1.0))
     if t == "identity": return k * s
     if t == "sin": return k * np.sin(s)

@@ -9,9 +9,9 @@
 #include <vrquad/quadrature/order_fit.hpp>
 #include <vrquad/quadrature/rules.hpp>
 #include <vrquad/quadrature/vri.hpp>
-#include <vrquad/raycast/render.hpp>
-#include <vrquad/raycast/scene.hpp>
-#include <vrquad/raycast/verify.hpp>
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/io/scene_file.hpp>
+#include <vrquad/raycast/verify/verify.hpp>
 
 int main() {
   const vrquad::Table1Ray<double> ray(1.0);

@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-#include <vrquad/raycast/volume_io.hpp>
+#include <vrquad/raycast/io/volume_io.hpp>
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::string file = "/tmp/vrquad-fuzz-" + std::to_string(::getpid()) + ".nrrd";

@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include <vrquad/raycast/scene.hpp>
+#include <vrquad/raycast/io/scene_file.hpp>
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);

@@ -1,10 +1,10 @@
 // Cameras, ray-box intersection and step counts: the geometry every pixel starts from.
 #include <catch2/catch.hpp>
 
-#include <vrquad/raycast/camera.hpp>
-#include <vrquad/raycast/geometry.hpp>
-#include <vrquad/raycast/render.hpp>
-#include <vrquad/raycast/scene.hpp>
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/problem/camera.hpp>
+#include <vrquad/raycast/problem/geometry.hpp>
+#include <vrquad/raycast/problem/scene.hpp>
 
 #include <cmath>
 #include <cstddef>

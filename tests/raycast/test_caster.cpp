@@ -5,10 +5,10 @@
 #include <vrquad/quadrature/integrand.hpp>
 #include <vrquad/quadrature/reference.hpp>
 #include <vrquad/quadrature/rules.hpp>
-#include <vrquad/raycast/caster.hpp>
-#include <vrquad/raycast/exact.hpp>
-#include <vrquad/raycast/render.hpp>
-#include <vrquad/raycast/scene.hpp>
+#include <vrquad/raycast/cast/caster.hpp>
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/exact/exact.hpp>
+#include <vrquad/raycast/problem/scene.hpp>
 
 #include <boost/math/quadrature/gauss.hpp>
 #include <boost/math/quadrature/gauss_kronrod.hpp>

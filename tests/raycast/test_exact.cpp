@@ -7,9 +7,9 @@
 #include <vrquad/quadrature/reference.hpp>
 #include <vrquad/quadrature/riemann.hpp>
 #include <vrquad/quadrature/trapezoid.hpp>
-#include <vrquad/raycast/caster.hpp>
-#include <vrquad/raycast/exact.hpp>
-#include <vrquad/raycast/verify.hpp>
+#include <vrquad/raycast/cast/caster.hpp>
+#include <vrquad/raycast/exact/exact.hpp>
+#include <vrquad/raycast/verify/verify.hpp>
 
 #include <cmath>
 #include <limits>

@@ -1,12 +1,13 @@
-// Child processes and the external-renderer protocol (raycast/process.hpp, external.hpp).
+// Child processes and the external-renderer protocol (raycast/external/process.hpp, external.hpp).
 #include <catch2/catch.hpp>
 
 #include "../support/scratch.hpp"
 
-#include <vrquad/raycast/external.hpp>
-#include <vrquad/raycast/process.hpp>
-#include <vrquad/raycast/render.hpp>
-#include <vrquad/raycast/verify.hpp>
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/external/external.hpp>
+#include <vrquad/raycast/external/process.hpp>
+#include <vrquad/raycast/io/scene_file.hpp>
+#include <vrquad/raycast/verify/verify.hpp>
 
 #include <signal.h>
 

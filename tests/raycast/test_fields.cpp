@@ -2,10 +2,10 @@
 #include <catch2/catch.hpp>
 
 #include <vrquad/quadrature/random.hpp>
-#include <vrquad/raycast/exact.hpp>
-#include <vrquad/raycast/field.hpp>
-#include <vrquad/raycast/geometry.hpp>
-#include <vrquad/raycast/transfer.hpp>
+#include <vrquad/raycast/exact/exact.hpp>
+#include <vrquad/raycast/problem/field.hpp>
+#include <vrquad/raycast/problem/geometry.hpp>
+#include <vrquad/raycast/problem/transfer.hpp>
 
 #include <algorithm>
 #include <array>

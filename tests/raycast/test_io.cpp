@@ -3,8 +3,8 @@
 
 #include "../support/scratch.hpp"
 
-#include <vrquad/raycast/image_io.hpp>
-#include <vrquad/raycast/volume_io.hpp>
+#include <vrquad/raycast/io/image_io.hpp>
+#include <vrquad/raycast/io/volume_io.hpp>
 
 #include <chrono>
 #include <cmath>

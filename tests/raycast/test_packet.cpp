@@ -5,9 +5,9 @@
 #include <cmath>
 #include <string>
 #include <vector>
-#include <vrquad/raycast/caster.hpp>
-#include <vrquad/raycast/packet.hpp>
-#include <vrquad/raycast/render.hpp>
+#include <vrquad/raycast/cast/caster.hpp>
+#include <vrquad/raycast/cast/packet.hpp>
+#include <vrquad/raycast/cast/render.hpp>
 
 using namespace vrquad;
 

@@ -3,9 +3,10 @@
 
 #include "../support/scratch.hpp"
 
-#include <vrquad/raycast/render.hpp>
-#include <vrquad/raycast/scene.hpp>
-#include <vrquad/raycast/volume_io.hpp>
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/io/scene_file.hpp>
+#include <vrquad/raycast/io/volume_io.hpp>
+#include <vrquad/raycast/problem/scene.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -399,7 +400,7 @@ TEST_CASE("load_scene errors name the file", "[raycast][scene]") {
   CHECK(load_scene(good).step == 0.5);
 }
 
-// Integer keys are read as uint64 and then narrowed with int(...) / unsigned(...) in scene.cpp,
+// Integer keys are read as uint64 and then narrowed with int(...) / unsigned(...) in io/scene_file.cpp,
 // so 2^32 + 15 quantization bits wrap to 15 and 2^32 + 1 threads to 1 instead of being refused.
 TEST_CASE("Out-of-range integer keys are refused rather than wrapped", "[raycast][scene]") {
   json j = minimal();
@@ -410,7 +411,7 @@ TEST_CASE("Out-of-range integer keys are refused rather than wrapped", "[raycast
   CHECK_THAT(error_of(j), Contains("threads"));
 }
 
-// Regression (scene.cpp, read_sizes): a size had to satisfy is_number_unsigned(), which only parsed JSON
+// Regression (io/scene_file.cpp, read_sizes): a size had to satisfy is_number_unsigned(), which only parsed JSON
 // gives; a json built in code from int literals holds signed integers, so {"size": [3, 3, 3]} is
 // refused with "every size must be an integer >= 2, got 3". Reader::integer accepts both.
 TEST_CASE("Grid sizes given as signed JSON integers are accepted", "[raycast][scene]") {

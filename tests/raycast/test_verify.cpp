@@ -5,10 +5,10 @@
 // first-order correction of the local orders stays below ~0.1; a wrong order misses by >= 0.5.
 #include <catch2/catch.hpp>
 
-#include <vrquad/raycast/exact.hpp>
-#include <vrquad/raycast/render.hpp>
-#include <vrquad/raycast/scene.hpp>
-#include <vrquad/raycast/verify.hpp>
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/exact/exact.hpp>
+#include <vrquad/raycast/problem/scene.hpp>
+#include <vrquad/raycast/verify/verify.hpp>
 
 #include <cmath>
 #include <cstddef>
@@ -225,7 +225,7 @@ TEST_CASE("Tables in the transfer functions lower the expected step order", "[ra
   CHECK(r.pass);
 }
 
-// Regression (scene.cpp, smoothness_order): only the kind of tau and C was inspected, so an
+// Regression (problem/scene.cpp, smoothness_order): only the kind of tau and C was inspected, so an
 // opacity-corrected table (Kind::opacity wrapping a piecewise or ramp alpha) counts as smooth.
 // A correct trapezoid renderer with a sample-and-hold opacity table converges at order 1 and is
 // then reported as failing against an expected order of 2.

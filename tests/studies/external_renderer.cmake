@@ -1,4 +1,4 @@
-# The external-renderer protocol (raycast/external.hpp) end to end, with vrquad's own renderer as
+# The external-renderer protocol (raycast/external/external.hpp) end to end, with vrquad's own renderer as
 # the external program and with a deliberately broken one (broken_renderer.sh).
 #
 # vrquad through the protocol must give the built-in path's E_i at every level, up to the

@@ -7,7 +7,7 @@
 #include <map>
 #include <string>
 
-#include "image.hpp"
+#include <vrquad/raycast/problem/image.hpp>
 
 namespace vrquad {
 

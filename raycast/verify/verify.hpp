@@ -24,8 +24,8 @@
 
 #include <vrquad/quadrature/order_fit.hpp>
 
-#include "image.hpp"
-#include "scene.hpp"
+#include <vrquad/raycast/problem/image.hpp>
+#include <vrquad/raycast/problem/scene.hpp>
 
 namespace vrquad {
 

@@ -17,9 +17,9 @@
 #include <vrquad/quadrature/random.hpp>
 #include <vrquad/quadrature/vri.hpp>
 
-#include "image.hpp"
-#include "parallel.hpp"
-#include "scene.hpp"
+#include <vrquad/raycast/parallel.hpp>
+#include <vrquad/raycast/problem/image.hpp>
+#include <vrquad/raycast/problem/scene.hpp>
 
 namespace vrquad {
 
@@ -152,19 +152,6 @@ Rgba cast_ray(const Scene& scene, const Ray& ray, std::uint64_t stream, Inner in
     out[3] = 1 - double(r.transmittance);
   }
   return out;
-}
-
-// Runs shade(i, j) -> Rgba for every pixel on `threads` threads (rows handed out one at a time).
-template <class Shade>
-Image for_each_pixel(std::size_t width, std::size_t height, unsigned threads, const Shade& shade) {
-  Image image(width, height);
-  parallel_for(height, threads, [&](std::size_t j) {
-    for (std::size_t i = 0; i < width; ++i) {
-      const Rgba v = shade(i, j);
-      for (int c = 0; c < 4; ++c) image.at(i, j, c) = v[c];
-    }
-  });
-  return image;
 }
 
 // The image by the caster. The scene's loop effects are always in the loop, tested after each step

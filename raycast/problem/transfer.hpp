@@ -93,7 +93,7 @@ class TransferFunction {
     if (kind_ == Kind::ramp || kind_ == Kind::piecewise_linear) return 2;
     return HUGE_VAL;
   }
-  // Tables and the opacity's alpha, for writing a scene back (scene.cpp).
+  // Tables and the opacity's alpha, for writing a scene back (io/scene_file.cpp).
   const std::vector<double>& table_x() const { return x_; }
   const std::vector<double>& table_y() const { return y_; }
   const TransferFunction* opacity() const { return inner_.get(); }

@@ -6,8 +6,8 @@
 #include <cstdint>
 
 #include "caster.hpp"
-#include "image.hpp"
-#include "scene.hpp"
+#include <vrquad/raycast/problem/image.hpp>
+#include <vrquad/raycast/problem/scene.hpp>
 
 namespace vrquad::detail {
 

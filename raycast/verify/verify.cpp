@@ -8,8 +8,8 @@
 
 #include <vrquad/quadrature/text.hpp>
 
-#include "exact.hpp"
-#include "render.hpp"
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/exact/exact.hpp>
 
 namespace vrquad {
 

@@ -11,7 +11,7 @@
 
 #include <vrquad/quadrature/lanes.hpp>
 
-#include "scene.hpp"
+#include <vrquad/raycast/problem/scene.hpp>
 
 namespace vrquad::packet {
 

@@ -26,7 +26,7 @@
 #include "packet_path.hpp"
 
 #undef HWY_TARGET_INCLUDE
-#define HWY_TARGET_INCLUDE "vrquad/raycast/packet_rule.cpp"  // from the include path
+#define HWY_TARGET_INCLUDE "vrquad/raycast/cast/packet_rule.cpp"  // from the include path
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 
 #include <hwy/highway.h>

@@ -1,14 +1,11 @@
 #pragma once
-// A scene: everything one image depends on. Built in code or read from JSON (scene.cpp; the keys
-// are documented in raycast/README.md, "Scene files").
+// A scene: everything one image depends on. Built in code or read from a scene file
+// (io/scene_file.hpp; the keys are documented in raycast/README.md, "Scene files").
 #include <cstddef>
 #include <cstdint>
-#include <filesystem>
 #include <optional>
 #include <string>
 #include <variant>
-
-#include <nlohmann/json_fwd.hpp>
 
 #include <vrquad/quadrature/composition.hpp>
 
@@ -39,6 +36,9 @@ struct Effects {
 // take the other transmittances and summations on one ray (integrate_vri).
 using CasterTransmittances = std::tuple<ExactExp, ProductTransmittance>;
 using CasterSummations = std::tuple<SummationPolicy<CompensatedSum>>;
+// Throws std::invalid_argument unless the casters compile c (its transmittance and summation are
+// among the above; every rule is compiled).
+void require_caster_composition(const Composition& c);
 
 struct Scene {
   Field field = TrilinearPolynomial{};
@@ -57,15 +57,6 @@ struct Scene {
 
   void validate() const;    // throws std::invalid_argument naming the bad member
 };
-
-// Reads a scene file. Errors (std::invalid_argument) name the file and the key: malformed JSON,
-// unknown keys, wrong types, out-of-range values, missing or bad volume files, and grids of more
-// than max_samples samples (refused before allocating; the default, field.hpp's max_grid_samples,
-// is 12 GB of doubles; a caller with less memory, such as the fuzz harness, passes its own).
-Scene load_scene(const std::filesystem::path& file);
-Scene scene_from_json(const nlohmann::json& j, const std::filesystem::path& base_dir = ".",
-                      double max_samples = max_grid_samples);
-nlohmann::json scene_to_json(const Scene& scene);  // volumes are summarized, not embedded
 
 // A field's smoothness along rays bounds what a rule can reach: a grid's s has kinks at cell faces
 // (continuous, derivative jumps), a piecewise-linear transfer function adds kinks and a

@@ -5,7 +5,7 @@
 
 #include <vrquad/quadrature/rules.hpp>
 
-#include "exact.hpp"
+#include <vrquad/raycast/exact/exact.hpp>
 #include "packet.hpp"
 #include "render_rule.hpp"
 

@@ -10,7 +10,7 @@
 
 #include <vrquad/quadrature/reference.hpp>
 
-#include "caster.hpp"
+#include <vrquad/raycast/parallel.hpp>
 
 namespace vrquad {
 

@@ -5,8 +5,8 @@
 #include <string>
 
 #include "caster.hpp"
-#include "image.hpp"
-#include "scene.hpp"
+#include <vrquad/raycast/problem/image.hpp>
+#include <vrquad/raycast/problem/scene.hpp>
 
 namespace vrquad {
 

@@ -1,6 +1,6 @@
 #include "volume_io.hpp"
 
-#include "field.hpp"
+#include <vrquad/raycast/problem/field.hpp>
 #include "image_io.hpp"
 
 #include <teem/nrrd.h>

@@ -12,7 +12,7 @@
 #include <hwy/targets.h>
 
 #include "caster.hpp"
-#include "parallel.hpp"
+#include <vrquad/raycast/parallel.hpp>
 
 namespace vrquad {
 

@@ -28,9 +28,9 @@
 
 #include <vrquad/quadrature/rules.hpp>
 
-#include "image.hpp"
+#include <vrquad/raycast/problem/image.hpp>
 #include "packet_path.hpp"
-#include "scene.hpp"
+#include <vrquad/raycast/problem/scene.hpp>
 
 namespace vrquad {
 

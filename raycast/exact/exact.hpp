@@ -30,11 +30,11 @@
 #include <variant>
 #include <vector>
 
-#include "camera.hpp"
-#include "field.hpp"
-#include "geometry.hpp"
-#include "image.hpp"
-#include "scene.hpp"
+#include <vrquad/raycast/problem/camera.hpp>
+#include <vrquad/raycast/problem/field.hpp>
+#include <vrquad/raycast/problem/geometry.hpp>
+#include <vrquad/raycast/problem/image.hpp>
+#include <vrquad/raycast/problem/scene.hpp>
 
 // Compiled once, in exact.cpp: the adaptive integrals (Boost.Math's Gauss-Kronrod) cost every
 // including unit seconds.

@@ -14,7 +14,7 @@
 #include <filesystem>
 #include <vector>
 
-#include "field.hpp"
+#include <vrquad/raycast/problem/field.hpp>
 
 namespace vrquad {
 
