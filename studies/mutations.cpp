@@ -176,8 +176,7 @@ using Outcomes = std::vector<std::vector<Outcome>>;
 // report) and for the CSV; and the verdicts.
 struct Tables {
   Row header{"#", "defect", "Table 3", "k Table 3", "paper protocol", "k paper"};
-  Row csv_header{"defect", "name", "stage", "paper_detected", "paper_k", "detected_paper_protocol", "k_paper_protocol",
-                 "detected", "k_full_protocol", "detected_by"};
+  Row csv_header = mutations_csv.header();
   std::vector<Row> rows, csv;
   bool false_alarm = false, missed = false;
   std::vector<std::string> misses;

@@ -99,8 +99,7 @@ Row summary_row(const Run& r) {
           order_text(r.result.expected), observed_text(r.result), fit_levels_text(r.result), r.result.pass ? "true" : "false"};
 }
 
-const Row summary_header{"refine", "projection", "scene", "inner", "outer", "transmittance", "reference",
-                         "expected_order", "observed_order", "fit_levels", "pass"};
+const Row summary_header = refinement_csv.header();
 
 // Seconds per image to reach each target error, from a run's levels (empty: not reached).
 // The kernel column names what ran (render_kernel).

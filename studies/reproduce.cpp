@@ -28,8 +28,13 @@
 
 #include <vrquad/raycast/external/process.hpp>
 
+#include "mutations.hpp"
+#include "refinement.hpp"
+#include "stability.hpp"
 #include "support/output.hpp"
 #include "support/report.hpp"
+#include "table1.hpp"
+#include "vtk.hpp"
 
 namespace vrquad::studies {
 namespace {
@@ -128,96 +133,92 @@ std::string section_of(const std::string& study, const fs::path& dir) {
   return out;
 }
 
-// A study's CSV read back: rows[0] is the header, cells are found by column name.
-struct CsvTable {
-  std::vector<Row> rows;
-  std::size_t column(const std::string& name) const {
-    for (std::size_t i = 0; i < rows.front().size(); ++i)
-      if (rows.front()[i] == name) return i;
-    throw std::runtime_error("reproduce: no column " + name);
-  }
-  const std::string& at(std::size_t r, const std::string& name) const { return rows[r][column(name)]; }
-};
-
 std::string met(bool ok) { return ok ? "met" : "**MISSED**"; }
 
-void table1_lines(const CsvTable& t, std::vector<std::string>& out) {
-  for (std::size_t r = 1; r < t.rows.size(); ++r)
-    out.push_back(met(t.at(r, "pass") == "true") + ": Table 1, " + t.at(r, "inner") + " x " + t.at(r, "outer") + " (" +
-                  t.at(r, "transmittance") + "): expected k " + t.at(r, "expected_order") + ", observed " +
-                  (t.at(r, "observed_order").empty() ? "exact" : t.at(r, "observed_order")) +
-                  (t.at(r, "paper_order").empty() ? "" : " (paper " + t.at(r, "paper_order") + ")"));
+// The expectations' lines, one function per CSV, each reading its file through the schema the
+// study wrote it with (the study's header).
+using Lines = std::vector<std::string>;
+
+void table1_lines(const fs::path& file, Lines& out) {
+  constexpr auto& c = table1_csv;
+  for (const Row& r : read_csv(file, c))
+    out.push_back(met(r[c["pass"]] == "true") + ": Table 1, " + r[c["inner"]] + " x " + r[c["outer"]] + " (" +
+                  r[c["transmittance"]] + "): expected k " + r[c["expected_order"]] + ", observed " +
+                  (r[c["observed_order"]].empty() ? "exact" : r[c["observed_order"]]) +
+                  (r[c["paper_order"]].empty() ? "" : " (paper " + r[c["paper_order"]] + ")"));
 }
 
-void refinement_lines(const CsvTable& t, std::vector<std::string>& out) {
-  for (std::size_t r = 1; r < t.rows.size(); ++r)
-    out.push_back(met(t.at(r, "pass") == "true") + ": Fig. 7 " + t.at(r, "refine") + " refinement, " + t.at(r, "projection") +
-                  ", " + t.at(r, "scene") + ", " + t.at(r, "inner") + " x " + t.at(r, "outer") + ": expected k " +
-                  t.at(r, "expected_order") + ", observed " + t.at(r, "observed_order"));
+void refinement_lines(const fs::path& file, Lines& out) {
+  constexpr auto& c = refinement_csv;
+  for (const Row& r : read_csv(file, c))
+    out.push_back(met(r[c["pass"]] == "true") + ": Fig. 7 " + r[c["refine"]] + " refinement, " + r[c["projection"]] +
+                  ", " + r[c["scene"]] + ", " + r[c["inner"]] + " x " + r[c["outer"]] + ": expected k " +
+                  r[c["expected_order"]] + ", observed " + r[c["observed_order"]]);
 }
 
-void mutation_lines(const CsvTable& t, std::vector<std::string>& out) {
-  for (std::size_t r = 1; r < t.rows.size(); ++r) {
-    const std::string& id = t.at(r, "defect");
+void mutation_lines(const fs::path& file, Lines& out) {
+  constexpr auto& c = mutations_csv;
+  for (const Row& r : read_csv(file, c)) {
+    const std::string& id = r[c["defect"]];
     if (id == "ok" || id == "render")
-      out.push_back(met(t.at(r, "detected").empty() && t.at(r, "detected_paper_protocol").empty()) + ": Table 3, " +
-                    t.at(r, "name") + " passes every test of both protocols (no false alarm)");
+      out.push_back(met(r[c["detected"]].empty() && r[c["detected_paper_protocol"]].empty()) + ": Table 3, " +
+                    r[c["name"]] + " passes every test of both protocols (no false alarm)");
     else
-      out.push_back(met(t.at(r, "detected") == "yes") + ": Table 3, defect " + id + " (" + t.at(r, "name") + ") detected" +
-                    (t.at(r, "detected_by").empty() ? "" : " by " + t.at(r, "detected_by")));
+      out.push_back(met(r[c["detected"]] == "yes") + ": Table 3, defect " + id + " (" + r[c["name"]] + ") detected" +
+                    (r[c["detected_by"]].empty() ? "" : " by " + r[c["detected_by"]]));
   }
 }
 
-void stability_order_lines(const CsvTable& t, std::vector<std::string>& out) {
-  for (std::size_t r = 1; r < t.rows.size(); ++r)
-    if (t.at(r, "verdict") != "-")
-      out.push_back(met(t.at(r, "verdict") == "met") + ": stability, " + t.at(r, "case") + ": expected k " +
-                    t.at(r, "expected_order") + " before the floor, observed " + t.at(r, "observed_order"));
+void stability_order_lines(const fs::path& file, Lines& out) {
+  constexpr auto& c = stability_orders_csv;
+  for (const Row& r : read_csv(file, c))
+    if (r[c["verdict"]] != "-")
+      out.push_back(met(r[c["verdict"]] == "met") + ": stability, " + r[c["case"]] + ": expected k " +
+                    r[c["expected_order"]] + " before the floor, observed " + r[c["observed_order"]]);
 }
 
-void stability_lines(const CsvTable& t, std::vector<std::string>& out) {
-  for (std::size_t r = 1; r < t.rows.size(); ++r)
-    out.push_back(met(t.at(r, "stable") == "yes") + ": stability, " + t.at(r, "case") + ", " + t.at(r, "precision") + " " +
-                  t.at(r, "summation") + " sums, " + t.at(r, "transmittance") + " transmittance: stable (floor " +
-                  t.at(r, "min_error") + " at d = " + t.at(r, "step_at_min") + ")");
+void stability_lines(const fs::path& file, Lines& out) {
+  constexpr auto& c = stability_csv;
+  for (const Row& r : read_csv(file, c))
+    out.push_back(met(r[c["stable"]] == "yes") + ": stability, " + r[c["case"]] + ", " + r[c["precision"]] + " " +
+                  r[c["summation"]] + " sums, " + r[c["transmittance"]] + " transmittance: stable (floor " +
+                  r[c["min_error"]] + " at d = " + r[c["step_at_min"]] + ")");
 }
 
 // VTK's mappers are the subjects of the verification: their orders are findings, listed but not
 // counted; vrquad's runs beside them are controls and are expectations like any other.
-void vtk_lines(const CsvTable& t, std::vector<std::string>& out) {
-  for (std::size_t r = 1; r < t.rows.size(); ++r) {
-    const std::string what = t.at(r, "refine") + " refinement, " + t.at(r, "projection") + ", " + t.at(r, "field") +
-                             ": expected k " + t.at(r, "expected_order") + ", observed " +
-                             (t.at(r, "observed_order").empty() ? "-" : t.at(r, "observed_order")) +
-                             (t.at(r, "failure").empty() ? "" : " (" + t.at(r, "failure") + ")");
-    if (t.at(r, "role") == "control")
-      out.push_back(met(t.at(r, "pass") == "true") + ": VTK study control, vrquad " + what);
+void vtk_lines(const fs::path& file, Lines& out) {
+  constexpr auto& c = vtk_csv;
+  for (const Row& r : read_csv(file, c)) {
+    const std::string what = r[c["refine"]] + " refinement, " + r[c["projection"]] + ", " + r[c["field"]] +
+                             ": expected k " + r[c["expected_order"]] + ", observed " +
+                             (r[c["observed_order"]].empty() ? "-" : r[c["observed_order"]]) +
+                             (r[c["failure"]].empty() ? "" : " (" + r[c["failure"]] + ")");
+    if (r[c["role"]] == "control")
+      out.push_back(met(r[c["pass"]] == "true") + ": VTK study control, vrquad " + what);
     else
-      out.push_back("finding (" + std::string(t.at(r, "pass") == "true" ? "as expected" : "not as expected") + "): VTK " +
-                    (t.at(r, "renderer") == "fp" ? "vtkFixedPointVolumeRayCastMapper" : "vtkGPUVolumeRayCastMapper") + " " + what);
+      out.push_back("finding (" + std::string(r[c["pass"]] == "true" ? "as expected" : "not as expected") + "): VTK " +
+                    (r[c["renderer"]] == "fp" ? "vtkFixedPointVolumeRayCastMapper" : "vtkGPUVolumeRayCastMapper") + " " + what);
   }
 }
 
-// One line per expectation, read back from what the studies wrote. Rows of a width other than the
-// header's are skipped (a study that died mid-file), and a study whose CSV cannot be read gets one
-// MISSED line saying so instead of losing the report.
-std::vector<std::string> expectations(const fs::path& dir, const std::vector<Stage>& stages) {
-  const auto table = [&](const std::string& study, const std::string& file) {
-    CsvTable t;
-    for (const auto& s : stages)
-      if (s.study == study && (s.status == 0 || s.status == 1) && fs::exists(dir / study / file)) t.rows = read_csv(dir / study / file);
-    if (!t.rows.empty()) std::erase_if(t.rows, [&](const Row& r) { return r.size() != t.rows.front().size(); });
-    return t;
-  };
+// One line per expectation, read back from what the studies that ran to a verdict wrote. A CSV
+// that cannot be read, or does not match its schema, is one MISSED line saying why.
+Lines expectations(const fs::path& dir, const std::vector<Stage>& stages) {
   const struct {
     const char *study, *file;
-    void (*lines)(const CsvTable&, std::vector<std::string>&);
+    void (*lines)(const fs::path&, Lines&);
   } sources[] = {{"table1", "table1.csv", table1_lines},       {"refinement", "refinement.csv", refinement_lines},
                  {"mutations", "mutations.csv", mutation_lines}, {"stability", "stability_orders.csv", stability_order_lines},
                  {"stability", "stability.csv", stability_lines}, {"vtk", "vtk.csv", vtk_lines}};
-  std::vector<std::string> out;
+  Lines out;
   for (const auto& source : sources)
-    if (const CsvTable t = table(source.study, source.file); !t.rows.empty()) source.lines(t, out);
+    for (const auto& s : stages)
+      if (s.study == source.study && (s.status == 0 || s.status == 1) && fs::exists(dir / source.study / source.file)) try {
+          source.lines(dir / source.study / source.file, out);
+        } catch (const std::exception& e) {
+          out.push_back(std::string("**MISSED**: ") + source.file + " could not be read back: " + e.what());
+        }
   return out;
 }
 
@@ -262,11 +263,7 @@ struct Tally {
 };
 Tally tally(const Options& o, const std::vector<Stage>& stages) {
   Tally t;
-  try {
-    t.lines = expectations(o.out, stages);
-  } catch (const std::exception& e) {
-    t.lines.push_back(std::string("**MISSED**: the studies' CSV files could not be read back: ") + e.what());
-  }
+  t.lines = expectations(o.out, stages);
   for (const auto& s : stages)
     if (s.status != 0 && s.status != 1) t.lines.push_back("**MISSED**: " + s.study + " did not run to the end (see " + s.study + ".log)");
   for (const auto& l : t.lines) t.missed += l.rfind("**MISSED**", 0) == 0, t.findings += l.rfind("finding", 0) == 0;

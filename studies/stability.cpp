@@ -307,12 +307,8 @@ void write_tables(const Options& o, const std::vector<Row>& order_rows, const Ch
   print_table(std::cout, order_header, order_rows);
   std::cout << "\n";
   print_table(std::cout, header, checked.rows);
-  write_csv(o.out / "stability.csv",
-            {"case", "precision", "summation", "transmittance", "min_error", "step_at_min", "error_at_finest", "finite",
-             "transmittance_in_0_1", "intensity_bounded", "rounding_bounded", "stable"},
-            checked.rows);
-  write_csv(o.out / "stability_orders.csv", {"case", "what", "expected_order", "from", "observed_order", "verdict"},
-            order_rows);
+  write_csv(o.out / "stability.csv", stability_csv.header(), checked.rows);
+  write_csv(o.out / "stability_orders.csv", stability_orders_csv.header(), order_rows);
   write_csv(o.out / "stability_levels.csv",
             {"case", "precision", "summation", "transmittance", "steps", "step", "intensity", "transmittance_value",
              "error", "rounding", "rounding_bound"},

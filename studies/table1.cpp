@@ -200,10 +200,7 @@ class Study {
           " seeds (mean ± " + num(100 * plan_.confidence, 3) + "% CI). Expected k = min(inner, outer, transmittance); " +
           "a row is met when |observed - expected| <= " + num(plan_.tolerance) + " (+ CI). The paper column is " +
           "Table 1 of Etiene et al.\n\n" + markdown_table(header, rows) + "\n![convergence](table1_convergence.png)\n";
-    write_csv(opt_.out / "table1.csv",
-              {"inner", "outer", "transmittance", "expected_order", "observed_order", "ci_half_width", "paper_order",
-               "pass", "verdict", "fit_first_steps", "fit_last_steps", "r_squared", "max_error", "seeds", "precision"},
-              csv);
+    write_csv(opt_.out / "table1.csv", table1_csv.header(), csv);
     write_csv(opt_.out / "table1_convergence.csv", {"inner", "outer", "transmittance", "steps", "step", "error"}, curve);
     return all;
   }

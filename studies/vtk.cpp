@@ -226,7 +226,7 @@ bool execute(const Options& o, std::vector<Run>& runs) {
   });
 }
 
-const Row summary_header{"renderer", "refine", "projection", "field", "expected_order", "observed_order", "fit_levels", "pass", "role", "failure"};
+const Row summary_header = vtk_csv.header();
 const Row levels_header{"renderer", "refine", "projection", "field", "level", "r", "width", "grid_nodes", "error", "seconds"};
 const Row traversal_header{"renderer", "projection", "d", "pixels_hit", "min_steps_off", "max_steps_off", "mean_steps_off",
                            "percent_off_by_half_a_step", "pixels_dropped"};

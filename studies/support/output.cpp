@@ -49,6 +49,10 @@ Panel& panel_for(std::vector<Panel>& panels, const std::string& title, const std
 }
 
 void write_csv(const std::filesystem::path& file, const Row& header, const std::vector<Row>& rows) {
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    if (rows[r].size() != header.size())
+      throw std::logic_error(file.string() + ": row " + std::to_string(r) + " has " + std::to_string(rows[r].size()) +
+                             " cells under a header of " + std::to_string(header.size()));
   std::ostringstream os;
   const auto line = [&](const Row& r) {
     for (std::size_t c = 0; c < r.size(); ++c) {
@@ -84,6 +88,24 @@ std::vector<Row> read_csv(const std::filesystem::path& file) {
     }
     rows.push_back(std::move(r));
   }
+  return rows;
+}
+
+std::vector<Row> read_csv(const std::filesystem::path& file, const Row& columns) {
+  std::vector<Row> rows = read_csv(file);
+  const auto named = [](const Row& r) {
+    std::string t;
+    for (const auto& c : r) t += (t.empty() ? "" : ",") + c;
+    return t;
+  };
+  if (rows.empty() || rows[0].size() < columns.size() || !std::equal(columns.begin(), columns.end(), rows[0].begin()))
+    throw std::runtime_error(file.string() + ": the header is \"" + (rows.empty() ? "" : named(rows[0])) +
+                             "\", where its schema begins \"" + named(columns) + "\"");
+  for (std::size_t r = 1; r < rows.size(); ++r)
+    if (rows[r].size() != rows[0].size())
+      throw std::runtime_error(file.string() + ": line " + std::to_string(r + 1) + " has " + std::to_string(rows[r].size()) +
+                               " cells under a header of " + std::to_string(rows[0].size()));
+  rows.erase(rows.begin());
   return rows;
 }
 

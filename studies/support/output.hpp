@@ -1,10 +1,12 @@
 #pragma once
 // What every study writes: an aligned table on the terminal, CSV files and gnuplot figures.
 // Files are written to a temporary name and renamed, so a failed run leaves no partial file.
+#include <array>
 #include <cstddef>
 #include <filesystem>
 #include <iosfwd>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <vrquad/raycast/problem/image.hpp>
@@ -18,11 +20,40 @@ std::string num(double v, int digits = 4);
 
 void print_table(std::ostream& os, const Row& header, const std::vector<Row>& rows);
 
+// Throws std::logic_error, writing nothing, when a row's width is not the header's.
 void write_csv(const std::filesystem::path& file, const Row& header, const std::vector<Row>& rows);
 
 // The rows of a CSV file as write_csv writes it (quoted fields may hold commas and ""), header
 // first. Throws std::runtime_error when the file cannot be read.
 std::vector<Row> read_csv(const std::filesystem::path& file);
+
+// A CSV file's columns, named once. The study that writes the file takes its header from the
+// schema, and whoever reads it back (reproduce) finds a column as schema["name"], evaluated when
+// compiled: a name that is not one of the columns does not compile. A study may append columns of
+// its own after the schema's (mutations: one per test).
+template <std::size_t N>
+struct CsvSchema {
+  std::array<std::string_view, N> columns;
+  consteval std::size_t operator[](std::string_view name) const {
+    for (std::size_t c = 0; c < N; ++c)
+      if (columns[c] == name) return c;
+    throw "not a column of this schema";  // reached only when compiling: an error there
+  }
+  Row header() const { return Row(columns.begin(), columns.end()); }
+};
+template <class... Name>
+consteval auto csv_schema(Name... names) {
+  return CsvSchema<sizeof...(Name)>{{std::string_view(names)...}};
+}
+
+// The rows below the header of a CSV file whose header begins with `columns`. Throws
+// std::runtime_error when the file cannot be read, its header does not begin so, or a row's width
+// is not the header's.
+std::vector<Row> read_csv(const std::filesystem::path& file, const Row& columns);
+template <std::size_t N>
+std::vector<Row> read_csv(const std::filesystem::path& file, const CsvSchema<N>& schema) {
+  return read_csv(file, schema.header());
+}
 
 // A Markdown pipe table; '|' and '*' in cells are escaped.
 std::string markdown_table(const Row& header, const std::vector<Row>& rows);
