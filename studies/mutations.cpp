@@ -46,6 +46,7 @@
 #include <vrquad/raycast/verify/verify.hpp>
 
 #include "mutations/catalogue.hpp"
+#include "support/experiment.hpp"
 #include "support/output.hpp"
 
 namespace vrquad::studies {
@@ -69,11 +70,6 @@ std::vector<Defect> defects() {
   return all;
 }
 
-struct Test {
-  std::string name;
-  Scene scene;
-  VerifyOptions options;
-};
 
 // Table 3's scene: S = xyz + xy + xz + yz + x + y + z + 1 on one cell, tau from 0 to 1 over [0, 8].
 Scene paper_scene(bool quick) {
@@ -118,36 +114,40 @@ Scene distinct_scene(Projection projection, bool flat_colors, bool quick) {
   return s;
 }
 
-VerifyOptions options(Refine refine, std::size_t levels, bool all_channels) {
-  VerifyOptions o;
-  o.refine = refine;
-  o.levels = levels;
-  o.all_channels = all_channels;
-  o.tolerance = detection_tolerance;
-  return o;
+// A test of a protocol: an experiment labelled with the test's name, run once per defect with the
+// defect as its renderer, against the exact image. It detects the defect when verify's fitted order
+// misses the expected one by more than the detection tolerance.
+Experiment test(std::string name, Scene scene, Refine refine, std::size_t levels, bool all_channels) {
+  const std::string projection = to_string(scene.camera.projection);
+  Experiment e{"", to_string(refine), projection, std::move(name), "exact", std::move(scene), {}, {}};
+  e.options.refine = refine;
+  e.options.levels = levels;
+  e.options.all_channels = all_channels;
+  e.options.tolerance = detection_tolerance;
+  return e;
 }
 
-std::vector<Test> paper_protocol(bool quick) {
-  return {{"paper step", paper_scene(quick), options(Refine::step, quick ? 7 : 8, false)}};
+std::vector<Experiment> paper_protocol(bool quick) {
+  return {test("paper step", paper_scene(quick), Refine::step, quick ? 7 : 8, false)};
 }
 
-std::vector<Test> full_protocol(bool quick) {
-  std::vector<Test> tests;
+std::vector<Experiment> full_protocol(bool quick) {
+  std::vector<Experiment> tests;
   const std::size_t step_levels = quick ? 7 : 8;
   for (const Projection p : {Projection::parallel, Projection::perspective}) {
     const std::string view = p == Projection::parallel ? "par" : "persp";
-    tests.push_back({"step " + view + " R", distinct_scene(p, false, quick), options(Refine::step, step_levels, true)});
+    tests.push_back(test("step " + view + " R", distinct_scene(p, false, quick), Refine::step, step_levels, true));
     Scene trap = distinct_scene(p, false, quick);
     trap.rules = parse_composition("trapezoid/trapezoid/exp");
-    tests.push_back({"step " + view + " T", trap, options(Refine::step, step_levels, true)});
+    tests.push_back(test("step " + view + " T", trap, Refine::step, step_levels, true));
     Scene grid = distinct_scene(p, false, quick);
     grid.step = 1.0 / 64;
-    tests.push_back({"grid " + view, grid, options(Refine::grid, 5, true)});
+    tests.push_back(test("grid " + view, grid, Refine::grid, 5, true));
     Scene pixel = distinct_scene(p, true, quick);
     pixel.rules = parse_composition("trapezoid/trapezoid/exp");
     pixel.width = pixel.height = 4;
     pixel.step = quick ? 1.0 / 128 : 1.0 / 256;
-    tests.push_back({"pixel " + view, pixel, options(Refine::pixel, 6, true)});
+    tests.push_back(test("pixel " + view, pixel, Refine::pixel, 6, true));
   }
   return tests;
 }
@@ -157,13 +157,8 @@ struct Outcome {
   double k = 0, expected = 0;
 };
 
-Outcome run_test(const Test& t, const Defect& d) {
-  const VerifyResult v = verify(t.scene, t.options, d.render);
-  return {v.pass, v.fit.order, v.expected};
-}
-
 // Every renderer of a test is compared with the same known solution: computed once per test.
-std::vector<Test> with_truth(std::vector<Test> tests) {
+std::vector<Experiment> with_truth(std::vector<Experiment> tests) {
   for (auto& t : tests)
     if (t.options.refine != Refine::pixel) t.options.truth = std::make_shared<const Image>(exact_image(t.scene));
   return tests;
@@ -171,6 +166,25 @@ std::vector<Test> with_truth(std::vector<Test> tests) {
 
 // The outcome of every test of a protocol on every defect: [defect][test].
 using Outcomes = std::vector<std::vector<Outcome>>;
+
+// Runs every test on every defect, two runs at a time, logging each.
+Outcomes run_protocol(const std::vector<Experiment>& tests, const std::vector<Defect>& all) {
+  std::vector<Experiment> runs;
+  for (const auto& d : all)
+    for (Experiment e : tests) e.renderer = d.id, runs.push_back(std::move(e));
+  const auto defect = [&](const Experiment& e) {
+    return std::find_if(all.begin(), all.end(), [&](const Defect& d) { return d.id == e.renderer; });
+  };
+  // "(not met)" in the log is a detection; the verdicts are tabulate()'s.
+  const auto describe = [&](const Experiment& e) {
+    return (defect(e) - all.begin() < std::ptrdiff_t(controls) ? "control " : "defect ") + e.renderer + ", " + e.label;
+  };
+  run_experiments(runs, 2, std::cout, describe, [&](const Experiment& e) { return defect(e)->render; });
+  Outcomes out(all.size());
+  for (std::size_t k = 0; k < runs.size(); ++k)
+    out[k / tests.size()].push_back({runs[k].result.pass, runs[k].result.fit.order, runs[k].result.expected});
+  return out;
+}
 
 // The table: one row per defect, Table 3's columns beside both protocols, for the terminal (and the
 // report) and for the CSV; and the verdicts.
@@ -182,11 +196,11 @@ struct Tables {
   std::vector<std::string> misses;
 };
 
-Tables tabulate(const std::vector<Defect>& all, const std::vector<Test>& full, const Outcomes& paper_out, const Outcomes& full_out) {
+Tables tabulate(const std::vector<Defect>& all, const std::vector<Experiment>& full, const Outcomes& paper_out, const Outcomes& full_out) {
   Tables t;
-  for (const auto& test : full) {
-    t.header.push_back("k " + test.name);
-    std::string column = "k_" + test.name;
+  for (const auto& spec : full) {
+    t.header.push_back("k " + spec.label);
+    std::string column = "k_" + spec.label;
     std::replace(column.begin(), column.end(), ' ', '_');
     t.csv_header.push_back(column);
   }
@@ -199,7 +213,7 @@ Tables tabulate(const std::vector<Defect>& all, const std::vector<Test>& full, c
     std::size_t first = full.size();
     for (std::size_t k = 0; k < full.size(); ++k)
       if (!full_out[i][k].pass) {
-        by += (by.empty() ? "" : "; ") + full[k].name;
+        by += (by.empty() ? "" : "; ") + full[k].label;
         if (first == full.size()) first = k;
       }
     const bool detected = first < full.size();
@@ -245,9 +259,9 @@ void contact_sheet(const Options& o, const std::vector<Defect>& all) {
 }
 
 // The expected k of each test, as the first defect's (the control's) runs found it.
-std::string expected_orders(const std::vector<Test>& full, const Outcomes& paper_out, const Outcomes& full_out) {
+std::string expected_orders(const std::vector<Experiment>& full, const Outcomes& paper_out, const Outcomes& full_out) {
   std::string text;
-  for (std::size_t t = 0; t < full.size(); ++t) text += " " + full[t].name + " " + num(full_out[0][t].expected, 3) + ";";
+  for (std::size_t t = 0; t < full.size(); ++t) text += " " + full[t].label + " " + num(full_out[0][t].expected, 3) + ";";
   return text + " paper step " + num(paper_out[0][0].expected, 3) + ".";
 }
 
@@ -286,14 +300,7 @@ int run(const Options& o) {
   const auto full = with_truth(full_protocol(o.quick));
   std::cout << "vrquad mutations: " << all.size() - controls << " defects, Table 3's protocol (1 test) and vrquad's ("
             << full.size() << " tests); a test detects a defect when |k - k_expected| > " << detection_tolerance << "\n";
-  Outcomes paper_out, full_out;
-  for (const auto& d : all) {
-    auto& po = paper_out.emplace_back();
-    for (const auto& t : paper) po.push_back(run_test(t, d));
-    auto& fo = full_out.emplace_back();
-    for (const auto& t : full) fo.push_back(run_test(t, d));
-    std::cout << "  " << d.id << " done\n" << std::flush;
-  }
+  const Outcomes paper_out = run_protocol(paper, all), full_out = run_protocol(full, all);
   const Tables t = tabulate(all, full, paper_out, full_out);
   const std::string expected = expected_orders(full, paper_out, full_out);
   std::cout << "\nExpected k per test:" << expected << " * = failed (detected).\n";
