@@ -77,9 +77,9 @@ using Real = Lanes<lanes, Isa>;
 //   * an axis along which no ray moves (the paper's rays along z) is located once per packet;
 //   * the eight corner values (x-differences precomputed) are gathered only when a lane entered
 //     another cell: at d = cell / 4 a ray stays four steps in a cell.
-// No prefetching: prefetching the cell each lane would enter next paid when the corners were loaded
-// lane by lane, but with gathers the caster benchmark ran 3% faster in parallel and 23% faster in
-// perspective without it.
+// What is prefetched is the next packet's cells (prefetch_right), not this one's: prefetching the
+// cell each lane would enter next, lane by lane, ran 3% slower in parallel and 23% slower in
+// perspective (caster benchmark), and 8 samples ahead 25% slower in perspective.
 template <class Real>
 class GridLanes {
  public:
@@ -148,6 +148,7 @@ class GridLanes {
   // so the result is the same as reloading only the others).
   void load(const Real& index) {
     const std::ptrdiff_t at[4] = {0, nx_, nxy_, nxy_ + nx_};
+    prefetch_right(index, at);
 #if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3  // AVX-512 and its extensions (lower is better in Highway)
     // Only the lanes that entered another cell, by AVX-512's merging gather: in perspective the
     // lanes change cells at different steps (a quarter of them per step at d = cell / 4), and the
@@ -220,6 +221,26 @@ class GridLanes {
     }
 #endif
     index_ = index;
+  }
+  // A packet's lanes are pixels side by side in a row, and render_packet marches the packet to their
+  // right once this band's column of packets is done: its rays pass the cells just past this
+  // packet's last lane. So when that lane enters a cell, the next two cache lines along x of the
+  // cell's four x-edges are fetched into L2, a few packets before they are needed. The gather after
+  // a lane changed cells was where the kernel waited (perf, perspective: 40% of the grid lookup's
+  // samples on the instruction after a face's first gather). Measured against the kernel without it,
+  // 256^3 grid, one thread: vrquad bench --quick, riemann/riemann/exp, 3 alternating runs, 1.13x in
+  // perspective and 1.19x parallel on AVX-512; 512 x 128 perspective rays 1.22x on AVX-512 and
+  // 1.10x on AVX2; the VTK speed scene 1.31x and 1.15x. Three lines, or into L1, measured the same.
+  // An address past the grid is harmless: a prefetch does not fault.
+  void prefetch_right(const Real& index, const std::ptrdiff_t (&at)[4]) const {
+    const double last = index[lanes - 1];
+    if (last == index_[lanes - 1]) return;
+    const std::uintptr_t cell = reinterpret_cast<std::uintptr_t>(base_) + std::uintptr_t(last) * sizeof(double);
+    for (const std::ptrdiff_t edge : at) {  // one loop: GCC 12 drops prefetches in a nest of two
+      const std::uintptr_t line = cell + std::uintptr_t(edge) * sizeof(double);
+      __builtin_prefetch(reinterpret_cast<const void*>(line + 64), 0, 2);
+      __builtin_prefetch(reinterpret_cast<const void*>(line + 128), 0, 2);
+    }
   }
   const double* base_;
   bool cell_;
