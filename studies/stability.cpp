@@ -38,9 +38,9 @@
 #include <vrquad/quadrature/order_fit.hpp>
 #include <vrquad/quadrature/rules.hpp>
 #include <vrquad/quadrature/vri.hpp>
-#include <vrquad/raycast/parallel.hpp>
 
 #include "support/output.hpp"
+#include "support/runner.hpp"
 
 namespace vrquad::studies {
 namespace {
@@ -225,12 +225,20 @@ std::vector<std::vector<Point>> sweep_all(const Options& o, const std::vector<Ca
   for (std::size_t job = 0; job < order.size(); ++job) order[job] = job;
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return levels_of(a) > levels_of(b); });
   std::cerr << "stability: " << swept.size() << " sweeps of " << all_cases.size() << " cases\n";
-  parallel_for(order.size(), o.threads, [&](std::size_t k) {
+  const auto run = [&](std::size_t k) {
     const std::size_t job = order[k], slot = job % per_case;
     const Case& c = all_cases[job / per_case];
     swept[job] = slot == 0   ? sweep<long double, CompensatedSum, ExactExp>(c, levels_of(job))
                  : slot == 1 ? sweep<long double, CompensatedSum, ProductTransmittance>(c, levels_of(job))
                              : all_policies[slot - 2].run(c, levels_of(job));
+  };
+  run_jobs(order.size(), o.threads, run, [&](std::size_t k, double seconds) {
+    const std::size_t job = order[k], slot = job % per_case;
+    const Policy* p = slot < 2 ? nullptr : &all_policies[slot - 2];
+    std::cerr << "  " << all_cases[job / per_case].name << ", "
+              << (p ? p->precision + " " + p->summation + " " + p->transmittance
+                    : std::string("reference, long double compensated ") + (slot == 0 ? "exp" : "product"))
+              << ": 2^0..2^" << levels_of(job) - 1 << " steps [" << num(seconds, 3) << " s]\n";
   });
   return swept;
 }

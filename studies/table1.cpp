@@ -26,9 +26,9 @@
 #include <vrquad/quadrature/convergence.hpp>
 #include <vrquad/quadrature/integrand.hpp>
 #include <vrquad/quadrature/rules.hpp>
-#include <vrquad/raycast/parallel.hpp>
 
 #include "support/output.hpp"
+#include "support/runner.hpp"
 #include "support/verdict.hpp"
 
 namespace vrquad::studies {
@@ -107,19 +107,12 @@ class Study {
   }
   void run_pairs() {
     results_.assign(jobs_.size(), {});
-    std::vector<double> seconds(jobs_.size());
-    parallel_for(jobs_.size(), opt_.threads, [&](std::size_t k) {
-      const auto t0 = std::chrono::steady_clock::now();
-      results_[k] = jobs_[k]();
-      seconds[k] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    });
-    jobs_.clear();
-    for (std::size_t k = 0; k < results_.size(); ++k) {
+    run_jobs(jobs_.size(), opt_.threads, [&](std::size_t k) { results_[k] = jobs_[k](); }, [&](std::size_t k, double seconds) {
       const auto& r = results_[k];
       std::cerr << "  " << r.inner << " x " << r.outer << " (" << r.transmittance << "): "
-                << (r.exact() ? "exact" : num(r.observed, 3)) << (r.pass ? "" : "  MISSED") << " [" << num(seconds[k], 3)
-                << " s]\n";
-    }
+                << (r.exact() ? "exact" : num(r.observed, 3)) << (r.pass ? "" : "  MISSED") << " [" << num(seconds, 3) << " s]\n";
+    });
+    jobs_.clear();
   }
 
   // Pre-integration table of resolution M at fixed d: the error is the table's (s is linear, so

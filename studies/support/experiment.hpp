@@ -1,17 +1,15 @@
 #pragma once
 // A refinement experiment as the studies define and run it.
-#include <chrono>
 #include <cstddef>
-#include <mutex>
 #include <ostream>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include <vrquad/raycast/parallel.hpp>
 #include <vrquad/raycast/problem/scene.hpp>
 #include <vrquad/raycast/verify/verify.hpp>
 
+#include "runner.hpp"
 #include "verdict.hpp"
 
 namespace vrquad::studies {
@@ -47,13 +45,10 @@ inline Experiment refinement_experiment(const std::string& renderer, Refine refi
 template <class Describe, class RendererFor>
 bool run_experiments(std::vector<Experiment>& runs, unsigned at_once, std::ostream& log, Describe describe,
                      RendererFor renderer_for) {
-  std::mutex log_mutex;
-  parallel_for(runs.size(), at_once, [&](std::size_t k) {
+  const auto run = [&](std::size_t k) { runs[k].result = verify(runs[k].scene, runs[k].options, renderer_for(runs[k])); };
+  run_jobs(runs.size(), at_once, run, [&](std::size_t k, double seconds) {
     Experiment& e = runs[k];
-    const auto t0 = std::chrono::steady_clock::now();
-    e.result = verify(e.scene, e.options, renderer_for(e));
-    e.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const std::lock_guard lock(log_mutex);
+    e.seconds = seconds;
     log << "  " << describe(e) << ": k = " << observed_text(e.result, "-") << " expected " << order_text(e.result.expected)
         << (e.result.pass ? "" : e.is_control() ? "  MISSED" : "  (not met)") << " [" << num(e.seconds, 3) << " s]\n";
     if (!e.result.failure.empty()) log << "  the renderer FAILED:\n" << e.result.failure << "\n";
