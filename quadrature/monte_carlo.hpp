@@ -37,7 +37,10 @@ class MonteCarlo {
   static constexpr bool stochastic = true;
   static constexpr bool exact_for_linear_scalar = false;
 
-  explicit MonteCarlo(std::uint64_t seed = 0) : seed_(seed) { points_.reserve(8 * max_lanes); }
+  explicit MonteCarlo(std::uint64_t seed = 0) : seed_(seed) {
+    points_.reserve(8 * max_lanes);
+    tau_.reserve(8 * max_lanes);
+  }
 
   template <class Real>
   void start(const RayPlan<Real>& plan) {
@@ -65,13 +68,27 @@ class MonteCarlo {
     const std::size_t slots = max_count(count);
     points_.resize(slots * lanes_);
     for (std::size_t p = 0; p < slots; ++p) rng_.uniform(lanes_, double(p), count_.data(), points_.data() + p * lanes_);
+    tau_ready_ = false;
   }
 
+  // As inner rule. tau at the step's points is evaluated at the first call in a step and kept: an
+  // outer rule asks for the depth at each of its own points (outer Monte Carlo at as many as its
+  // packet's busiest lane has), and each call looked every point up again in the step's sample
+  // cache. Kept, the Monte Carlo pair's packet kernel ran 1.02x as fast (vrquad bench --quick,
+  // 3 alternating pairs, both projections); the values and their sum are the same.
   template <class S, class Theta>
-  typename S::real_type depth(S& step, Theta theta) const {
+  typename S::real_type depth(S& step, Theta theta) {
     using Real = typename S::real_type;
+    if (!tau_ready_) {
+      tau_.resize(points_.size());
+      for (std::size_t p = 0; p * lanes_ < points_.size(); ++p)
+        store_lanes<Real>(step.tau(load_lanes<Real>(points_.data() + p * lanes_)), tau_.data() + p * lanes_);
+      tau_ready_ = true;
+    }
     Real sum = 0;
-    for_points<Real>([&](const Real& u, const auto& valid) { sum += select(valid & (u < Real(theta)), step.tau(u), Real(0)); });
+    for_points<Real>([&](std::size_t p, const Real& u, const auto& valid) {
+      sum += select(valid & (u < Real(theta)), load_lanes<Real>(tau_.data() + p * lanes_), Real(0));
+    });
     return weight<Real>(step) * sum;
   }
 
@@ -79,7 +96,7 @@ class MonteCarlo {
   typename S::real_type emission(S& step) const {
     using Real = typename S::real_type;
     Real sum = 0;
-    for_points<Real>([&](const Real& u, const auto& valid) { sum += select(valid, step.integrand(u), Real(0)); });
+    for_points<Real>([&](std::size_t, const Real& u, const auto& valid) { sum += select(valid, step.integrand(u), Real(0)); });
     return weight<Real>(step) * sum;
   }
 
@@ -94,13 +111,14 @@ class MonteCarlo {
   void for_points(F&& f) const {
     const Real count = load_lanes<Real>(count_.data());
     for (std::size_t p = 0; p * lanes_ < points_.size(); ++p)
-      f(load_lanes<Real>(points_.data() + p * lanes_), Real(lane_scalar_t<Real>(p)) < count);
+      f(p, load_lanes<Real>(points_.data() + p * lanes_), Real(lane_scalar_t<Real>(p)) < count);
   }
   std::uint64_t seed_;
   std::size_t lanes_ = 1;
   Xoshiro256Lanes rng_;
   std::array<double, max_lanes> points_left_{}, steps_left_{}, weight_{}, count_{};
-  std::vector<double> points_;
+  std::vector<double> points_, tau_;  // tau_: at points_, once tau_ready_
+  bool tau_ready_ = false;
 };
 
 class Jittered {

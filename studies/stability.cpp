@@ -306,17 +306,16 @@ Series check(const Case& c, const Policy& p, const std::vector<Point>& pts, cons
   return s;
 }
 
-const Row header{"case", "precision", "summation", "T", "min error", "at d", "error at finest d", "finite", "0<=T<=1",
-                 "I bound", "rounding bounded", "stable"};
-const Row order_header{"case", "what", "expected k", "from", "k before the floor", "verdict"};
+// The terminal, the report and the CSV show the same rows under the same columns (stability.hpp).
+const Row header = stability_csv.header(), order_header = stability_orders_csv.header();
 
 void write_tables(const Options& o, const std::vector<Row>& order_rows, const Checked& checked) {
   std::cout << "Orders of riemann x riemann before the precision floor (long double, compensated, exp; every asymptotic level):\n";
   print_table(std::cout, order_header, order_rows);
   std::cout << "\n";
   print_table(std::cout, header, checked.rows);
-  write_csv(o.out / "stability.csv", stability_csv.header(), checked.rows);
-  write_csv(o.out / "stability_orders.csv", stability_orders_csv.header(), order_rows);
+  write_csv(o.out / "stability.csv", header, checked.rows);
+  write_csv(o.out / "stability_orders.csv", order_header, order_rows);
   write_csv(o.out / "stability_levels.csv",
             {"case", "precision", "summation", "transmittance", "steps", "step", "intensity", "transmittance_value",
              "error", "rounding", "rounding_bound"},
