@@ -2,10 +2,12 @@
 // writing scene files is io/scene_file.cpp.
 #include "scene.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <variant>
 
 #include <vrquad/quadrature/text.hpp>
 
@@ -39,6 +41,7 @@ void Scene::validate() const {
     bad(std::string("rules: ") + e.what());
   }
 }
+
 double smoothness_order(const Scene& scene) {
   double k = std::numeric_limits<double>::infinity();
   if (std::holds_alternative<Grid>(scene.field)) k = 2;
