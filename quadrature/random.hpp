@@ -59,10 +59,14 @@ class Xoshiro256 {
   std::uint64_t s_[4];
 };
 
-// max_lanes Xoshiro256 streams side by side (structure of arrays): drawing from the streams that a
-// count selects is one loop without branches, which the compiler vectorizes, where one stream at
-// a time cost a mispredicted branch per lane (a Monte Carlo step draws a different number of
-// points in each lane). Stream k gives the numbers of Xoshiro256(seed) for the seed it was given.
+// max_lanes Xoshiro256 streams side by side (structure of arrays). Stream k gives the numbers of
+// Xoshiro256(seed) for the seed it was given. A packet's draws (lanes = capacity) advance all streams
+// at once in generic vectors, which the compiler lowers to the registers of the ISA it inlines them
+// into, without branches: a Monte Carlo step draws a different number of points in each lane. The
+// loops over k that did this before were vectorized by GCC in a unit of their own, but stayed
+// scalar once inlined into the packet kernel, where they took 16% of the Monte Carlo pair's time in
+// perspective (perf); in vectors the pair ran 1.05 times as fast (vrquad bench --quick, 3
+// alternating pairs), with the same numbers.
 class Xoshiro256Lanes {
  public:
   static constexpr std::size_t capacity = max_lanes;
@@ -72,25 +76,66 @@ class Xoshiro256Lanes {
   }
   // out[k] = the next uniform of stream k, for every k < lanes.
   void uniform(std::size_t lanes, double* out) {
+    if (lanes == capacity) return uniform_all(nullptr, 0, out);
     for (std::size_t k = 0; k < lanes; ++k) out[k] = detail::unit_uniform(detail::xoshiro_next(s0_[k], s1_[k], s2_[k], s3_[k]));
   }
   // out[k] = the next uniform of stream k, for k < lanes with slot < count[k]; out[k] = 0 and the
   // stream unchanged for the others.
   void uniform(std::size_t lanes, double slot, const double* count, double* out) {
+    if (lanes == capacity) return uniform_all(count, slot, out);
     for (std::size_t k = 0; k < lanes; ++k) {
-      std::uint64_t a = s0_[k], b = s1_[k], c = s2_[k], d = s3_[k];
-      const double x = detail::unit_uniform(detail::xoshiro_next(a, b, c, d));
-      // Selects as bit masks: a conditional assignment here is a branch the vectorizer refuses.
-      const std::uint64_t take = std::uint64_t(0) - static_cast<std::uint64_t>(slot < count[k]);
-      s0_[k] = (a & take) | (s0_[k] & ~take);
-      s1_[k] = (b & take) | (s1_[k] & ~take);
-      s2_[k] = (c & take) | (s2_[k] & ~take);
-      s3_[k] = (d & take) | (s3_[k] & ~take);
-      out[k] = std::bit_cast<double>(std::bit_cast<std::uint64_t>(x) & take);
+      if (!(slot < count[k])) {
+        out[k] = 0;
+        continue;
+      }
+      out[k] = detail::unit_uniform(detail::xoshiro_next(s0_[k], s1_[k], s2_[k], s3_[k]));
     }
   }
 
  private:
+  // Every stream (count null) or those with slot < count[k]; the others keep their state and give 0.
+  // The test is the sign bit of slot - count (the counts are small integers, so the difference is
+  // exact and -0 never arises): a compare of vectors wider than the ISA's registers is lowered
+  // lane by lane. No vector is passed to or returned from a function (memcpy moves them): that
+  // ABI depends on the ISA, and each compiler warns of it.
+  [[gnu::always_inline]] void uniform_all(const double* count, double slot, double* out) {
+    using Bits = std::uint64_t __attribute__((vector_size(capacity * sizeof(std::uint64_t))));
+    using Reals = double __attribute__((vector_size(capacity * sizeof(double))));
+    Bits take = ~Bits{};
+    if (count) {
+      Reals c;
+      __builtin_memcpy(&c, count, sizeof c);
+      c = (Reals{} + slot) - c;
+      __builtin_memcpy(&take, &c, sizeof c);
+      take = Bits{} - (take >> 63);
+    }
+    Bits a, b, c, d, next;
+    __builtin_memcpy(&a, s0_, sizeof a);
+    __builtin_memcpy(&b, s1_, sizeof b);
+    __builtin_memcpy(&c, s2_, sizeof c);
+    __builtin_memcpy(&d, s3_, sizeof d);
+    // xoshiro_next on every stream
+    Bits result = b * 5;
+    result = ((result << 7) | (result >> 57)) * 9;
+    const Bits t = b << 17;
+    c ^= a;
+    d ^= b;
+    b ^= c;
+    a ^= d;
+    c ^= t;
+    d = (d << 45) | (d >> 19);
+    std::uint64_t* const state[4] = {s0_, s1_, s2_, s3_};
+    const Bits* const advanced[4] = {&a, &b, &c, &d};
+    for (int w = 0; w < 4; ++w) {
+      __builtin_memcpy(&next, state[w], sizeof next);
+      next = (*advanced[w] & take) | (next & ~take);
+      __builtin_memcpy(state[w], &next, sizeof next);
+    }
+    Reals x = __builtin_convertvector(result >> 11, Reals) * 0x1.0p-53;  // unit_uniform
+    __builtin_memcpy(&next, &x, sizeof x);
+    next &= take;
+    __builtin_memcpy(out, &next, sizeof next);
+  }
   alignas(64) std::uint64_t s0_[capacity]{}, s1_[capacity]{}, s2_[capacity]{}, s3_[capacity]{};
 };
 

@@ -62,8 +62,11 @@ foreach(rule RANGE ${_last})
     target_link_libraries(vrquad_${part}_rule_${rule} PRIVATE vrquad::quadrature nlohmann_json::nlohmann_json hwy::hwy vrquad_warnings)
     target_include_directories(vrquad_${part}_rule_${rule} PRIVATE ${VRQUAD_BUILD_INCLUDE})
     # GCC notes, for every function taking AVX vectors by value, that GCC 4.6 changed how they are
-    # passed; these are internal to the unit, so nothing compiled elsewhere can disagree.
-    target_compile_options(vrquad_${part}_rule_${rule} PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-psabi>)
+    # passed; these are internal to the unit, so nothing compiled elsewhere can disagree. And it
+    # warns that the step's sample cache (vri.hpp) may be read uninitialized, at a lane comparison
+    # of lanes.hpp inlined into the kernel, where vri.hpp's own pragma for that warning does not
+    # reach: the cache is read only below its fill mark.
+    target_compile_options(vrquad_${part}_rule_${rule} PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-psabi -Wno-maybe-uninitialized>)
     target_sources(vrquad_raycast PRIVATE $<TARGET_OBJECTS:vrquad_${part}_rule_${rule}>)
   endforeach()
 endforeach()
