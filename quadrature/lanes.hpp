@@ -248,12 +248,21 @@ struct Lanes {
     const Vector shifted = x * 0x1.71547652b82fep0 + shifter;  // x log2(e) + 1.5 2^52
     const Vector n = shifted - shifter;
     const Vector r = (x - n * 0x1.62e42fee00000p-1) - n * 0x1.a39ef35793c76p-33;  // ln 2 = hi + lo, n hi exact
-    constexpr double inverse_factorials[13] = {1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0,
-                                               1.0 / 40320.0,     1.0 / 5040.0,     1.0 / 720.0,     1.0 / 120.0,
-                                               1.0 / 24.0,        1.0 / 6.0,        0.5,             1.0,
-                                               1.0};
-    Vector p = Vector{} + 1.0 / 6227020800.0;  // 1/13!
-    for (const double c : inverse_factorials) p = p * r + c;
+    // The terms r^4 / 4! .. r^13 / 13! by Estrin's scheme (pairs, then pairs of pairs), the first four
+    // by Horner's: a chain of 8 dependent multiply-adds instead of Horner's 13 throughout, and the
+    // rounding of the tail, scaled by r^4 / 24 < 6e-4, leaves the result as it was to the last bit
+    // but rarely. The chain is the latency of every transmittance (Monte Carlo's packet kernel:
+    // exp's polynomial was 5% of its time, nearly all of it waiting); the pair ran 1.03 to 1.08
+    // times as fast in perspective (vrquad bench --quick, 3 alternating pairs), Riemann's within noise.
+    const Vector r2 = r * r, r4 = r2 * r2;
+    const Vector a0 = r * (1.0 / 120.0) + 1.0 / 24.0, a1 = r * (1.0 / 5040.0) + 1.0 / 720.0,
+                 a2 = r * (1.0 / 362880.0) + 1.0 / 40320.0, a3 = r * (1.0 / 39916800.0) + 1.0 / 3628800.0,
+                 a4 = r * (1.0 / 6227020800.0) + 1.0 / 479001600.0;
+    const Vector tail = (a0 + a1 * r2) + (a2 + a3 * r2) * r4 + a4 * (r4 * r4);
+    Vector p = tail * r + 1.0 / 6.0;
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
     const Bits k = (Bits)shifted - std::bit_cast<std::int64_t>(shifter);  // n, from the bits
     const Bits k1 = k >> 1, k2 = k - k1;  // each in [-538, 513]: a normal power of two
     const Vector s1 = (Vector)((k1 + 1023) << 52), s2 = (Vector)((k2 + 1023) << 52);

@@ -19,7 +19,7 @@ L from(const double (&x)[16]) { return L::load(x); }
 
 TEST_CASE("lane exp is within 2 ulp of std::exp over the whole range", "[quadrature][lanes]") {
   // Derived bound (lanes.hpp): truncation below eps / 40, Cody-Waite reduction exact in the high
-  // part, Horner and the final scalings ~1 ulp each.
+  // part, the polynomial (Horner for its first terms) and the final scalings ~1 ulp each.
   Xoshiro256 rng(5);
   double worst = 0;
   for (int i = 0; i < 20000; ++i) {
@@ -92,6 +92,14 @@ TEST_CASE("side-by-side xoshiro streams give each stream's own numbers, and draw
       for (std::size_t k = 0; k < 16; ++k) REQUIRE(out[k] == (slot < count[k] ? one[k].uniform() : 0.0));
     }
   }
+  // Fewer lanes than the streams hold (one ray: one lane) take the loop, not the vectors: the same
+  // numbers, and the streams past `lanes` untouched.
+  for (double slot : {0.0, 1.0, 2.0}) {
+    lanes.uniform(3, slot, count, out);
+    for (std::size_t k = 0; k < 3; ++k) REQUIRE(out[k] == (slot < count[k] ? one[k].uniform() : 0.0));
+  }
+  lanes.uniform(16, out);
+  for (std::size_t k = 0; k < 16; ++k) REQUIRE(out[k] == one[k].uniform());
 }
 
 TEST_CASE("binomial inversion on lanes draws each lane's count as one ray does", "[quadrature][random]") {
