@@ -52,8 +52,13 @@ class MonteCarlo {
     }
   }
 
-  // The points of this step: count_[k] of them in lane k, point p of lane k at points_[p lanes + k]
-  // (unused slots hold 0, a valid position, and are masked).
+  // The points of this step: count_[k] of them in lane k, point p of lane k at points_[p lanes + k].
+  // An unused slot is masked, and holds the lane's point of the slot before (0 in slot 0): a lane
+  // that stays where it was keeps its grid cell, and a packet's grid lookup gathers the cell
+  // corners again only when some lane moved to another cell. With unused slots at 0, the lanes
+  // jumping back to the step's start made the Monte Carlo pair's packet kernel gather at nearly
+  // every point slot. Carried, it ran 1.03 to 1.06 times as fast in perspective (vrquad bench
+  // --quick, 4 alternating pairs); the values are the same.
   template <class S>
   void begin_step(S&) {
     using Real = typename S::real_type;
@@ -67,7 +72,11 @@ class MonteCarlo {
     store_lanes<Real>(count, count_.data());
     const std::size_t slots = max_count(count);
     points_.resize(slots * lanes_);
-    for (std::size_t p = 0; p < slots; ++p) rng_.uniform(lanes_, double(p), count_.data(), points_.data() + p * lanes_);
+    for (std::size_t p = 0; p < slots; ++p) {
+      double* const slot = points_.data() + p * lanes_;
+      rng_.uniform(lanes_, double(p), count_.data(), slot);
+      if (p > 0) store_lanes<Real>(select(Real(lane_scalar_t<Real>(p)) < count, load_lanes<Real>(slot), load_lanes<Real>(slot - lanes_)), slot);
+    }
     tau_ready_ = false;
   }
 
