@@ -19,7 +19,6 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
-#include <memory>
 #include <string>
 #include <vector>
 
@@ -34,10 +33,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Options {
-  fs::path out = "results/bench";
-  bool quick = false;
-};
+using Options = BenchOptions;
 
 Scene bench_scene(Projection projection, std::size_t rows) {
   static const Grid grid = Grid::random(Box{}, {256, 256, 256}, 20240601);
@@ -183,12 +179,6 @@ int run(const Options& o) {
 
 }  // namespace
 
-void add_bench(CLI::App& app, int& result) {
-  auto opt = std::make_shared<Options>();
-  auto* cmd = app.add_subcommand("bench", "What each composition costs per sample, vectorized and one ray at a time");
-  cmd->add_option("--out", opt->out, "Directory for bench.csv and bench.md")->capture_default_str();
-  cmd->add_flag("--quick", opt->quick, "Two rows, equal inner and outer rules only (seconds)");
-  cmd->callback([opt, &result] { result = run(*opt); });
-}
+int run_bench(const BenchOptions& o) { return run(o); }
 
 }  // namespace vrquad::studies

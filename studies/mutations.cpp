@@ -59,10 +59,7 @@ using mu::Defect;
 constexpr double detection_tolerance = 0.15;
 constexpr std::size_t controls = 2;  // the first renderers of defects() are correct ones
 
-struct Options {
-  fs::path out = "results/mutations";
-  bool quick = false;
-};
+using Options = MutationsOptions;
 
 std::vector<Defect> defects() {
   auto all = mu::table3_defects();
@@ -322,13 +319,6 @@ int run(const Options& o) {
 
 }  // namespace
 
-void add_mutations(CLI::App& app, int& result) {
-  auto opt = std::make_shared<Options>();
-  auto* cmd = app.add_subcommand("mutations",
-                                 "Table 3: inject every defect class into the caster and report which test detects it");
-  cmd->add_option("--out", opt->out, "Directory for mutations.csv, mutations.md and mutations.png")->capture_default_str();
-  cmd->add_flag("--quick", opt->quick, "Smaller images and fewer levels (seconds)");
-  cmd->callback([opt, &result] { result = run(*opt); });
-}
+int run_mutations(const MutationsOptions& o) { return run(o); }
 
 }  // namespace vrquad::studies

@@ -1,11 +1,16 @@
 #pragma once
-#include <CLI/CLI.hpp>
+#include <filesystem>
 
 #include "support/output.hpp"
 
 namespace vrquad::studies {
-// Registers `vrquad mutations`; `result` receives the study's exit status when it runs.
-void add_mutations(CLI::App& app, int& result);
+// `vrquad mutations` (flags in main.cpp).
+struct MutationsOptions {
+  std::filesystem::path out = "results/mutations";
+  bool quick = false;  // smaller images and fewer levels
+};
+// The study's exit status: 0 when every expectation is met, 1 otherwise.
+int run_mutations(const MutationsOptions& o);
 
 // mutations.csv: a row per defect and per control (defect "ok" or "render"), and after these
 // columns one k_TEST per test of vrquad's protocol.

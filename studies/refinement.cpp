@@ -17,7 +17,6 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
-#include <memory>
 #include <string>
 #include <vector>
 
@@ -38,12 +37,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Options {
-  fs::path out = "results/refinement";
-  bool quick = false;
-  bool rules = true;
-  unsigned threads = 0;
-};
+using Options = RefinementOptions;
 
 Scene base_scene(const std::string& name, Projection projection) {
   Scene s;
@@ -304,16 +298,6 @@ int run(const Options& o) {
 
 }  // namespace
 
-void add_refinement(CLI::App& app, int& result) {
-  auto opt = std::make_shared<Options>();
-  auto* cmd = app.add_subcommand("refinement",
-                                 "Fig. 7 for vrquad: step, grid and pixel refinement in parallel and perspective, "
-                                 "every rule pair through the renderer, and the cost of accuracy per image");
-  cmd->add_option("--out", opt->out, "Directory for refinement.csv, the plots, images and refinement.md")->capture_default_str();
-  cmd->add_flag("--quick", opt->quick, "Smaller images, fewer levels (under a minute)");
-  cmd->add_flag("!--no-rules", opt->rules, "Skip the rule-pair runs");
-  cmd->add_option("--threads", opt->threads, "Render threads (0: all)");
-  cmd->callback([opt, &result] { result = run(*opt); });
-}
+int run_refinement(const RefinementOptions& o) { return run(o); }
 
 }  // namespace vrquad::studies

@@ -1,11 +1,18 @@
 #pragma once
-#include <CLI/CLI.hpp>
+#include <filesystem>
 
 #include "support/output.hpp"
 
 namespace vrquad::studies {
-// Registers `vrquad refinement`; `result` receives the study's exit status when it runs.
-void add_refinement(CLI::App& app, int& result);
+// `vrquad refinement` (flags in main.cpp).
+struct RefinementOptions {
+  std::filesystem::path out = "results/refinement";
+  bool quick = false;   // smaller images, fewer levels
+  bool rules = true;    // the rule-pair runs
+  unsigned threads = 0;  // render threads (0: all)
+};
+// The study's exit status: 0 when every expected order is met, 1 otherwise.
+int run_refinement(const RefinementOptions& o);
 
 // refinement.csv: a row per refinement run (Fig. 7 and every rule pair through the renderer).
 inline constexpr auto refinement_csv = csv_schema("refine", "projection", "scene", "inner", "outer", "transmittance",

@@ -6,7 +6,6 @@
 #include <chrono>
 #include <cmath>
 #include <iostream>
-#include <memory>
 
 #include <nlohmann/json.hpp>
 #include <vrquad/raycast/cast/render.hpp>
@@ -78,26 +77,10 @@ void print_verification(std::ostream& os, const VerifyResult& v, Refine refine) 
      << " (" << v.verdict << ")\n";
 }
 
-namespace {
-
-struct RenderOptions {
-  fs::path scene, output = "out.exr";
-  unsigned threads = 0;
-};
-
-struct VerifyCli {
-  fs::path scene, out = "verify";
-  std::string refine = "step", reference = "exact", channels = "r";
-  std::size_t levels = 8;
-  bool images = true;
-  std::string renderer, image_format = "exr";
-  double timeout = 600;
-};
-
 // .exr: float32 with the scene in its attributes, and an 8-bit .png preview beside it; .png: 16-bit
 // PNG; .raw: float32 RGBA (image_io.hpp). The last two are the external-renderer formats, so that
 // `vrquad render` can itself be verified as an external renderer.
-int run_render(const RenderOptions& o) {
+int run_render(const RenderCommand& o) {
   const auto ext = o.output.extension();
   if (ext != ".exr" && ext != ".png" && ext != ".raw")
     throw std::invalid_argument("-o: the output must be an .exr, .png (16-bit) or .raw (float32) file, got " +
@@ -123,7 +106,7 @@ int run_render(const RenderOptions& o) {
   return 0;
 }
 
-int run_verify(const VerifyCli& c) {
+int run_verify(const VerifyCommand& c) {
   const Scene scene = load_scene(c.scene);
   VerifyOptions o;
   o.refine = parse_refine(c.refine);
@@ -165,43 +148,6 @@ int run_verify(const VerifyCli& c) {
   std::cout << "wrote " << (c.out / "verify.csv").string() << (plotted ? ", verify.png" : " (no verify.png: no error above 0 to plot)")
             << (c.images && !v.levels.empty() ? " and the images of every level\n" : "\n");
   return v.pass ? 0 : 1;
-}
-
-}  // namespace
-
-void add_render_verify(CLI::App& app, int& result) {
-  auto ro = std::make_shared<RenderOptions>();
-  auto* r = app.add_subcommand("render", "Render one scene to an OpenEXR image (float32 RGBA) and a PNG preview");
-  r->add_option("scene", ro->scene, "Scene file (JSON, see raycast/README.md)")->required();
-  r->add_option("-o,--output", ro->output, "Output .exr; the .png preview goes beside it")->capture_default_str();
-  r->add_option("--threads", ro->threads, "Threads (0: the scene's setting)");
-  r->callback([ro, &result] { result = run_render(*ro); });
-
-  auto vo = std::make_shared<VerifyCli>();
-  auto* v = app.add_subcommand("verify", "Algorithm 1 on one scene: refine, measure E_i, fit k, PASS or FAIL");
-  v->add_option("scene", vo->scene, "Scene file (JSON, see raycast/README.md)")->required();
-  v->add_option("--refine", vo->refine, "What to refine")->check(CLI::IsMember({"step", "grid", "pixel"}))->capture_default_str();
-  v->add_option("--levels", vo->levels, "Number of images")->check(CLI::Range(3, 24))->capture_default_str();
-  v->add_option("--reference", vo->reference, "exact: against the known solution (eq. 38); none: consecutive images (eq. 46)")
-      ->check(CLI::IsMember({"exact", "none"}))
-      ->capture_default_str();
-  v->add_option("--channels", vo->channels, "r: the red channel; rgba: every channel")
-      ->check(CLI::IsMember({"r", "rgba"}))
-      ->capture_default_str();
-  v->add_option("--out", vo->out, "Directory for verify.csv, verify.png and the images")->capture_default_str();
-  v->add_flag("!--no-images", vo->images, "Do not write the image of every level");
-  v->add_option("--renderer", vo->renderer,
-                "Verify this program instead of vrquad's renderer: a shell command with {scene}, {volume}, {image} "
-                "(and {dir}) for the files of each level (raycast/README.md, \"Verifying your own renderer\")")
-      ->check([](const std::string& command) {
-        return command.find("{image}") == std::string::npos ? std::string("the command must name the output image with {image}")
-                                                            : std::string();
-      });
-  v->add_option("--image-format", vo->image_format, "What the --renderer writes: exr, png16 (16-bit PNG) or raw (float32 RGBA)")
-      ->check(CLI::IsMember({"exr", "png16", "raw"}))
-      ->capture_default_str();
-  v->add_option("--timeout", vo->timeout, "Seconds a --renderer may take per level")->check(CLI::PositiveNumber)->capture_default_str();
-  v->callback([vo, &result] { result = run_verify(*vo); });
 }
 
 }  // namespace vrquad::studies

@@ -1,5 +1,5 @@
 #pragma once
-#include <CLI/CLI.hpp>
+#include <cstddef>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -11,8 +11,23 @@
 #include "support/output.hpp"
 
 namespace vrquad::studies {
-// Registers `vrquad render` and `vrquad verify`; `result` receives the exit status.
-void add_render_verify(CLI::App& app, int& result);
+// `vrquad render` (flags in main.cpp): 0 once the image is written.
+struct RenderCommand {
+  std::filesystem::path scene, output = "out.exr";
+  unsigned threads = 0;  // 0: the scene's setting
+};
+int run_render(const RenderCommand& o);
+
+// `vrquad verify` (flags in main.cpp): 0 PASS, 1 FAIL.
+struct VerifyCommand {
+  std::filesystem::path scene, out = "verify";
+  std::string refine = "step", reference = "exact", channels = "r";  // step|grid|pixel, exact|none, r|rgba
+  std::size_t levels = 8;
+  bool images = true;                          // write the image of every level
+  std::string renderer, image_format = "exr";  // an external renderer's command and what it writes
+  double timeout = 600;                        // seconds the renderer may take per level
+};
+int run_verify(const VerifyCommand& o);
 
 // The header attributes of a rendered image: the scene, its step, grid, rules and render time.
 std::map<std::string, std::string> image_attributes(const Scene& scene, double seconds);

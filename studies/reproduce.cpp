@@ -20,7 +20,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -41,11 +40,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Options {
-  fs::path out = "results";
-  bool quick = false;
-  std::vector<std::string> skip;  // studies left out
-};
+using Options = ReproduceOptions;
 
 struct Stage {
   std::string study, what;
@@ -302,13 +297,6 @@ int run(const Options& o) {
 
 }  // namespace
 
-void add_reproduce(CLI::App& app, int& result) {
-  auto opt = std::make_shared<Options>();
-  auto* cmd = app.add_subcommand("reproduce", "Run every study and write DIR/report.md and DIR/report.html");
-  cmd->add_option("--out", opt->out, "Directory for the report and every study's files")->capture_default_str();
-  cmd->add_flag("--quick", opt->quick, "Every study in its --quick form (a few minutes)");
-  cmd->add_option("--skip", opt->skip, "Studies to leave out (comma-separated)")->delimiter(',');
-  cmd->callback([opt, &result] { result = run(*opt); });
-}
+int run_reproduce(const ReproduceOptions& o) { return run(o); }
 
 }  // namespace vrquad::studies

@@ -1,7 +1,15 @@
 #pragma once
-#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <string>
+#include <vector>
 
 namespace vrquad::studies {
-// Registers `vrquad reproduce`; `result` receives its exit status when it runs.
-void add_reproduce(CLI::App& app, int& result);
+// `vrquad reproduce` (flags in main.cpp).
+struct ReproduceOptions {
+  std::filesystem::path out = "results";
+  bool quick = false;             // every study in its --quick form
+  std::vector<std::string> skip;  // studies left out
+};
+// 0 when every study met its expectations, 1 otherwise (one missed an expectation or failed to run).
+int run_reproduce(const ReproduceOptions& o);
 }  // namespace vrquad::studies

@@ -29,7 +29,6 @@
 #include <filesystem>
 #include <iostream>
 #include <limits>
-#include <memory>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -47,11 +46,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Options {
-  fs::path out = "results/stability";
-  bool quick = false;
-  unsigned threads = 0;  // 0: every hardware thread
-};
+using Options = StabilityOptions;
 
 // What a case's ray passes through, as functions of l (s = l), evaluated in the precision of the
 // policy that samples them: a sweep takes up to 2^28 samples, and each went through a
@@ -368,13 +363,6 @@ int run(const Options& o) {
 
 }  // namespace
 
-void add_stability(CLI::App& app, int& result) {
-  auto opt = std::make_shared<Options>();
-  auto* cmd = app.add_subcommand("stability", "Hard cases on one ray: precision floors and stability per policy");
-  cmd->add_option("--out", opt->out, "Directory for stability.csv, the plot and stability.md")->capture_default_str();
-  cmd->add_flag("--quick", opt->quick, "Fewer levels (seconds)");
-  cmd->add_option("--threads", opt->threads, "Threads for the sweeps (0: all)")->capture_default_str();
-  cmd->callback([opt, &result] { result = run(*opt); });
-}
+int run_stability(const StabilityOptions& o) { return run(o); }
 
 }  // namespace vrquad::studies

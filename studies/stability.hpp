@@ -1,11 +1,17 @@
 #pragma once
-#include <CLI/CLI.hpp>
+#include <filesystem>
 
 #include "support/output.hpp"
 
 namespace vrquad::studies {
-// Registers `vrquad stability`; `result` receives the study's exit status when it runs.
-void add_stability(CLI::App& app, int& result);
+// `vrquad stability` (flags in main.cpp).
+struct StabilityOptions {
+  std::filesystem::path out = "results/stability";
+  bool quick = false;    // fewer levels
+  unsigned threads = 0;  // threads for the sweeps (0: every hardware thread)
+};
+// The study's exit status: 0 when every policy is stable and every expected order met, 1 otherwise.
+int run_stability(const StabilityOptions& o);
 
 // stability.csv: a row per case, precision, summation and transmittance, with its checks.
 inline constexpr auto stability_csv =

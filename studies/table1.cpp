@@ -36,17 +36,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Options {
-  fs::path out = "results";
-  double length = 1;
-  std::size_t levels = 21;             // deterministic: n = 2^0 .. 2^(levels-1)
-  std::size_t stochastic_levels = 17;  // stochastic: n = 2^0 .. 2^16
-  std::size_t seeds = 64;
-  std::string precision = "long_double";
-  bool quick = false;
-  bool cost = true;
-  unsigned threads = 0;  // for the order refinements (0: every hardware thread); the timing runs alone
-};
+using Options = Table1Options;
 
 // Table 1 of the paper: observed orders for its six cells.
 std::optional<double> paper_order(std::string_view inner, std::string_view outer) {
@@ -257,40 +247,16 @@ int run(const Options& opt) {
 
 }  // namespace
 
-void add_table1(CLI::App& app, int& result) {
-  auto opt = std::make_shared<Options>();
-  auto* cmd = app.add_subcommand("table1",
-                                 "Table 1 of the paper for every inner x outer rule, the transmittance "
-                                 "approximations, a pre-integration table's resolution, and the cost of accuracy");
-  cmd->add_option("--out", opt->out, "Directory for table1.csv, cost.csv and the plots")->capture_default_str();
-  cmd->add_option("--length", opt->length, "Ray length D (0 < D <= pi/2 keeps tau = cos s >= 0)")
-      ->capture_default_str()
-      ->check(CLI::Range(1e-3, 1.5707963267948966));
-  cmd->add_option("--levels", opt->levels, "Deterministic rules: steps n = 2^0 .. 2^(levels-1) (at most 2^18 with pre-integration as outer rule)")
-      ->capture_default_str()
-      ->check(CLI::Range(4, 24));
-  cmd->add_option("--stochastic-levels", opt->stochastic_levels, "Stochastic rules: n = 2^0 .. 2^(levels-1)")
-      ->capture_default_str()
-      ->check(CLI::Range(6, 20));
-  cmd->add_option("--seeds", opt->seeds, "Seeds per level for the stochastic rules (seeds 0 .. S-1)")
-      ->capture_default_str()
-      ->check(CLI::Range(2, 4096));
-  cmd->add_option("--precision", opt->precision, "Floating-point type of the deterministic order study (stochastic rules run in double)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"double", "long_double"}));
-  cmd->add_flag("--quick", opt->quick, "Fewer levels (15) and seeds (24), and timing up to n = 2^16");
-  cmd->add_flag("!--no-cost", opt->cost, "Skip the timing (work-precision) part");
-  cmd->add_option("--threads", opt->threads, "Threads for the order refinements (0: all); the timing runs on one")
-      ->capture_default_str();
-  cmd->callback([opt, &result] {
-    Options o = *opt;
-    if (o.quick) {
-      o.levels = std::min<std::size_t>(o.levels, 15);
-      o.stochastic_levels = std::min<std::size_t>(o.stochastic_levels, 15);
-      o.seeds = std::min<std::size_t>(o.seeds, 24);
-    }
-    result = o.precision == "double" ? run<double>(o) : run<long double>(o);
-  });
+int run_table1(const Table1Options& options) {
+  Table1Options o = options;
+  if (o.quick) {
+    o.levels = std::min<std::size_t>(o.levels, 15);
+    o.stochastic_levels = std::min<std::size_t>(o.stochastic_levels, 15);
+    o.seeds = std::min<std::size_t>(o.seeds, 24);
+  }
+  if (o.precision != "double" && o.precision != "long_double")
+    throw std::invalid_argument("table1: --precision must be double or long_double, got " + o.precision);
+  return o.precision == "double" ? run<double>(o) : run<long double>(o);
 }
 
 }  // namespace vrquad::studies

@@ -1,14 +1,26 @@
 #pragma once
-#include <CLI/CLI.hpp>
-
-#include "support/output.hpp"
+#include <cstddef>
 #include <filesystem>
 #include <ostream>
 #include <string>
 
+#include "support/output.hpp"
+
 namespace vrquad::studies {
-// Registers `vrquad table1`; `result` receives the study's exit status when it runs.
-void add_table1(CLI::App& app, int& result);
+// `vrquad table1` (flags and their ranges in main.cpp).
+struct Table1Options {
+  std::filesystem::path out = "results";
+  double length = 1;                     // the ray length D
+  std::size_t levels = 21;               // deterministic rules: n = 2^0 .. 2^(levels-1)
+  std::size_t stochastic_levels = 17;    // stochastic rules: n = 2^0 .. 2^16
+  std::size_t seeds = 64;                // per level, for the stochastic rules
+  std::string precision = "long_double";  // of the deterministic order study: double or long_double
+  bool quick = false;                    // at most 15 levels and 24 seeds, timing up to n = 2^16
+  bool cost = true;                      // the timing (work-precision) part
+  unsigned threads = 0;  // for the order refinements (0: every hardware thread); the timing runs alone
+};
+// The study's exit status: 0 when every expected order is met, 1 otherwise.
+int run_table1(const Table1Options& o);
 
 // table1.csv: a row per rule pair and transmittance; expected_order is "exact" where every error
 // is at the rounding floor, and observed_order is then empty.

@@ -34,7 +34,6 @@
 #include <fstream>
 #include <iostream>
 #include <map>
-#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -64,10 +63,11 @@ namespace vrquad::studies {
 namespace {
 
 namespace fs = std::filesystem;
+}  // namespace
 
 // The adapter installed with this binary (cmake --install puts it under share/vrquad), else the
 // source tree's, for a binary run from its build tree.
-fs::path default_adapter() {
+fs::path default_vtk_adapter() {
   std::error_code error;
   const fs::path self = fs::read_symlink("/proc/self/exe", error);
   if (!error) {
@@ -77,14 +77,9 @@ fs::path default_adapter() {
   return VRQUAD_VTK_ADAPTER;
 }
 
-struct Options {
-  fs::path out = "results/vtk";
-  bool quick = false;
-  fs::path adapter = default_adapter();
-  std::string python = "/usr/bin/python3";
-  double timeout = 1200;
-  std::vector<std::string> mappers{"fp", "gpu"};
-};
+namespace {
+
+using Options = VtkOptions;
 
 // xvfb-run gives each render its own X server; the screen is larger than any image rendered. The
 // adapter times `timed` renders after its first and reports the fastest.
@@ -464,20 +459,6 @@ int run(const Options& o) {
 
 }  // namespace
 
-void add_vtk(CLI::App& app, int& result) {
-  auto opt = std::make_shared<Options>();
-  auto* cmd = app.add_subcommand("vtk", "VTK 9.1's fixed-point and GPU volume mappers verified by step, grid and pixel "
-                                        "refinement beside vrquad's renderer, their traversal per pixel and their speed");
-  cmd->add_option("--out", opt->out, "Directory for vtk.csv, the plots and vtk.md")->capture_default_str();
-  cmd->add_flag("--quick", opt->quick, "Fewer levels, smaller images and speed scene");
-  cmd->add_option("--adapter", opt->adapter, "The VTK adapter script")->capture_default_str();
-  cmd->add_option("--python", opt->python, "Python with VTK (Debian's python3-vtk9 is for /usr/bin/python3)")->capture_default_str();
-  cmd->add_option("--mappers", opt->mappers, "Which mappers: fp, gpu (comma-separated)")
-      ->delimiter(',')
-      ->check(CLI::IsMember({"fp", "gpu"}))
-      ->capture_default_str();
-  cmd->add_option("--timeout", opt->timeout, "Seconds a mapper may take per image")->check(CLI::PositiveNumber)->capture_default_str();
-  cmd->callback([opt, &result] { result = run(*opt); });
-}
+int run_vtk(const VtkOptions& o) { return run(o); }
 
 }  // namespace vrquad::studies

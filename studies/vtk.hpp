@@ -1,11 +1,26 @@
 #pragma once
-#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <string>
+#include <vector>
 
 #include "support/output.hpp"
 
 namespace vrquad::studies {
-// Registers `vrquad vtk`; `result` receives the study's exit status when it runs.
-void add_vtk(CLI::App& app, int& result);
+// The VTK adapter script: the installed one (share/vrquad, found from the binary's own
+// directory), else the source tree's.
+std::filesystem::path default_vtk_adapter();
+
+// `vrquad vtk` (flags in main.cpp).
+struct VtkOptions {
+  std::filesystem::path out = "results/vtk";
+  bool quick = false;  // fewer levels, smaller images and speed scene
+  std::filesystem::path adapter = default_vtk_adapter();
+  std::string python = "/usr/bin/python3";  // a Python with VTK
+  double timeout = 1200;                    // seconds a mapper may take per image
+  std::vector<std::string> mappers{"fp", "gpu"};
+};
+// 0 when vrquad's own expectations (the controls) are met, 1 otherwise; VTK's orders are findings.
+int run_vtk(const VtkOptions& o);
 
 // vtk.csv: a row per renderer and refinement; role is "control" for vrquad's own runs, whose
 // verdicts are expectations, and "subject" for VTK's mappers, whose orders are findings.
