@@ -7,9 +7,10 @@ target_link_libraries(vrquad_test_main PUBLIC Catch2::Catch2)
 # link stays at -O3, and without -ffast-math every level computes the same IEEE results). At -O3
 # their 16 units took 165 CPU-s of a 5-minute build on 2 cores, a third of it instantiating
 # integrate_vri for every rule pair on one lane and on sixteen; the binary runs for 13 s either way.
-# Catch2's runner (test_main.cpp, all of Catch2's compiled code) was the largest: 21 s alone at -O3.
+# Catch2's runner (test_main.cpp, all of Catch2's compiled code) was the largest: 21 s alone at -O3,
+# 18 s at -O1; it is compiled at -O0.
 set(VRQUAD_TEST_OPTIMIZATION $<$<CONFIG:Release>:-O1>)
-target_compile_options(vrquad_test_main PRIVATE ${VRQUAD_TEST_OPTIMIZATION})
+target_compile_options(vrquad_test_main PRIVATE $<$<CONFIG:Release>:-O0>)
 
 add_executable(vrquad_tests
   quadrature/test_rules.cpp
