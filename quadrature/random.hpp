@@ -143,14 +143,15 @@ class Xoshiro256Lanes {
 // O(1 + trials p) work, meant for small means (the i.i.d. Monte Carlo rules draw about one sample
 // per step). Real may be a packet of lanes (lanes.hpp), each lane its own (trials, p, u); counts
 // are carried as doubles (exact up to 2^53). p <= 0 or trials = 0 gives 0, p >= 1 all trials.
+// log_q = log(1 - p), when the caller has it (e.g. tabulated).
 template <class Real>
-Real inverse_binomial(const Real& trials, const Real& p, const Real& u) {
-  using std::exp, std::log1p;
+Real inverse_binomial(const Real& trials, const Real& p, const Real& u, const Real& log_q) {
+  using std::exp;
   if (any(trials * p > Real(100)))  // past a mean of ~700, P(K = 0) underflows and inversion cannot start
     throw std::domain_error("vrquad::inverse_binomial: inversion is for means up to 100");
   const auto drawn = (trials > Real(0)) & (p > Real(0)) & (p < Real(1));
   const Real q = Real(1) - p;
-  Real pk = exp(trials * log1p(-p));  // P(K = 0)
+  Real pk = exp(trials * log_q);  // P(K = 0)
   Real cdf = pk, k = 0;
   auto more = drawn & (u >= cdf) & (k < trials);
   while (any(more)) {
@@ -160,6 +161,11 @@ Real inverse_binomial(const Real& trials, const Real& p, const Real& u) {
     more = more & (u >= cdf) & (k < trials);
   }
   return select(p >= Real(1), trials, select(drawn, k, Real(0)));
+}
+template <class Real>
+Real inverse_binomial(const Real& trials, const Real& p, const Real& u) {
+  using std::log1p;
+  return inverse_binomial(trials, p, u, Real(log1p(-p)));
 }
 
 }  // namespace vrquad
