@@ -8,8 +8,9 @@
 // d = 1/1024, tau = s, C = 1; parallel rays along +z, and perspective from 1 before the z = 0 face,
 // which the image covers. Only the middle rows are rendered (the same rays, so the same memory
 // traffic per sample), and on the generic caster only the middle one. Rates are samples per CPU
-// second of the process, of the fastest frame rendered in 0.1 s (see rate()): other load on the
-// machine does not dilute them, but they vary by ~15% between runs on a shared machine. The issue's
+// second of the process, of the fastest frame in 0.1 s of each, a composition timed in turns with
+// the generic caster and the plain loop (rates_in_turns()): other load on the machine does not
+// dilute them, but they vary by ~15% between runs on a shared machine. The issue's
 // targets are printed as findings; the study fails (exit 1) only when a vectorized image differs
 // from the generic caster's by more than packet.hpp's bound, since a wrong image is not worth timing.
 #include "bench.hpp"
@@ -57,22 +58,39 @@ Scene bench_scene(Projection projection, std::size_t rows) {
   return s;
 }
 
-// Samples per CPU second of the fastest frame among those rendered in `seconds` of CPU time (at
-// least one). The fastest, not the mean: on a shared machine a neighbour's burst slows some frames
-// (the bench's rates moved by up to 1.5x between rows of one run when they were means over 0.2 s),
-// and what is compared here is the kernels, not the load.
-template <class Render>
-double rate(const Scene& s, Render render, double seconds, Image* last = nullptr) {
-  const double samples = frame_samples(s), start = cpu_seconds();
-  double fastest = HUGE_VAL, now = start;
-  do {
-    const double t0 = now;
-    Image image = render(s);
-    now = cpu_seconds();
-    fastest = std::min(fastest, now - t0);
-    if (last) *last = std::move(image);
-  } while (now - start < seconds);
-  return samples / fastest;
+// What one rate is taken of: a scene, how it is rendered, and where its last image goes (if anywhere).
+struct Timed {
+  const Scene* scene;
+  Image (*render)(const Scene&);
+  Image* last = nullptr;
+};
+
+// Samples per CPU second of each render's fastest frame, the renders timed in turns, a frame each,
+// until each has had `seconds` of CPU time (at least one frame). The fastest, not the mean: on a
+// shared machine a neighbour's burst slows some frames (the bench's rates moved by up to 1.5x
+// between rows of one run when they were means over 0.2 s), and what is compared here is the
+// kernels, not the load. In turns, because the machine's speed also shifts for seconds at a time:
+// timed one after the other, the two rates of one ratio saw different speeds (riemann/riemann/exp
+// read 5.3 times the plain loop in one full run and 7.5 in the next, the plain loop having been
+// timed alone at the start).
+std::vector<double> rates_in_turns(const std::vector<Timed>& renders, double seconds) {
+  std::vector<double> fastest(renders.size(), HUGE_VAL), spent(renders.size(), 0);
+  for (bool more = true; more;) {
+    more = false;
+    for (std::size_t r = 0; r < renders.size(); ++r) {
+      if (spent[r] >= seconds) continue;
+      const double t0 = cpu_seconds();
+      Image image = renders[r].render(*renders[r].scene);
+      const double t = cpu_seconds() - t0;
+      fastest[r] = std::min(fastest[r], t);
+      spent[r] += t;
+      more = more || spent[r] < seconds;
+      if (renders[r].last) *renders[r].last = std::move(image);
+    }
+  }
+  std::vector<double> rates;
+  for (std::size_t r = 0; r < renders.size(); ++r) rates.push_back(frame_samples(*renders[r].scene) / fastest[r]);
+  return rates;
 }
 
 // packet.hpp's bound: 1e-12 relative plus 1e-15 absolute.
@@ -108,28 +126,32 @@ struct Measured {
 };
 
 // The rows of one projection: the plain loop, then each composition as render() runs it beside the
-// generic caster, then an effect that is set but never reached.
+// generic caster, then an effect that is set but never reached. Each composition is timed in turns
+// with the generic caster and the plain loop (rates_in_turns), and its ratios are to those; the
+// plain_loop row is the fastest the plain loop ran in any turn.
 void measure(Projection p, const std::vector<Composition>& compositions, std::size_t rows, double seconds, Measured& m) {
   const Scene base = bench_scene(p, rows);
-  // Every ratio to the plain loop rests on this one rate: five times as many frames to pick from.
-  const double plain = rate(base, plain_loop, 5 * seconds);
-  m.rows.push_back({"plain_loop", to_string(p), "one ray", num(plain, 3), num(plain, 3), "1", "1"});
   // The generic caster's rate on the middle row alone (the same rays as one row of the frame): its
   // slowest compositions take over a second per frame of four rows, and a rate needs whole frames.
   const Scene middle = bench_scene(p, 1);
+  double plain_best = 0;
+  std::vector<Row> rows_out;
   const auto add = [&](const std::string& name, const Scene& s) {
     Scene row = middle;
     row.rules = s.rules;
     row.effects = s.effects;
     Image generic_image;
     const bool packet = render_vectorized(s);
-    const double scalar = rate(row, render_generic, seconds, &generic_image);
-    const double fast = packet ? rate(s, render, seconds) : scalar;
+    std::vector<Timed> turns{{&base, plain_loop}, {&row, render_generic, &generic_image}};
+    if (packet) turns.push_back({&s, render});
+    const std::vector<double> r = rates_in_turns(turns, seconds);
+    const double plain = r[0], scalar = r[1], fast = packet ? r[2] : scalar;
+    plain_best = std::max(plain_best, plain);
     if (packet && excess(render(row), generic_image) > 1) {
       m.wrong = true;
       std::cout << "WRONG: " << name << " " << to_string(p) << ": the vectorized image leaves packet.hpp's bound\n";
     }
-    m.rows.push_back({name, to_string(p), render_kernel(s), num(fast, 3), num(scalar, 3), num(fast / scalar, 3), num(fast / plain, 3)});
+    rows_out.push_back({name, to_string(p), render_kernel(s), num(fast, 3), num(scalar, 3), num(fast / scalar, 3), num(fast / plain, 3)});
     return fast / plain;
   };
   for (const Composition& c : compositions) {
@@ -143,6 +165,8 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
   Scene ert = base;
   ert.effects.early_termination = 0.999;  // the opacity here stays below 0.75
   add("riemann/riemann/exp early_termination=0.999", ert);
+  m.rows.push_back({"plain_loop", to_string(p), "one ray", num(plain_best, 3), num(plain_best, 3), "1", "1"});
+  m.rows.insert(m.rows.end(), rows_out.begin(), rows_out.end());
 }
 
 int run(const Options& o) {
