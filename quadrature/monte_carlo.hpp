@@ -56,7 +56,9 @@ class MonteCarlo {
       // packet's count draws then take it from the table, where the vector log1p with its two
       // divisions was a third of a draw. Kept by the rule across the rays it starts. The Monte
       // Carlo pair rendered 1.085 times as fast (perspective, 512 x 48 rays, best of 8 alternating
-      // runs), and a packet's counts are now one ray's exactly (the vector log1p is within 4 ulp).
+      // runs). The log is now one ray's to the bit; P(K = 0) still passes through the lanes' exp
+      // (within 2 ulp of std::exp), so a count can differ from one ray's only where u falls within
+      // an ulp or two of a CDF value.
       const std::size_t most = max_count(plan.steps);
       for (std::size_t m = log_q_.size(); m <= most; ++m) log_q_.push_back(std::log1p(-(1.0 / static_cast<double>(m))));
     }
