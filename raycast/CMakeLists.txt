@@ -30,8 +30,8 @@ target_link_libraries(vrquad_raycast
   PUBLIC vrquad::quadrature nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE OpenEXR::OpenEXR PNG::PNG teem hwy::hwy $<BUILD_INTERFACE:vrquad_warnings>)
 # Units that read and write files or drive other processes are compiled at -O1 in a release build:
-# their time is the files' and the processes', and -O3 cost some 15 CPU-s of a clean build on 2 cores
-# (nlohmann-json's parser in the scene reader alone took 10 s).
+# their time is the files' and the processes'. The four took 23 CPU-s at -O3 and 18 at -O1 (two
+# builds on this 2-core machine; nlohmann-json's parser in the scene reader 10.3 s and 7.4 s).
 set_source_files_properties(io/scene_file.cpp io/image_io.cpp external/external.cpp external/process.cpp
                             PROPERTIES COMPILE_OPTIONS $<$<CONFIG:Release>:-O1>)
 install(TARGETS vrquad_raycast EXPORT vrquadTargets)

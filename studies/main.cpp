@@ -2,9 +2,10 @@
 // 1 an expected order was missed, 2 bad usage or input, 3 any other failure.
 //
 // Every study's flags are here, mapped onto the options struct its header declares and documents,
-// and each study is a run_X(options) of its own unit. CLI11 is header-only: each unit that
-// included it compiled its parser again, 5 to 8 s of CPU apiece at -O1 and -O3, some 45 s of a
-// clean build on 2 cores over the nine units that did.
+// and each study is a run_X(options) of its own unit. CLI11 is header-only, and each unit that
+// included it compiled its parser again: a unit holding CLI11 and one subcommand alone took
+// 5.4 CPU-s at -O1 and 7.8 at -O3, an estimated 45 s of a clean build on 2 cores over the nine
+// units that did.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
