@@ -12,6 +12,8 @@ endif()
 option(VRQUAD_BUILD_STUDIES "Build the vrquad command-line studies" ON)
 option(VRQUAD_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(VRQUAD_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+option(VRQUAD_BUILD_PYTHON "Build the Python package vrquad (pybind11)" ON)
+option(VRQUAD_MPI "Distribute vrquad reproduce over MPI ranks (Open MPI) when launched by mpirun or srun" ON)
 option(VRQUAD_WERROR "Treat warnings as errors" OFF)
 option(VRQUAD_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VRQUAD_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; with ASan and UBSan)" OFF)
@@ -38,6 +40,12 @@ if(VRQUAD_FUZZ)
   set(VRQUAD_BUILD_STUDIES OFF CACHE BOOL "" FORCE)
   set(VRQUAD_BUILD_TESTS OFF CACHE BOOL "" FORCE)
   set(VRQUAD_BUILD_BENCHMARKS OFF CACHE BOOL "" FORCE)
+  set(VRQUAD_BUILD_PYTHON OFF CACHE BOOL "" FORCE)
+endif()
+# The Python module links the static libraries into a shared object: their code must be
+# position-independent (-fPIC rather than Debian's default -fPIE).
+if(VRQUAD_BUILD_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 endif()
 
 # All dependencies come from Debian 12 packages (see .ci/setup); nothing is downloaded.

@@ -75,3 +75,7 @@ foreach(rule RANGE ${_last})
     target_sources(vrquad_raycast PRIVATE $<TARGET_OBJECTS:vrquad_${part}_rule_${rule}>)
   endforeach()
 endforeach()
+
+if(VRQUAD_BUILD_PYTHON)
+  add_subdirectory(python)  # the bindings: they use raycast/ and quadrature/, and nothing uses them
+endif()

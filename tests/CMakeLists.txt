@@ -48,7 +48,16 @@ add_test(NAME install_and_consume
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
           -DCONSUMER_SOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer
           -DCONSUMER_CXX=${CMAKE_CXX_COMPILER} "-DCONSUMER_FLAGS=${VRQUAD_SANITIZERS}"
+          $<$<BOOL:${VRQUAD_BUILD_PYTHON}>:-DPYTHON=${VRQUAD_PYTHON}>
           -DPREFIX=${PROJECT_BINARY_DIR}/test-install -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+
+# The Python bindings (tests/python, pytest): each against the vrquad program's result on the same
+# input, their errors, the GIL and Ctrl-C, and the worked example.
+if(VRQUAD_BUILD_PYTHON AND VRQUAD_BUILD_STUDIES)
+  add_test(NAME python_bindings COMMAND ${VRQUAD_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_bindings PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;VRQUAD=$<TARGET_FILE:vrquad>" COST 50)
+endif()
 
 if(VRQUAD_BUILD_STUDIES)
   add_test(NAME cli_help COMMAND vrquad --help)

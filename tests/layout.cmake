@@ -11,7 +11,8 @@ set(_parts
   "raycast/exact|quadrature raycast/problem raycast/parallel.hpp"
   "raycast/cast|quadrature raycast/problem raycast/parallel.hpp raycast/exact"
   "raycast/verify|quadrature raycast/problem raycast/parallel.hpp raycast/exact raycast/cast"
-  "raycast/external|quadrature raycast/problem raycast/parallel.hpp raycast/exact raycast/cast raycast/verify raycast/io")
+  "raycast/external|quadrature raycast/problem raycast/parallel.hpp raycast/exact raycast/cast raycast/verify raycast/io"
+  "raycast/python|quadrature raycast/problem raycast/parallel.hpp raycast/exact raycast/cast raycast/verify raycast/io")
 set(_crossings "")
 set(_seen 0)
 foreach(_entry ${_parts})

@@ -18,3 +18,19 @@ execute_process(COMMAND "${PREFIX}-consumer/consumer" RESULT_VARIABLE rc)
 if(rc)
   message(FATAL_ERROR "the consumer failed: ${rc}")
 endif()
+# The Python package from the install, as Debian's python3 finds it (PYTHON: the build has it).
+if(PYTHON)
+  set(_site "${PREFIX}/lib/python3/dist-packages")
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${_site} ${PYTHON} -c
+                          "import sys, vrquad; assert vrquad.__file__.startswith(sys.argv[1]), vrquad.__file__; print(vrquad.render({'field': {'type': 'xyz'}, 'image': {'width': 2, 'height': 2}}).shape)"
+                          "${_site}"
+                  WORKING_DIRECTORY "${PREFIX}-consumer" RESULT_VARIABLE rc)
+  if(rc)
+    message(FATAL_ERROR "import vrquad from ${_site} failed: ${rc}")
+  endif()
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${_site} ${PYTHON} "${PREFIX}/share/vrquad/python/example.py"
+                  WORKING_DIRECTORY "${PREFIX}-consumer" RESULT_VARIABLE rc)
+  if(rc)
+    message(FATAL_ERROR "the installed example.py failed: ${rc}")
+  endif()
+endif()

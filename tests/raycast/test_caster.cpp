@@ -8,12 +8,14 @@
 #include <vrquad/raycast/cast/caster.hpp>
 #include <vrquad/raycast/cast/render.hpp>
 #include <vrquad/raycast/exact/exact.hpp>
+#include <vrquad/raycast/parallel.hpp>
 #include <vrquad/raycast/problem/scene.hpp>
 
 #include <boost/math/quadrature/gauss.hpp>
 #include <boost/math/quadrature/gauss_kronrod.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
@@ -239,6 +241,32 @@ TEST_CASE("Multi-threaded images equal single-threaded ones bit for bit", "[rayc
   bad.tau = TransferFunction::opacity_corrected(TransferFunction::constant(1.5), 0.1);
   bad.threads = 2;
   CHECK_THROWS_AS(render(bad), std::domain_error);
+}
+
+TEST_CASE("A set cancel flag stops render and parallel_for on every thread, an unset one changes nothing", "[raycast][caster]") {
+  Scene s = small_scene();
+  s.threads = 2;
+  const Image plain = render(s);
+  std::atomic<bool> cancel{false};
+  {
+    const CancelScope scope(&cancel);
+    CHECK(render(s).data == plain.data);
+    cancel = true;
+    CHECK_THROWS_AS(render(s), Interrupted);
+    s.rules.inner = s.rules.outer = RuleChoice::parse("monte_carlo", "rule");  // the one-ray caster too
+    CHECK_THROWS_AS(render_generic(s), Interrupted);
+    // A parallel_for started by a job on a pool thread sees the caller's flag.
+    std::atomic<int> inner_jobs{0};
+    cancel = false;
+    CHECK_THROWS_AS(parallel_for(2, 2, [&](std::size_t) {
+                      cancel = true;
+                      parallel_for(4, 1, [&](std::size_t) { ++inner_jobs; });
+                    }),
+                    Interrupted);
+    CHECK(inner_jobs == 0);
+  }
+  s.rules = Scene{}.rules;
+  CHECK(render(s).data == plain.data);  // the scope ended: no flag any more
 }
 
 TEST_CASE("sample_offset shifts the field and not the ray-box clip", "[raycast][caster]") {
