@@ -44,8 +44,13 @@ if(VRQUAD_FUZZ)
 endif()
 # The Python module links the static libraries into a shared object: their code must be
 # position-independent (-fPIC rather than Debian's default -fPIE).
+# -fno-semantic-interposition lets GCC inline and call directly what -fPIC alone must leave
+# interposable (clang does so by default); vrquad interposes nothing. vrquad bench --quick, 3 runs
+# alternating with a build without -fPIC: geometric mean of the rows' rates 0.984 with -fPIC alone,
+# 0.991 with the flag too (per run and row: 0.71 to 1.08, this machine's speed shifting).
 if(VRQUAD_BUILD_PYTHON)
   set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  add_compile_options($<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>)
 endif()
 
 # All dependencies come from Debian 12 packages (see .ci/setup); nothing is downloaded.

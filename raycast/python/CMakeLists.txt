@@ -17,6 +17,8 @@ pybind11_add_module(vrquad_python MODULE NO_EXTRAS bindings.cpp)
 set_target_properties(vrquad_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${VRQUAD_PYTHON_DIR})
 target_link_libraries(vrquad_python PRIVATE vrquad::raycast vrquad_warnings)
 target_include_directories(vrquad_python PRIVATE ${VRQUAD_BUILD_INCLUDE})
+# expected_order's dispatch passes the rules by value (GCC's note on 64-byte aligned arguments).
+target_compile_options(vrquad_python PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-psabi>)
 # integrate_vri's instances, one unit per inner rule of StepRules (integrate.hpp): each holds
 # 7 outer rules x 4 transmittances x 3 summations, about 7 s of compiling.
 math(EXPR _last "${VRQUAD_INNER_RULES} - 1")
