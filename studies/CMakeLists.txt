@@ -1,6 +1,6 @@
 find_package(CLI11 REQUIRED)
 
-add_executable(vrquad main.cpp table1.cpp table1_cost.cpp render_verify.cpp refinement.cpp mutations.cpp mutations/table3.cpp mutations/field.cpp stability.cpp vtk.cpp bench.cpp reproduce.cpp support/output.cpp support/report.cpp)
+add_executable(vrquad main.cpp table1.cpp table1_cost.cpp render_verify.cpp refinement.cpp mutations.cpp mutations/table3.cpp mutations/field.cpp stability.cpp vtk.cpp bench.cpp reproduce.cpp support/output.cpp support/report.cpp support/ranks.cpp)
 target_include_directories(vrquad PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # vrquad vtk runs this adapter unless --adapter names another: the installed one (share/vrquad,
 # found from the binary's own directory), else the source tree's.
@@ -8,6 +8,20 @@ file(RELATIVE_PATH _vrquad_data_from_bin "/${CMAKE_INSTALL_BINDIR}" "/${VRQUAD_I
 target_compile_definitions(vrquad PRIVATE VRQUAD_VTK_ADAPTER="${CMAKE_CURRENT_SOURCE_DIR}/vtk/vtk_render.py"
                            VRQUAD_DATA_FROM_BIN="${_vrquad_data_from_bin}" VRQUAD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(vrquad PRIVATE vrquad::quadrature vrquad::raycast CLI11::CLI11 vrquad_warnings)
+# MPI (Open MPI, Debian's libopenmpi-dev) distributes vrquad reproduce over ranks
+# (support/ranks.hpp); without it the same program runs every study in one process.
+# The C API from C++: FindMPI's CXX component, without the C++ bindings MPI 3 removed.
+if(VRQUAD_MPI)
+  set(MPI_CXX_SKIP_MPICXX ON)
+  find_package(MPI COMPONENTS CXX)
+endif()
+if(MPI_CXX_FOUND)
+  target_link_libraries(vrquad PRIVATE MPI::MPI_CXX)
+  set_source_files_properties(support/ranks.cpp PROPERTIES COMPILE_DEFINITIONS VRQUAD_HAVE_MPI=1)
+  set(VRQUAD_MPIEXEC ${MPIEXEC_EXECUTABLE} CACHE INTERNAL "mpirun, for tests/")
+else()
+  set(VRQUAD_MPIEXEC "" CACHE INTERNAL "mpirun, for tests/")
+endif()
 # The units that only orchestrate (flags, runs of the library's casters and verify, tables, files)
 # are compiled at -O1 in a release build: their work is in the library, and -O3 spent some 30 CPU-s
 # of a 5-minute build on 2 cores on them. Those with loops of their own stay at -O3: the Table 1 and

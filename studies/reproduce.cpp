@@ -5,6 +5,11 @@
 // DIR/STUDY.log and its files to DIR/STUDY/. The report (DIR/report.md and the standalone
 // DIR/report.html) puts the machine and the run times first, then one line per expectation read
 // back from the studies' CSV files (met or missed), then each study's own section.
+//
+// Launched by MPI (mpirun -n N vrquad reproduce ...), the studies are shared out over the ranks
+// (schedule below); each rank runs its studies as above, into a scratch folder of its own except
+// on rank 0, and sends their files to rank 0, which writes them into DIR and writes the report. A
+// study runs exactly as in one process, so its numbers are the same to the bit; only times differ.
 #include "reproduce.hpp"
 
 #include <sys/ioctl.h>
@@ -31,6 +36,7 @@
 #include "refinement.hpp"
 #include "stability.hpp"
 #include "support/output.hpp"
+#include "support/ranks.hpp"
 #include "support/report.hpp"
 #include "table1.hpp"
 #include "vtk.hpp"
@@ -44,6 +50,7 @@ using Options = ReproduceOptions;
 
 struct Stage {
   std::string study, what;
+  double seconds_full = 1, seconds_quick = 1;  // its usual run time, for the schedule only
   int status = -1;
   double seconds = 0;
 };
@@ -68,15 +75,15 @@ std::size_t terminal_width() {
   return ::ioctl(STDOUT_FILENO, TIOCGWINSZ, &w) == 0 && w.ws_col > 20 ? w.ws_col : 80;
 }
 
-// Runs `vrquad STUDY [--quick] --out DIR/STUDY`, output to DIR/STUDY.log, with a progress line.
-// The study's folder is emptied first, so a study that fails leaves nothing of an earlier run.
-void run_stage(Stage& s, const Options& o, std::size_t index, std::size_t count) {
-  const fs::path log = o.out / (s.study + ".log");
-  fs::remove_all(o.out / s.study);
-  std::vector<std::string> args{"/proc/self/exe", s.study, "--out", (o.out / s.study).string()};
-  if (o.quick) args.push_back("--quick");
-  const bool tty = ::isatty(STDOUT_FILENO);
-  const std::string head = "[" + std::to_string(index) + "/" + std::to_string(count) + "] " + s.study;
+// Runs `vrquad STUDY [--quick] --out DIR/STUDY`, output to DIR/STUDY.log, with a progress line
+// headed `head` on a terminal when `progress`. The study's folder is emptied first, so a study
+// that fails leaves nothing of an earlier run.
+void run_stage(Stage& s, const fs::path& dir, bool quick, const std::string& head, bool progress) {
+  const fs::path log = dir / (s.study + ".log");
+  fs::remove_all(dir / s.study);
+  std::vector<std::string> args{"/proc/self/exe", s.study, "--out", (dir / s.study).string()};
+  if (quick) args.push_back("--quick");
+  const bool tty = progress && ::isatty(STDOUT_FILENO);
   std::cout.flush();  // the child would inherit, and print again, anything still buffered
   const ProcessResult r = run_process(args, log, log, 0, [&](double seconds) {
     if (!tty) return;
@@ -89,6 +96,63 @@ void run_stage(Stage& s, const Options& o, std::size_t index, std::size_t count)
   const std::string verdict = s.status == 0 ? "every expectation met" : s.status == 1 ? "an expectation MISSED" : "FAILED to run";
   std::cout << (tty ? "\r\033[K" : "") << head << " (" << s.what << "): " << verdict << " (" << num(s.seconds, 3) << " s, log "
             << log.string() << ")\n" << std::flush;
+}
+
+// Which rank runs each stage: the longest first, each to the rank with the least time so far (the
+// lowest such rank on a tie), so that every rank computes the same schedule alone.
+std::vector<int> schedule(const std::vector<Stage>& stages, int ranks, bool quick) {
+  const auto weight = [&](const Stage& s) { return quick ? s.seconds_quick : s.seconds_full; };
+  std::vector<std::size_t> order(stages.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return weight(stages[a]) > weight(stages[b]); });
+  std::vector<double> load(std::size_t(ranks), 0);
+  std::vector<int> owner(stages.size());
+  for (std::size_t i : order) {
+    const auto least = std::min_element(load.begin(), load.end());
+    owner[i] = int(least - load.begin());
+    *least += weight(stages[i]);
+  }
+  return owner;
+}
+
+// A rank's stages for rank 0: per stage its name, status, seconds and files (DIR/STUDY.log and
+// everything under DIR/STUDY, paths relative to DIR).
+std::string pack_stages(const std::vector<Stage>& stages, const std::vector<int>& owner, int rank, const fs::path& dir) {
+  std::string out;
+  for (std::size_t i = 0; i < stages.size(); ++i) {
+    if (owner[i] != rank) continue;
+    const Stage& s = stages[i];
+    std::vector<fs::path> files{dir / (s.study + ".log")};
+    if (fs::exists(dir / s.study))
+      for (const auto& e : fs::recursive_directory_iterator(dir / s.study))
+        if (e.is_regular_file()) files.push_back(e.path());
+    char seconds[32];
+    std::snprintf(seconds, sizeof seconds, "%.17g", s.seconds);
+    for (const std::string& field : {s.study, std::to_string(s.status), std::string(seconds), std::to_string(files.size())})
+      pack(out, field);
+    for (const auto& f : files) {
+      pack(out, fs::relative(f, dir).string());
+      pack(out, read_text(f));
+    }
+  }
+  return out;
+}
+
+// Rank 0 writes another rank's stages into DIR and takes their status and time.
+void unpack_stages(const std::string& message, std::vector<Stage>& stages, const fs::path& dir) {
+  for (std::size_t at = 0; at < message.size();) {
+    const std::string study = unpack(message, at);
+    const auto s = std::find_if(stages.begin(), stages.end(), [&](const Stage& x) { return x.study == study; });
+    if (s == stages.end()) throw std::runtime_error("a rank sent results of an unknown study '" + study + "'");
+    s->status = std::stoi(unpack(message, at));
+    s->seconds = std::stod(unpack(message, at));
+    fs::remove_all(dir / study);
+    for (std::size_t n = std::stoul(unpack(message, at)); n > 0; --n) {
+      const fs::path file = dir / unpack(message, at);
+      fs::create_directories(file.parent_path());
+      write_file(file, unpack(message, at));
+    }
+  }
 }
 
 std::string machine() {
@@ -219,12 +283,15 @@ Lines expectations(const fs::path& dir, const std::vector<Stage>& stages) {
 
 // The studies in the paper's order, less those --skip names.
 std::vector<Stage> stages_to_run(const Options& o) {
-  std::vector<Stage> stages{{"table1", "Table 1: inner x outer rules, cost of accuracy on one ray"},
-                            {"refinement", "Fig. 7: step, grid and pixel refinement; rule pairs; cost per image"},
-                            {"mutations", "Table 3: defects injected and detected"},
-                            {"stability", "Hard cases: precision floors, stability per precision and policy"},
-                            {"vtk", "Section 6.3 for VTK 9.1: its volume mappers verified, traversal, speed"},
-                            {"bench", "What each composition costs per sample, vectorized and one ray at a time"}};
+  // The run times only share the studies out over MPI ranks (schedule): those of one run, full and
+  // --quick (471 s and 106 s in all), on a 2-core AVX-512 machine. Wrong ones make a run over ranks slower, no
+  // result different.
+  std::vector<Stage> stages{{"table1", "Table 1: inner x outer rules, cost of accuracy on one ray", 111, 15},
+                            {"refinement", "Fig. 7: step, grid and pixel refinement; rule pairs; cost per image", 115, 15},
+                            {"mutations", "Table 3: defects injected and detected", 17, 10},
+                            {"stability", "Hard cases: precision floors, stability per precision and policy", 61, 5},
+                            {"vtk", "Section 6.3 for VTK 9.1: its volume mappers verified, traversal, speed", 88, 55},
+                            {"bench", "What each composition costs per sample, vectorized and one ray at a time", 79, 6}};
   for (const auto& name : o.skip) {
     const auto at = std::find_if(stages.begin(), stages.end(), [&](const Stage& s) { return s.study == name; });
     if (at == stages.end()) throw std::invalid_argument("--skip: no study '" + name + "'");
@@ -268,11 +335,32 @@ Tally tally(const Options& o, const std::vector<Stage>& stages) {
 
 int run(const Options& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  fs::create_directories(o.out);
+  const Ranks& ranks = Ranks::world();
   std::vector<Stage> stages = stages_to_run(o);
-  std::cout << "vrquad reproduce" << (o.quick ? " --quick" : "") << ": " << stages.size() << " studies into "
-            << o.out.string() << "\n";
-  for (std::size_t i = 0; i < stages.size(); ++i) run_stage(stages[i], o, i + 1, stages.size());
+  const std::vector<int> owner = schedule(stages, ranks.size(), o.quick);
+  // Rank 0 writes into DIR; another rank into a scratch folder of its own, sent to rank 0 after.
+  const fs::path dir = ranks.rank() == 0 ? o.out
+                                         : fs::temp_directory_path() / ("vrquad-reproduce-rank" + std::to_string(ranks.rank()) +
+                                                                        "-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  if (ranks.rank() == 0)
+    std::cout << "vrquad reproduce" << (o.quick ? " --quick" : "") << ": " << stages.size() << " studies into "
+              << o.out.string() << (ranks.distributed() ? " over " + std::to_string(ranks.size()) + " MPI ranks" : "") << "\n";
+  const std::string rank_label = ranks.distributed() ? "rank " + std::to_string(ranks.rank()) + " " : "";
+  for (std::size_t i = 0; i < stages.size(); ++i)
+    if (owner[i] == ranks.rank())
+      // Ranks share one terminal (mpirun gives each a pseudo-terminal): their progress lines would
+      // overwrite one another, so only a lone process draws one.
+      run_stage(stages[i], dir, o.quick, rank_label + "[" + std::to_string(i + 1) + "/" + std::to_string(stages.size()) + "] " + stages[i].study,
+                !ranks.distributed());
+  if (ranks.distributed()) {
+    if (ranks.rank() != 0) {
+      ranks.send_to_root(pack_stages(stages, owner, ranks.rank(), dir));
+      fs::remove_all(dir);
+      return ranks.broadcast(0);
+    }
+    for (int r = 1; r < ranks.size(); ++r) unpack_stages(ranks.receive_from(r), stages, o.out);
+  }
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const bool ok = std::all_of(stages.begin(), stages.end(), [](const Stage& s) { return s.status == 0; });
   const Tally t = tally(o, stages);
@@ -292,11 +380,21 @@ int run(const Options& o) {
   std::cout << (ok ? "Every expectation met" : "Some expectations were MISSED or a study failed") << " (" << t.expected - t.missed
             << " of " << t.expected << " met, " << t.findings << " findings about VTK, " << num(total, 4) << " s). Wrote " << (o.out / "report.md").string()
             << " and report.html\n";
-  return ok ? 0 : 1;
+  return ranks.broadcast(ok ? 0 : 1);
 }
 
 }  // namespace
 
-int run_reproduce(const ReproduceOptions& o) { return run(o); }
+// A rank that fails would leave the others waiting for its message or its broadcast: it ends them all.
+int run_reproduce(const ReproduceOptions& o) {
+  const Ranks& ranks = Ranks::world();
+  if (!ranks.distributed()) return run(o);
+  try {
+    return run(o);
+  } catch (const std::exception& e) {
+    std::cerr << "vrquad reproduce, rank " << ranks.rank() << ": " << e.what() << "\n";
+    ranks.abort(2);
+  }
+}
 
 }  // namespace vrquad::studies

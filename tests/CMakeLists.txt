@@ -187,6 +187,23 @@ if(VRQUAD_BUILD_STUDIES)
            COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=reproduce -DOUT=${PROJECT_BINARY_DIR}/test-results/reproduce
                    "-DFILES=${_files}" "-DLINES=${_lines}" "-DABSENT=${_absent}" "-DFLAGS=${_reproduce_flags}"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
+  # The MPI sweep (studies/support/ranks.hpp): over 2 and 4 ranks on this machine, the same CSV
+  # cells and expectations as the one-process run above, whose output is their reference (a
+  # fixture: they run after it). One at a time (RESOURCE_LOCK): six ranks on two cores would only
+  # slow both.
+  if(VRQUAD_MPIEXEC AND VRQUAD_PYTHON)
+    set_tests_properties(study_reproduce_quick PROPERTIES FIXTURES_SETUP reproduce_quick)
+    foreach(ranks 2 4)
+      add_test(NAME study_reproduce_mpi_${ranks}
+               COMMAND ${CMAKE_COMMAND} -DMPIEXEC=${VRQUAD_MPIEXEC} -DRANKS=${ranks} -DVRQUAD=$<TARGET_FILE:vrquad>
+                       "-DFLAGS=${_reproduce_flags}" -DOUT=${PROJECT_BINARY_DIR}/test-results/reproduce_mpi_${ranks}
+                       -DREFERENCE=${PROJECT_BINARY_DIR}/test-results/reproduce -DPYTHON=${VRQUAD_PYTHON}
+                       -DCOMPARE=${CMAKE_CURRENT_SOURCE_DIR}/studies/compare_runs.py
+                       -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/reproduce_mpi.cmake)
+      set_tests_properties(study_reproduce_mpi_${ranks} PROPERTIES FIXTURES_REQUIRED reproduce_quick RESOURCE_LOCK mpi
+                           ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1" COST 900)
+    endforeach()
+  endif()
   # A fresh build has no timings for CTest to order by, and would start the longest tests last
   # (they are declared last) with the other core idle: COST starts them first.
   set_tests_properties(study_reproduce_quick PROPERTIES COST 1000)
