@@ -76,9 +76,10 @@ std::size_t terminal_width() {
 }
 
 // Runs `vrquad STUDY [--quick] --out DIR/STUDY`, output to DIR/STUDY.log, with a progress line
-// headed `head` on a terminal when `progress`. The study's folder is emptied first, so a study
-// that fails leaves nothing of an earlier run.
-void run_stage(Stage& s, const fs::path& dir, bool quick, const std::string& head, bool progress) {
+// headed `head` on a terminal when `progress`; the last line names the log where it will be,
+// under `out`. The study's folder is emptied first, so a study that fails leaves nothing of an
+// earlier run.
+void run_stage(Stage& s, const fs::path& dir, const fs::path& out, bool quick, const std::string& head, bool progress) {
   const fs::path log = dir / (s.study + ".log");
   fs::remove_all(dir / s.study);
   std::vector<std::string> args{"/proc/self/exe", s.study, "--out", (dir / s.study).string()};
@@ -95,7 +96,7 @@ void run_stage(Stage& s, const fs::path& dir, bool quick, const std::string& hea
   s.status = r.status;
   const std::string verdict = s.status == 0 ? "every expectation met" : s.status == 1 ? "an expectation MISSED" : "FAILED to run";
   std::cout << (tty ? "\r\033[K" : "") << head << " (" << s.what << "): " << verdict << " (" << num(s.seconds, 3) << " s, log "
-            << log.string() << ")\n" << std::flush;
+            << (out / (s.study + ".log")).string() << ")\n" << std::flush;
 }
 
 // Which rank runs each stage: the longest first, each to the rank with the least time so far (the
@@ -301,7 +302,7 @@ std::vector<Stage> stages_to_run(const Options& o) {
 }
 
 // The report's head: when, where, how long, and each study's verdict.
-std::string report_head(const Options& o, const std::vector<Stage>& stages, double total) {
+std::string report_head(const Options& o, const std::vector<Stage>& stages, double total, int ranks) {
   const std::time_t now = std::time(nullptr);
   char date[64];
   std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
@@ -309,6 +310,9 @@ std::string report_head(const Options& o, const std::vector<Stage>& stages, doub
   md += "- Date: " + std::string(date) + (o.quick ? " (`--quick`: smaller sizes and fewer levels)" : "") + "\n";
   md += "- Machine: " + machine() + "\n";
   md += "- Run time: " + num(total, 4) + " s in all\n";
+  if (ranks > 1)
+    md += "- Over " + std::to_string(ranks) + " MPI ranks: each study ran on one of them, its seconds measured there while the "
+          "others ran (rank 0's machine is the one above)\n";
   for (const auto& name : o.skip) md += "- Left out (`--skip`): " + name + "\n";
   md += "\n| study | what | verdict | seconds |\n|---|---|---|---|\n";
   for (const auto& s : stages)
@@ -351,7 +355,7 @@ int run(const Options& o) {
     if (owner[i] == ranks.rank())
       // Ranks share one terminal (mpirun gives each a pseudo-terminal): their progress lines would
       // overwrite one another, so only a lone process draws one.
-      run_stage(stages[i], dir, o.quick, rank_label + "[" + std::to_string(i + 1) + "/" + std::to_string(stages.size()) + "] " + stages[i].study,
+      run_stage(stages[i], dir, o.out, o.quick, rank_label + "[" + std::to_string(i + 1) + "/" + std::to_string(stages.size()) + "] " + stages[i].study,
                 !ranks.distributed());
   if (ranks.distributed()) {
     if (ranks.rank() != 0) {
@@ -364,7 +368,7 @@ int run(const Options& o) {
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const bool ok = std::all_of(stages.begin(), stages.end(), [](const Stage& s) { return s.status == 0; });
   const Tally t = tally(o, stages);
-  std::string md = report_head(o, stages, total);
+  std::string md = report_head(o, stages, total, ranks.size());
   md += "\n" + std::to_string(t.expected - t.missed) + " of " + std::to_string(t.expected) +
         " expectations met, and " + std::to_string(t.findings) + " findings about VTK; each is listed under [Every "
         "expectation](#every-expectation) at the end. The sections follow the paper: Table 1 (section 5, the inner and "

@@ -364,7 +364,10 @@ ValueError naming the key (e.g. 'scene.image.width: ...'). Ctrl-C interrupts.)")
     Refine refine;
   };
   py::class_<Verified>(m, "VerifyResult", "Algorithm 1's outcome (raycast/verify/verify.hpp).")
-      .def_property_readonly("levels", [](const Verified& v) { return v.result.levels; })
+      // The levels (and their images) are the result's, not copies: they live as long as it does.
+      .def_property_readonly(
+          "levels", [](const Verified& v) -> const std::vector<VerifyLevel>& { return v.result.levels; },
+          py::return_value_policy::reference_internal)
       .def_property_readonly("fit", [](const Verified& v) { return v.result.fit; })
       .def_property_readonly("fit_first", [](const Verified& v) { return v.result.fit_first; })
       .def_property_readonly("fit_count", [](const Verified& v) { return v.result.fit_count; })
