@@ -310,7 +310,7 @@ seed, stream: stochastic rules' seed and ray stream (quadrature/random.hpp).
 scalar_is_linear: tells pre-integration s is linear in l (default: True for s = l, a number or two samples).)");
 
   m.def(
-      "render", [](py::handle scene, const std::string& base_dir) {
+      "render", [](const py::object& scene, const std::string& base_dir) {
         const Scene s = to_scene(scene, base_dir);
         return to_numpy(interruptible([&] { return vrquad::render(s); }));
       },
@@ -320,14 +320,14 @@ as a float64 array of shape (height, width, 4): rows from the top, columns from 
 R, G, B, A with A = 1 - T. Volume files in a dict are relative to base_dir. Bad scenes raise
 ValueError naming the key (e.g. 'scene.image.width: ...'). Ctrl-C interrupts.)");
   m.def(
-      "exact_image", [](py::handle scene, const std::string& base_dir) {
+      "exact_image", [](const py::object& scene, const std::string& base_dir) {
         const Scene s = to_scene(scene, base_dir);
         return to_numpy(interruptible([&] { return vrquad::exact_image(s); }));
       },
       py::arg("scene"), py::arg("base_dir") = ".", "The known solution, pixel by pixel (raycast/exact/exact.hpp), as render's array.");
   m.def(
       "normalize_scene",
-      [](py::handle scene, const std::string& base_dir) {
+      [](const py::object& scene, const std::string& base_dir) {
         return py::module_::import("json").attr("loads")(scene_to_json(to_scene(scene, base_dir)).dump());
       },
       py::arg("scene"), py::arg("base_dir") = ".", "The scene validated, as a dict with every default filled in.");
@@ -387,7 +387,7 @@ ValueError naming the key (e.g. 'scene.image.width: ...'). Ctrl-C interrupts.)")
       });
   m.def(
       "verify",
-      [](py::handle scene, const std::string& refine, std::size_t levels, const std::string& reference, bool all_channels,
+      [](const py::object& scene, const std::string& refine, std::size_t levels, const std::string& reference, bool all_channels,
          std::size_t fit_window, double floor, double tolerance, std::optional<double> expected, std::size_t seeds,
          double confidence, const std::string& base_dir) {
         VerifyOptions o;
