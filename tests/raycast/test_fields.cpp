@@ -7,6 +7,8 @@
 #include <vrquad/raycast/problem/geometry.hpp>
 #include <vrquad/raycast/problem/transfer.hpp>
 
+#include "../support/random_point.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -16,6 +18,7 @@
 #include <vector>
 
 using namespace vrquad;
+using vrquad::testing::random_point;
 
 namespace {
 
@@ -27,12 +30,6 @@ Vec3 random_direction(Xoshiro256& rng) {
     const Vec3 v(2 * rng.uniform() - 1, 2 * rng.uniform() - 1, 2 * rng.uniform() - 1);
     if (v.norm() > 0.1 && v.norm() <= 1) return v.normalized();
   }
-}
-
-Vec3 random_point(Xoshiro256& rng, const Box& b) {
-  Vec3 p;
-  for (int k = 0; k < 3; ++k) p[k] = b.lo[k] + (b.hi[k] - b.lo[k]) * rng.uniform();
-  return p;
 }
 
 // sum of |terms| of a trilinear polynomial at p: the scale its rounding error is relative to.

@@ -6,6 +6,8 @@
 #include <vrquad/quadrature/random.hpp>
 #include <vrquad/raycast/problem/gradient.hpp>
 
+#include "../support/random_point.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -17,8 +19,7 @@ namespace {
 std::vector<Vec3> points_in(const Box& b, std::size_t count, std::uint64_t seed) {
   Xoshiro256 rng(seed);
   std::vector<Vec3> out(count);
-  for (auto& p : out)
-    for (int k = 0; k < 3; ++k) p[k] = b.lo[k] + (b.hi[k] - b.lo[k]) * rng.uniform();
+  for (auto& p : out) p = testing::random_point(rng, b);
   return out;
 }
 
