@@ -134,9 +134,15 @@ class Step {
   const Sample<Real>* end_sample() const { return has_s1_ ? &s1_ : nullptr; }
 
  private:
+  // A path whose emission depends on more than s (shading: on the normal at the point) gives the
+  // whole sample at l.
   Sample<Real> evaluate(Real l) const {
-    const Real s = path_.scalar(l);
-    return {s, path_.tau(s), path_.color(s)};
+    if constexpr (requires { { path_.sample(l) } -> std::convertible_to<Sample<Real>>; }) {
+      return path_.sample(l);
+    } else {
+      const Real s = path_.scalar(l);
+      return {s, path_.tau(s), path_.color(s)};
+    }
   }
   const Sample<Real>& endpoint(Sample<Real>& slot, bool& has, Real l) {
     if (!has) {

@@ -48,21 +48,24 @@ target_compile_definitions(vrquad_raycast PRIVATE ${VRQUAD_HWY_DISABLED})
 # The rules (indices of StepRules) whose pair with itself has a fused unit: packet::FusedRules.
 set(VRQUAD_FUSED_RULES 0 1 3 5)
 foreach(rule RANGE ${_last})
-  # The one-ray caster's instances with this inner rule (render_rule.hpp), and the packet kernel's
+  # The one-ray caster's instances with this inner rule (render_rule.hpp), unshaded and shaded, and the packet kernel's
   # with it as outer rule (packet_rule.cpp): with any inner rule through a table (mixed) and, for
   # the fused rules, paired with itself inlined (fused).
-  set(_parts render packet_mixed)
+  set(_parts render render_shaded packet_mixed)
   if(rule IN_LIST VRQUAD_FUSED_RULES)
     list(APPEND _parts packet)
   endif()
   foreach(part ${_parts})
-    string(REGEX REPLACE "_mixed$" "" _source ${part})
+    string(REGEX REPLACE "_(mixed|shaded)$" "" _source ${part})
     set(_mixed 0)
+    set(_shaded 0)
     if(part STREQUAL "packet_mixed")
       set(_mixed 1)
+    elseif(part STREQUAL "render_shaded")
+      set(_shaded 1)
     endif()
     add_library(vrquad_${part}_rule_${rule} OBJECT cast/${_source}_rule.cpp)
-    target_compile_definitions(vrquad_${part}_rule_${rule} PRIVATE VRQUAD_INNER_RULE=${rule} VRQUAD_PACKET_MIXED=${_mixed}
+    target_compile_definitions(vrquad_${part}_rule_${rule} PRIVATE VRQUAD_INNER_RULE=${rule} VRQUAD_PACKET_MIXED=${_mixed} VRQUAD_SHADED=${_shaded}
                                ${VRQUAD_HWY_DISABLED})
     target_link_libraries(vrquad_${part}_rule_${rule} PRIVATE vrquad::quadrature nlohmann_json::nlohmann_json hwy::hwy vrquad_warnings)
     target_include_directories(vrquad_${part}_rule_${rule} PRIVATE ${VRQUAD_BUILD_INCLUDE})

@@ -22,6 +22,7 @@ add_executable(vrquad_tests
   raycast/test_io.cpp
   raycast/test_fields.cpp
   raycast/test_gradient.cpp
+  raycast/test_shading.cpp
   raycast/test_camera.cpp
   raycast/test_caster.cpp
   raycast/test_scene.cpp

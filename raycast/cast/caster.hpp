@@ -66,6 +66,23 @@ struct StandardStages {
   bool same_color(const Scene& s, int a, int b) const { return s.color[a] == s.color[b]; }
 };
 
+// The stages of a shaded scene (shading.hpp): the standard ones and the shaded emission's two
+// parts, grad s at a point by the scene's estimator and the lighting of it. A type of its own, so
+// that the unshaded instances stay the code they were (render_rule.cpp compiles these in units of
+// their own); the mutation study's shading defects replace one part.
+struct ShadedStages : StandardStages {
+  Vec3 gradient(const Scene& s, const Vec3& p) const {
+    return std::visit([&](const auto& f) { return s.shading->gradient_at(f, p); }, s.field);
+  }
+  double lighting(const Shading& sh, const Vec3& g, const Vec3& view) const { return sh.factor(g, view); }
+};
+
+template <class S>
+concept ShadingStages = requires(const S& st, const Scene& s, const Vec3& p) {
+  { st.gradient(s, p) } -> std::convertible_to<Vec3>;
+  { st.lighting(*s.shading, p, p) } -> std::convertible_to<double>;
+};
+
 // The VRI integrand along one clipped ray, for one colour channel: s(l) = field(x(enter + l)).
 template <class Stages = StandardStages>
 class RayPath {
@@ -82,13 +99,49 @@ class RayPath {
   real_type tau(real_type s) const { return real_type(stages_.tau(scene_, double(s))); }
   real_type color(real_type s) const { return real_type(stages_.color(scene_, channel_, double(s))); }
 
- private:
+ protected:
   const Scene& scene_;
   Stages stages_;  // by value: a default argument's temporary would not outlive the path
   int channel_;
   Vec3 start_, direction_;
   double length_;
 };
+
+// RayPath with the shaded emission: C(s) times the shading factor at the sample's point, seen
+// from the eye along the ray (V = -direction).
+template <ShadingStages Stages>
+class ShadedRayPath : public RayPath<Stages> {
+  using Base = RayPath<Stages>;
+
+ public:
+  using real_type = typename Base::real_type;
+  ShadedRayPath(const Scene& scene, const Ray& ray, Segment seg, int channel, const Stages& stages = {},
+                std::optional<Marching> march = std::nullopt)
+      : Base(scene, ray, seg, channel, stages, march), view_(-ray.direction / ray.direction.norm()) {}
+  // The sample scalar(), tau() and color() give (s rounded to real_type before the lookups), its
+  // emission shaded; integrate_vri takes it whole (vri.hpp, Step::evaluate).
+  Sample<real_type> sample(real_type l) const {
+    const Vec3 p = this->start_ + double(l) * this->direction_;
+    const real_type s = real_type(this->stages_.scalar(this->scene_, p));
+    double c = this->stages_.color(this->scene_, this->channel_, double(s));
+    if (c != 0) c *= this->stages_.lighting(*this->scene_.shading, this->stages_.gradient(this->scene_, p), view_);
+    return {s, real_type(this->stages_.tau(this->scene_, double(s))), real_type(c)};
+  }
+
+ private:
+  Vec3 view_;
+};
+
+template <class Stages>
+struct PathOf {
+  using type = RayPath<Stages>;
+};
+template <ShadingStages Stages>
+struct PathOf<Stages> {
+  using type = ShadedRayPath<Stages>;
+};
+template <class Stages>
+using PathFor = typename PathOf<Stages>::type;
 
 // The loop effects of a scene (early termination, fixed-point accumulation), for integrate_vri.
 struct RendererEffects {
@@ -144,7 +197,7 @@ Rgba cast_ray(const Scene& scene, const Ray& ray, std::uint64_t stream, Inner in
       out[c] = out[c - 1];
       continue;
     }
-    const RayPath<Stages> path(scene, ray, *seg, c, stages, march);
+    const PathFor<Stages> path(scene, ray, *seg, c, stages, march);
     const VriResult<typename Stages::real_type> r = scene.compositing == Compositing::back_to_front
                                     ? integrate_vri_back_to_front(path, march.steps, inner, outer, Trans{}, stream)
                                     : integrate_vri(path, march.steps, inner, outer, Trans{}, stream, fx);
@@ -163,6 +216,8 @@ Rgba cast_ray(const Scene& scene, const Ray& ray, std::uint64_t stream, Inner in
 template <InnerRule Inner, OuterRule Outer, Transmittance Trans, class Stages = StandardStages>
 Image render_image(const Scene& scene, Inner inner = {}, Outer outer = {}, const Stages& stages = {}) {
   scene.validate();
+  if (scene.shading.has_value() != ShadingStages<Stages>)
+    throw std::invalid_argument(scene.shading ? "render_image: these stages do not shade" : "render_image: shading stages need a shaded scene");
   const auto shade_with = [&](const auto& fx) {
     return for_each_pixel(scene.width, scene.height, scene.threads, [&](std::size_t i, std::size_t j) {
       return cast_ray<Inner, Outer, Trans>(scene, stages.pixel_ray(scene, i, j), j * scene.width + i, inner, outer,

@@ -55,6 +55,7 @@ void transfer_lanes(const TransferFunction& tf, const double* s, double* out) {
 std::string packet_unsupported(const Scene& scene) {
   if (scene.compositing != Compositing::front_to_back) return "compositing is not front to back";
   if (scene.exact_rays) return "exact rays are not a cast";
+  if (scene.shading) return "shading is cast one ray at a time";
   return "";
 }
 

@@ -47,12 +47,17 @@ bool render_vectorized(const Scene& scene) {
 std::string render_kernel(const Scene& scene) { return render_vectorized(scene) ? packet_isa() : "one ray"; }
 
 Image render_generic(const Scene& scene) {
-  return scene.rules.inner.visit([&]<class I>(std::type_identity<I>) { return detail::render_inner<I>(scene); });
+  return scene.rules.inner.visit([&]<class I>(std::type_identity<I>) {
+    return scene.shading ? detail::render_inner<I, ShadedStages>(scene) : detail::render_inner<I, StandardStages>(scene);
+  });
 }
 
 Rgba cast(const Scene& scene, const Ray& ray, std::uint64_t stream) {
   if (scene.exact_rays) return exact_ray(scene, ray);
-  return scene.rules.inner.visit([&]<class I>(std::type_identity<I>) { return detail::cast_inner<I>(scene, ray, stream); });
+  return scene.rules.inner.visit([&]<class I>(std::type_identity<I>) {
+    return scene.shading ? detail::cast_inner<I, ShadedStages>(scene, ray, stream)
+                         : detail::cast_inner<I, StandardStages>(scene, ray, stream);
+  });
 }
 
 }  // namespace vrquad

@@ -6,6 +6,9 @@
 #include <boost/math/quadrature/gauss_kronrod.hpp>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <stdexcept>
+#include <string>
 #include <utility>
 
 #include <vrquad/quadrature/reference.hpp>
@@ -204,6 +207,31 @@ double depth_of_cubic(const TransferFunction& tau, const Cubic& s, double a, dou
 
 }  // namespace
 
+namespace {
+
+// Where f changes sign in (a, b): sign changes on `samples` equal intervals, each bisected to a
+// relative 1e-15 of [a, b]; two changes within one interval cancel and are missed.
+template <class F>
+void crossings(const F& f, double a, double b, int samples, std::vector<double>& out) {
+  double l0 = a, f0 = f(a);
+  for (int i = 1; i <= samples; ++i) {
+    const double l1 = i == samples ? b : a + (b - a) * i / samples, f1 = f(l1);
+    if ((f0 < 0) != (f1 < 0)) {
+      double lo = l0, hi = l1;
+      const bool rising = f0 < 0;
+      while (hi - lo > 1e-15 * (b - a + 1e-300)) {
+        const double mid = (lo + hi) / 2;
+        if (mid <= lo || mid >= hi) break;
+        ((f(mid) < 0) == rising ? lo : hi) = mid;
+      }
+      out.push_back((lo + hi) / 2);
+    }
+    l0 = l1, f0 = f1;
+  }
+}
+
+}  // namespace
+
 std::vector<double> smooth_pieces(const Scene& scene, const Ray& ray, Segment seg, bool with_colour) {
   std::vector<double> cuts{seg.enter, seg.exit};
   const auto* g = std::get_if<Grid>(&scene.field);
@@ -224,24 +252,7 @@ std::vector<double> smooth_pieces(const Scene& scene, const Ray& ray, Segment se
   std::vector<double> out{cuts.front()};
   for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
     const double a = cuts[k], b = cuts[k + 1];
-    constexpr int samples = 32;
-    for (double x : levels) {
-      double l0 = a, f0 = path.scalar(a) - x;
-      for (int i = 1; i <= samples; ++i) {
-        const double l1 = i == samples ? b : a + (b - a) * i / samples, f1 = path.scalar(l1) - x;
-        if ((f0 < 0) != (f1 < 0)) {
-          double lo = l0, hi = l1;
-          const bool rising = f0 < 0;
-          while (hi - lo > 1e-15 * (b - a + 1e-300)) {
-            const double mid = (lo + hi) / 2;
-            if (mid <= lo || mid >= hi) break;
-            ((path.scalar(mid) - x < 0) == rising ? lo : hi) = mid;
-          }
-          out.push_back((lo + hi) / 2);
-        }
-        l0 = l1, f0 = f1;
-      }
-    }
+    for (double x : levels) crossings([&](double l) { return path.scalar(l) - x; }, a, b, 32, out);
     out.push_back(b);
   }
   std::sort(out.begin(), out.end());
@@ -292,6 +303,82 @@ class PieceDepths {
 
 }  // namespace
 
+namespace {
+
+// The slope along axis k of a grid's interpolant at p (reference_value's): the interpolant is
+// linear along k between the two sample planes around p, so the slope is the difference of its
+// values on them over their distance; 0 where p lies in the clamped half cell of a cell-centred
+// grid. At a sample plane (where the slope jumps, a cut of the reference) the cell above.
+double reference_slope(const Grid& g, const Vec3& p, int k) {
+  const std::size_t n = g.sizes()[k];
+  const double lo = g.box().lo[k], h = g.cell_size()[k];
+  const double offset = g.centering() == Centering::node ? 0 : 0.5;
+  const double x = (p[k] - lo) / h - offset;  // in samples
+  if (x < 0 || x > double(n - 1)) return 0;
+  const double first = std::min(std::floor(x), double(n - 2));
+  Vec3 a = p, b = p;
+  a[k] = lo + (first + offset) * h, b[k] = lo + (first + 1 + offset) * h;
+  return (reference_value(g, b) - reference_value(g, a)) / h;
+}
+
+// grad s at p for the known solution of a shaded scene, derived again here (the header): a
+// trilinear polynomial is linear along each axis, so ds/dx_k is its difference over a unit step
+// along x_k; eq. 50's by the chain rule; a grid's interpolant by reference_slope. A grid made from
+// a trilinear polynomial is that polynomial inside its box, and each estimator of gradient.hpp is
+// exact for it there (differences of a function linear along the axis, over any stencil, are its
+// slope). Empty for the difference estimators on other grids.
+std::optional<Vec3> reference_gradient(const Scene& scene, const Vec3& p) {
+  const auto linear_slopes = [&](const TrilinearPolynomial& f) {
+    Vec3 g;
+    for (int k = 0; k < 3; ++k) {
+      Vec3 a = p, b = p;
+      a[k] -= 0.5, b[k] += 0.5;
+      g[k] = f(b) - f(a);
+    }
+    return g;
+  };
+  if (const auto* f = std::get_if<TrilinearPolynomial>(&scene.field)) return linear_slopes(*f);
+  if (std::holds_alternative<ZCosXY>(scene.field)) {
+    const double x = p.x(), y = p.y(), z = p.z();
+    return Vec3(-z * y * std::sin(x * y), -z * x * std::sin(x * y), std::cos(x * y));
+  }
+  const Grid& g = std::get<Grid>(scene.field);
+  if (const auto* poly = grid_polynomial(g, p)) return linear_slopes(*poly);
+  if (scene.shading->gradient != Shading::Estimator::analytic) return std::nullopt;
+  return Vec3(reference_slope(g, p, 0), reference_slope(g, p, 1), reference_slope(g, p, 2));
+}
+
+// The integrand of a shaded ray piece [a, a + span] for reference_vri. Its "scalar" is the arc
+// length itself, so that tau and C (shaded, shading.hpp) can see the point and not s alone.
+struct ShadedReferencePath {
+  using real_type = double;
+  const ReferencePath& path;
+  const Shading& shading;
+  Vec3 view;
+  double a, span;
+  double length() const { return span; }
+  double scalar(double x) const { return x; }
+  double tau(double x) const { return path.tau(path.scalar(a + x)); }
+  double color(double x) const { return path.color(path.scalar(a + x)) * factor(a + x); }
+  // The shading factor at l (segment-relative) seen from view.
+  double factor(double l) const {
+    const Vec3 p = path.start + l * path.direction;
+    const auto g = reference_gradient(*path.scene, p);
+    if (!g) throw std::invalid_argument("exact_ray: no known gradient of this field at a point of the ray");
+    return shading.factor(*g, view);
+  }
+};
+
+// Why a shaded scene has no known solution here, or "".
+std::string unknown_shaded(const Scene& scene) {
+  if (const auto* g = std::get_if<Grid>(&scene.field);
+      g && !g->sampled_polynomial() && scene.shading->gradient != Shading::Estimator::analytic)
+    return "the difference estimators on a grid have a known solution only where it samples a trilinear polynomial";
+  return "";
+}
+
+}  // namespace
+
 }  // namespace detail
 
 namespace {
@@ -307,12 +394,35 @@ std::vector<double> exact_piece_depths(const Scene& scene, const Ray& ray, Segme
 }
 
 Rgba exact_ray(const Scene& scene, Ray ray) {
+  const Shading* shading = scene.shading ? &*scene.shading : nullptr;
+  if (shading)
+    if (const std::string why = detail::unknown_shaded(scene); !why.empty())
+      throw std::invalid_argument("exact_ray: " + why + " (verify it with --reference none)");
   ray.direction /= ray.direction.norm();
   const auto seg = detail::reference_clip(ray, scene.box);
   if (!seg) return {0, 0, 0, 0};
-  bool constant_colour = true;
+  bool constant_colour = !shading;  // shaded, C varies with n along the ray
   for (const auto& c : scene.color.rgb) constant_colour = constant_colour && c.kind() == TransferFunction::Kind::constant;
-  const auto cuts = detail::smooth_pieces(scene, ray, *seg, !constant_colour);
+  auto cuts = detail::smooth_pieces(scene, ray, *seg, !constant_colour);
+  const Vec3 view = -ray.direction;
+  if (shading && (shading->diffuse > 0 || shading->specular > 0)) {
+    // The kinks of the lighting (shading.hpp): where grad s . L and grad s . H change sign (where
+    // grad s = 0 too, a jump when normalized). Along a straight ray through a trilinear s each is
+    // a quadratic in l, so 64 points per piece miss only two crossings closer than 1/64 of it.
+    const Vec3 half = (shading->light + view).norm() > 0 ? Vec3((shading->light + view).normalized()) : Vec3(0, 0, 0);
+    const detail::ReferencePath path(scene, ray, *seg, 0);
+    std::vector<double> out{cuts.front()};
+    for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
+      for (int term = 0; term < (shading->specular > 0 && half.norm() > 0 ? 2 : 1); ++term) {
+        const Vec3 towards = term == 0 ? shading->light : half;
+        detail::crossings([&](double l) { return detail::reference_gradient(scene, path.start + l * path.direction).value().dot(towards); },
+                          cuts[k], cuts[k + 1], 64, out);
+      }
+      out.push_back(cuts[k + 1]);
+    }
+    std::sort(out.begin(), out.end());
+    cuts = std::move(out);
+  }
   const detail::PieceDepths depths(scene, ray, *seg);
   const auto depth = piece_depths(depths, cuts);
   double t = 0;
@@ -321,12 +431,13 @@ Rgba exact_ray(const Scene& scene, Ray ray) {
   Rgba out{0, 0, 0, opacity};
   for (int c = 0; c < 3; ++c) {
     const TransferFunction& C = scene.color[c];
-    if (C.kind() == TransferFunction::Kind::constant) {
+    if (C.kind() == TransferFunction::Kind::constant && !shading) {
       out[c] = C.scale() * opacity;
     } else if (c > 0 && C == scene.color[c - 1]) {
       out[c] = out[c - 1];
     } else {
       const detail::ReferencePath path(scene, ray, *seg, c);
+      const auto factor = [&](double l) { return shading ? detail::ShadedReferencePath{path, *shading, view, 0, 0}.factor(l) : 1.0; };
       double I = 0, t_k = 0;
       for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
         const double a = cuts[k], b = cuts[k + 1];
@@ -334,9 +445,11 @@ Rgba exact_ray(const Scene& scene, Ray ray) {
           I += std::exp(-t_k) * detail::adaptive_integral(
                                     [&](double l) {
                                       const double s = path.scalar(l), g = path.color(s) * path.tau(s);
-                                      return g == 0 ? 0.0 : g * std::exp(-depths.within(a, l));
+                                      return g == 0 ? 0.0 : g * factor(l) * std::exp(-depths.within(a, l));
                                     },
                                     a, b);
+        } else if (b > a && shading) {
+          I += std::exp(-t_k) * reference_vri(detail::ShadedReferencePath{path, *shading, view, a, b - a}, 1e-12).value;
         } else if (b > a) {
           const Segment piece{seg->enter + a, seg->enter + b};
           I += std::exp(-t_k) * reference_vri(detail::ReferencePath(scene, ray, piece, c), 1e-12).value;

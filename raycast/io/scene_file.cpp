@@ -315,6 +315,29 @@ Scene scene_from_json(const json& j, const std::filesystem::path& base_dir, doub
     s.effects.sample_offset = e.vec3("sample_offset", s.effects.sample_offset);
     e.done();
   }
+  if (r.has("shading")) {
+    Reader h = r.child("shading");
+    Shading sh;
+    sh.ambient = h.number("ambient", sh.ambient);
+    sh.diffuse = h.number("diffuse", sh.diffuse);
+    sh.specular = h.number("specular", sh.specular);
+    sh.shininess = h.number("shininess", sh.shininess);
+    const Vec3 light = h.vec3("light", sh.light);
+    if (!(light.norm() > 0)) h.fail("light", "must not be the zero vector");
+    sh.light = light / light.norm();  // a direction: its length means nothing
+    sh.normalize = h.boolean("normalize", true);
+    sh.two_sided = h.boolean("two_sided", false);
+    const std::string gradient = h.text("gradient", "analytic");
+    using E = Shading::Estimator;
+    bool known = false;
+    for (const E e : {E::analytic, E::central_differences, E::interpolant_differences})
+      if (gradient == to_string(e)) sh.gradient = e, known = true;
+    if (!known)
+      h.fail("gradient", "expected \"analytic\", \"central_differences\" or \"interpolant_differences\", got \"" + gradient + "\"");
+    sh.offset = h.number("offset", sh.offset);
+    h.done();
+    s.shading = sh;
+  }
   s.exact_rays = r.boolean("exact_rays", false);
   s.seed = r.integer("seed", 0);
   const std::uint64_t threads = r.integer("threads", 0);
@@ -376,7 +399,7 @@ json scene_to_json(const Scene& s) {
       },
       s.field);
   const Camera& c = s.camera;
-  return {{"field", field},
+  json j = {{"field", field},
           {"box", {{"lo", vec_to_json(s.box.lo)}, {"hi", vec_to_json(s.box.hi)}}},
           {"tau", tf_to_json(s.tau)},
           {"color", {{"r", tf_to_json(s.color[0])}, {"g", tf_to_json(s.color[1])}, {"b", tf_to_json(s.color[2])}}},
@@ -393,6 +416,13 @@ json scene_to_json(const Scene& s) {
           {"exact_rays", s.exact_rays},
           {"seed", s.seed},
           {"threads", s.threads}};
+  if (s.shading) {
+    const Shading& h = *s.shading;
+    j["shading"] = {{"ambient", h.ambient}, {"diffuse", h.diffuse}, {"specular", h.specular}, {"shininess", h.shininess},
+                    {"light", vec_to_json(h.light)}, {"normalize", h.normalize}, {"two_sided", h.two_sided},
+                    {"gradient", to_string(h.gradient)}, {"offset", h.offset}};
+  }
+  return j;
 }
 
 }  // namespace vrquad

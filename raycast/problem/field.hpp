@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -103,8 +104,8 @@ class Grid {
   Grid& operator=(Grid&& other) noexcept { return *this = static_cast<const Grid&>(other); }
 
   Grid(Box box, Sizes sizes, std::vector<double> values, Centering centering = Centering::node)
-      : box_(box), sizes_(sizes), values_(std::make_shared<const std::vector<double>>(std::move(values))),
-        data_(values_->data()),
+      : box_(box), sizes_(sizes), samples_(std::make_shared<const Samples>(std::move(values))),
+        data_(samples_->values.data()),
         centering_(centering) {
     std::size_t count = 1;
     for (int k = 0; k < 3; ++k) {
@@ -117,8 +118,8 @@ class Grid {
       spacing_[k] = (box_.hi[k] - box_.lo[k]) / cells;
       inv_spacing_[k] = cells / (box_.hi[k] - box_.lo[k]);
     }
-    if (values_->size() != count)
-      throw std::invalid_argument("vrquad::Grid: " + std::to_string(values_->size()) + " values for " +
+    if (samples_->values.size() != count)
+      throw std::invalid_argument("vrquad::Grid: " + std::to_string(samples_->values.size()) + " values for " +
                                   std::to_string(sizes_[0]) + " x " + std::to_string(sizes_[1]) + " x " +
                                   std::to_string(sizes_[2]) + " samples");
     for (std::size_t i = 0; i < count; ++i)
@@ -220,17 +221,34 @@ class Grid {
   const Box& box() const { return box_; }
   const Sizes& sizes() const { return sizes_; }
   Centering centering() const { return centering_; }
-  const std::vector<double>& values() const { return *values_; }
+  const std::vector<double>& values() const { return samples_->values; }
   // The trilinear polynomial this node-centred grid samples exactly, if it was made from one.
   const std::optional<TrilinearPolynomial>& sampled_polynomial() const { return polynomial_; }
   // Distance between neighbouring samples along each axis (the paper's cell size l).
   const std::array<double, 3>& cell_size() const { return spacing_; }
 
+  // Three grids made from this one by make(*this), once, on first use (thread-safe), and shared
+  // by its copies: gradient.hpp's central differences, which a shaded scene would otherwise build
+  // again for every ray.
+  template <class Make>
+  const std::array<Grid, 3>& derived(Make&& make) const {
+    std::call_once(samples_->once, [&] { samples_->derived = std::make_unique<const std::array<Grid, 3>>(make(*this)); });
+    return *samples_->derived;
+  }
+
  private:
+  // The samples and what is derived from them, together: a grid stays the size it was without
+  // shading (the one-ray caster's machine code depends on the Scene's layout).
+  struct Samples {
+    explicit Samples(std::vector<double> v) : values(std::move(v)) {}
+    std::vector<double> values;
+    mutable std::once_flag once;
+    mutable std::unique_ptr<const std::array<Grid, 3>> derived;
+  };
   Box box_;
   Sizes sizes_;
   // Shared and never changed: copies of a Scene share its grid (the benchmark's is 128 MB).
-  std::shared_ptr<const std::vector<double>> values_;
+  std::shared_ptr<const Samples> samples_;
   const double* data_;
   Centering centering_;
   std::array<double, 3> spacing_{}, inv_spacing_{};

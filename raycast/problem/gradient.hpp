@@ -72,13 +72,17 @@ struct Analytic {
 };
 
 // Central differences at the samples, interpolated trilinearly. The differences are grids of their
-// own (one per axis), built once from the grid the estimator is made for.
+// own (one per axis), built on the first call for a grid and kept with it (Grid::derived).
 class CentralDifferences {
  public:
   static constexpr std::string_view name = "central_differences";
   static constexpr double grid_order = 2;
-  explicit CentralDifferences(const Grid& g) : axis_{differences(g, 0), differences(g, 1), differences(g, 2)} {}
-  Vec3 operator()(const Grid&, const Vec3& p) const { return {axis_[0](p), axis_[1](p), axis_[2](p)}; }
+  Vec3 operator()(const Grid& g, const Vec3& p) const {
+    const auto& axis = g.derived([](const Grid& grid) {
+      return std::array<Grid, 3>{differences(grid, 0), differences(grid, 1), differences(grid, 2)};
+    });
+    return {axis[0](p), axis[1](p), axis[2](p)};
+  }
 
  private:
   // ds/dx_k at every sample: central inside, (-3 s_0 + 4 s_1 - s_2) / 2h at the first sample and
@@ -100,7 +104,6 @@ class CentralDifferences {
     }
     return Grid(g.box(), n, std::move(d), g.centering());
   }
-  std::array<Grid, 3> axis_;
 };
 
 struct InterpolantDifferences {

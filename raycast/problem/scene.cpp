@@ -34,6 +34,12 @@ void Scene::validate() const {
     bad("effects.quantize_bits models a fixed-point running product: it needs rules.transmittance \"product\"");
   if (compositing == Compositing::back_to_front && effects.loop_effects())
     bad("early termination and quantization need front-to-back compositing");
+  if (shading) {
+    shading->validate();
+    // Pre-integration's outer rule integrates C(s) over s between the step's ends, where the
+    // normal is not known.
+    if (rules.outer == RuleChoice::of<PreIntegrated>()) bad("shading: the outer rule cannot be preintegrated (its table sees s, not n)");
+  }
   camera.validate();
   try {
     require_caster_composition(rules);
@@ -48,6 +54,15 @@ double smoothness_order(const Scene& scene) {
   k = std::min(k, scene.tau.smoothness_order());
   for (const auto& c : scene.color.rgb) k = std::min(k, c.smoothness_order());
   if (scene.effects.jitter_start) k = std::min(k, 1.0);  // the skipped fraction of a step is O(d)
+  // Shading (shading.hpp): max(0, n . L) has kinks, so 2. The gradient of a grid's interpolant
+  // jumps across cell faces (gradient.hpp), and with it the emission: 1, unless the grid is one
+  // trilinear polynomial. The differences are continuous (kinks at the faces). A ray through
+  // grad s = 0 with `normalize` on would also make it 1; no scene here says where that is.
+  if (const Shading* sh = scene.shading ? &*scene.shading : nullptr; sh && (sh->diffuse > 0 || sh->specular > 0)) {
+    k = std::min(k, 2.0);
+    const auto* g = std::get_if<Grid>(&scene.field);
+    if (g && !g->sampled_polynomial() && sh->gradient == Shading::Estimator::analytic) k = std::min(k, 1.0);
+  }
   return k;
 }
 

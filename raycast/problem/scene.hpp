@@ -12,6 +12,7 @@
 #include "camera.hpp"
 #include "field.hpp"
 #include "geometry.hpp"
+#include "shading.hpp"
 #include "transfer.hpp"
 
 namespace vrquad {
@@ -54,6 +55,9 @@ struct Scene {
   bool exact_rays = false;  // each pixel gets the exact ray integral (exact.hpp) instead of a cast
   std::uint64_t seed = 0;   // stochastic rules and jitter
   unsigned threads = 0;     // 0: all hardware threads
+  // The shaded emission of shading.hpp, off unless set. Last, so that the members the unshaded
+  // casters read keep their offsets (their machine code is the same with and without this member).
+  std::optional<Shading> shading;
 
   void validate() const;    // throws std::invalid_argument naming the bad member
 };

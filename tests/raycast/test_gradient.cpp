@@ -61,7 +61,7 @@ TEST_CASE("Every estimator is exact on a trilinear polynomial sampled on a node 
   // Rounding: a few eps of |s| <= 10 over the smallest spacing 1/12, ~1e-13.
   const double tol = 1e-12;
   CHECK(max_error(points, [&](const Vec3& p) { return Analytic{}(g, p); }, exact) <= tol);
-  const CentralDifferences central(g);
+  const CentralDifferences central;
   CHECK(max_error(points, [&](const Vec3& p) { return central(g, p); }, exact) <= tol);
   for (const double offset : {1.0, 0.5, 0.3})
     CHECK(max_error(points, [&](const Vec3& p) { return InterpolantDifferences{offset}(g, p); }, exact) <= tol);
@@ -76,7 +76,7 @@ TEST_CASE("Gradient estimators reach their orders in h on eq. 50's field", "[ray
   std::vector<double> h, analytic, central, shader, shader_inside, half_inside, third_inside, same;
   for (std::size_t n : {9, 17, 33, 65}) {
     const Grid g = Grid::sample(eq50, box, {n, n, n});
-    const CentralDifferences c(g);
+    const CentralDifferences c;
     h.push_back(g.cell_size()[0]);
     analytic.push_back(max_error(everywhere, [&](const Vec3& p) { return Analytic{}(g, p); }, exact));
     central.push_back(max_error(everywhere, [&](const Vec3& p) { return c(g, p); }, exact));
