@@ -1,6 +1,6 @@
 find_package(CLI11 REQUIRED)
 
-add_executable(vrquad main.cpp table1.cpp table1_cost.cpp render_verify.cpp refinement.cpp mutations.cpp mutations/table3.cpp mutations/field.cpp stability.cpp vtk.cpp bench.cpp reproduce.cpp support/output.cpp support/report.cpp support/ranks.cpp)
+add_executable(vrquad main.cpp table1.cpp table1_cost.cpp render_verify.cpp refinement.cpp mutations.cpp mutations/table3.cpp mutations/field.cpp stability.cpp vtk.cpp shading.cpp bench.cpp reproduce.cpp support/output.cpp support/report.cpp support/ranks.cpp)
 target_include_directories(vrquad PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # vrquad vtk runs this adapter unless --adapter names another: the installed one (share/vrquad,
 # found from the binary's own directory), else the source tree's.
@@ -27,7 +27,7 @@ endif()
 # of a 5-minute build on 2 cores on them. Those with loops of their own stay at -O3: the Table 1 and
 # stability rays, the cost tables and the bench's plain loop (what every speedup is measured
 # against), the mutated casters.
-set_source_files_properties(main.cpp render_verify.cpp refinement.cpp mutations.cpp vtk.cpp reproduce.cpp
+set_source_files_properties(main.cpp render_verify.cpp refinement.cpp mutations.cpp vtk.cpp shading.cpp reproduce.cpp
                             support/output.cpp support/report.cpp
                             PROPERTIES COMPILE_OPTIONS $<$<CONFIG:Release>:-O1>)
 set_target_properties(vrquad PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -15,6 +15,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <vrquad/raycast/cast/packet.hpp>
 
@@ -25,6 +26,7 @@
 #include "reproduce.hpp"
 #include "stability.hpp"
 #include "table1.hpp"
+#include "shading.hpp"
 #include "vtk.hpp"
 
 namespace vrquad::studies {
@@ -128,20 +130,35 @@ void add_stability(CLI::App& app, int& result) {
   cmd->add_option("--threads", o->threads, "Threads for the sweeps (0: all)")->capture_default_str();
 }
 
+// The flags of the studies that run VTK's mappers through the adapter.
+void vtk_flags(CLI::App* cmd, VtkOptions& o, const std::string& what, const std::vector<std::string>& mappers) {
+  cmd->add_option("--out", o.out, "Directory for " + what)->capture_default_str();
+  cmd->add_flag("--quick", o.quick, "Fewer levels, smaller images (and speed scene)");
+  cmd->add_option("--adapter", o.adapter, "The VTK adapter script")->capture_default_str();
+  cmd->add_option("--python", o.python, "Python with VTK (Debian's python3-vtk9 is for /usr/bin/python3)")->capture_default_str();
+  std::string names;
+  for (const auto& m : mappers) names += (names.empty() ? "" : ", ") + m;
+  cmd->add_option("--mappers", o.mappers, "Which mappers: " + names + " (comma-separated)")
+      ->delimiter(',')
+      ->check(CLI::IsMember(mappers))
+      ->capture_default_str();
+  cmd->add_option("--timeout", o.timeout, "Seconds a mapper may take per image")->check(CLI::PositiveNumber)->capture_default_str();
+}
+
 void add_vtk(CLI::App& app, int& result) {
   auto [cmd, o] = command<VtkOptions>(app, "vtk",
                                       "VTK 9.1's fixed-point and GPU volume mappers verified by step, grid and pixel "
                                       "refinement beside vrquad's renderer, their traversal per pixel and their speed",
                                       result, run_vtk);
-  cmd->add_option("--out", o->out, "Directory for vtk.csv, the plots and vtk.md")->capture_default_str();
-  cmd->add_flag("--quick", o->quick, "Fewer levels, smaller images and speed scene");
-  cmd->add_option("--adapter", o->adapter, "The VTK adapter script")->capture_default_str();
-  cmd->add_option("--python", o->python, "Python with VTK (Debian's python3-vtk9 is for /usr/bin/python3)")->capture_default_str();
-  cmd->add_option("--mappers", o->mappers, "Which mappers: fp, gpu (comma-separated)")
-      ->delimiter(',')
-      ->check(CLI::IsMember({"fp", "gpu"}))
-      ->capture_default_str();
-  cmd->add_option("--timeout", o->timeout, "Seconds a mapper may take per image")->check(CLI::PositiveNumber)->capture_default_str();
+  vtk_flags(cmd, *o, "vtk.csv, the plots and vtk.md", {"fp", "gpu"});
+}
+
+void add_shading(CLI::App& app, int& result) {
+  auto [cmd, o] = command<ShadingOptions>(app, "shading",
+                                          "The shaded VRI verified: step, grid and pixel orders of vrquad's gradient "
+                                          "estimators and lighting, and VTK 9.1's mappers with ShadeOn",
+                                          result, run_shading);
+  vtk_flags(cmd, *o, "shading.csv, the plots and shading.md", {"fp", "gpu", "none"});
 }
 
 void add_bench(CLI::App& app, int& result) {
@@ -180,6 +197,7 @@ int main(int argc, char** argv) {
   vrquad::studies::add_mutations(app, result);
   vrquad::studies::add_stability(app, result);
   vrquad::studies::add_vtk(app, result);
+  vrquad::studies::add_shading(app, result);
   vrquad::studies::add_bench(app, result);
   vrquad::studies::add_reproduce(app, result);
   try {

@@ -39,6 +39,7 @@
 #include "support/ranks.hpp"
 #include "support/report.hpp"
 #include "table1.hpp"
+#include "shading.hpp"
 #include "vtk.hpp"
 
 namespace vrquad::studies {
@@ -262,6 +263,27 @@ void vtk_lines(const fs::path& file, Lines& out) {
   }
 }
 
+// The shading study's controls are expectations; its observations (bounded, not fixed, by the
+// theory) and VTK's shaded runs are listed, not counted.
+void shading_lines(const fs::path& file, Lines& out) {
+  constexpr auto& c = shading_csv;
+  for (const Row& r : read_csv(file, c)) {
+    const std::string what = r[c["refine"]] + " refinement, " + r[c["projection"]] + ", " + r[c["scene"]] + ", " +
+                             r[c["estimator"]] + " gradient" + (r[c["renderer"]] == "vrquad" ? ", " + r[c["rules"]] : "") +
+                             ": expected k " + r[c["expected_order"]] + ", observed " +
+                             (r[c["observed_order"]].empty() ? "-" : r[c["observed_order"]]) +
+                             (r[c["failure"]].empty() ? "" : " (" + r[c["failure"]] + ")");
+    const std::string role = r[c["role"]];
+    const bool as_expected = r[c["pass"]] == "true";
+    if (role == "control") out.push_back(met(as_expected) + ": shading, vrquad " + what);
+    else if (role == "observation")
+      out.push_back("observation (" + std::string(as_expected ? "within" : "outside") + " the tolerance, not counted): shading, vrquad " + what);
+    else
+      out.push_back("finding (" + std::string(as_expected ? "as expected" : "not as expected") + "): shading, VTK " +
+                    (r[c["renderer"]] == "fp" ? "vtkFixedPointVolumeRayCastMapper" : "vtkGPUVolumeRayCastMapper") + " " + what);
+  }
+}
+
 // One line per expectation, read back from what the studies that ran to a verdict wrote. A CSV
 // that cannot be read, or does not match its schema, is one MISSED line saying why.
 Lines expectations(const fs::path& dir, const std::vector<Stage>& stages) {
@@ -270,7 +292,8 @@ Lines expectations(const fs::path& dir, const std::vector<Stage>& stages) {
     void (*lines)(const fs::path&, Lines&);
   } sources[] = {{"table1", "table1.csv", table1_lines},       {"refinement", "refinement.csv", refinement_lines},
                  {"mutations", "mutations.csv", mutation_lines}, {"stability", "stability_orders.csv", stability_order_lines},
-                 {"stability", "stability.csv", stability_lines}, {"vtk", "vtk.csv", vtk_lines}};
+                 {"stability", "stability.csv", stability_lines}, {"vtk", "vtk.csv", vtk_lines},
+                 {"shading", "shading.csv", shading_lines}};
   Lines out;
   for (const auto& source : sources)
     for (const auto& s : stages)
@@ -292,6 +315,7 @@ std::vector<Stage> stages_to_run(const Options& o) {
                             {"mutations", "Table 3: defects injected and detected", 17, 10},
                             {"stability", "Hard cases: precision floors, stability per precision and policy", 61, 5},
                             {"vtk", "Section 6.3 for VTK 9.1: its volume mappers verified, traversal, speed", 88, 55},
+                            {"shading", "The shaded VRI: gradient estimators, lighting, VTK's ShadeOn", 60, 36},
                             {"bench", "What each composition costs per sample, vectorized and one ray at a time", 79, 6}};
   for (const auto& name : o.skip) {
     const auto at = std::find_if(stages.begin(), stages.end(), [&](const Stage& s) { return s.study == name; });
@@ -322,7 +346,8 @@ std::string report_head(const Options& o, const std::vector<Stage>& stages, doub
   return md;
 }
 
-// Every expectation's line, and the counts of those met and of the findings about VTK.
+// Every expectation's line, and the counts of those met and of the findings (about VTK, and the
+// shading study's observations), which are listed and not counted.
 struct Tally {
   std::vector<std::string> lines;
   std::size_t expected = 0, missed = 0, findings = 0;
@@ -332,7 +357,8 @@ Tally tally(const Options& o, const std::vector<Stage>& stages) {
   t.lines = expectations(o.out, stages);
   for (const auto& s : stages)
     if (s.status != 0 && s.status != 1) t.lines.push_back("**MISSED**: " + s.study + " did not run to the end (see " + s.study + ".log)");
-  for (const auto& l : t.lines) t.missed += l.rfind("**MISSED**", 0) == 0, t.findings += l.rfind("finding", 0) == 0;
+  for (const auto& l : t.lines)
+    t.missed += l.rfind("**MISSED**", 0) == 0, t.findings += l.rfind("finding", 0) == 0 || l.rfind("observation", 0) == 0;
   t.expected = t.lines.size() - t.findings;
   return t;
 }
@@ -370,19 +396,20 @@ int run(const Options& o) {
   const Tally t = tally(o, stages);
   std::string md = report_head(o, stages, total, ranks.size());
   md += "\n" + std::to_string(t.expected - t.missed) + " of " + std::to_string(t.expected) +
-        " expectations met, and " + std::to_string(t.findings) + " findings about VTK; each is listed under [Every "
+        " expectations met, and " + std::to_string(t.findings) + " findings (about VTK, and observations); each is listed under [Every "
         "expectation](#every-expectation) at the end. The sections follow the paper: Table 1 (section 5, the inner and "
         "outer rules), Fig. 7 (section 6, refinement of step, grid and pixel size, here for vrquad's renderer), Table 3 "
         "(section 7.1, the mutation study), then vrquad's own stability study of the hard cases, and section 6.3's "
-        "verification of VTK, here VTK 9.1 through the external-renderer protocol; last, what each composition costs per "
-        "sample on the kernel render() runs.\n";
+        "verification of VTK, here VTK 9.1 through the external-renderer protocol; then the shaded VRI, which the paper "
+        "left to future work (section 9), verified for vrquad's gradient estimators and for VTK's ShadeOn; last, what each "
+        "composition costs per sample on the kernel render() runs.\n";
   for (const auto& s : stages) md += "\n" + section_of(s.study, o.out);
   md += "\n## Every expectation\n\n";
   for (const auto& l : t.lines) md += "- " + l + "\n";
   write_file(o.out / "report.md", md);
   write_file(o.out / "report.html", markdown_to_html(md, o.out, "vrquad: the paper reproduced"));
   std::cout << (ok ? "Every expectation met" : "Some expectations were MISSED or a study failed") << " (" << t.expected - t.missed
-            << " of " << t.expected << " met, " << t.findings << " findings about VTK, " << num(total, 4) << " s). Wrote " << (o.out / "report.md").string()
+            << " of " << t.expected << " met, " << t.findings << " findings (VTK, observations), " << num(total, 4) << " s). Wrote " << (o.out / "report.md").string()
             << " and report.html\n";
   return ranks.broadcast(ok ? 0 : 1);
 }

@@ -88,8 +88,10 @@ std::string adapter_command(const Options& o, const std::string& mapper, int tim
          " --mapper " + mapper + " --timed " + std::to_string(timed) + " {scene} {volume} {image}";
 }
 
+}  // namespace
+
 // Says what is missing and how to install it, before any level runs.
-void check_prerequisites(const Options& o) {
+void check_vtk_prerequisites(const VtkOptions& o) {
   const fs::path dir = o.out / "levels";
   fs::create_directories(dir);
   if (!fs::exists(o.adapter)) throw std::invalid_argument("vtk: no adapter at " + o.adapter.string() + " (--adapter)");
@@ -102,6 +104,8 @@ void check_prerequisites(const Options& o) {
                                 "python3-numpy xvfb xauth libgl1-mesa-dri; `bash .ci/setup vtk` installs them):\n" +
                                 file_tail(dir / "check.err"));
 }
+
+namespace {
 
 // interior: the image window inside the box's front face (parallel [0.1, 0.9]^2, perspective the
 // face's central 0.8^2 as seen from the eye), else the whole face.
@@ -118,10 +122,14 @@ Scene base_scene(Projection projection, bool interior) {
 using Run = Experiment;
 
 
-Renderer renderer_for(const Options& o, const std::string& name, const Scene& scene, const fs::path& work, int timed = 1) {
+}  // namespace
+
+Renderer vtk_renderer(const VtkOptions& o, const std::string& name, const Scene& scene, const fs::path& work, int timed) {
   if (name == "vrquad") return {};
   return external_renderer({adapter_command(o, name, timed), work, ImageFormat::raw, o.timeout}, scene);
 }
+
+namespace {
 
 // The speed runs time every renderer alike: a first render (setup: paging in the grid, VTK's
 // shaders and tables), then the fastest of three; one timed render moved VTK FP's rate by 1.5x
@@ -217,7 +225,7 @@ bool execute(const Options& o, std::vector<Run>& runs) {
     std::string field = r.label;
     std::replace(field.begin(), field.end(), ' ', '_');
     std::erase(field, '^');
-    return renderer_for(o, r.renderer, r.scene, o.out / "levels" / (r.renderer + "_" + r.refine + "_" + r.projection + "_" + field));
+    return vtk_renderer(o, r.renderer, r.scene, o.out / "levels" / (r.renderer + "_" + r.refine + "_" + r.projection + "_" + field));
   });
 }
 
@@ -247,7 +255,7 @@ Traversal traversal(const Options& o, const std::vector<std::string>& renderers)
       s.tau = TransferFunction::constant(1);
       s.width = s.height = o.quick ? 32 : 64;
       s.step = 1.0 / 64;
-      const Renderer render_with = renderer_for(o, name, s, o.out / "levels" / (name + "_traversal_" + to_string(p)));
+      const Renderer render_with = vtk_renderer(o, name, s, o.out / "levels" / (name + "_traversal_" + to_string(p)));
       Image image;
       try {
         image = render_with ? render_with(s) : render(s);
@@ -300,7 +308,7 @@ std::vector<Row> speed(const Options& o, const std::vector<std::string>& rendere
     } else {
       const fs::path work = o.out / "levels" / (name + "_speed");
       try {
-        renderer_for(o, name, s, work, timed_renders)(s);
+        vtk_renderer(o, name, s, work, timed_renders)(s);
         seconds = adapter_render_seconds(work / "level_0");
         if (!std::isfinite(seconds)) {
           std::cout << "  " << name << " speed: the adapter printed no render_seconds (" << (work / "level_0" / "stdout.txt").string() << ")\n";
@@ -346,9 +354,9 @@ void write_figures(const Options& o, const std::vector<Run>& runs, const Travers
                   ", x 100 (white: 0.01 or more)", error_tiles, 4, 200);
 }
 
-// One run's line of findings: its order, and where its error stopped falling or (grid refinement,
-// expected constant) how far it ranged.
-std::string finding(const Run& r) {
+}  // namespace
+
+std::string finding_line(const Experiment& r) {
   const auto& L = r.result.levels;
   std::string line = "- " + r.refine + " refinement, " + r.projection + ", " + r.label + ": k = " + observed_text(r.result, "-") +
                      " (expected " + order_text(r.result.expected) + (r.result.pass ? ", met" : ", **not met**") + ")";
@@ -371,6 +379,8 @@ std::string finding(const Run& r) {
   return line + "\n";
 }
 
+namespace {
+
 // What the numbers say, mapper by mapper, each line from the tables (studies/README.md discusses
 // the causes).
 std::string findings(const Options& o, const std::vector<Run>& runs, const Traversal& t, const std::vector<Row>& speed_rows) {
@@ -378,7 +388,7 @@ std::string findings(const Options& o, const std::vector<Run>& runs, const Trave
   for (const auto& name : o.mappers) {
     found += "\n**" + std::string(name == "fp" ? "vtkFixedPointVolumeRayCastMapper" : "vtkGPUVolumeRayCastMapper") + "**\n\n";
     for (const auto& r : runs)
-      if (r.renderer == name && !r.result.levels.empty()) found += finding(r);
+      if (r.renderer == name && !r.result.levels.empty()) found += finding_line(r);
     for (const auto& row : t.rows)
       if (row[0] == name)
         found += "- traversal, " + row[1] + ": rays " + row[6] + " steps off on average (" + row[4] + " to " + row[5] + "; " + row[7] +
@@ -412,7 +422,7 @@ std::string report(const std::vector<Row>& summary, const std::string& found, co
 int run(const Options& o) {
   const auto t_start = std::chrono::steady_clock::now();
   fs::create_directories(o.out);
-  check_prerequisites(o);
+  check_vtk_prerequisites(o);
   std::vector<std::string> renderers{"vrquad"};
   for (const auto& m : o.mappers) renderers.push_back(m);
   std::vector<Run> runs = refinement_runs(o, renderers);

@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "support/experiment.hpp"
 #include "support/output.hpp"
 
 namespace vrquad::studies {
@@ -21,6 +22,16 @@ struct VtkOptions {
 };
 // 0 when vrquad's own expectations (the controls) are met, 1 otherwise; VTK's orders are findings.
 int run_vtk(const VtkOptions& o);
+
+// Throws, saying how to install them, when xvfb-run or o.python with VTK and numpy are missing.
+void check_vtk_prerequisites(const VtkOptions& o);
+// A mapper ("fp" or "gpu") through the adapter as verify's Renderer, its level folders under
+// `work`, `timed` renders timed after a first; "vrquad" is vrquad's own (an empty Renderer).
+Renderer vtk_renderer(const VtkOptions& o, const std::string& mapper, const Scene& scene, const std::filesystem::path& work,
+                      int timed = 1);
+// One run's line of findings: its order, and where its error stopped falling or (grid refinement,
+// expected constant) how far it ranged.
+std::string finding_line(const Experiment& r);
 
 // vtk.csv: a row per renderer and refinement; role is "control" for vrquad's own runs, whose
 // verdicts are expectations, and "subject" for VTK's mappers, whose orders are findings.

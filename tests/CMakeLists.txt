@@ -145,7 +145,7 @@ if(VRQUAD_BUILD_STUDIES)
   # (47 of the sanitized suite's 352 s, the suite's critical path).
   set(_reproduce_flags "")
   if(VRQUAD_SANITIZE)
-    set(_reproduce_flags "--skip=vtk,bench")
+    set(_reproduce_flags "--skip=vtk,shading,bench")
   else()
     study_checks(vtk
       FILES vtk.csv vtk_levels.csv traversal.csv speed.csv vtk.png traversal.png errors.png vtk.md
@@ -155,6 +155,22 @@ if(VRQUAD_BUILD_STUDIES)
             "speed.csv=^fp,64.3,256.2,.*,[0-9.e+-]+$" "speed.csv=^gpu,64.3,256.2,.*,[0-9.e+-]+$"
       ABSENT "vtk.csv=level_[0-9]+:" "vtk.csv=,false,control,")
     list(APPEND _files vtk.log)
+    # The shaded VRI: vrquad's controls met (the study's exit status), and VTK's shaded runs and
+    # term probes recorded for both mappers.
+    study_checks(shading
+      FILES shading.csv probes.csv shading.png errors.png probes.png shading.md
+      LINES "shading.csv=^renderer,refine,projection,scene,estimator,rules,expected_order,observed_order,fit_levels,pass,role,failure$"
+            "shading.csv=^vrquad,step,parallel,xyz diffuse,analytic,trapezoid/trapezoid/exp,2,"
+            "shading.csv=^vrquad,step,perspective,jumps 8.3,analytic,trapezoid/trapezoid/exp,1,"
+            "shading.csv=^vrquad,grid,parallel,eq. 50 resampled,central_differences,"
+            "shading.csv=^vrquad,grid,perspective,trilinear resampled,interpolant_differences,.*,true,control,"
+            "shading.csv=^vrquad,step,parallel,xyz diffuse,analytic,simpson/simpson/exp,2,.*,observation,"
+            "shading.csv=^fp,step,perspective,.xyz diffuse, light reversed.,its own," "shading.csv=^gpu,pixel,parallel,"
+            "probes.csv=^fp,diffuse,reversed," "probes.csv=^gpu,ambient,as given,"
+      ABSENT "shading.csv=,false,control,")
+    list(APPEND _files shading.log)
+    list(APPEND _lines "report.md=^## vrquad shading" "report.md=^- met: shading, vrquad grid refinement, parallel"
+         "report.md=^- finding .*: shading, VTK vtkGPUVolumeRayCastMapper step refinement")
     list(APPEND _lines "report.md=^## vrquad vtk" "report.md=^- met: VTK study control, vrquad pixel refinement, perspective"
          "report.md=^- finding .*: VTK vtkFixedPointVolumeRayCastMapper step refinement"
          "report.md=^- finding .*: VTK vtkGPUVolumeRayCastMapper grid refinement")

@@ -93,6 +93,15 @@ def check_scene(sc):
     if eff.get("early_termination", 0) > 0 or eff.get("quantize_bits", 0) > 0 or eff.get("jitter_start", False):
         raise Refusal("effects (early_termination / quantize_bits / jitter_start) are not modelled in VTK")
     if sc.get("exact_rays", False): raise Refusal("exact_rays cannot be rendered by VTK")
+    sh = sc.get("shading")
+    if sh is not None:
+        if not sh.get("normalize", True):
+            raise Refusal("shading with an unnormalized gradient: VTK's volume shading always normalizes")
+        known = {"ambient", "diffuse", "specular", "shininess", "light", "normalize", "two_sided", "gradient", "offset"}
+        if set(sh) - known: raise Refusal(f"shading keys VTK has no counterpart for: {sorted(set(sh) - known)}")
+    known = {"field", "box", "tau", "color", "camera", "image", "step", "rules", "compositing", "effects", "shading",
+             "exact_rays", "seed", "threads"}
+    if set(sc) - known: raise Refusal(f"scene keys this adapter does not know: {sorted(set(sc) - known)}")
     box = sc.get("box", {})
     lo, hi = np.array(box.get("lo", [0, 0, 0]), float), np.array(box.get("hi", [1, 1, 1]), float)
     cam = {"projection": "parallel", "center": [0, 0, 0], "right": [1, 0, 0], "up": [0, 1, 0],
@@ -160,6 +169,16 @@ def build(sc, vol, kind):
     prop = vtkVolumeProperty()
     prop.SetScalarOpacity(otf); prop.SetColor(ctf); prop.SetScalarOpacityUnitDistance(d)
     prop.SetInterpolationTypeToLinear(); prop.ShadeOff()
+    sh = sc.get("shading")
+    if sh is not None:
+        # vrquad's Blinn-Phong (raycast/problem/shading.hpp) in VTK's terms: the material's
+        # coefficients, and one white directional light of intensity 1 shining from L (the scene
+        # light points towards it) onto the volume's centre. VTK computes its own normals (the
+        # scene's "gradient" estimator is vrquad's); its specular term is added, not multiplied by
+        # C, which is the same where C = 1.
+        prop.ShadeOn()
+        prop.SetAmbient(float(sh.get("ambient", 1))); prop.SetDiffuse(float(sh.get("diffuse", 0)))
+        prop.SetSpecular(float(sh.get("specular", 0))); prop.SetSpecularPower(float(sh.get("shininess", 1)))
 
     mapper = vtkFixedPointVolumeRayCastMapper() if kind == "fp" else vtkGPUVolumeRayCastMapper()
     mapper.SetInputData(img); mapper.SetBlendModeToComposite()
@@ -172,6 +191,16 @@ def build(sc, vol, kind):
     volume = vtkVolume(); volume.SetMapper(mapper); volume.SetProperty(prop)
 
     ren = vtkRenderer(); ren.AddVolume(volume); ren.SetBackground(0, 0, 0); ren.SetBackgroundAlpha(0)
+    if sh is not None:
+        from vtkmodules.vtkRenderingCore import vtkLight
+        ren.AutomaticLightCreationOff(); ren.RemoveAllLights()
+        ren.SetTwoSidedLighting(bool(sh.get("two_sided", False)))
+        L = np.array(sh.get("light", [0, 0, -1]), float); L /= np.linalg.norm(L)
+        centre = 0.5 * (lo + hi)
+        light = vtkLight(); light.SetLightTypeToSceneLight(); light.SetPositional(False)
+        light.SetFocalPoint(*centre); light.SetPosition(*(centre + L)); light.SetIntensity(1.0)
+        light.SetColor(1, 1, 1); light.SetAmbientColor(1, 1, 1); light.SetDiffuseColor(1, 1, 1); light.SetSpecularColor(1, 1, 1)
+        ren.AddLight(light)
     win = vtkRenderWindow(); win.SetOffScreenRendering(1); win.SetMultiSamples(0)
     win.SetSize(W, H); win.AddRenderer(ren)
     view = camera_setup(cam, lo, hi, d)
