@@ -64,7 +64,16 @@ using Options = MutationsOptions;
 std::vector<Defect> defects() {
   auto all = mu::table3_defects();
   for (auto& d : mu::field_defects()) all.push_back(std::move(d));
+  for (auto& d : mu::shading_defects()) all.push_back(std::move(d));
   return all;
+}
+
+// Shading's defects break the shaded emission and render only shaded scenes; the others only
+// unshaded ones (their stages do not shade). The controls render both.
+bool shades(const Defect& d) { return d.id.starts_with("SH"); }
+bool shaded_test(const Experiment& t) { return t.scene.shading.has_value(); }
+bool runs_on(const Defect& d, std::size_t index, const Experiment& t) {
+  return index < controls || shades(d) == shaded_test(t);
 }
 
 
@@ -149,8 +158,34 @@ std::vector<Experiment> full_protocol(bool quick) {
   return tests;
 }
 
+// The shading tests (issue 13): s a trilinear polynomial with distinct coefficients on an
+// anisotropic grid (5 x 9 x 17 samples: each estimator is exact on it, so the known solution holds
+// for all three), tau = 2, C = 1, diffuse and specular light from an oblique direction; trapezoid
+// x trapezoid, k = 2 (the kinks of max(0, .) cap it there: shading.hpp). With the analytic gradient
+// in both projections, and with the interpolant's differences (the GPU shaders' way).
+std::vector<Experiment> shading_protocol(bool quick) {
+  std::vector<Experiment> tests;
+  const auto scene = [&](Projection p, Shading::Estimator e) {
+    Scene s = distinct_scene(p, true, quick);
+    s.field = Grid::sample(TrilinearPolynomial{{0.1, 0.3, -0.2, 0.4, 0.5, -0.3, 0.2, 0.6}}, s.box, {5, 9, 17});
+    s.tau = TransferFunction::constant(2);
+    s.color.rgb = {TransferFunction::constant(1), TransferFunction::constant(1), TransferFunction::constant(1)};
+    s.rules = parse_composition("trapezoid/trapezoid/exp");
+    Shading sh;
+    sh.ambient = 0.2, sh.diffuse = 0.6, sh.specular = 0.2, sh.shininess = 4, sh.light = Vec3(1, 1, -1).normalized(), sh.gradient = e;
+    s.shading = sh;
+    return s;
+  };
+  const std::size_t levels = quick ? 7 : 8;
+  tests.push_back(test("shade par", scene(Projection::parallel, Shading::Estimator::analytic), Refine::step, levels, false));
+  tests.push_back(test("shade persp", scene(Projection::perspective, Shading::Estimator::analytic), Refine::step, levels, false));
+  tests.push_back(test("shade par diff", scene(Projection::parallel, Shading::Estimator::interpolant_differences), Refine::step,
+                       levels, false));
+  return tests;
+}
+
 struct Outcome {
-  bool pass = false;
+  bool pass = false, ran = true;
   double k = 0, expected = 0;
 };
 
@@ -167,8 +202,15 @@ using Outcomes = std::vector<std::vector<Outcome>>;
 // Runs every test on every defect, two runs at a time, logging each.
 Outcomes run_protocol(const std::vector<Experiment>& tests, const std::vector<Defect>& all) {
   std::vector<Experiment> runs;
-  for (const auto& d : all)
-    for (Experiment e : tests) e.renderer = d.id, runs.push_back(std::move(e));
+  std::vector<std::pair<std::size_t, std::size_t>> at;  // [defect, test] of each run
+  for (std::size_t i = 0; i < all.size(); ++i)
+    for (std::size_t k = 0; k < tests.size(); ++k)
+      if (runs_on(all[i], i, tests[k])) {
+        Experiment e = tests[k];
+        e.renderer = all[i].id;
+        runs.push_back(std::move(e));
+        at.emplace_back(i, k);
+      }
   const auto defect = [&](const Experiment& e) {
     return std::find_if(all.begin(), all.end(), [&](const Defect& d) { return d.id == e.renderer; });
   };
@@ -177,9 +219,9 @@ Outcomes run_protocol(const std::vector<Experiment>& tests, const std::vector<De
     return (defect(e) - all.begin() < std::ptrdiff_t(controls) ? "control " : "defect ") + e.renderer + ", " + e.label;
   };
   run_experiments(runs, 2, std::cout, describe, [&](const Experiment& e) { return defect(e)->render; });
-  Outcomes out(all.size());
-  for (std::size_t k = 0; k < runs.size(); ++k)
-    out[k / tests.size()].push_back({runs[k].result.pass, runs[k].result.fit.order, runs[k].result.expected});
+  Outcomes out(all.size(), std::vector<Outcome>(tests.size(), Outcome{true, false, NAN, NAN}));
+  for (std::size_t r = 0; r < runs.size(); ++r)
+    out[at[r].first][at[r].second] = {runs[r].result.pass, true, runs[r].result.fit.order, runs[r].result.expected};
   return out;
 }
 
@@ -209,7 +251,7 @@ Tables tabulate(const std::vector<Defect>& all, const std::vector<Experiment>& f
     std::string by;
     std::size_t first = full.size();
     for (std::size_t k = 0; k < full.size(); ++k)
-      if (!full_out[i][k].pass) {
+      if (full_out[i][k].ran && !full_out[i][k].pass) {
         by += (by.empty() ? "" : "; ") + full[k].label;
         if (first == full.size()) first = k;
       }
@@ -217,15 +259,18 @@ Tables tabulate(const std::vector<Defect>& all, const std::vector<Experiment>& f
     if (correct && (detected || !p.pass)) t.false_alarm = true;
     if (!correct && !detected) t.missed = true, t.misses.push_back(d.id);
     const double k_full = full_out[i][detected ? first : 0].k;
-    Row r{d.id, d.name, d.paper_detected.empty() ? "-" : d.paper_detected, d.paper_k.empty() ? "-" : d.paper_k,
-          correct ? (p.pass ? "pass" : "FALSE ALARM") : (p.pass ? "missed" : "detected"), num(p.k, 3)};
-    for (const auto& f : full_out[i]) r.push_back(num(f.k, 3) + (f.pass ? "" : "*"));
+    // A renderer that cannot take a protocol's scenes (shading's defects, Table 3's unshaded
+    // scene) has "n/a" there.
+    const std::string paper_verdict = !p.ran ? "n/a" : correct ? (p.pass ? "pass" : "FALSE ALARM") : (p.pass ? "missed" : "detected");
+    Row r{d.id, d.name, d.paper_detected.empty() ? "-" : d.paper_detected, d.paper_k.empty() ? "-" : d.paper_k, paper_verdict,
+          p.ran ? num(p.k, 3) : "-"};
+    for (const auto& f : full_out[i]) r.push_back(f.ran ? num(f.k, 3) + (f.pass ? "" : "*") : "-");
     r.push_back(correct ? (detected ? "FALSE ALARM: " + by : "passes every test") : (detected ? by : "NOT DETECTED"));
     t.rows.push_back(r);
     Row c{d.id, d.name, d.stage, d.paper_detected, d.paper_k,
-          correct ? (p.pass ? "" : "false alarm") : (p.pass ? "no" : "yes"), num(p.k, 4),
+          !p.ran ? "n/a" : correct ? (p.pass ? "" : "false alarm") : (p.pass ? "no" : "yes"), p.ran ? num(p.k, 4) : "",
           correct ? (detected ? "false alarm" : "") : (detected ? "yes" : "no"), num(k_full, 4), by};
-    for (const auto& f : full_out[i]) c.push_back(num(f.k, 4));
+    for (const auto& f : full_out[i]) c.push_back(f.ran ? num(f.k, 4) : "");
     t.csv.push_back(c);
   }
   return t;
@@ -240,6 +285,7 @@ void contact_sheet(const Options& o, const std::vector<Defect>& all) {
   const Image exact = exact_image(sheet);
   std::vector<Tile> images{{"exact", exact, 1}}, errors{{"exact - exact", Image(exact.width, exact.height), 10}};
   for (const auto& d : all) {
+    if (shades(d)) continue;  // the sheet's scene is unshaded
     Image im = d.render(sheet), err(im.width, im.height);
     for (std::size_t k = 0; k < im.data.size(); ++k) err.data[k] = std::abs(im.data[k] - exact.data[k]);
     images.push_back({d.id, im, 1});
@@ -270,15 +316,21 @@ std::string report(const std::vector<Defect>& all, const Tables& t, const std::s
                    ". Table 3's protocol: step refinement, known solution, S = xyz + xy + xz + yz + x + y + z + 1, "
                    "tau linear from 0 to 1, parallel, red channel. vrquad's protocol: step (Riemann R and trapezoid T), "
                    "grid and pixel refinement, parallel and perspective, every channel, distinct coefficients, "
-                   "a box away from the origin, opacity 0.86 to 0.983. Two correct renderers are checked for false "
+                   "a box away from the origin, opacity 0.86 to 0.983; and for shaded renderers three shading tests "
+                   "(shade: step refinement of a shaded scene, below). Two correct renderers are checked for false "
                    "alarms: the generic caster the defects are plugged into (ok) and production render(), which runs "
                    "these grid scenes on the packet caster (render).\n\nExpected k:";
   md += expected + " A `*` marks a failed test (a detection).\n\n" + markdown_table(t.header, t.rows);
   md += "\nWhy Table 3's protocol misses what it misses (the analysis behind each addition to vrquad's protocol):\n\n";
   for (std::size_t i = controls; i < all.size(); ++i)
-    if (paper_out[i][0].pass)
+    if (paper_out[i][0].ran && paper_out[i][0].pass)
       md += "- " + all[i].id + " (" + all[i].name + "): " +
             (all[i].blind_spot.empty() ? std::string("not analysed before the run") : all[i].blind_spot) + ".\n";
+  md += "\nShading's defects (SH) are out of Table 3's reach, whose scene is unshaded; each needs something of the "
+        "shading tests (a trilinear polynomial with distinct coefficients on a 5 x 9 x 17 grid, an oblique light, "
+        "trapezoid x trapezoid, the analytic gradient in both projections and the interpolant's differences):\n\n";
+  for (const auto& d : all)
+    if (shades(d)) md += "- " + d.id + " (" + d.name + "): " + d.blind_spot + ".\n";
   md += "\nLimit: early termination changes a ray only once its opacity passes the threshold, so a threshold above "
         "the scene's largest opacity (0.983 here) changes no image and no image-based test can see it.\n";
   md += "\n![images and errors](mutations.png)\n\n";
@@ -294,7 +346,9 @@ int run(const Options& o) {
   fs::create_directories(o.out);
   const auto all = defects();
   const auto paper = with_truth(paper_protocol(o.quick));
-  const auto full = with_truth(full_protocol(o.quick));
+  auto full_tests = full_protocol(o.quick);
+  for (auto& t : shading_protocol(o.quick)) full_tests.push_back(std::move(t));
+  const auto full = with_truth(std::move(full_tests));
   std::cout << "vrquad mutations: " << all.size() - controls << " defects, Table 3's protocol (1 test) and vrquad's ("
             << full.size() << " tests); a test detects a defect when |k - k_expected| > " << detection_tolerance << "\n";
   const Outcomes paper_out = run_protocol(paper, all), full_out = run_protocol(full, all);

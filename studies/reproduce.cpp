@@ -225,7 +225,8 @@ void mutation_lines(const fs::path& file, Lines& out) {
       out.push_back(met(r[c["detected"]].empty() && r[c["detected_paper_protocol"]].empty()) + ": Table 3, " +
                     r[c["name"]] + " passes every test of both protocols (no false alarm)");
     else
-      out.push_back(met(r[c["detected"]] == "yes") + ": Table 3, defect " + id + " (" + r[c["name"]] + ") detected" +
+      out.push_back(met(r[c["detected"]] == "yes") + (id.starts_with("SH") ? ": mutations, shading defect " : ": Table 3, defect ") + id +
+                    " (" + r[c["name"]] + ") detected" +
                     (r[c["detected_by"]].empty() ? "" : " by " + r[c["detected_by"]]));
   }
 }

@@ -116,11 +116,12 @@ if(VRQUAD_BUILD_STUDIES)
   # Table 3: every defect detected by vrquad's protocol, and no false alarm on the correct caster
   # (the study exits 1 otherwise); Table 3's own protocol misses exactly #9 to #12, as in the paper,
   # and of section 6.3's issues those its parallel step test cannot see (FP, RCM, ERT), and the
-  # unnormalized perspective directions (DIR), which change only perspective rays.
+  # unnormalized perspective directions (DIR), which change only perspective rays. Shading's defects
+  # (SH1 to SH4) are found by the shading tests, which only shaded renderers take.
   set(_detected "[^,]*,[^,]*,[^,]*,[^,]*,[^,]*,[^,]*,yes,")
   set(_missed_by_paper "[^,]*,[^,]*,[^,]*,[^,]*,no,[^,]*,yes,")
   set(_mutation_lines "mutations.csv=^defect,.*detected,.*k_paper_protocol,.*k_full_protocol")
-  foreach(id 1 2 3 4 5 6 7 8 TEX ENT)
+  foreach(id 1 2 3 4 5 6 7 8 TEX ENT SH1 SH2 SH3 SH4)
     list(APPEND _mutation_lines "mutations.csv=^${id},${_detected}")
   endforeach()
   foreach(id 9 10 11 12 FP RCM ERT DIR)

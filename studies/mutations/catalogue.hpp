@@ -47,5 +47,7 @@ struct Defect {
 std::vector<Defect> table3_defects();
 // The defects found in the field's renderers (section 6.3) and in vrquad's own stages.
 std::vector<Defect> field_defects();
+// Shading's defects (issue 13), for shaded scenes only: the shading protocol's.
+std::vector<Defect> shading_defects();
 
 }  // namespace vrquad::studies::mutations

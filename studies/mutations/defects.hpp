@@ -259,4 +259,59 @@ struct CellCentredTexcoords : StandardStages {
   double color(const Scene& s, int c, double v) const { return s.color[c](table(v)); }
 };
 
+
+// --- Shading's defects (issue 13): each derives from ShadedStages and breaks one part of the
+// shaded emission, grad s (gradient) or its lighting (lighting).
+
+// SH1: the gradient used as the normal without dividing by its length, so the lighting scales with
+// |grad s| (a renderer that forgot to normalize).
+struct UnnormalizedNormal : ShadedStages {
+  double lighting(const Shading& sh, const Vec3& g, const Vec3& view) const {
+    Shading raw = sh;
+    raw.normalize = false;
+    return raw.factor(g, view);
+  }
+};
+
+// SH2: grad s in voxel units (ds per sample index, the differences without dividing by the
+// spacing): on an anisotropic grid each component is scaled by its own cell size, and the normal
+// turns.
+struct VoxelUnitGradient : ShadedStages {
+  Vec3 gradient(const Scene& s, const Vec3& p) const {
+    Vec3 g = ShadedStages::gradient(s, p);
+    const auto& h = grid_of(s).cell_size();
+    for (int k = 0; k < 3; ++k) g[k] *= h[k];
+    return g;
+  }
+};
+
+// SH3: the light direction divided by its largest component instead of its length (a unit vector
+// only along an axis).
+struct LightByLargestComponent : ShadedStages {
+  double lighting(const Shading& sh, const Vec3& g, const Vec3& view) const {
+    Shading wrong = sh;
+    wrong.light = sh.light / sh.light.cwiseAbs().maxCoeff();
+    return wrong.factor(g, view);
+  }
+};
+
+// SH4: the interpolant's differences clamped at the box, as a texture lookup clamps, but divided by
+// the nominal 2h' instead of the stencil's true length: within h' of a face the derivative across
+// it is too small by up to half.
+struct ClampedDifferences : ShadedStages {
+  Vec3 gradient(const Scene& s, const Vec3& p) const {
+    if (s.shading->gradient != Shading::Estimator::interpolant_differences) return ShadedStages::gradient(s, p);
+    const Grid& g = grid_of(s);
+    Vec3 out;
+    for (int k = 0; k < 3; ++k) {
+      const double h = s.shading->offset * g.cell_size()[k];
+      Vec3 a = p, b = p;
+      a[k] = std::max(g.box().lo[k], p[k] - h);
+      b[k] = std::min(g.box().hi[k], p[k] + h);
+      out[k] = (g(b) - g(a)) / (2 * h);
+    }
+    return out;
+  }
+};
+
 }  // namespace vrquad::studies::mutations

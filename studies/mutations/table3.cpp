@@ -5,7 +5,8 @@ namespace vrquad::studies::mutations {
 
 std::vector<Defect> table3_defects() {
   return {
-      {"ok", "correct caster (no defect)", "-", "", "", "", render_with<StandardStages>},
+      {"ok", "correct caster (no defect)", "-", "", "", "",
+       [](const Scene& s) { return s.shading ? render_with<ShadedStages>(s) : render_with<StandardStages>(s); }},
       // The production path: render() sends these grid scenes to the packet caster (packet.hpp).
       {"render", "production render() (packet caster)", "-", "", "", "", [](const Scene& s) { return render(s); }},
       {"1", "Incorrect opacity accumulation", "compositing", "Yes", "0.0", "", render_with<StandardStages, AdditiveOpacity>},
