@@ -140,6 +140,7 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
     Scene row = middle;
     row.rules = s.rules;
     row.effects = s.effects;
+    row.shading = s.shading;
     Image generic_image;
     const bool packet = render_vectorized(s);
     std::vector<Timed> turns{{&base, plain_loop}, {&row, render_generic, &generic_image}};
@@ -165,6 +166,17 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
   Scene ert = base;
   ert.effects.early_termination = 0.999;  // the opacity here stays below 0.75
   add("riemann/riemann/exp early_termination=0.999", ert);
+  // What shading costs: Blinn-Phong with a specular term (shading.hpp), cast one ray at a time (the
+  // packet kernel does not shade), with the grid interpolant's own gradient and with central
+  // differences (three more grids, built once per grid, before the timing).
+  for (const auto e : {Shading::Estimator::analytic, Shading::Estimator::central_differences}) {
+    Scene shaded = base;
+    Shading sh;
+    sh.ambient = 0.2, sh.diffuse = 0.7, sh.specular = 0.1, sh.shininess = 8, sh.light = Vec3(1, 1, -1).normalized(), sh.gradient = e;
+    shaded.shading = sh;
+    CentralDifferences{}(std::get<Grid>(shaded.field), Vec3(0.5, 0.5, 0.5));  // builds them now, untimed
+    add("riemann/riemann/exp shaded " + std::string(to_string(e)), shaded);
+  }
   m.rows.push_back({"plain_loop", to_string(p), "one ray", num(plain_best, 3), num(plain_best, 3), "1", "1"});
   m.rows.insert(m.rows.end(), rows_out.begin(), rows_out.end());
 }
