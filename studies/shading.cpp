@@ -255,6 +255,50 @@ std::vector<Row> term_probes(const Options& o, std::vector<Tile>& tiles, bool& a
   return rows;
 }
 
+// The constant-normal probes: s linear, so n and with it the shading factor S are the same at every
+// point, and I_shaded = S I_unshaded for any renderer whose lighting is right (eq. 1 is linear in C).
+// Each mapper's shaded image over its own unshaded one, pixel by pixel, against S: its step,
+// compositing and fixed-point errors divide out, and what remains is its lighting's error alone. In
+// VTK's convention (the light reversed), diffuse only.
+std::vector<Row> constant_normal_probes(const Options& o, bool& all_ran) {
+  std::vector<Row> rows;
+  TrilinearPolynomial linear;
+  linear.coef = {0.1, 0.3, 0.5, 0.8, 0, 0, 0, 0};
+  const Vec3 g(0.3, 0.5, 0.8), light = Vec3(1, 2, -1).normalized();
+  const double S = 0.1 + 0.9 * std::max(0.0, g.normalized().dot(light));
+  for (const auto& mapper : o.mappers)
+    for (Projection p : {Projection::parallel, Projection::perspective}) {
+      Scene plain;
+      plain.field = Grid::sample(linear, Box{}, {9, 9, 9});
+      plain.camera = paper_camera(p, 0.4);
+      plain.width = plain.height = o.quick ? 16 : 32, plain.step = 1.0 / 256;
+      Scene shaded = plain;
+      Shading sh;
+      sh.ambient = 0.1, sh.diffuse = 0.9, sh.light = -light;  // VTK's convention
+      shaded.shading = sh;
+      const std::string dir = mapper + "_constant_normal_" + to_string(p);
+      Image a, b;
+      try {
+        a = vtk_renderer(o, mapper, plain, o.out / "levels" / (dir + "_plain"))(plain);
+        b = vtk_renderer(o, mapper, shaded, o.out / "levels" / (dir + "_shaded"))(shaded);
+      } catch (const RendererFailure& e) {
+        std::cout << "  " << mapper << " constant-normal probe FAILED:\n" << e.what() << "\n";
+        all_ran = false;
+        continue;
+      }
+      double worst = 0, sum = 0;
+      std::size_t n = 0;
+      for (std::size_t q = 0; q < a.width * a.height; ++q)
+        if (a.data[q * 4] > 1e-3) {
+          const double e = std::abs(b.data[q * 4] / a.data[q * 4] - S);
+          worst = std::max(worst, e), sum += e, ++n;
+        }
+      rows.push_back({mapper, "constant normal, " + std::string(to_string(p)) + ": shaded / unshaded - S", "reversed", num(worst, 4),
+                      num(sum / double(std::max<std::size_t>(n, 1)), 4), num(worst / S, 4)});
+    }
+  return rows;
+}
+
 // |I - exact| at the finest step of the diffuse scene, per renderer and projection.
 std::vector<Tile> error_tiles(const std::vector<Run>& runs) {
   std::vector<Tile> tiles;
@@ -293,6 +337,19 @@ std::string findings(const Options& o, const std::vector<Run>& runs, const std::
                "the term is applied)";
       out += "\n";
     }
+    for (const auto& p : probes)
+      if (p[0] == mapper && p[1].starts_with("constant normal"))
+        out += "- " + p[1].substr(0, p[1].find(':')) + " (s linear, so I_shaded = S I_unshaded): its shaded image over its own "
+               "unshaded one differs from S by up to " + p[3] + " (mean " + p[4] + "), the lighting's error alone\n";
+    out += mapper == "fp"
+               ? "- read in VTK's source (vtkFixedPointVolumeRayCastMapper.cxx, ComputeGradients; vtkSphericalDirectionEncoder.cxx), "
+                 "not isolated here: the normal is s[i-1] - s[i+1] per axis, i.e. -grad s; at a face it is s[0] - s[1], half the "
+                 "span of the others, which turns the normal within a voxel of the faces; and it is stored as one of 256 x 255 "
+                 "directions (about 1.4 degrees apart in azimuth, 0.7 in elevation), an error that no step refines away\n"
+               : "- read in VTK's source (vtkOpenGLGPUVolumeRayCastMapper.cxx, vtkVolumeShaderComposer.h), not isolated here: the "
+                 "shader's gradient is central differences of the texture at +-1 texel (+grad s), dotted with the light's "
+                 "direction of travel, focal point minus position (-L), so n . L comes out as vrquad's with n = -grad s; its "
+                 "specular term is Phong's (the reflected light against the view), not Blinn-Phong's half vector\n";
   }
   return out;
 }
@@ -338,7 +395,8 @@ int run(Options o) {
         if (!polynomial) grid_panel.series.push_back(std::move(g.series));
       }
   std::vector<Tile> probe_tiles;
-  const std::vector<Row> probes = term_probes(o, probe_tiles, all_ran);
+  std::vector<Row> probes = term_probes(o, probe_tiles, all_ran);
+  for (auto& r : constant_normal_probes(o, all_ran)) probes.push_back(std::move(r));
   const Row probe_header{"renderer", "term", "light", "max_error", "mean_error", "max_relative_error"};
 
   std::vector<Panel> panels{refinement_panel("step"), refinement_panel("pixel"), grid_panel};
