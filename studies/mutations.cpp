@@ -258,7 +258,10 @@ Tables tabulate(const std::vector<Defect>& all, const std::vector<Experiment>& f
     const bool detected = first < full.size();
     if (correct && (detected || !p.pass)) t.false_alarm = true;
     if (!correct && !detected) t.missed = true, t.misses.push_back(d.id);
-    const double k_full = full_out[i][detected ? first : 0].k;
+    std::size_t shown = first;
+    if (!detected)
+      for (shown = 0; shown + 1 < full.size() && !full_out[i][shown].ran;) ++shown;
+    const double k_full = full_out[i][shown].k;
     // A renderer that cannot take a protocol's scenes (shading's defects, Table 3's unshaded
     // scene) has "n/a" there.
     const std::string paper_verdict = !p.ran ? "n/a" : correct ? (p.pass ? "pass" : "FALSE ALARM") : (p.pass ? "missed" : "detected");

@@ -75,8 +75,8 @@ Scene specular_scene(Projection p) {
 
 // The cell faces' jumps: s = z cos(xy) + z^2 / 2 on 8^3 nodes (faces at multiples of 1/7, which no
 // step boundary of d = 1 / (10 2^k) meets), its derivative along z varying so that the
-// interpolant's jumps there; in perspective, whose rays meet the faces at many phases
-// (tests/raycast/test_shading.cpp).
+// interpolant's jumps there; in perspective, whose rays meet the faces at many phases (the field
+// and rules of tests/raycast/test_shading.cpp, the eye 1 before the box here).
 Scene jump_scene(Shading::Estimator e) {
   Scene s;
   s.field = Grid::sample([](const Vec3& p) { return p.z() * std::cos(p.x() * p.y()) + p.z() * p.z() / 2; }, Box{}, {8, 8, 8});
@@ -102,7 +102,10 @@ std::vector<Run> step_and_pixel_runs(const Options& o) {
   const std::size_t step_levels = o.quick ? 5 : 7, pixel_levels = o.quick ? 4 : 5, image = o.quick ? 16 : 32;
   const auto add = [&](const std::string& renderer, Refine refine, Projection p, const std::string& label, Scene s,
                        std::size_t levels, const std::string& role = "control") {
-    runs.push_back({refinement_experiment(renderer, refine, p, label, "", std::move(s), levels), renderer == "vrquad" ? role : "subject"});
+    // An observation runs vrquad under the name "vrquad (observation)", so that run_experiments
+    // neither counts it nor logs it as a control's miss; its row names vrquad.
+    const std::string name = role == "observation" ? "vrquad (observation)" : renderer;
+    runs.push_back({refinement_experiment(name, refine, p, label, "", std::move(s), levels), renderer == "vrquad" ? role : "subject"});
   };
   std::vector<std::string> renderers{"vrquad"};
   for (const auto& m : o.mappers) renderers.push_back(m);
@@ -135,8 +138,8 @@ std::vector<Run> step_and_pixel_runs(const Options& o) {
   u.width = u.height = image, u.step = 0.25, u.rules = parse_composition("trapezoid/trapezoid/exp");
   u.shading->normalize = false;
   add("vrquad", Refine::step, Projection::parallel, "xyz unnormalized", u, step_levels);
-  add("vrquad", Refine::step, Projection::perspective, "jumps 8^3", jump_scene(Shading::Estimator::analytic), 9);
-  add("vrquad", Refine::step, Projection::perspective, "jumps 8^3", jump_scene(Shading::Estimator::central_differences), 9);
+  add("vrquad", Refine::step, Projection::perspective, "jumps 8^3", jump_scene(Shading::Estimator::analytic), 10);
+  add("vrquad", Refine::step, Projection::perspective, "jumps 8^3", jump_scene(Shading::Estimator::central_differences), 10);
   runs.back().e.options.known_solution = false;  // no known solution of a grid's differences
   Scene k = diffuse_scene(Projection::parallel);
   k.width = k.height = image, k.step = 0.25, k.rules = parse_composition("simpson/simpson/exp");
@@ -145,11 +148,13 @@ std::vector<Run> step_and_pixel_runs(const Options& o) {
 }
 
 std::string estimator_of(const Scene& s) { return s.shading ? to_string(s.shading->gradient) : "-"; }
+bool own(const Experiment& e) { return e.renderer.starts_with("vrquad"); }
 
 Row summary_row(const Run& r) {
   const Experiment& e = r.e;
-  const bool own = e.renderer == "vrquad";
-  return {e.renderer, e.refine, e.projection, e.label, own ? estimator_of(e.scene) : "its own", own ? to_string(e.scene.rules) : "its own",
+  const bool vrquad = own(e);
+  return {vrquad ? "vrquad" : e.renderer, e.refine, e.projection, e.label, vrquad ? estimator_of(e.scene) : "its own",
+          vrquad ? to_string(e.scene.rules) : "its own",
           order_text(e.result.expected), observed_text(e.result), fit_levels_text(e.result), e.result.pass ? "true" : "false", r.role,
           failure_line(e.result)};
 }
@@ -205,9 +210,9 @@ GridRun grid_run(const Options& o, Projection p, Shading::Estimator e, bool poly
     // partly averages out along it: at least the estimator's order, at most one more, by how the
     // rays cross the cells (local orders 1.3 to 2.4 measured for the interpolant's gradient).
     const bool at_least = p == Projection::perspective;
-    g.pass = at_least ? fit.order >= expected - 0.1 : std::abs(fit.order - expected) <= 0.1;
+    g.pass = at_least ? fit.order >= expected - 0.1 && fit.order <= expected + 1.1 : std::abs(fit.order - expected) <= 0.1;
     g.row = {"vrquad", "grid", to_string(p), "eq. 50 resampled", to_string(e), to_string(cont.rules),
-             (at_least ? ">= " : "") + num(expected, 3),
+             (at_least ? num(expected, 3) + " to " + num(expected + 1, 3) : num(expected, 3)),
              num(fit.order, 3), fit_text, g.pass ? "true" : "false", "control", ""};
   }
   g.series.title += " (k " + g.row[7] + ")";
@@ -305,7 +310,7 @@ std::vector<Tile> error_tiles(const std::vector<Run>& runs) {
   for (const auto& r : runs) {
     const Experiment& e = r.e;
     if (e.refine != "step" || !e.label.starts_with("xyz diffuse") || e.result.levels.empty() || r.role == "observation" ||
-        (e.renderer == "vrquad" && e.scene.rules.inner != RuleChoice::of<Riemann>()))
+        (own(e) && e.scene.rules.inner != RuleChoice::of<Riemann>()))
       continue;
     const auto& last = e.result.levels.back();
     Image err = e.options.truth ? *e.options.truth : exact_image(e.scene);  // the known solution does not depend on d
@@ -365,12 +370,13 @@ int run(Options o) {
   for (const auto& r : runs) experiments.push_back(r.e);
   const auto describe = [](const Experiment& e) {
     return e.renderer + " " + e.refine + " " + e.projection + " " + e.label +
-           (e.renderer == "vrquad" ? " " + estimator_of(e.scene) + " " + to_string(e.scene.rules) : "");
+           (own(e) ? " " + estimator_of(e.scene) + " " + to_string(e.scene.rules) : "");
   };
   run_experiments(experiments, 2, std::cout, describe, [&](const Experiment& e) {
     std::string name = e.label;
     std::replace(name.begin(), name.end(), ' ', '_');
     std::erase(name, '^');
+    if (own(e)) return Renderer{};
     return vtk_renderer(o, e.renderer, e.scene,
                         o.out / "levels" / (e.renderer + "_" + e.refine + "_" + e.projection + "_" + name + "_" + estimator_of(e.scene)));
   });
@@ -403,7 +409,7 @@ int run(Options o) {
   for (const auto& r : runs)
     panels[r.e.refine == "step" ? 0 : 1].series.push_back(
         error_series(r.e.renderer + " " + r.e.projection.substr(0, 5) + ". " + r.e.label + " " +
-                         (r.e.renderer == "vrquad" ? std::string(r.e.scene.rules.inner.name()) : std::string()),
+                         (own(r.e) ? std::string(r.e.scene.rules.inner.name()) : std::string()),
                      r.e.result));
   plot_png(o.out / "shading.png", "Shaded VRI: vrquad and VTK 9.1's mappers under refinement", panels, 3, 1800, 600);
   const std::vector<Tile> errors = error_tiles(runs);

@@ -314,7 +314,7 @@ double reference_slope(const Grid& g, const Vec3& p, int k) {
   const double lo = g.box().lo[k], h = g.cell_size()[k];
   const double offset = g.centering() == Centering::node ? 0 : 0.5;
   const double x = (p[k] - lo) / h - offset;  // in samples
-  if (x < 0 || x > double(n - 1)) return 0;
+  if (x < -1e-9 || x > double(n - 1) + 1e-9) return 0;  // as gradient.hpp's interpolant_gradient
   const double first = std::min(std::floor(x), double(n - 2));
   Vec3 a = p, b = p;
   a[k] = lo + (first + offset) * h, b[k] = lo + (first + 1 + offset) * h;
@@ -348,6 +348,14 @@ std::optional<Vec3> reference_gradient(const Scene& scene, const Vec3& p) {
   return Vec3(reference_slope(g, p, 0), reference_slope(g, p, 1), reference_slope(g, p, 2));
 }
 
+// reference_gradient, or std::invalid_argument where there is none (a point that an effect's sample
+// offset moved out of a grid sampled from a polynomial, under a difference estimator).
+Vec3 known_gradient(const Scene& scene, const Vec3& p) {
+  const auto g = reference_gradient(scene, p);
+  if (!g) throw std::invalid_argument("exact_ray: no known gradient of this field at a point of the ray (verify it with --reference none)");
+  return *g;
+}
+
 // The integrand of a shaded ray piece [a, a + span] for reference_vri. Its "scalar" is the arc
 // length itself, so that tau and C (shaded, shading.hpp) can see the point and not s alone.
 struct ShadedReferencePath {
@@ -362,10 +370,7 @@ struct ShadedReferencePath {
   double color(double x) const { return path.color(path.scalar(a + x)) * factor(a + x); }
   // The shading factor at l (segment-relative) seen from view.
   double factor(double l) const {
-    const Vec3 p = path.start + l * path.direction;
-    const auto g = reference_gradient(*path.scene, p);
-    if (!g) throw std::invalid_argument("exact_ray: no known gradient of this field at a point of the ray");
-    return shading.factor(*g, view);
+    return shading.factor(known_gradient(*path.scene, path.start + l * path.direction), view);
   }
 };
 
@@ -415,7 +420,7 @@ Rgba exact_ray(const Scene& scene, Ray ray) {
     for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
       for (int term = 0; term < (shading->specular > 0 && half.norm() > 0 ? 2 : 1); ++term) {
         const Vec3 towards = term == 0 ? shading->light : half;
-        detail::crossings([&](double l) { return detail::reference_gradient(scene, path.start + l * path.direction).value().dot(towards); },
+        detail::crossings([&](double l) { return detail::known_gradient(scene, path.start + l * path.direction).dot(towards); },
                           cuts[k], cuts[k + 1], 64, out);
       }
       out.push_back(cuts[k + 1]);

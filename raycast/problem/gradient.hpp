@@ -33,6 +33,10 @@ namespace vrquad {
 
 namespace detail {
 // The gradient of the trilinear interpolant in the cell holding voxel point u, in world units.
+// Where u lies beyond the samples along an axis (the half cell at a cell-centred grid's faces, or
+// outside the box) the interpolant holds its edge value along it: that component is 0. A point on a
+// node-centred grid's face, which rounding may put 1e-15 beyond it, keeps its cell's slope (a ray's
+// last sample lies there: zeroing it had cost trapezoid its second order).
 inline Vec3 interpolant_gradient(const Grid& g, const Vec3& u) {
   const Grid::Cell c = g.cell(u);
   const auto& v = c.corner;
@@ -43,7 +47,11 @@ inline Vec3 interpolant_gradient(const Grid& g, const Vec3& u) {
   const double dy = lerp(lerp(v[2] - v[0], v[3] - v[1], x), lerp(v[6] - v[4], v[7] - v[5], x), z);
   const double dz = lerp(lerp(v[4] - v[0], v[5] - v[1], x), lerp(v[6] - v[2], v[7] - v[3], x), y);
   const auto& h = g.cell_size();
-  return {dx / h[0], dy / h[1], dz / h[2]};
+  Vec3 out(dx / h[0], dy / h[1], dz / h[2]);
+  constexpr double slack = 1e-9;  // voxels
+  for (int k = 0; k < 3; ++k)
+    if (u[k] < -slack || u[k] > double(g.sizes()[k] - 1) + slack) out[k] = 0;
+  return out;
 }
 }  // namespace detail
 

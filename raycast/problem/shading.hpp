@@ -6,8 +6,9 @@
 // n = grad s / |grad s| (grad s itself when `normalize` is off), L the unit direction towards the
 // light, V the unit direction towards the eye (minus the ray's direction). Conventions:
 //   * n points towards increasing s;
-//   * one-sided: a normal turned away from the light gets the ambient term only; two-sided uses
-//     |n . L| and |n . H|, lighting whichever side faces the light;
+//   * one-sided: max(0, n . L) and max(0, n . H), each on its own: the specular term is not gated
+//     by n . L > 0 (a gate would make the emission jump where n . L changes sign, and the orders
+//     drop to 1); two-sided uses |n . L| and |n . H|, lighting whichever side faces the light;
 //   * where grad s = 0 there is no normal: the diffuse and specular terms are 0 (no NaN), so a ray
 //     through such a point sees the emission jump there when `normalize` is on;
 //   * where L + V = 0 there is no half vector: the specular term is 0.

@@ -67,6 +67,21 @@ TEST_CASE("Every estimator is exact on a trilinear polynomial sampled on a node 
     CHECK(max_error(points, [&](const Vec3& p) { return InterpolantDifferences{offset}(g, p); }, exact) <= tol);
 }
 
+TEST_CASE("The interpolant's gradient is 0 across a face where a cell-centred grid holds its edge value",
+          "[raycast][gradient]") {
+  // Within half a cell of a face a cell-centred grid is clamped to its edge samples (field.hpp):
+  // constant along the axis across that face, so that component of its gradient is 0; the others
+  // are the edge cells' slopes.
+  const ZCosXY eq50;
+  const Grid g = Grid::sample(eq50, Box{}, {6, 7, 8}, Centering::cell);
+  const Vec3 inside(0.5, 0.5, 0.5 * g.cell_size()[2] * 0.5);  // a quarter cell from the z = 0 face
+  const Vec3 grad = Analytic{}(g, inside);
+  CHECK(grad.z() == 0);
+  CHECK(grad.x() != 0);
+  const Vec3 deeper(0.5, 0.5, 2 * g.cell_size()[2]);
+  CHECK(Analytic{}(g, deeper).z() != 0);
+}
+
 TEST_CASE("Gradient estimators reach their orders in h on eq. 50's field", "[raycast][gradient]") {
   const ZCosXY eq50;
   const Box box{};

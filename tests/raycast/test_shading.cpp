@@ -37,7 +37,7 @@ TEST_CASE("Shading's conventions: one- or two-sided, no normal where grad s = 0,
 }
 
 TEST_CASE("Shading where n is constant along every ray scales each ray's emission by its factor", "[raycast][shading]") {
-  // s = 0.3 + x + 2y - z: grad s = (1, 2, -1) everywhere, so C(s, n) = S C(s) with one S, and
+  // s = 3.3 + x + 2y - z: grad s = (1, 2, -1) everywhere, so C(s, n) = S C(s) with one S, and
   // I_shaded = S I (eq. 1 is linear in C); T does not change. The same in perspective: the factor
   // has no specular term, so it does not depend on the view.
   for (const char* projection : {"parallel", "perspective"}) {
@@ -137,6 +137,16 @@ TEST_CASE("Step refinement of shaded s = xyz reaches the orders its smoothness a
   const VerifyResult trapezoid = verify(scene_from_json(j), o);
   CHECK(trapezoid.expected == 2);
   CHECK(trapezoid.pass);
+  // Through the kinks of the one-sided light, against the reference cut at them: trapezoid 2; and
+  // Simpson, 4 on this analytic field unshaded, is capped at 2 by the kinks (smoothness_order).
+  j["shading"] = {{"ambient", 0.2}, {"diffuse", 0.8}, {"light", {1, 1, -1}}};
+  const VerifyResult kinked = verify(scene_from_json(j), o);
+  CHECK(kinked.expected == 2);
+  CHECK(kinked.pass);
+  j["rules"] = {{"inner", "simpson"}, {"outer", "simpson"}};
+  CHECK(expected_step_order(scene_from_json(j), 3) == 2);
+  j.erase("shading");
+  CHECK(expected_step_order(scene_from_json(j), 3) == 4);
 }
 
 TEST_CASE("A ray along grad s = 0 gets the ambient term, not NaN", "[raycast][shading]") {
@@ -170,15 +180,17 @@ TEST_CASE("Step refinement through a grid's normals: the interpolant's gradient 
   // (exact.cpp, cut at the sample planes); the central differences are verified on consecutive
   // images (eq. 46). In perspective: a jump's O(d) has a constant that depends on where in its step
   // the face falls, the same for every parallel ray (local orders 0.9 to 3.4 measured), while
-  // perspective rays meet the faces at many phases. Even so the local orders scatter (0.4 to 2.5
-  // measured on 64^2 pixels), and the fit over the four finest levels is 1.04.
+  // perspective rays meet the faces at many phases; the window stays inside the front face (a ray
+  // grazing the box's edge, at the silhouette, gave local orders 0.4 to 2.5). Measured on 64^2
+  // pixels: local orders 0.85 to 1.2 over the finest levels, the fit over the finest four 1.01
+  // (0.95 with one level fewer; on 32^2 pixels, fewer phases, 0.82).
   nlohmann::json j = {{"field", {{"type", "xyz"}}}, {"image", {{"width", 64}, {"height", 64}}}, {"step", 0.1},
-                      {"camera", {{"projection", "perspective"}, {"center", {0.5, 0.5, -1}}, {"window", {-0.4, 0.4, -0.4, 0.4}}, {"focal", 1}}},
+                      {"camera", {{"projection", "perspective"}, {"center", {0.5, 0.5, 0}}, {"window", {-0.4, 0.4, -0.4, 0.4}}, {"focal", 1}}},
                       {"rules", {{"inner", "trapezoid"}, {"outer", "trapezoid"}}},
                       {"shading", {{"ambient", 0.2}, {"diffuse", 0.8}, {"light", {0.2, 0.1, 1}}}}};
   VerifyOptions o;
   o.known_solution = false;
-  o.levels = 9;
+  o.levels = 10;
   o.floor = 1e-13;
   for (const char* estimator : {"analytic", "central_differences"}) {
     INFO(estimator);
