@@ -309,7 +309,7 @@ Lines expectations(const fs::path& dir, const std::vector<Stage>& stages) {
 // The studies in the paper's order, less those --skip names.
 std::vector<Stage> stages_to_run(const Options& o) {
   // The run times only share the studies out over MPI ranks (schedule): those of one run, full and
-  // --quick (471 s and 106 s in all), on a 2-core AVX-512 machine. Wrong ones make a run over ranks slower, no
+  // --quick (471 s and 106 s in all; shading's from the first full run with it, 572 s), on a 2-core AVX-512 machine. Wrong ones make a run over ranks slower, no
   // result different.
   std::vector<Stage> stages{{"table1", "Table 1: inner x outer rules, cost of accuracy on one ray", 111, 15},
                             {"refinement", "Fig. 7: step, grid and pixel refinement; rule pairs; cost per image", 115, 15},
