@@ -356,6 +356,11 @@ Vec3 known_gradient(const Scene& scene, const Vec3& p) {
   return *g;
 }
 
+// The shading factor at l (segment-relative) along the reference path, seen from view.
+double shading_factor(const ReferencePath& path, const Shading& shading, const Vec3& view, double l) {
+  return shading.factor(known_gradient(*path.scene, path.start + l * path.direction), view);
+}
+
 // The integrand of a shaded ray piece [a, a + span] for reference_vri. Its "scalar" is the arc
 // length itself, so that tau and C (shaded, shading.hpp) can see the point and not s alone.
 struct ShadedReferencePath {
@@ -367,11 +372,7 @@ struct ShadedReferencePath {
   double length() const { return span; }
   double scalar(double x) const { return x; }
   double tau(double x) const { return path.tau(path.scalar(a + x)); }
-  double color(double x) const { return path.color(path.scalar(a + x)) * factor(a + x); }
-  // The shading factor at l (segment-relative) seen from view.
-  double factor(double l) const {
-    return shading.factor(known_gradient(*path.scene, path.start + l * path.direction), view);
-  }
+  double color(double x) const { return path.color(path.scalar(a + x)) * shading_factor(path, shading, view, a + x); }
 };
 
 // Why a shaded scene has no known solution here, or "".
@@ -442,7 +443,7 @@ Rgba exact_ray(const Scene& scene, Ray ray) {
       out[c] = out[c - 1];
     } else {
       const detail::ReferencePath path(scene, ray, *seg, c);
-      const auto factor = [&](double l) { return shading ? detail::ShadedReferencePath{path, *shading, view, 0, 0}.factor(l) : 1.0; };
+      const auto factor = [&](double l) { return shading ? detail::shading_factor(path, *shading, view, l) : 1.0; };
       double I = 0, t_k = 0;
       for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
         const double a = cuts[k], b = cuts[k + 1];
