@@ -88,11 +88,12 @@ if(VRQUAD_FUZZ)
 endif()
 
 # Package export: find_package(vrquad) then link vrquad::quadrature and vrquad::raycast. The
-# example scenes and the VTK adapter go to share/vrquad, where the installed vrquad looks for them.
+# example scenes and the renderer adapters go to share/vrquad, where the installed vrquad looks for them.
 include(CMakePackageConfigHelpers)
 install(EXPORT vrquadTargets NAMESPACE vrquad:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrquad)
 install(DIRECTORY studies/scenes/ DESTINATION ${VRQUAD_INSTALL_DATADIR}/scenes)
-install(PROGRAMS studies/vtk/vtk_render.py DESTINATION ${VRQUAD_INSTALL_DATADIR}/vtk)
+file(GLOB _vrquad_adapters studies/adapters/*.py)
+install(PROGRAMS ${_vrquad_adapters} DESTINATION ${VRQUAD_INSTALL_DATADIR}/adapters)
 configure_package_config_file(quadrature/vrquadConfig.cmake.in
   "${PROJECT_BINARY_DIR}/vrquadConfig.cmake" INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrquad
   PATH_VARS VRQUAD_INSTALL_DATADIR)

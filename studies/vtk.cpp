@@ -2,7 +2,7 @@
 // this for VTK 5.6), beside vrquad's own renderer on the same scenes.
 //
 // Each mapper runs through the external-renderer protocol (raycast/external/external.hpp) with the adapter
-// studies/vtk/vtk_render.py under xvfb-run: vtkFixedPointVolumeRayCastMapper ("fp") and
+// studies/adapters/vtk_render.py under xvfb-run: vtkFixedPointVolumeRayCastMapper ("fp") and
 // vtkGPUVolumeRayCastMapper ("gpu", OpenGL on Mesa's software rasterizer here).
 //
 // Expected orders, the same for every renderer that takes equal steps of d and composites
@@ -50,10 +50,11 @@
 #include "support/experiment.hpp"
 #include "support/output.hpp"
 #include "support/scenes.hpp"
+#include "support/traversal.hpp"
 #include "support/verdict.hpp"
 
-#ifndef VRQUAD_VTK_ADAPTER
-#define VRQUAD_VTK_ADAPTER "studies/vtk/vtk_render.py"
+#ifndef VRQUAD_ADAPTERS
+#define VRQUAD_ADAPTERS "studies/adapters"
 #endif
 #ifndef VRQUAD_DATA_FROM_BIN
 #define VRQUAD_DATA_FROM_BIN "../share/vrquad"
@@ -67,15 +68,17 @@ namespace fs = std::filesystem;
 
 // The adapter installed with this binary (cmake --install puts it under share/vrquad), else the
 // source tree's, for a binary run from its build tree.
-fs::path default_vtk_adapter() {
+fs::path default_adapter(const std::string& file) {
   std::error_code error;
   const fs::path self = fs::read_symlink("/proc/self/exe", error);
   if (!error) {
-    const fs::path installed = (self.parent_path() / VRQUAD_DATA_FROM_BIN / "vtk" / "vtk_render.py").lexically_normal();
+    const fs::path installed = (self.parent_path() / VRQUAD_DATA_FROM_BIN / "adapters" / file).lexically_normal();
     if (fs::exists(installed, error)) return installed;
   }
-  return VRQUAD_VTK_ADAPTER;
+  return fs::path(VRQUAD_ADAPTERS) / file;
 }
+
+fs::path default_vtk_adapter() { return default_adapter("vtk_render.py"); }
 
 namespace {
 
@@ -129,15 +132,6 @@ Renderer vtk_renderer(const VtkOptions& o, const std::string& name, const Scene&
   return external_renderer({adapter_command(o, name, timed), work, ImageFormat::raw, o.timeout}, scene);
 }
 
-namespace {
-
-// The speed runs time every renderer alike: a first render (setup: paging in the grid, VTK's
-// shaders and tables), then the fastest of three; one timed render moved VTK FP's rate by 1.5x
-// between two runs on this machine.
-constexpr int timed_renders = 3;
-
-// The adapter's last stdout line is {"render_seconds": ...}: the mapper's render alone, without
-// Python's start, the X server and the read-back.
 double adapter_render_seconds(const fs::path& level_dir) {
   std::ifstream in(level_dir / "stdout.txt");
   double seconds = NAN;
@@ -149,36 +143,13 @@ double adapter_render_seconds(const fs::path& level_dir) {
   return seconds;
 }
 
-// Per pixel (L - D) / d from the traversal scene's alpha; NaN where the ray misses the box.
-std::vector<double> steps_off(const Scene& s, const Image& image) {
-  std::vector<double> out(s.width * s.height, NAN);
-  for (std::size_t j = 0; j < s.height; ++j)
-    for (std::size_t i = 0; i < s.width; ++i) {
-      const auto seg = intersect(s.camera.pixel_ray(i, j, s.width, s.height), s.box);
-      if (!seg || seg->exit - seg->enter < 1e-9) continue;
-      const double a = std::min(image.at(i, j, 3), 1 - 1e-12);
-      out[j * s.width + i] = (-std::log1p(-a) - (seg->exit - seg->enter)) / s.step;
-    }
-  return out;
-}
+namespace {
 
-// Blue where rays are short, red where long, white where exact; full colour at `scale` steps.
-Image diverging(const std::vector<double>& v, std::size_t width, std::size_t height, double scale) {
-  Image im(width, height);
-  for (std::size_t p = 0; p < v.size(); ++p) {
-    double* px = &im.data[p * 4];
-    if (std::isnan(v[p])) {
-      px[0] = px[1] = px[2] = 0.25;
-    } else {
-      const double t = std::clamp(std::abs(v[p]) / scale, 0.0, 1.0);
-      px[0] = v[p] < 0 ? 1 - t : 1;
-      px[1] = 1 - t;
-      px[2] = v[p] > 0 ? 1 - t : 1;
-    }
-    px[3] = 1;
-  }
-  return im;
-}
+// The speed runs time every renderer alike: a first render (setup: paging in the grid, VTK's
+// shaders and tables), then the fastest of three; one timed render moved VTK FP's rate by 1.5x
+// between two runs on this machine.
+constexpr int timed_renders = 3;
+
 
 // The refinement runs. Windows inside the box's front face: the images hold no silhouette, so the
 // orders measure the integration; the traversal maps look at the silhouette.
@@ -407,7 +378,7 @@ std::string report(const std::vector<Row>& summary, const std::string& found, co
         "2^3 grid at d = 1/100, pixel refinement between consecutive images (eq. 46) at d = 1/256; windows inside the box's "
         "front face; parallel rays along +z and perspective from (0.5, 0.5, -2). vrquad's renderer is the "
         "control; `fp` is vtkFixedPointVolumeRayCastMapper, `gpu` vtkGPUVolumeRayCastMapper on Mesa's software OpenGL "
-        "under Xvfb, both through the external-renderer protocol (studies/vtk/vtk_render.py).\n\n";
+        "under Xvfb, both through the external-renderer protocol (studies/adapters/vtk_render.py).\n\n";
   md += markdown_table(summary_header, summary) + "\n![refinement](vtk.png)\n\n";
   md += "## What the verification finds\n\nFrom this run's numbers; the evidence is in the tables and figures below.\n" + found + "\n";
   md += "## Traversal per pixel\n\nWith tau = 1 the image's alpha gives the length L each ray integrated, L = -ln(1 - A); "

@@ -7,8 +7,9 @@
 #include "support/output.hpp"
 
 namespace vrquad::studies {
-// The VTK adapter script: the installed one (share/vrquad, found from the binary's own
-// directory), else the source tree's.
+// An adapter script of studies/adapters: the installed one (share/vrquad/adapters, found from
+// the binary's own directory), else the source tree's.
+std::filesystem::path default_adapter(const std::string& file);
 std::filesystem::path default_vtk_adapter();
 
 // `vrquad vtk` (flags in main.cpp).
@@ -29,6 +30,9 @@ void check_vtk_prerequisites(const VtkOptions& o);
 // `work`, `timed` renders timed after a first; "vrquad" is vrquad's own (an empty Renderer).
 Renderer vtk_renderer(const VtkOptions& o, const std::string& mapper, const Scene& scene, const std::filesystem::path& work,
                       int timed = 1);
+// The render time an adapter reports in its stdout's JSON line {"render_seconds": ...} (the render
+// alone, without Python's start, an X server and the read-back), in a level folder; NaN if none.
+double adapter_render_seconds(const std::filesystem::path& level_dir);
 // One run's line of findings: its order, and where its error stopped falling or (grid refinement,
 // expected constant) how far it ranged.
 std::string finding_line(const Experiment& r);

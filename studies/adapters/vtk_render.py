@@ -15,14 +15,13 @@ import argparse, ctypes, json, math, os, sys, time
 
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from protocol import Refusal, read_nrrd, tf_eval  # noqa: E402  (the shared protocol, next to this file)
+
 # Transfer-function nodes over the data range. The GPU mapper sizes its lookup textures from the
 # node spacing (power of two, at most the GL texture limit, 16384 on llvmpipe) and looks them up
 # half a texel off, stretching the TF by 1/(N-1) about the range centre: many nodes shrink that.
 TF_POINTS = 16384  # 16383 intervals: VTK asks for a 16384-texel table (16385 would ask 32768)
-
-
-class Refusal(Exception):
-    """The scene asks for something this adapter cannot render faithfully (exit 2)."""
 
 
 class VtkFailure(Exception):
@@ -30,58 +29,6 @@ class VtkFailure(Exception):
 
 
 # ---------------------------------------------------------------- scene pieces
-
-def tf_eval(tf, s):
-    """vrquad's transfer functions (raycast/problem/transfer.hpp), vectorised over the numpy array s."""
-    t, k = tf.get("type"), float(tf.get("scale", 1.0))
-    if t == "identity": return k * s
-    if t == "sin": return k * np.sin(s)
-    if t == "cos": return k * np.cos(s)
-    if t == "constant": return np.full_like(s, float(tf["value"]))
-    if t == "ramp": return k * np.clip((s - tf["lo"]) / (tf["hi"] - tf["lo"]), 0.0, 1.0)
-    if t in ("piecewise_linear", "piecewise_constant"):
-        x, y = np.asarray(tf["x"], float), np.asarray(tf["y"], float)
-        if t == "piecewise_linear": return k * np.interp(s, x, y)  # constant beyond the ends
-        return k * y[np.clip(np.searchsorted(x, s, side="right") - 1, 0, len(x) - 1)]
-    if t == "opacity":
-        a = tf_eval(tf["alpha"], s)
-        if np.any((a < 0) | (a > 1)): raise Refusal("opacity transfer function leaves [0, 1]")
-        with np.errstate(divide="ignore"):
-            return -np.log1p(-a) / float(tf["reference_step"])
-    raise Refusal(f"unknown transfer function type {t!r}")
-
-
-def read_nrrd(path):
-    """A 3-D raw float/double NRRD (the header vrquad/Teem writes) as an array [k, j, i]."""
-    with open(path, "rb") as f:
-        data = f.read()
-    if not data.startswith(b"NRRD000"): raise Refusal(f"{path}: not a NRRD file")
-    head, pos = {}, data.find(b"\n") + 1
-    while True:  # "key: value" lines (and # comments) up to the first blank line
-        nl = data.find(b"\n", pos)
-        if nl < 0: raise Refusal(f"{path}: NRRD header has no blank line")
-        line, pos = data[pos:nl].decode("ascii", "replace").rstrip("\r"), nl + 1
-        if not line: break
-        if line.startswith("#") or ":" not in line: continue
-        key, _, value = line.partition(":")
-        head[key.strip().lower()] = value.lstrip("=").strip()
-    dtypes = {"float": "f4", "double": "f8"}
-    if head.get("type", "").lower() not in dtypes: raise Refusal(f"{path}: type {head.get('type')!r}, need float/double")
-    if head.get("encoding", "").lower() != "raw": raise Refusal(f"{path}: encoding {head.get('encoding')!r}, need raw")
-    if "data file" in head or "datafile" in head: raise Refusal(f"{path}: detached data is not supported")
-    if any(int(head.get(k, 0)) for k in ("line skip", "byte skip")): raise Refusal(f"{path}: skips unsupported")
-    if head.get("dimension") != "3": raise Refusal(f"{path}: dimension {head.get('dimension')}, need 3")
-    sizes = [int(v) for v in head.get("sizes", "").split()]
-    if len(sizes) != 3 or min(sizes) < 2: raise Refusal(f"{path}: sizes {sizes}, need three sizes >= 2")
-    order = ">" if head.get("endian", "little").lower() == "big" else "<"
-    dt = np.dtype(order + dtypes[head["type"].lower()])
-    n = sizes[0] * sizes[1] * sizes[2]
-    body = data[pos:]
-    if len(body) < n * dt.itemsize: raise Refusal(f"{path}: data section too short")
-    vol = np.frombuffer(body, dt, count=n).astype(dt.newbyteorder("="))
-    if not np.all(np.isfinite(vol)): raise Refusal(f"{path}: non-finite samples")
-    return vol.reshape(sizes[2], sizes[1], sizes[0])
-
 
 def check_scene(sc):
     """Refuse what VTK cannot honour; return (box lo, hi, camera dict, W, H, step)."""
