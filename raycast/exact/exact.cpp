@@ -270,14 +270,14 @@ class PieceDepths {
       : tau_(scene.tau), path_(scene, ray, seg, 0),
         cubic_(reference_cubic(scene, Ray{ray.at(seg.enter) + scene.effects.sample_offset, ray.direction}, seg.length())),
         // Between two sample planes a grid's s is its cell's trilinear polynomial on the ray: a cubic.
-        grid_cubic_(std::holds_alternative<Grid>(scene.field) && tau_.affine_on(-HUGE_VAL, HUGE_VAL)) {}
+        grid_(std::holds_alternative<Grid>(scene.field)), grid_cubic_(grid_ && tau_.affine_on(-HUGE_VAL, HUGE_VAL)) {}
 
   // A piece shorter than 1e-12 of the segment (where the ray grazes a breakpoint, s may straddle it
   // by rounding along the whole piece) counts as cubic: anything integrates it to within its
   // weight, while the nested reference's relative tolerance is never met there.
   bool cubic_on(double a, double b) const {
     if (b - a <= 1e-12 * path_.length()) return true;
-    return cubic_ ? cubic_depth(tau_, *cubic_, a, b) : grid_cubic_;
+    return cubic_ ? cubic_depth(tau_, *cubic_, a, b) : grid_piece_cubic(a, b);
   }
   // int_a^b tau(s(l)) dl for a piece [a, b]; a piece shorter than 1e-12 of the segment by the
   // closed form, as in cubic_on.
@@ -286,7 +286,7 @@ class PieceDepths {
     const auto f = [this](double l) { return path_.tau(path_.scalar(l)); };
     if (b - a <= 1e-12 * path_.length()) return gauss_legendre2(f, a, b);
     if (cubic_) return depth_of_cubic(tau_, *cubic_, a, b);
-    return grid_cubic_ ? gauss_legendre2(f, a, b) : adaptive_integral(f, a, b);
+    return grid_piece_cubic(a, b) ? gauss_legendre2(f, a, b) : adaptive_integral(f, a, b);
   }
   // int_a^l tau(s) for l in a piece [a, b] on which cubic_on(a, b).
   double within(double a, double l) const {
@@ -295,10 +295,25 @@ class PieceDepths {
   }
 
  private:
+  // A piece of a grid's ray between two cuts: s is its cell's cubic in l there, so the cubic through
+  // four of its values is s, and tau(s) is a cubic when tau is affine on that cubic's range (a
+  // piecewise-linear tau between two of the breakpoint crossings that smooth_pieces cut at).
+  bool grid_piece_cubic(double a, double b) const {
+    if (grid_cubic_) return true;
+    if (!grid_) return false;
+    const double w = b - a, y0 = path_.scalar(a), y1 = path_.scalar(a + w / 3), y2 = path_.scalar(a + 2 * w / 3),
+                 y3 = path_.scalar(b);
+    // Newton's divided differences on t = (l - a) / (w / 3) at t = 0, 1, 2, 3, expanded in t.
+    const double d1 = y1 - y0, d2 = (y2 - 2 * y1 + y0) / 2, d3 = (y3 - 3 * y2 + 3 * y1 - y0) / 6;
+    // s = y0 + d1 t + d2 t (t - 1) + d3 t (t - 1) (t - 2)
+    const Cubic local{{y0, d1 - d2 + 2 * d3, d2 - 3 * d3, d3}};
+    return cubic_depth(tau_, local, 0, 3);
+  }
+
   const TransferFunction& tau_;
   ReferencePath path_;
   std::optional<Cubic> cubic_;
-  bool grid_cubic_;
+  bool grid_, grid_cubic_;
 };
 
 }  // namespace
