@@ -20,6 +20,7 @@
 #include <vrquad/raycast/cast/packet.hpp>
 
 #include "bench.hpp"
+#include "certify.hpp"
 #include "mutations.hpp"
 #include "refinement.hpp"
 #include "render_verify.hpp"
@@ -76,6 +77,9 @@ void add_render_verify(CLI::App& app, int& result) {
   r->add_option("scene", ro->scene, "Scene file (JSON, see raycast/README.md)")->required();
   r->add_option("-o,--output", ro->output, "Output .exr; the .png preview goes beside it")->capture_default_str();
   r->add_option("--threads", ro->threads, "Threads (0: the scene's setting)");
+  r->add_option("--defect", ro->defect,
+                "Render with a defect of the mutation study's catalogue (its id: 1 .. 12, FP, RCM, ENT, DIR, ERT, TEX, "
+                "SH1 .. SH4), to drive it through the external-renderer protocol");
 
   auto [v, vo] = command<VerifyCommand>(app, "verify", "Algorithm 1 on one scene: refine, measure E_i, fit k, PASS or FAIL",
                                         result, run_verify);
@@ -161,6 +165,34 @@ void add_shading(CLI::App& app, int& result) {
   vtk_flags(cmd, *o, "shading.csv, the plots and shading.md", {"fp", "gpu", "none"});
 }
 
+void add_certify(CLI::App& app, int& result) {
+  auto [cmd, o] = command<CertifyOptions>(app, "certify",
+                                          "The complete battery (step, grid, pixel, traversal, shading; parallel and perspective) "
+                                          "on any renderer speaking the protocol, with a verdict per test and per defect class",
+                                          result, run_certify);
+  cmd->add_option("--renderer", o->renderer,
+                  "The renderer's command with {scene}, {volume}, {image} (raycast/README.md, \"Verifying your own renderer\"); "
+                  "default: vrquad's own `render`");
+  cmd->add_option("--image-format", o->image_format, "What the --renderer writes: exr, png16 or raw")
+      ->check(CLI::IsMember({"exr", "png16", "raw"}))
+      ->capture_default_str();
+  cmd->add_option("--rules", o->rules, "The rules it implements for both integrals: riemann, trapezoid (comma-separated)")
+      ->delimiter(',')
+      ->check(CLI::IsMember(certify_rules))
+      ->capture_default_str();
+  cmd->add_option("--without", o->without,
+                  "What it lacks, each removing the tests that need it: perspective, node, cell, shading, color, pixel, grid")
+      ->delimiter(',')
+      ->check(CLI::IsMember(certify_features));
+  cmd->add_option("--out", o->out, "Directory for report.md, report.html, certify.csv, classes.csv, junit.xml")->capture_default_str();
+  cmd->add_flag("--quick", o->quick, "Smaller images and fewer levels");
+  cmd->add_flag("!--no-catalogue", o->catalogue, "Do not run the defect catalogue (no per-class verdicts)");
+  cmd->add_option("--timeout", o->timeout, "Seconds the renderer may take per image")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--name", o->name, "The renderer's name in the report (default: the command)");
+  cmd->add_flag("--all", o->all,
+                "The report card: vrquad, VTK FP and GPU, yt, vispy and ParaView (those installed), each certified into OUT/NAME");
+}
+
 void add_bench(CLI::App& app, int& result) {
   auto [cmd, o] = command<BenchOptions>(app, "bench", "What each composition costs per sample, vectorized and one ray at a time",
                                         result, run_bench);
@@ -198,6 +230,7 @@ int main(int argc, char** argv) {
   vrquad::studies::add_stability(app, result);
   vrquad::studies::add_vtk(app, result);
   vrquad::studies::add_shading(app, result);
+  vrquad::studies::add_certify(app, result);
   vrquad::studies::add_bench(app, result);
   vrquad::studies::add_reproduce(app, result);
   try {

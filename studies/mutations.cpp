@@ -61,12 +61,7 @@ constexpr std::size_t controls = 2;  // the first renderers of defects() are cor
 
 using Options = MutationsOptions;
 
-std::vector<Defect> defects() {
-  auto all = mu::table3_defects();
-  for (auto& d : mu::field_defects()) all.push_back(std::move(d));
-  for (auto& d : mu::shading_defects()) all.push_back(std::move(d));
-  return all;
-}
+std::vector<Defect> defects() { return mu::all_defects(); }
 
 // Shading's defects break the shaded emission and render only shaded scenes; the others only
 // unshaded ones (their stages do not shade). The controls render both.

@@ -13,6 +13,7 @@
 #include <vrquad/raycast/io/image_io.hpp>
 #include <vrquad/raycast/io/scene_file.hpp>
 
+#include "mutations/catalogue.hpp"
 #include "support/verdict.hpp"
 
 namespace vrquad::studies {
@@ -88,7 +89,7 @@ int run_render(const RenderCommand& o) {
   Scene scene = load_scene(o.scene);
   if (o.threads) scene.threads = o.threads;
   const auto t0 = std::chrono::steady_clock::now();
-  const Image image = render(scene);
+  const Image image = o.defect.empty() ? render(scene) : mutations::defect(o.defect).render(scene);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!o.output.parent_path().empty()) fs::create_directories(o.output.parent_path());
   std::string wrote = o.output.string();

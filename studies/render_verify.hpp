@@ -15,6 +15,7 @@ namespace vrquad::studies {
 struct RenderCommand {
   std::filesystem::path scene, output = "out.exr";
   unsigned threads = 0;  // 0: the scene's setting
+  std::string defect;    // a defect of the mutation catalogue (mutations/catalogue.hpp) renders instead
 };
 int run_render(const RenderCommand& o);
 

@@ -81,6 +81,53 @@ if(VRQUAD_BUILD_STUDIES)
                    -DBROKEN=${CMAKE_CURRENT_SOURCE_DIR}/studies/broken_renderer.sh
                    -DOUT=${PROJECT_BINARY_DIR}/test-results/external_renderer
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/external_renderer.cmake)
+  # vrquad certify (studies/certify.cpp). vrquad's own renderer, through the protocol, with both
+  # rules and every capability: every test passes, and every defect class of the catalogue is
+  # detected by some test of the battery in-process (none unreachable) and ruled out.
+  set(_certify ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad>)
+  set(_certify_script -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/certify.cmake)  # last: cmake reads no -D after -P
+  add_test(NAME certify_vrquad
+           COMMAND ${_certify} -DOUT=${PROJECT_BINARY_DIR}/test-results/certify/vrquad -DSTATUS=0 "-DFLAGS=--rules=riemann,trapezoid"
+                   "-DFILES=report.md|report.html|certify.csv|classes.csv|junit.xml|convergence.png|traversal.png|errors.png"
+                   "-DLINES=certify.csv=^test,refine,projection,rules,expected_order,observed_order,tolerance,margin,pass,failure$|classes.csv=^12,.*,ruled out,|classes.csv=^SH4,.*,ruled out,|junit.xml=<testsuite name=.vrquad certify|report.html=data:image/png.base64,"
+                   "-DABSENT=classes.csv=,unreachable,|classes.csv=,found,|certify.csv=,false," ${_certify_script})
+  # Each catalogued defect driven through the protocol (`vrquad render --defect`) fails a test by
+  # its measured order or traversal (a failure column left empty: not a renderer failure). The
+  # unshaded defects without the shading tests, whose scenes they do not shade; shading's defects
+  # must fail a shading test.
+  foreach(id 1 2 3 4 5 6 7 8 9 10 11 12 FP RCM ENT DIR ERT TEX SH1 SH2 SH3 SH4)
+    set(_found "certify.csv=,false,$")
+    set(_without "|--without=shading")
+    if(id MATCHES "^SH")
+      set(_found "certify.csv=^shade [^,]*,step,[^,]*,[^,]*,2,[-0-9][^,]*,[^,]*,[^,]*,false,$")
+      set(_without "")
+    endif()
+    add_test(NAME certify_defect_${id}
+             COMMAND ${_certify} -DOUT=${PROJECT_BINARY_DIR}/test-results/certify/defect_${id} -DSTATUS=1
+                     "-DFLAGS=--rules=riemann,trapezoid|--no-catalogue|--image-format=raw${_without}|--renderer=$<TARGET_FILE:vrquad> render --defect ${id} {scene} -o {image}"
+                     "-DLINES=${_found}" ${_certify_script})
+  endforeach()
+  # The controls: a numpy renderer (studies/adapters/numpy_render.py), Riemann only, correct in
+  # ways vrquad is not (right sums, midpoints with steps of exactly d and a shorter last one,
+  # float32), must certify; with the defect VTK's FP mapper has (the last partial step dropped) it
+  # must not, and the traversal map must be what finds it: the orders can hide an O(d) defect.
+  if(VRQUAD_PYTHON)
+    set(_numpy "${VRQUAD_PYTHON} ${PROJECT_SOURCE_DIR}/studies/adapters/numpy_render.py")
+    foreach(variant "right:--sample right" "mid_fixed:--sample mid --steps fixed" "float32:--dtype float32")
+      string(REGEX REPLACE ":.*" "" _name "${variant}")
+      string(REGEX REPLACE "^[^:]*:" "" _flags "${variant}")
+      add_test(NAME certify_numpy_${_name}
+               COMMAND ${_certify} -DOUT=${PROJECT_BINARY_DIR}/test-results/certify/numpy_${_name} -DSTATUS=0
+                       "-DFLAGS=--without=shading|--no-catalogue|--image-format=raw|--renderer=${_numpy} ${_flags} {scene} {volume} {image}"
+                       "-DABSENT=certify.csv=,false," ${_certify_script})
+    endforeach()
+    add_test(NAME certify_numpy_drop_last
+             COMMAND ${_certify} -DOUT=${PROJECT_BINARY_DIR}/test-results/certify/numpy_drop_last -DSTATUS=1
+                     "-DFLAGS=--without=shading|--image-format=raw|--renderer=${_numpy} --steps fixed --drop-last {scene} {volume} {image}"
+                     "-DLINES=certify.csv=^traversal par,.*,false,$|certify.csv=^traversal persp,.*,false,$|classes.csv=^12,.*,found,"
+                     ${_certify_script})
+  endif()
+
   # The studies end to end, each run once: README's main command in its quick form runs every
   # study (each must exit 0: its expectations met), and each study's checks below read the files it
   # wrote into OUT/STUDY. study_checks(STUDY FILES ... LINES FILE=REGEX ... ABSENT FILE=REGEX ...):

@@ -49,5 +49,9 @@ std::vector<Defect> table3_defects();
 std::vector<Defect> field_defects();
 // Shading's defects (issue 13), for shaded scenes only: the shading protocol's.
 std::vector<Defect> shading_defects();
+// The three lists in that order (the controls first), and the defect with this id from them
+// (throws std::invalid_argument naming the ids).
+std::vector<Defect> all_defects();
+Defect defect(const std::string& id);
 
 }  // namespace vrquad::studies::mutations

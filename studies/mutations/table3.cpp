@@ -1,6 +1,8 @@
 // The controls and Table 3's defects (catalogue.hpp).
 #include "catalogue.hpp"
 
+#include <stdexcept>
+
 namespace vrquad::studies::mutations {
 
 std::vector<Defect> table3_defects() {
@@ -28,6 +30,22 @@ std::vector<Defect> table3_defects() {
       {"12", "Incorrect loop range (one step short)", "loop range", "No", "0.95",
        "the missing step is an O(d) error, the same order as Riemann's", render_with<OneStepShort>},
   };
+}
+
+std::vector<Defect> all_defects() {
+  auto all = table3_defects();
+  for (auto& d : field_defects()) all.push_back(std::move(d));
+  for (auto& d : shading_defects()) all.push_back(std::move(d));
+  return all;
+}
+
+Defect defect(const std::string& id) {
+  std::string ids;
+  for (auto& d : all_defects()) {
+    if (d.id == id) return d;
+    ids += (ids.empty() ? "" : ", ") + d.id;
+  }
+  throw std::invalid_argument("no defect '" + id + "' in the catalogue (its ids: " + ids + ")");
 }
 
 }  // namespace vrquad::studies::mutations

@@ -1,0 +1,516 @@
+// vrquad certify: the battery that the mutation study (mutations.cpp) showed complete, run on any
+// renderer that speaks the external-renderer protocol, with a verdict per test and per defect class.
+//
+// The battery, on s = 8 + 5x + 6y + 7z + 2xy + 3xz + 4yz + xyz (distinct coefficients, s from 14.7
+// to 49.7) over [0.5,1.5] x [0.25,1.25]^2, sampled on a 5 x 9 x 17 node grid (the rays cross many
+// cells, obliquely in perspective), tau and C piecewise linear over five or six nodes (a lookup's
+// segment search is exercised), colours per channel varying with s, optical depth 1.5 to 4.2 along
+// z (opacity up to 0.985: early termination shows), every channel checked:
+//   step P R    d from 0.3 halved: the chord D = 1 along z gives D / d = 3.33 2^i, never an integer
+//               (a renderer that drops a ray's last partial step is not hidden by a lucky d).
+//               Expected: Riemann k = 1 (eqs. 24-29, either transmittance); trapezoid x trapezoid
+//               k = 2 (its error is O(d^2) on each smooth piece and O(d^2) at each of the O(1)
+//               kinks a ray crosses: cell faces and transfer-function nodes, render.hpp).
+//   cell P      the same on an 8^3 cell-centred grid (known solution: its interpolant, the
+//               half cell at each face holding the edge value), the first declared rule.
+//   grid P      the grid refined by the two-scale relation at d = 0.3/16: the function does not
+//               change, so the error is constant, k = 0 (eq. 30).
+//   pixel P     h halved from 8^2 pixels at d = 0.3/32, consecutive images (eq. 46): the step
+//               error is smooth in the pixel position and cancels between levels; k = 1 (eq. 35).
+//               In perspective the window is narrowed to +-0.25, where every ray leaves through the
+//               back face: with the step tests' +-0.4, where rays near the edges leave by the sides,
+//               vrquad's own local orders were 0.77, 0.87, 0.93, 0.97 from 8^2 on (pre-asymptotic to
+//               64^2); here they are 0.997 and above from 8^2.
+//   traversal P tau = 0.01, C = 1 over the whole face (the silhouette in the image): L = -ln(1 - A) / tau is
+//               the length each ray integrated (support/traversal.hpp). A renderer that covers
+//               [entry, exit] with its steps integrates a constant tau exactly, L = D, whatever its rule
+//               and sample placement; a ray one step short or long is off by d. Passes when every
+//               ray is within d / 2.
+//   shade P     shading on (trapezoid if declared, else Riemann): the mutation study's shading tests.
+// P is parallel and perspective. Detection rule, the mutation study's: an order test fails when
+// |k - k_expected| > 0.15 over the finest four levels.
+//
+// Legitimate differences from vrquad do not fail it (the CTest's controls, numpy_render.py): right
+// instead of left sums and samples anywhere inside a step move the error by O(d), steps of exactly
+// d with a shorter last one are a Riemann sum of O(d) error too, and float32 arithmetic adds
+// ~1e-7 per sample, far below the errors fitted. Only orders and lengths are tested.
+//
+// Defect classes: every defect of the catalogue (mutations/catalogue.hpp) is run in-process on the
+// same battery with the same capabilities; the tests it fails there are the ones that detect it. For
+// the renderer under test a class is ruled out when it passed one of those tests, found when it
+// failed them all, and unreachable when no test of this battery detects it.
+#include "certify.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/exact/exact.hpp>
+#include <vrquad/raycast/external/external.hpp>
+#include <vrquad/raycast/verify/verify.hpp>
+
+#include "mutations/catalogue.hpp"
+#include "support/experiment.hpp"
+#include "support/output.hpp"
+#include "support/report.hpp"
+#include "support/traversal.hpp"
+#include "support/verdict.hpp"
+
+namespace vrquad::studies {
+namespace {
+
+namespace fs = std::filesystem;
+namespace mu = mutations;
+using Options = CertifyOptions;
+
+constexpr double tolerance = 0.15;          // the mutation study's detection rule
+constexpr double traversal_tolerance = 0.5;  // steps: a ray a step short or long is off by 1
+constexpr double traversal_tau = 0.01;
+
+bool lacks(const Options& o, const std::string& feature) { return std::ranges::find(o.without, feature) != o.without.end(); }
+
+// The catalogue's defects render these two compositions (catalogue.hpp); Riemann's transmittance
+// is the product, trapezoid's the exponential, as there.
+Composition composition(const std::string& rule) {
+  return parse_composition(rule == "riemann" ? "riemann/riemann/product" : "trapezoid/trapezoid/exp");
+}
+
+// A renderer without node-centred grids gets the cell-centred one in every test.
+Scene battery_scene(Projection p, const Options& o, Centering centering = Centering::node) {
+  Scene s;
+  s.box = Box{Vec3(0.5, 0.25, 0.25), Vec3(1.5, 1.25, 1.25)};
+  if (lacks(o, "node")) centering = Centering::cell;
+  // Cubic cells for the cell-centred grid: a texture-based renderer may step in voxel units.
+  const Grid::Sizes sizes = centering == Centering::node ? Grid::Sizes{5, 9, 17} : Grid::Sizes{8, 8, 8};
+  s.field = Grid::sample(TrilinearPolynomial{{8, 5, 6, 7, 2, 3, 4, 1}}, s.box, sizes, centering);
+  s.tau = TransferFunction::piecewise_linear({14, 21, 27, 33, 40, 50}, {1.4, 2.6, 2.0, 3.4, 4.2, 3.6});
+  const auto red = TransferFunction::piecewise_linear({14, 24, 31, 38, 50}, {0.9, 0.3, 0.7, 0.2, 0.6});
+  if (lacks(o, "color"))
+    s.color.rgb = {red, red, red};
+  else
+    s.color.rgb = {red, TransferFunction::ramp(14, 50), TransferFunction::piecewise_linear({14, 30, 50}, {0.2, 1, 0.4})};
+  // Parallel: the window is the front face. Perspective: the eye 1.75 before it, every ray entering
+  // through the front face (no silhouette, where I falls steeply to 0), some leaving by the sides.
+  s.camera.center = Vec3(1, 0.75, 0);
+  const double half = p == Projection::parallel ? 0.5 : 0.4;
+  s.camera.u_lo = s.camera.v_lo = -half;
+  s.camera.u_hi = s.camera.v_hi = half;
+  if (p == Projection::perspective) s.camera.projection = Projection::perspective, s.camera.focal = 1.5;
+  s.width = s.height = o.quick ? 8 : 16;
+  s.step = 0.3;
+  return s;
+}
+
+Experiment order_test(const std::string& name, Scene scene, Refine refine, std::size_t levels) {
+  Experiment e = refinement_experiment("", refine, scene.camera.projection, name, "exact", std::move(scene), levels);
+  e.options.all_channels = true;
+  e.options.tolerance = tolerance;
+  return e;
+}
+
+struct Battery {
+  std::vector<Experiment> orders;
+  std::vector<Scene> traversals;  // parallel, then perspective
+};
+
+Battery battery(const Options& o) {
+  Battery b;
+  std::vector<Projection> projections{Projection::parallel};
+  if (!lacks(o, "perspective")) projections.push_back(Projection::perspective);
+  const std::size_t step_levels = o.quick ? 6 : 7;
+  for (const Projection p : projections) {
+    const std::string view = p == Projection::parallel ? "par" : "persp";
+    for (const auto& rule : o.rules) {
+      Scene s = battery_scene(p, o);
+      s.rules = composition(rule);
+      b.orders.push_back(order_test("step " + view + " " + rule, s, Refine::step, step_levels));
+    }
+    if (!lacks(o, "cell") && !lacks(o, "node")) {
+      Scene s = battery_scene(p, o, Centering::cell);
+      s.rules = composition(o.rules.front());
+      b.orders.push_back(order_test("cell " + view + " " + o.rules.front(), s, Refine::step, step_levels));
+    }
+    if (!lacks(o, "grid")) {
+      Scene s = battery_scene(p, o);
+      s.rules = composition(o.rules.front());
+      s.step = 0.3 / 16;
+      // A cell-centred grid is refined by 3 per level (8^3 .. 216^3), a node-centred one by 2.
+      const std::size_t levels = lacks(o, "node") ? (o.quick ? 3 : 4) : (o.quick ? 4 : 5);
+      b.orders.push_back(order_test("grid " + view, s, Refine::grid, levels));
+    }
+    if (!lacks(o, "pixel")) {
+      Scene s = battery_scene(p, o);
+      s.rules = composition(o.rules.front());
+      s.width = s.height = 8;
+      s.step = 0.3 / 32;
+      if (p == Projection::perspective) s.camera.u_lo = s.camera.v_lo = -0.25, s.camera.u_hi = s.camera.v_hi = 0.25;
+      b.orders.push_back(order_test("pixel " + view, s, Refine::pixel, o.quick ? 5 : 6));
+      b.orders.back().options.known_solution = false;
+    }
+    if (!lacks(o, "shading") && !lacks(o, "node")) {  // the shaded known solution needs a polynomial grid
+      const auto shaded = [&](Shading::Estimator estimator) {
+        Scene s = battery_scene(p, o);
+        s.field = Grid::sample(TrilinearPolynomial{{0.1, 0.3, -0.2, 0.4, 0.5, -0.3, 0.2, 0.6}}, s.box, {5, 9, 17});
+        s.tau = TransferFunction::constant(2);
+        s.color.rgb = {TransferFunction::constant(1), TransferFunction::constant(0.7), TransferFunction::constant(0.4)};
+        s.rules = composition(o.rules.back());
+        Shading sh;
+        sh.ambient = 0.2, sh.diffuse = 0.6, sh.specular = 0.2, sh.shininess = 4, sh.light = Vec3(1, 1, -1).normalized();
+        sh.gradient = estimator;
+        s.shading = sh;
+        return s;
+      };
+      b.orders.push_back(order_test("shade " + view, shaded(Shading::Estimator::analytic), Refine::step, step_levels));
+      if (p == Projection::parallel)
+        b.orders.push_back(order_test("shade " + view + " diff", shaded(Shading::Estimator::interpolant_differences),
+                                      Refine::step, step_levels));
+    }
+    // tau small: a renderer's transmittance may be the product prod (1 - tau d_i), whose
+    // -ln / tau is L (1 + tau d / 2 + ...); at tau = 0.01 that is D tau / 2 = 0.005 steps off, not 0.5.
+    Scene t = battery_scene(p, o);
+    t.tau = TransferFunction::constant(traversal_tau);
+    t.color.rgb = {TransferFunction::constant(1), TransferFunction::constant(1), TransferFunction::constant(1)};
+    t.rules = composition(o.rules.front());
+    const double half = p == Projection::parallel ? 0.6 : 0.55;  // the whole face and a margin around it
+    t.camera.u_lo = t.camera.v_lo = -half;
+    t.camera.u_hi = t.camera.v_hi = half;
+    t.width = t.height = o.quick ? 16 : 32;
+    t.step = 0.3 / 8;
+    b.traversals.push_back(t);
+  }
+  for (auto& e : b.orders)
+    if (e.options.known_solution && e.options.refine != Refine::pixel)
+      e.options.truth = std::make_shared<const Image>(exact_image(e.scene));
+  return b;
+}
+
+// One renderer's results on the battery.
+struct TraversalResult {
+  bool ran = false;
+  double worst = NAN, mean = NAN;  // max |L - D| / d and mean (L - D) / d over the rays that hit the box
+  std::vector<double> off;  // per pixel, NaN where the ray misses
+  std::size_t width = 0, height = 0;
+  std::string failure;
+  bool pass() const { return ran && worst <= traversal_tolerance; }
+};
+struct Results {
+  std::vector<Experiment> orders;
+  std::vector<TraversalResult> traversals;
+  // Per test (orders, then traversals): passed, failed, or not run (the defect does not take it).
+  std::vector<int> verdicts() const {  // 1 pass, 0 fail, -1 not run
+    std::vector<int> v;
+    for (const auto& e : orders) v.push_back(e.renderer.empty() ? -1 : e.result.pass ? 1 : 0);
+    for (const auto& t : traversals) v.push_back(t.ran || !t.failure.empty() ? int(t.pass()) : -1);
+    return v;
+  }
+};
+
+TraversalResult traversal(const Scene& s, const Renderer& render_with) {
+  TraversalResult r;
+  Image image;
+  try {
+    image = render_with(s);
+  } catch (const RendererFailure& e) {
+    r.failure = e.what();
+    return r;
+  }
+  r.ran = true;
+  r.off = steps_off(s, image);
+  r.width = s.width, r.height = s.height;
+  double worst = 0, sum = 0;
+  std::size_t hit = 0;
+  for (const double v : r.off)
+    if (!std::isnan(v)) worst = std::max(worst, std::abs(v)), sum += v, ++hit;
+  r.worst = worst, r.mean = hit ? sum / double(hit) : NAN;
+  return r;
+}
+
+std::string slug(std::string s) {
+  std::replace(s.begin(), s.end(), ' ', '_');
+  return s;
+}
+
+// The renderer under test, through the protocol: each test's images under out/levels/TEST.
+Results run_subject(const Options& o, const Battery& b, const std::string& command, ImageFormat format) {
+  Results r{b.orders, {}};
+  for (auto& e : r.orders) e.renderer = o.name;
+  const auto external = [&](const Scene& s, const std::string& test) {
+    return external_renderer({command, o.out / "levels" / slug(test), format, o.timeout}, s);
+  };
+  run_experiments(r.orders, 2, std::cout, [](const Experiment& e) { return e.label; },
+                  [&](const Experiment& e) { return external(e.scene, e.label); });
+  for (const auto& t : b.traversals) {
+    const std::string name = std::string("traversal ") + (t.camera.projection == Projection::parallel ? "par" : "persp");
+    r.traversals.push_back(traversal(t, external(t, name)));
+    const auto& tr = r.traversals.back();
+    std::cout << "  " << name << ": max |L - D| / d = " << num(tr.worst, 3) << (tr.pass() ? "" : "  (not met)") << "\n";
+    if (!tr.failure.empty()) std::cout << "  the renderer FAILED:\n" << tr.failure << "\n";
+  }
+  return r;
+}
+
+constexpr std::size_t controls = 2;  // the first two are correct (mutations.cpp)
+
+// The catalogue in-process: each defect (and the two correct casters) on every test it takes.
+std::vector<Results> run_catalogue(const Battery& b, const std::vector<mu::Defect>& all) {
+  std::vector<Results> out(all.size(), Results{b.orders, {}});
+  std::vector<Experiment> runs;
+  std::vector<std::pair<std::size_t, std::size_t>> at;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const bool shades = all[i].id.starts_with("SH");
+    for (std::size_t k = 0; k < b.orders.size(); ++k) {
+      out[i].orders[k].renderer.clear();  // not run unless below
+      if (i < controls || shades == b.orders[k].scene.shading.has_value()) {
+        Experiment e = b.orders[k];
+        e.renderer = all[i].id;
+        runs.push_back(std::move(e));
+        at.emplace_back(i, k);
+      }
+    }
+  }
+  std::ostringstream quiet;  // the catalogue's runs are summarised by the class table, not logged
+  run_experiments(runs, 2, quiet, [](const Experiment& e) { return e.renderer + " " + e.label; },
+                  [&](const Experiment& e) {
+                    return std::find_if(all.begin(), all.end(), [&](const mu::Defect& d) { return d.id == e.renderer; })->render;
+                  });
+  for (std::size_t r = 0; r < runs.size(); ++r) out[at[r].first].orders[at[r].second] = std::move(runs[r]);
+  for (std::size_t i = 0; i < all.size(); ++i)
+    for (const auto& t : b.traversals)
+      out[i].traversals.push_back(all[i].id.starts_with("SH") ? TraversalResult{} : traversal(t, all[i].render));
+  return out;
+}
+
+std::vector<std::string> test_names(const Battery& b) {
+  std::vector<std::string> names;
+  for (const auto& e : b.orders) names.push_back(e.label);
+  for (const auto& t : b.traversals)
+    names.push_back(std::string("traversal ") + (t.camera.projection == Projection::parallel ? "par" : "persp"));
+  return names;
+}
+
+struct ClassVerdict {
+  std::string id, name, verdict, detecting, evidence;
+};
+
+// A class is detected by the tests its defect fails in-process; the subject rules it out by passing one.
+std::vector<ClassVerdict> classify(const std::vector<mu::Defect>& all, const std::vector<Results>& cat, const Results& subject,
+                                   const std::vector<std::string>& names, bool& battery_sound) {
+  std::vector<ClassVerdict> out;
+  const auto mine = subject.verdicts();
+  battery_sound = true;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const auto v = cat[i].verdicts();
+    if (i < controls) {
+      battery_sound = battery_sound && std::ranges::none_of(v, [](int x) { return x == 0; });
+      continue;
+    }
+    std::string detecting, passed;
+    for (std::size_t t = 0; t < v.size(); ++t)
+      if (v[t] == 0) {
+        detecting += (detecting.empty() ? "" : "; ") + names[t];
+        if (mine[t] == 1) passed += (passed.empty() ? "" : "; ") + names[t];
+      }
+    ClassVerdict c{all[i].id, all[i].name, "", detecting, ""};
+    if (detecting.empty())
+      c.verdict = "unreachable", c.evidence = "no test of this battery detects it with these capabilities";
+    else if (!passed.empty())
+      c.verdict = "ruled out", c.evidence = "passed " + passed;
+    else
+      c.verdict = "found", c.evidence = "failed every test that detects it";
+    out.push_back(c);
+  }
+  return out;
+}
+
+// The rows of certify.csv and of the report's test table.
+std::vector<Row> test_rows(const Results& r, const std::vector<std::string>& names) {
+  std::vector<Row> rows;
+  for (const auto& e : r.orders) {
+    const double k = e.result.fit.order, margin = tolerance - std::abs(k - e.result.expected);
+    rows.push_back({e.label, e.refine, e.projection, to_string(e.scene.rules), order_text(e.result.expected),
+                    observed_text(e.result, "-"), num(tolerance, 3), std::isfinite(margin) ? num(margin, 3) : "-",
+                    e.result.pass ? "true" : "false", failure_line(e.result)});
+  }
+  for (std::size_t t = 0; t < r.traversals.size(); ++t) {
+    const auto& tr = r.traversals[t];
+    const std::string name = names[r.orders.size() + t];
+    rows.push_back({name, "traversal", name.ends_with("par") ? "parallel" : "perspective", "tau = " + num(traversal_tau, 3), "|L - D| / d <= 0.5",
+                    tr.ran ? "max " + num(tr.worst, 3) + ", mean " + num(tr.mean, 3) : "-", num(traversal_tolerance, 3),
+                    tr.ran ? num(traversal_tolerance - tr.worst, 3) : "-", tr.pass() ? "true" : "false",
+                    tr.failure.substr(0, tr.failure.find('\n'))});
+  }
+  return rows;
+}
+
+std::string xml_escape(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    if (c == '&') out += "&amp;";
+    else if (c == '<') out += "&lt;";
+    else if (c == '>') out += "&gt;";
+    else if (c == '"') out += "&quot;";
+    else if (static_cast<unsigned char>(c) < 0x20 && c != '\n' && c != '\t') out += ' ';
+    else out += c;
+  }
+  return out;
+}
+
+// JUnit XML (the schema GitHub Actions, GitLab and Jenkins read): a testcase per test.
+std::string junit(const Options& o, const Results& r, const std::vector<Row>& rows) {
+  std::size_t failures = 0;
+  for (const auto& row : rows) failures += row[8] != "true";
+  std::string x = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites>\n<testsuite name=\"vrquad certify " +
+                  xml_escape(o.name) + "\" tests=\"" + std::to_string(rows.size()) + "\" failures=\"" + std::to_string(failures) +
+                  "\" errors=\"0\">\n";
+  for (std::size_t t = 0; t < rows.size(); ++t) {
+    const auto& row = rows[t];
+    const double seconds = t < r.orders.size() ? r.orders[t].seconds : 0;
+    x += "  <testcase classname=\"vrquad.certify." + row[1] + "\" name=\"" + xml_escape(row[0]) + "\" time=\"" + num(seconds, 4) + "\">\n";
+    const std::string what = "expected " + row[4] + ", observed " + row[5] + ", margin " + row[7];
+    if (row[8] != "true")
+      x += "    <failure message=\"" + xml_escape(what) + "\">" + xml_escape(row[9].empty() ? what : row[9]) + "</failure>\n";
+    else
+      x += "    <system-out>" + xml_escape(what) + "</system-out>\n";
+    x += "  </testcase>\n";
+  }
+  return x + "</testsuite>\n</testsuites>\n";
+}
+
+// The figures: convergence per refinement, the traversal maps, the finest step level's errors.
+void figures(const Options& o, const Results& r, const std::vector<std::string>& names) {
+  std::vector<Panel> panels;
+  for (const auto& e : r.orders) {
+    Panel& p = panel_for(panels, e.refine + " refinement", e.refine == "step" ? "d" : e.refine == "grid" ? "cell size" : "h",
+                         "E_i (L-infinity)");
+    if (const Series s = error_series(e.label + " (k = " + observed_text(e.result, "-") + ")", e.result); !s.x.empty())
+      p.series.push_back(s);
+  }
+  std::erase_if(panels, [](const Panel& p) { return p.series.empty(); });
+  if (!panels.empty()) plot_png(o.out / "convergence.png", "vrquad certify: " + o.name, panels, int(panels.size()), 1600, 600);
+  std::vector<Tile> maps;
+  for (std::size_t t = 0; t < r.traversals.size(); ++t)
+    if (r.traversals[t].ran) {
+      const auto& tr = r.traversals[t];
+      maps.push_back({names[r.orders.size() + t] + " [max " + num(tr.worst, 3) + "]", diverging(tr.off, tr.width, tr.height, 1.0)});
+    }
+  if (!maps.empty()) image_sheet_png(o.out / "traversal.png", "(L - D) / d per pixel: blue short, red long, full colour at 1 step", maps, int(maps.size()));
+  std::vector<Tile> errors;
+  for (const auto& e : r.orders)
+    if (e.refine == "step" && e.options.truth && !e.result.levels.empty()) {
+      const Image& im = e.result.levels.back().image;
+      if (im.width != e.options.truth->width || im.height != e.options.truth->height) continue;
+      Image err(im.width, im.height);
+      double worst = 0;
+      for (std::size_t k = 0; k < im.data.size(); ++k)
+        worst = std::max(worst, err.data[k] = std::abs(im.data[k] - e.options.truth->data[k]));
+      for (std::size_t k = 3; k < err.data.size(); k += 4) err.data[k] = 1;
+      errors.push_back({e.label + " |I - F| max " + num(worst, 2), err, worst > 0 ? 1 / worst : 1});
+    }
+  if (!errors.empty()) image_sheet_png(o.out / "errors.png", "Errors at the finest step, scaled to their maximum", errors, 4);
+}
+
+std::string report(const Options& o, const std::vector<Row>& rows, const std::vector<ClassVerdict>& classes, bool pass,
+                   bool battery_sound, double seconds) {
+  std::string md = "# vrquad certify: " + o.name + "\n\n";
+  md += "Renderer: `" + o.renderer + "`; rules declared: ";
+  for (const auto& r : o.rules) md += r + (&r == &o.rules.back() ? "" : ", ");
+  md += "; without: " + (o.without.empty() ? std::string("nothing") : [&] {
+    std::string w;
+    for (const auto& f : o.without) w += (w.empty() ? "" : ", ") + f;
+    return w;
+  }()) + ".\n\n";
+  md += std::string("**Verdict: ") + (pass ? "PASS" : "FAIL") + "**: " + std::to_string(std::ranges::count_if(rows, [](const Row& r) { return r[8] == "true"; })) +
+        " of " + std::to_string(rows.size()) + " tests passed. An order test passes when |k - k_expected| <= " + num(tolerance, 3) +
+        " (fitted over the finest four levels); the traversal test when every ray integrated its chord to within half a step. "
+        "The margin is how far inside that a test stayed.\n\n";
+  md += markdown_table(certify_csv.header(), rows) + "\n";
+  if (fs::exists(o.out / "convergence.png")) md += "![convergence](convergence.png)\n\n";
+  if (fs::exists(o.out / "traversal.png")) md += "![traversal](traversal.png)\n\n";
+  if (fs::exists(o.out / "errors.png")) md += "![errors](errors.png)\n\n";
+  if (!classes.empty()) {
+    md += "## Defect classes\n\nEach defect of vrquad's catalogue (the mutation study) was run on this battery in-process; the "
+          "tests it failed there detect it. Ruled out: this renderer passed one of them. Found: it failed them all. "
+          "Unreachable: no test of this battery, with these capabilities, detects it.\n\n";
+    std::vector<Row> r;
+    for (const auto& c : classes) r.push_back({c.id, c.name, c.verdict, c.detecting, c.evidence});
+    md += markdown_table(classes_csv.header(), r) + "\n";
+    if (!battery_sound) md += "**The correct casters failed a test of this battery: its verdicts cannot be trusted.**\n\n";
+  }
+  md += "Run time " + num(seconds, 3) + " s.\n";
+  return md;
+}
+
+}  // namespace
+
+int run_certify(const CertifyOptions& given) {
+  if (given.all) return run_report_card(given);
+  Options o = given;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (o.rules.empty()) throw std::invalid_argument("certify: --rules needs at least one rule");
+  for (const auto& r : o.rules)
+    if (std::ranges::find(certify_rules, r) == certify_rules.end())
+      throw std::invalid_argument("certify: --rules: unknown rule '" + r + "' (known: riemann, trapezoid)");
+  std::ranges::sort(o.rules, [](const std::string& a, const std::string& b) { return a == "riemann" && b != "riemann"; });
+  o.rules.erase(std::unique(o.rules.begin(), o.rules.end()), o.rules.end());
+  for (const auto& f : o.without)
+    if (std::ranges::find(certify_features, f) == certify_features.end())
+      throw std::invalid_argument("certify: --without: unknown feature '" + f +
+                                  "' (known: perspective, node, cell, shading, color, pixel, grid)");
+  ImageFormat format = parse_image_format(o.image_format);
+  if (o.renderer.empty()) {  // vrquad's own renderer, through the protocol like any other
+    std::error_code error;
+    const fs::path self = fs::read_symlink("/proc/self/exe", error);
+    if (error) throw std::runtime_error("certify: cannot find this program's path for its own renderer");
+    o.renderer = "'" + self.string() + "' render {scene} -o {image}";
+    format = ImageFormat::raw;
+  }
+  if (o.renderer.find("{image}") == std::string::npos)
+    throw std::invalid_argument("certify: the --renderer command must name its output image with {image}");
+  if (o.name.empty()) o.name = o.renderer;
+  fs::create_directories(o.out);
+
+  const Battery b = battery(o);
+  const auto names = test_names(b);
+  std::cout << "vrquad certify " << o.name << ": " << names.size() << " tests\n";
+  const Results subject = run_subject(o, b, o.renderer, format);
+  const auto rows = test_rows(subject, names);
+  const bool pass = std::ranges::all_of(rows, [](const Row& r) { return r[8] == "true"; });
+
+  std::vector<ClassVerdict> classes;
+  bool sound = true;
+  if (o.catalogue) {
+    const auto all = mu::all_defects();
+    std::cout << "the defect catalogue (" << all.size() - controls << " defects) on the same battery, in-process\n";
+    classes = classify(all, run_catalogue(b, all), subject, names, sound);
+  }
+  std::cout << "\n";
+  print_table(std::cout, certify_csv.header(), rows);
+  if (!classes.empty()) {
+    std::vector<Row> r;
+    for (const auto& c : classes) r.push_back({c.id, c.name, c.verdict, c.detecting, c.evidence});
+    std::cout << "\nDefect classes:\n";
+    print_table(std::cout, classes_csv.header(), r);
+    write_csv(o.out / "classes.csv", classes_csv.header(), r);
+    if (!sound) std::cout << "FAIL: the correct casters failed a test of this battery\n";
+  }
+  write_csv(o.out / "certify.csv", certify_csv.header(), rows);
+  write_file(o.out / "junit.xml", junit(o, subject, rows));
+  figures(o, subject, names);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::string md = report(o, rows, classes, pass, sound, seconds);
+  write_file(o.out / "report.md", md);
+  write_file(o.out / "report.html", markdown_to_html(md, o.out, "vrquad certify: " + o.name));
+  std::cout << "\n" << (pass ? "PASS" : "FAIL") << ": " << std::ranges::count_if(rows, [](const Row& r) { return r[8] == "true"; })
+            << " of " << rows.size() << " tests passed (" << num(seconds, 3) << " s); wrote " << (o.out / "report.md").string()
+            << ", report.html, certify.csv, " << (classes.empty() ? "" : "classes.csv, ") << "junit.xml and the figures\n";
+  return pass && sound ? 0 : 1;
+}
+
+}  // namespace vrquad::studies

@@ -1,0 +1,273 @@
+// vrquad certify --all: the report card. Each renderer in Debian 12 that vrquad has an adapter for
+// (studies/adapters) is certified by the same battery (certify.cpp) with the capabilities it has,
+// into OUT/NAME, and the card is read back from what those runs wrote: a row per renderer and test
+// (report_card.csv), the traversal maps side by side, a list of findings per renderer generated
+// from its numbers, and the speed of each on one common scene, timed in this run.
+//
+// vrquad's own renderer is the control: it must certify clean (else exit 1). The others are
+// subjects; what they miss is a finding. A renderer that is not installed is listed as such.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/external/external.hpp>
+#include <vrquad/raycast/external/process.hpp>
+
+#include "certify.hpp"
+#include "support/output.hpp"
+#include "support/report.hpp"
+#include "support/traversal.hpp"
+#include "vtk.hpp"
+
+namespace vrquad::studies {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Entrant {
+  std::string name, what;
+  std::string command;  // up to the scene's placeholders; empty: vrquad's own render
+  std::string timed;    // the adapter's flag for three timed renders after a first, for the speed run
+  std::vector<std::string> rules, without;
+  std::string why_without;
+  std::string installed;  // a shell test that succeeds when the renderer is there
+  std::string missing;    // what to install
+  std::vector<std::string> read_in_source;  // causes read in its source, not isolated by a run here
+};
+
+std::string adapter(const std::string& file) { return shell_quote(fs::absolute(default_adapter(file)).string()); }
+
+std::vector<Entrant> entrants() {
+  const std::string py = "/usr/bin/python3 ", xvfb = "xvfb-run -a -s '-screen 0 2048x2048x24' ";
+  const std::string vtk_ok = "command -v xvfb-run >/dev/null && /usr/bin/python3 -c 'import vtkmodules.vtkRenderingVolumeOpenGL2, numpy'";
+  const std::string vtk_why = "VTK image data are node-centred; its lighting is not the scene's Blinn-Phong (the GPU shader's "
+                              "specular term is Phong's, both mappers' normals point down the gradient: `vrquad shading` measures it)";
+  return {
+      {"vrquad", "vrquad's renderer (the control)", "", "", {"riemann", "trapezoid"}, {}, "", "true", "", {}},
+      {"vtk_fp", "VTK 9.1 vtkFixedPointVolumeRayCastMapper", xvfb + py + adapter("vtk_render.py") + " --mapper fp", " --timed 3",
+       {"riemann"}, {"cell", "shading"}, vtk_why, vtk_ok, "python3-vtk9 xvfb (`.ci/setup vtk`)",
+       {"rays within a pixel of the volume's silhouette are dropped and 0.01 voxel is trimmed off every face "
+        "(vtkFixedPointVolumeRayCastMapper.cxx, read in VTK's source)",
+        "compositing in 15-bit fixed point (read in VTK's source)"}},
+      {"vtk_gpu", "VTK 9.1 vtkGPUVolumeRayCastMapper (OpenGL, Mesa llvmpipe)", xvfb + py + adapter("vtk_render.py") + " --mapper gpu",
+       " --timed 3", {"riemann"}, {"cell", "shading"}, vtk_why, vtk_ok, "python3-vtk9 xvfb (`.ci/setup vtk`)",
+       {"the first sample is at entry + d, and the lookup tables are stretched by half a texel (raycasterfs.glsl and "
+        "vtkOpenGLGPUVolumeRayCastMapper.cxx, read in VTK's source)"}},
+      {"yt", "yt 4.1 volume rendering (load_uniform_grid, VolumeSource)", py + adapter("yt_render.py"), " --timed 3", {"riemann"},
+       {"perspective", "shading"},
+       "yt's perspective lens marches from the camera outwards with its back-to-front update and scales each ray's depth by "
+       "its length (lens.py, read in yt's source): not the scene's projection; yt has no Blinn-Phong shading",
+       "/usr/bin/python3 -c 'import yt'", "python3-yt (`.ci/setup renderers`)",
+       {"num_samples midpoint samples per cell crossing, never fewer than one: the step is a cell's chord over an integer, "
+        "below d where cells are shorter than d (image_samplers.pyx, grid_traversal.pyx, read in yt's source)"}},
+      {"vispy", "vispy 0.6 Volume visual, translucent method (EGL, Mesa llvmpipe)", py + adapter("vispy_render.py"), " --timed 3",
+       {"riemann"}, {"node", "shading"},
+       "vispy's volume cube spans half a voxel past the outer samples: its grids are cell-centred; no shading in the translucent method",
+       "/usr/bin/python3 -c 'import vispy'", "python3-vispy (`.ci/setup renderers`)",
+       {"the shader samples at position / shape, half a voxel off the cube it draws (volume.py's fragment shader, read in "
+        "vispy's source; fixed in vispy 0.9)",
+        "the colormap and the volume are 8-bit textures on llvmpipe (glir.py creates them without an internal format), "
+        "so a sample's opacity is a multiple of 1/255 (read in vispy's source)"}},
+      {"paraview", "ParaView 5.11 volume representation (pvbatch)", xvfb + "pvbatch " + adapter("paraview_render.py") + " --mode smart",
+       " --timed 3", {"riemann"}, {"cell", "shading"},
+       "VTK image data are node-centred; the lighting is VTK's",
+       "command -v pvbatch >/dev/null && /usr/bin/python3 -c 'import paraview.simple'",
+       "python3-paraview, which Debian 12 cannot install beside python3-vtk9 (both ship the vtkmodules package)", {}},
+  };
+}
+
+bool installed(const Entrant& e, const fs::path& dir) {
+  fs::create_directories(dir);
+  return run_process({"/bin/sh", "-c", e.installed}, dir / "check.out", dir / "check.err", 120).status == 0;
+}
+
+// The speed scene, one for all: a random 64^3 (quick) or 128^3 grid over the unit cube, node- or
+// cell-centred as the renderer takes it, parallel rays along z over a 128^2 or 256^2 image, d =
+// 1/256 or 1/512. Samples are counted alike for all (sum over pixels of ceil(D / d)); a renderer's
+// time is the fastest of three renders after a first, as the adapter reports it.
+Scene speed_scene(bool quick, bool node) {
+  Scene s;
+  const std::size_t n = quick ? 64 : 128;
+  s.field = Grid::random(Box{}, {n, n, n}, 7, 0, 1, node ? Centering::node : Centering::cell);
+  s.tau = TransferFunction::identity(2);
+  s.color.rgb = {TransferFunction::identity(), TransferFunction::constant(0.5), TransferFunction::ramp(0, 1)};
+  s.width = s.height = quick ? 128 : 256;
+  s.step = quick ? 1.0 / 256 : 1.0 / 512;
+  s.rules = parse_composition("riemann/riemann/product");
+  return s;
+}
+
+double samples_of(const Scene& s) {
+  double samples = 0;
+  for (std::size_t j = 0; j < s.height; ++j)
+    for (std::size_t i = 0; i < s.width; ++i)
+      if (const auto seg = intersect(s.camera.pixel_ray(i, j, s.width, s.height), s.box))
+        samples += double(step_count(seg->exit - seg->enter, s.step));
+  return samples;
+}
+
+// Seconds per render, NaN (with the reason in `why`) when the renderer failed.
+double render_seconds(const CertifyOptions& o, const Entrant& e, const Scene& s, std::string& why) {
+  if (e.command.empty()) {
+    render(s);
+    double best = HUGE_VAL;
+    for (int k = 0; k < 3; ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      render(s);
+      best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    return best;
+  }
+  const fs::path work = o.out / e.name / "speed";
+  try {
+    external_renderer({e.command + e.timed + " {scene} {volume} {image}", work, ImageFormat::raw, o.timeout}, s)(s);
+  } catch (const RendererFailure& failure) {
+    why = std::string(failure.what()).substr(0, std::string(failure.what()).find('\n'));
+    return NAN;
+  }
+  const double seconds = adapter_render_seconds(work / "level_0");
+  if (!std::isfinite(seconds)) why = "the adapter printed no render_seconds";
+  return seconds;
+}
+
+std::string joined(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+  return s.empty() ? "-" : s;
+}
+
+}  // namespace
+
+int run_report_card(const CertifyOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  fs::create_directories(o.out);
+  std::vector<Row> card, summary, speed;
+  std::vector<std::string> tests;  // every test name, in first-seen order
+  std::map<std::string, std::map<std::string, Row>> by;  // renderer -> test -> certify.csv row
+  std::string found, maps;
+  bool control_clean = false;
+  double vrquad_rate = NAN;
+  for (const auto& e : entrants()) {
+    std::cout << "\n== " << e.name << ": " << e.what << "\n" << std::flush;
+    if (!installed(e, o.out / e.name)) {
+      std::cout << "not installed (" << e.missing << ")\n";
+      summary.push_back({e.name, e.what, "not installed: " + e.missing, "", "", "", "", ""});
+      found += "\n### " + e.name + "\n\nNot certified: not installed here (" + e.missing + ").\n";
+      continue;
+    }
+    CertifyOptions c = o;
+    c.all = false;
+    c.name = e.name;
+    c.renderer = e.command.empty() ? "" : e.command + " {scene} {volume} {image}";
+    c.image_format = "raw";
+    c.rules = e.rules;
+    c.without = e.without;
+    c.out = o.out / e.name;
+    const int status = run_certify(c);
+    if (e.name == "vrquad") control_clean = status == 0;
+    const auto rows = read_csv(c.out / "certify.csv", certify_csv);
+    std::size_t passed = 0;
+    std::string what = "\n### " + e.name + " (" + e.what + ")\n\nRules " + joined(e.rules) + "; without " + joined(e.without) +
+                       (e.why_without.empty() ? "" : " (" + e.why_without + ")") + ".\n\n";
+    for (const Row& r : rows) {
+      constexpr auto& k = certify_csv;
+      if (std::ranges::find(tests, r[k["test"]]) == tests.end()) tests.push_back(r[k["test"]]);
+      by[e.name][r[k["test"]]] = r;
+      const bool ok = r[k["pass"]] == "true";
+      passed += ok;
+      card.push_back({e.name, r[k["test"]], r[k["refine"]], r[k["projection"]], r[k["expected_order"]], r[k["observed_order"]],
+                      r[k["margin"]], r[k["pass"]], r[k["failure"]]});
+      if (!ok)
+        what += "- " + r[k["test"]] + ": expected " + r[k["expected_order"]] + ", observed " + r[k["observed_order"]] +
+                (r[k["margin"]] == "-" ? "" : " (margin " + r[k["margin"]] + ")") +
+                (r[k["failure"]].empty() ? "" : "; the renderer failed: " + r[k["failure"]]) + ".\n";
+      else if (r[k["refine"]] == "traversal")
+        what += "- " + r[k["test"]] + " passed: (L - D) / d " + r[k["observed_order"]] + ".\n";
+    }
+    std::size_t ruled_out = 0, classes_found = 0, unreachable = 0;
+    std::string found_ids, unreachable_ids;
+    if (fs::exists(c.out / "classes.csv"))
+      for (const Row& r : read_csv(c.out / "classes.csv", classes_csv)) {
+        constexpr auto& k = classes_csv;
+        const std::string v = r[k["verdict"]];
+        if (v == "ruled out") ++ruled_out;
+        if (v == "found") ++classes_found, found_ids += (found_ids.empty() ? "" : ", ") + r[k["defect"]] + " (" + r[k["name"]] + ")";
+        if (v == "unreachable") ++unreachable, unreachable_ids += (unreachable_ids.empty() ? "" : ", ") + r[k["defect"]];
+      }
+    if (!found_ids.empty())
+      what += "- Consistent with the catalogue's " + found_ids + ": it failed every test that detects them.\n";
+    if (!unreachable_ids.empty()) what += "- Out of this battery's reach with these capabilities: " + unreachable_ids + ".\n";
+    for (const auto& note : e.read_in_source) what += "- Read in the source, not isolated by this run: " + note + ".\n";
+    what += "\nEvidence: [" + e.name + "/report.html](" + e.name + "/report.html) (error images, convergence, traversal map).\n";
+    if (fs::exists(c.out / "traversal.png")) maps += "![" + e.name + " traversal](" + e.name + "/traversal.png)\n\n";
+    if (fs::exists(c.out / "convergence.png")) what += "\n![" + e.name + " convergence](" + e.name + "/convergence.png)\n";
+    found += what;
+    // Speed, on the scene this renderer takes.
+    const bool node = std::ranges::find(e.without, "node") == e.without.end();
+    const Scene s = speed_scene(o.quick, node);
+    std::string why;
+    const double seconds = render_seconds(o, e, s, why), rate = samples_of(s) / seconds;
+    if (e.name == "vrquad") vrquad_rate = rate;
+    speed.push_back({e.name, std::to_string(s.width) + "^2", std::string(node ? "node" : "cell") + " " + std::to_string(o.quick ? 64 : 128) + "^3",
+                     num(s.step, 4), num(samples_of(s), 4), std::isfinite(seconds) ? num(seconds, 4) : "failed: " + why,
+                     std::isfinite(rate) ? num(rate, 3) : "-", std::isfinite(rate) ? num(rate / vrquad_rate, 3) : "-"});
+    summary.push_back({e.name, e.what, std::to_string(passed) + " of " + std::to_string(rows.size()), std::to_string(ruled_out),
+                       std::to_string(classes_found), std::to_string(unreachable), speed.back()[6], speed.back()[7]});
+  }
+  const Row card_header = report_card_csv.header();
+  write_csv(o.out / "report_card.csv", card_header, card);
+  const Row speed_header{"renderer", "image", "grid", "d", "samples", "render_seconds", "samples_per_second", "ratio_to_vrquad"};
+  write_csv(o.out / "speed.csv", speed_header, speed);
+  // The matrix: observed k (or the traversal's worst) per renderer and test, * where it failed.
+  Row matrix_header{"renderer"};
+  for (const auto& t : tests) matrix_header.push_back(t);
+  std::vector<Row> matrix;
+  for (const auto& [name, rows] : by) {
+    Row r{name};
+    for (const auto& t : tests) {
+      const auto at = rows.find(t);
+      if (at == rows.end()) {
+        r.push_back("-");
+        continue;
+      }
+      constexpr auto& k = certify_csv;
+      std::string v = at->second[k["observed_order"]];
+      if (at->second[k["refine"]] == "traversal") v = v.substr(0, v.find(','));
+      r.push_back(v + (at->second[k["pass"]] == "true" ? "" : "*"));
+    }
+    matrix.push_back(r);
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::string md = "# vrquad certify --all: the report card\n\nEvery renderer below was certified by the same battery "
+                   "(`vrquad certify`, studies/certify.cpp) through the external-renderer protocol, with the capabilities it has; "
+                   "a test it lacks a capability for is left out (-), and the defect classes that only such tests detect are "
+                   "counted unreachable. vrquad's own renderer is the control. An order test passes when |k - k_expected| <= 0.15; "
+                   "the traversal test when every ray integrated its chord to within half a step.\n\n";
+  md += markdown_table({"renderer", "what", "tests passed", "classes ruled out", "classes found", "classes unreachable",
+                        "samples/s", "ratio to vrquad"},
+                       summary);
+  md += "\nObserved order per test (traversal: max |L - D| / d), `*` where the test failed:\n\n" + markdown_table(matrix_header, matrix);
+  md += "\n## Traversal maps\n\n(L - D) / d per pixel, tau = 0.01, C = 1, the box's silhouette in the image: blue where rays "
+        "are short, red where long, full colour at one step.\n\n" + maps;
+  md += "## What we found\n" + found;
+  md += "\n## Speed on one scene\n\nSamples counted alike for all renderers (sum over pixels of ceil(D / d)), the fastest "
+        "of three renders after a first, in this run on this machine; vrquad's in-process, the others as their adapters "
+        "time the render alone (no start-up, no read-back).\n\n" + markdown_table(speed_header, speed);
+  md += "\nVerdict: " + std::string(control_clean ? "vrquad's renderer certifies clean" : "vrquad's renderer did NOT certify clean") +
+        ". Run time " + num(seconds, 3) + " s.\n";
+  write_file(o.out / "certify.md", md);
+  write_file(o.out / "report.html", markdown_to_html(md, o.out, "vrquad report card"));
+  std::cout << "\n";
+  print_table(std::cout, {"renderer", "what", "tests passed", "ruled out", "found", "unreachable", "samples/s", "ratio"}, summary);
+  std::cout << (control_clean ? "PASS" : "FAIL") << ": vrquad's renderer " << (control_clean ? "certifies clean" : "did NOT certify clean")
+            << " (" << num(seconds, 3) << " s); wrote " << (o.out / "report_card.csv").string() << ", speed.csv, certify.md, report.html\n";
+  return control_clean ? 0 : 1;
+}
+
+}  // namespace vrquad::studies
