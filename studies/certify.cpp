@@ -12,7 +12,8 @@
 //               k = 2 (its error is O(d^2) on each smooth piece and O(d^2) at each of the O(1)
 //               kinks a ray crosses: cell faces and transfer-function nodes, render.hpp).
 //   cell P      the same on an 8^3 cell-centred grid (known solution: its interpolant, the
-//               half cell at each face holding the edge value), the first declared rule.
+//               half cell at each face holding the edge value), constant colours, the first
+//               declared rule.
 //   grid P      the grid refined by the two-scale relation at d = 0.3/16: the function does not
 //               change, so the error is constant, k = 0 (eq. 30).
 //   pixel P     h halved from 8^2 pixels at d = 0.3/32, consecutive images (eq. 46): the step
@@ -133,7 +134,11 @@ Battery battery(const Options& o) {
       b.orders.push_back(order_test("step " + view + " " + rule, s, Refine::step, step_levels));
     }
     if (!lacks(o, "cell") && !lacks(o, "node")) {
+      // Constant colours (distinct per channel): the test is about the cell-centred addressing,
+      // the step tests cover the colour lookups, and I = C (1 - T) makes the known solution cheap
+      // (with colours varying over a cell grid it took 3.5 s in perspective at 8^2).
       Scene s = battery_scene(p, o, Centering::cell);
+      s.color.rgb = {TransferFunction::constant(0.9), TransferFunction::constant(0.6), TransferFunction::constant(0.3)};
       s.rules = composition(o.rules.front());
       b.orders.push_back(order_test("cell " + view + " " + o.rules.front(), s, Refine::step, step_levels));
     }
@@ -333,9 +338,10 @@ std::vector<ClassVerdict> classify(const std::vector<mu::Defect>& all, const std
 std::vector<Row> test_rows(const Results& r, const std::vector<std::string>& names) {
   std::vector<Row> rows;
   for (const auto& e : r.orders) {
-    const double k = e.result.fit.order, margin = tolerance - std::abs(k - e.result.expected);
-    rows.push_back({e.label, e.refine, e.projection, to_string(e.scene.rules), order_text(e.result.expected),
-                    observed_text(e.result, "-"), num(tolerance, 3), std::isfinite(margin) ? num(margin, 3) : "-",
+    const std::string observed = observed_text(e.result, "-");  // "-" when too few levels were rendered to fit
+    const double margin = tolerance - std::abs(e.result.fit.order - e.result.expected);
+    rows.push_back({e.label, e.refine, e.projection, to_string(e.scene.rules), order_text(e.result.expected), observed,
+                    num(tolerance, 3), observed != "-" && std::isfinite(margin) ? num(margin, 3) : "-",
                     e.result.pass ? "true" : "false", failure_line(e.result)});
   }
   for (std::size_t t = 0; t < r.traversals.size(); ++t) {
@@ -500,6 +506,13 @@ int run_certify(const CertifyOptions& given) {
     write_csv(o.out / "classes.csv", classes_csv.header(), r);
     if (!sound) std::cout << "FAIL: the correct casters failed a test of this battery\n";
   }
+  // The level folders keep each level's scene, image and the renderer's output; their volumes are
+  // the scene's field again (a grid refinement's finest is 17 MB), so they go.
+  std::vector<fs::path> volumes;
+  if (fs::exists(o.out / "levels"))
+    for (const auto& e : fs::recursive_directory_iterator(o.out / "levels"))
+      if (e.is_regular_file() && e.path().extension() == ".nrrd") volumes.push_back(e.path());
+  for (const auto& v : volumes) fs::remove(v);
   write_csv(o.out / "certify.csv", certify_csv.header(), rows);
   write_file(o.out / "junit.xml", junit(o, subject, rows));
   figures(o, subject, names);

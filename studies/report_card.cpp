@@ -149,7 +149,7 @@ int run_report_card(const CertifyOptions& o) {
   fs::create_directories(o.out);
   std::vector<Row> card, summary, speed;
   std::vector<std::string> tests;  // every test name, in first-seen order
-  std::map<std::string, std::map<std::string, Row>> by;  // renderer -> test -> certify.csv row
+  std::vector<std::pair<std::string, std::map<std::string, Row>>> by;  // per renderer certified: test -> certify.csv row
   std::string found, maps;
   bool control_clean = false;
   double vrquad_rate = NAN;
@@ -172,13 +172,14 @@ int run_report_card(const CertifyOptions& o) {
     const int status = run_certify(c);
     if (e.name == "vrquad") control_clean = status == 0;
     const auto rows = read_csv(c.out / "certify.csv", certify_csv);
+    by.emplace_back(e.name, std::map<std::string, Row>{});
     std::size_t passed = 0;
     std::string what = "\n### " + e.name + " (" + e.what + ")\n\nRules " + joined(e.rules) + "; without " + joined(e.without) +
                        (e.why_without.empty() ? "" : " (" + e.why_without + ")") + ".\n\n";
     for (const Row& r : rows) {
       constexpr auto& k = certify_csv;
       if (std::ranges::find(tests, r[k["test"]]) == tests.end()) tests.push_back(r[k["test"]]);
-      by[e.name][r[k["test"]]] = r;
+      by.back().second[r[k["test"]]] = r;
       const bool ok = r[k["pass"]] == "true";
       passed += ok;
       card.push_back({e.name, r[k["test"]], r[k["refine"]], r[k["projection"]], r[k["expected_order"]], r[k["observed_order"]],
@@ -257,8 +258,9 @@ int run_report_card(const CertifyOptions& o) {
         "are short, red where long, full colour at one step.\n\n" + maps;
   md += "## What we found\n" + found;
   md += "\n## Speed on one scene\n\nSamples counted alike for all renderers (sum over pixels of ceil(D / d)), the fastest "
-        "of three renders after a first, in this run on this machine; vrquad's in-process, the others as their adapters "
-        "time the render alone (no start-up, no read-back).\n\n" + markdown_table(speed_header, speed);
+        "of three renders after a first, in this run on this machine, each renderer with its own default threading (vrquad's "
+        "on every hardware thread); vrquad's in-process, the others as their adapters time the render alone (no start-up, "
+        "no read-back).\n\n" + markdown_table(speed_header, speed);
   md += "\nVerdict: " + std::string(control_clean ? "vrquad's renderer certifies clean" : "vrquad's renderer did NOT certify clean") +
         ". Run time " + num(seconds, 3) + " s.\n";
   write_file(o.out / "certify.md", md);

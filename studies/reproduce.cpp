@@ -40,6 +40,7 @@
 #include "support/report.hpp"
 #include "table1.hpp"
 #include "shading.hpp"
+#include "certify.hpp"
 #include "vtk.hpp"
 
 namespace vrquad::studies {
@@ -52,6 +53,7 @@ using Options = ReproduceOptions;
 struct Stage {
   std::string study, what;
   double seconds_full = 1, seconds_quick = 1;  // its usual run time, for the schedule only
+  std::vector<std::string> flags{};            // after the study's name: certify runs as the report card
   int status = -1;
   double seconds = 0;
 };
@@ -84,6 +86,7 @@ void run_stage(Stage& s, const fs::path& dir, const fs::path& out, bool quick, c
   const fs::path log = dir / (s.study + ".log");
   fs::remove_all(dir / s.study);
   std::vector<std::string> args{"/proc/self/exe", s.study, "--out", (dir / s.study).string()};
+  args.insert(args.end(), s.flags.begin(), s.flags.end());
   if (quick) args.push_back("--quick");
   const bool tty = progress && ::isatty(STDOUT_FILENO);
   std::cout.flush();  // the child would inherit, and print again, anything still buffered
@@ -285,6 +288,21 @@ void shading_lines(const fs::path& file, Lines& out) {
   }
 }
 
+// The report card: vrquad's own tests are expectations (the control must certify clean); the other
+// renderers' are findings.
+void certify_lines(const fs::path& file, Lines& out) {
+  constexpr auto& c = report_card_csv;
+  for (const Row& r : read_csv(file, c)) {
+    const std::string what = r[c["test"]] + ": expected " + r[c["expected_order"]] + ", observed " + r[c["observed_order"]] +
+                             (r[c["failure"]].empty() ? "" : " (" + r[c["failure"]] + ")");
+    if (r[c["renderer"]] == "vrquad")
+      out.push_back(met(r[c["pass"]] == "true") + ": certify, vrquad " + what);
+    else
+      out.push_back("finding (" + std::string(r[c["pass"]] == "true" ? "as expected" : "not as expected") + "): certify, " +
+                    r[c["renderer"]] + " " + what);
+  }
+}
+
 // One line per expectation, read back from what the studies that ran to a verdict wrote. A CSV
 // that cannot be read, or does not match its schema, is one MISSED line saying why.
 Lines expectations(const fs::path& dir, const std::vector<Stage>& stages) {
@@ -294,7 +312,7 @@ Lines expectations(const fs::path& dir, const std::vector<Stage>& stages) {
   } sources[] = {{"table1", "table1.csv", table1_lines},       {"refinement", "refinement.csv", refinement_lines},
                  {"mutations", "mutations.csv", mutation_lines}, {"stability", "stability_orders.csv", stability_order_lines},
                  {"stability", "stability.csv", stability_lines}, {"vtk", "vtk.csv", vtk_lines},
-                 {"shading", "shading.csv", shading_lines}};
+                 {"shading", "shading.csv", shading_lines}, {"certify", "report_card.csv", certify_lines}};
   Lines out;
   for (const auto& source : sources)
     for (const auto& s : stages)
@@ -317,6 +335,7 @@ std::vector<Stage> stages_to_run(const Options& o) {
                             {"stability", "Hard cases: precision floors, stability per precision and policy", 61, 5},
                             {"vtk", "Section 6.3 for VTK 9.1: its volume mappers verified, traversal, speed", 88, 55},
                             {"shading", "The shaded VRI: gradient estimators, lighting, VTK's ShadeOn", 60, 36},
+                            {"certify", "The report card: vrquad, VTK, yt, vispy certified by one battery, and their speed", 600, 300, {"--all"}},
                             {"bench", "What each composition costs per sample, vectorized and one ray at a time", 79, 6}};
   for (const auto& name : o.skip) {
     const auto at = std::find_if(stages.begin(), stages.end(), [&](const Stage& s) { return s.study == name; });
@@ -397,12 +416,13 @@ int run(const Options& o) {
   const Tally t = tally(o, stages);
   std::string md = report_head(o, stages, total, ranks.size());
   md += "\n" + std::to_string(t.expected - t.missed) + " of " + std::to_string(t.expected) +
-        " expectations met, and " + std::to_string(t.findings) + " findings (about VTK, and observations); each is listed under [Every "
+        " expectations met, and " + std::to_string(t.findings) + " findings (about VTK and the report card's renderers, and observations); each is listed under [Every "
         "expectation](#every-expectation) at the end. The sections follow the paper: Table 1 (section 5, the inner and "
         "outer rules), Fig. 7 (section 6, refinement of step, grid and pixel size, here for vrquad's renderer), Table 3 "
         "(section 7.1, the mutation study), then vrquad's own stability study of the hard cases, and section 6.3's "
         "verification of VTK, here VTK 9.1 through the external-renderer protocol; then the shaded VRI, which the paper "
-        "left to future work (section 9), verified for vrquad's gradient estimators and for VTK's ShadeOn; last, what each "
+        "left to future work (section 9), verified for vrquad's gradient estimators and for VTK's ShadeOn; then the report "
+        "card, where one battery certifies vrquad, VTK's mappers, yt and vispy alike; last, what each "
         "composition costs per sample on the kernel render() runs.\n";
   for (const auto& s : stages) md += "\n" + section_of(s.study, o.out);
   md += "\n## Every expectation\n\n";

@@ -84,8 +84,8 @@ if(VRQUAD_BUILD_STUDIES)
   # vrquad certify (studies/certify.cpp). vrquad's own renderer, through the protocol, with both
   # rules and every capability: every test passes, and every defect class of the catalogue is
   # detected by some test of the battery in-process (none unreachable) and ruled out.
-  set(_certify ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad>)
-  set(_certify_script -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/certify.cmake)  # last: cmake reads no -D after -P
+  set(_certify ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=certify)
+  set(_certify_script -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)  # last: cmake reads no -D after -P
   add_test(NAME certify_vrquad
            COMMAND ${_certify} -DOUT=${PROJECT_BINARY_DIR}/test-results/certify/vrquad -DSTATUS=0 "-DFLAGS=--rules=riemann,trapezoid"
                    "-DFILES=report.md|report.html|certify.csv|classes.csv|junit.xml|convergence.png|traversal.png|errors.png"
@@ -95,7 +95,13 @@ if(VRQUAD_BUILD_STUDIES)
   # its measured order or traversal (a failure column left empty: not a renderer failure). The
   # unshaded defects without the shading tests, whose scenes they do not shade; shading's defects
   # must fail a shading test.
-  foreach(id 1 2 3 4 5 6 7 8 9 10 11 12 FP RCM ENT DIR ERT TEX SH1 SH2 SH3 SH4)
+  # The sanitizer build runs certify_vrquad alone: the sweep below runs the same code 27 times more.
+  if(VRQUAD_SANITIZE)
+    set(_certify_ids "")
+  else()
+    set(_certify_ids 1 2 3 4 5 6 7 8 9 10 11 12 FP RCM ENT DIR ERT TEX SH1 SH2 SH3 SH4)
+  endif()
+  foreach(id ${_certify_ids})
     set(_found "certify.csv=,false,$")
     set(_without "|--without=shading")
     if(id MATCHES "^SH")
@@ -111,7 +117,7 @@ if(VRQUAD_BUILD_STUDIES)
   # ways vrquad is not (right sums, midpoints with steps of exactly d and a shorter last one,
   # float32), must certify; with the defect VTK's FP mapper has (the last partial step dropped) it
   # must not, and the traversal map must be what finds it: the orders can hide an O(d) defect.
-  if(VRQUAD_PYTHON)
+  if(VRQUAD_PYTHON AND NOT VRQUAD_SANITIZE)
     set(_numpy "${VRQUAD_PYTHON} ${PROJECT_SOURCE_DIR}/studies/adapters/numpy_render.py")
     foreach(variant "right:--sample right" "mid_fixed:--sample mid --steps fixed" "float32:--dtype float32")
       string(REGEX REPLACE ":.*" "" _name "${variant}")
@@ -126,6 +132,27 @@ if(VRQUAD_BUILD_STUDIES)
                      "-DFLAGS=--without=shading|--image-format=raw|--renderer=${_numpy} --steps fixed --drop-last {scene} {volume} {image}"
                      "-DLINES=certify.csv=^traversal par,.*,false,$|certify.csv=^traversal persp,.*,false,$|classes.csv=^12,.*,found,"
                      ${_certify_script})
+  endif()
+
+  # The report card, small (needs `.ci/setup vtk renderers`; the sanitizer build leaves it out, as
+  # it leaves out the VTK study): vrquad certifies clean (the exit status), at least five renderers
+  # are on the card with their speed, no adapter refused or crashed on a test its capabilities
+  # declare, and the findings and figures are in the report.
+  if(NOT VRQUAD_SANITIZE)
+    set(_card "report_card.csv=^renderer,test,refine,projection,expected_order,observed_order,margin,pass,failure$")
+    foreach(r vrquad vtk_fp vtk_gpu yt vispy)
+      list(APPEND _card "report_card.csv=^${r},traversal par," "speed.csv=^${r},.*,[0-9][0-9.e+-]*,[0-9][0-9.e+-]*$"
+                        "certify.md=^### ${r} ")
+    endforeach()
+    list(APPEND _card "certify.md=^- Read in the source, not isolated by this run" "certify.md=^Verdict: vrquad's renderer certifies clean"
+                      "report.html=data:image/png.base64,")
+    list(JOIN _card "|" _card)
+    add_test(NAME study_certify_all
+             COMMAND ${_certify} -DOUT=${PROJECT_BINARY_DIR}/test-results/certify/all -DSTATUS=0 "-DFLAGS=--all"
+                     "-DFILES=report_card.csv|speed.csv|certify.md|report.html|vrquad/report.html|yt/traversal.png" "-DLINES=${_card}"
+                     "-DABSENT=report_card.csv=^vrquad,.*,false,|report_card.csv=the renderer exited|report.html=missing image"
+                     ${_certify_script})
+    set_tests_properties(study_certify_all PROPERTIES COST 900)
   endif()
 
   # The studies end to end, each run once: README's main command in its quick form runs every
@@ -191,9 +218,11 @@ if(VRQUAD_BUILD_STUDIES)
   # sanitizer build leaves out the bench too: its rates would be the sanitizers', and its one check,
   # every vectorized image against the generic caster's, is test_packet.cpp's on every composition
   # (47 of the sanitized suite's 352 s, the suite's critical path).
-  set(_reproduce_flags "")
+  # The report card (certify --all) is not a stage of the quick reproduce here: it runs once, as
+  # study_certify_all below, rather than three times more (this run and the two MPI runs).
+  set(_reproduce_flags "--skip=certify")
   if(VRQUAD_SANITIZE)
-    set(_reproduce_flags "--skip=vtk,shading,bench")
+    set(_reproduce_flags "--skip=vtk,shading,bench,certify")
   else()
     study_checks(vtk
       FILES vtk.csv vtk_levels.csv traversal.csv speed.csv vtk.png traversal.png errors.png vtk.md

@@ -13,7 +13,7 @@ Conventions (the same as vrquad's, raycast/problem/*.hpp):
 Exit statuses an adapter uses: 0 written, 2 refused (the scene asks for what the renderer cannot
 express: raise Refusal), 3 the renderer failed.
 """
-import json, os
+import json, os, sys
 
 import numpy as np
 
@@ -185,3 +185,27 @@ def write_raw(path, rgba):
     tmp = path + ".tmp"
     np.ascontiguousarray(rgba, "<f4").tofile(tmp)
     os.replace(tmp, path)
+
+
+def run_isolated(name, what, render, out):
+    """render() in a forked child, so that a crash inside the renderer (a segfault in a GL driver)
+    still ends in exit 3 and leaves no image behind; a Refusal raised there exits 2, any other
+    exception 3. Returns the exit status for sys.exit."""
+    sys.stdout.flush(); sys.stderr.flush()
+    pid = os.fork()
+    if pid == 0:
+        code = 0
+        try:
+            render()
+        except Refusal as e:
+            print(f"{name}: refused: {e}", file=sys.stderr); code = 2
+        except Exception as e:
+            print(f"{name}: {what} failed: {e!r}", file=sys.stderr); code = 3
+        sys.stdout.flush(); sys.stderr.flush()
+        os._exit(code)
+    status = os.waitpid(pid, 0)[1]
+    if os.WIFSIGNALED(status):
+        print(f"{name}: {what} crashed (signal {os.WTERMSIG(status)})", file=sys.stderr)
+        if os.path.exists(out + ".tmp"): os.remove(out + ".tmp")
+        return 3
+    return os.waitstatus_to_exitcode(status)

@@ -51,7 +51,8 @@ import argparse, json, math, os, sys, time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from protocol import Refusal, read_scene, read_nrrd, tf_eval, colors, rules, effects_named, refuse_unless  # noqa: E402
+from protocol import (Refusal, colors, effects_named, read_nrrd, read_scene, refuse_unless, rules,  # noqa: E402
+                      run_isolated, tf_eval)
 
 LUT_LEN = 1024  # vispy.color.colormap.LUT_len: the colormap texture has this many texels
 
@@ -374,25 +375,7 @@ def main():
     except Refusal as e:
         print(f"vispy_render: refused: {e}", file=sys.stderr); sys.exit(2)
     # vispy/GL run in a child so that a crash inside the driver still ends in exit 3, no image left.
-    sys.stdout.flush()
-    pid = os.fork()
-    if pid == 0:
-        code = 0
-        try:
-            render(args, sc, vol)
-        except Refusal as e:
-            print(f"vispy_render: refused: {e}", file=sys.stderr); code = 2
-        except Exception as e:
-            print(f"vispy_render: vispy failed: {e!r}", file=sys.stderr); code = 3
-        sys.stdout.flush(); sys.stderr.flush()
-        os._exit(code)
-    status = os.waitpid(pid, 0)[1]
-    if os.WIFSIGNALED(status):
-        print(f"vispy_render: vispy crashed (signal {os.WTERMSIG(status)})", file=sys.stderr)
-        if os.path.exists(args.out + ".tmp"): os.remove(args.out + ".tmp")
-        sys.exit(3)
-    sys.exit(os.waitstatus_to_exitcode(status))
-
+    sys.exit(run_isolated("vispy_render", "vispy", lambda: render(args, sc, vol), args.out))
 
 if __name__ == "__main__":
     main()

@@ -16,7 +16,7 @@ import argparse, ctypes, json, math, os, sys, time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from protocol import Refusal, read_nrrd, tf_eval  # noqa: E402  (the shared protocol, next to this file)
+from protocol import Refusal, read_nrrd, run_isolated, tf_eval  # noqa: E402  (the shared protocol, next to this file)
 
 # Transfer-function nodes over the data range. The GPU mapper sizes its lookup textures from the
 # node spacing (power of two, at most the GL texture limit, 16384 on llvmpipe) and looks them up
@@ -312,23 +312,7 @@ def main():
         print(f"vtk_render: refused: {e}", file=sys.stderr); sys.exit(2)
     # VTK runs in a child process so that a crash inside it (seen with unsupported GL versions:
     # a segfault) still ends in exit 3 and leaves no output behind.
-    sys.stdout.flush()
-    pid = os.fork()
-    if pid == 0:
-        code = 0
-        try:
-            render(args, sc, vol)
-        except Exception as e:  # VtkFailure, or anything VTK / the read-back raised
-            print(f"vtk_render: VTK failed: {e}", file=sys.stderr); code = 3
-        sys.stdout.flush(); sys.stderr.flush()
-        os._exit(code)
-    status = os.waitpid(pid, 0)[1]
-    if os.WIFSIGNALED(status):
-        print(f"vtk_render: VTK crashed (signal {os.WTERMSIG(status)})", file=sys.stderr)
-        if os.path.exists(args.out + ".tmp"): os.remove(args.out + ".tmp")
-        sys.exit(3)
-    sys.exit(os.waitstatus_to_exitcode(status))
-
+    sys.exit(run_isolated("vtk_render", "VTK", lambda: render(args, sc, vol), args.out))
 
 if __name__ == "__main__":
     main()

@@ -1,16 +1,21 @@
 # Runs `vrquad STUDY --quick --out OUT [FLAGS]` and checks what it wrote. Arguments (lists separated by |):
+#   FLAGS   the study's flags
+#   STATUS  the exit status wanted (default 0: the study's expectations met)
 #   FILES   files that must exist in OUT
 #   LINES   FILE=REGEX entries: some line of OUT/FILE matches REGEX
 #   ABSENT  FILE=REGEX entries: no line of OUT/FILE matches REGEX
-# The study's own exit status says whether its expectations were met; it must be 0.
+string(REPLACE "|" ";" FLAGS "${FLAGS}")
 string(REPLACE "|" ";" FILES "${FILES}")
 string(REPLACE "|" ";" LINES "${LINES}")
 string(REPLACE "|" ";" ABSENT "${ABSENT}")
 file(REMOVE_RECURSE "${OUT}")
 execute_process(COMMAND ${VRQUAD} ${STUDY} --quick --out ${OUT} ${FLAGS} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 message("${out}")
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "vrquad ${STUDY} --quick exited with ${rc}\n${err}")
+if(NOT DEFINED STATUS)
+  set(STATUS 0)
+endif()
+if(NOT rc EQUAL STATUS)
+  message(FATAL_ERROR "vrquad ${STUDY} --quick exited with ${rc}, not ${STATUS}\n${err}")
 endif()
 foreach(f ${FILES})
   if(NOT EXISTS "${OUT}/${f}")
