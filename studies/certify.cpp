@@ -4,8 +4,8 @@
 // The battery, on s = 8 + 5x + 6y + 7z + 2xy + 3xz + 4yz + xyz (distinct coefficients, s from 14.7
 // to 49.7) over [0.5,1.5] x [0.25,1.25]^2, sampled on a 5 x 9 x 17 node grid (the rays cross many
 // cells, obliquely in perspective), tau and C piecewise linear over five or six nodes (a lookup's
-// segment search is exercised), colours per channel varying with s, optical depth 1.5 to 4.2 along
-// z (opacity up to 0.985: early termination shows), every channel checked:
+// segment search is exercised), colours per channel varying with s, optical depth 2.2 to 3.8
+// along the rays (opacity up to 0.978: early termination at 0.95 shows), every channel checked:
 //   step P R    d from 0.3 halved: the chord D = 1 along z gives D / d = 3.33 2^i, never an integer
 //               (a renderer that drops a ray's last partial step is not hidden by a lucky d).
 //               Expected: Riemann k = 1 (eqs. 24-29, either transmittance); trapezoid x trapezoid
@@ -200,19 +200,22 @@ Battery battery(const Options& o) {
 struct TraversalResult {
   bool ran = false;
   double worst = NAN, mean = NAN;  // max |L - D| / d and mean (L - D) / d over the rays that hit the box
-  std::vector<double> off;  // per pixel, NaN where the ray misses
+  std::size_t outside = 0;         // pixels whose ray misses the box but whose opacity is not 0
+  std::vector<double> off;         // per pixel, NaN where the ray misses
   std::size_t width = 0, height = 0;
   std::string failure;
-  bool pass() const { return ran && worst <= traversal_tolerance; }
+  bool pass() const { return ran && worst <= traversal_tolerance && outside == 0; }
 };
 struct Results {
   std::vector<Experiment> orders;
   std::vector<TraversalResult> traversals;
-  // Per test (orders, then traversals): passed, failed, or not run (the defect does not take it).
-  std::vector<int> verdicts() const {  // 1 pass, 0 fail, -1 not run
+  // Per test (orders, then traversals): passed (1), failed by what it measured (0), the renderer
+  // failed it (-2: a crash or refusal is no evidence of a defect), or not run (-1: the defect
+  // does not take it).
+  std::vector<int> verdicts() const {
     std::vector<int> v;
-    for (const auto& e : orders) v.push_back(e.renderer.empty() ? -1 : e.result.pass ? 1 : 0);
-    for (const auto& t : traversals) v.push_back(t.ran || !t.failure.empty() ? int(t.pass()) : -1);
+    for (const auto& e : orders) v.push_back(e.renderer.empty() ? -1 : !e.result.failure.empty() ? -2 : int(e.result.pass));
+    for (const auto& t : traversals) v.push_back(!t.failure.empty() ? -2 : t.ran ? int(t.pass()) : -1);
     return v;
   }
 };
@@ -231,8 +234,11 @@ TraversalResult traversal(const Scene& s, const Renderer& render_with) {
   r.width = s.width, r.height = s.height;
   double worst = 0, sum = 0;
   std::size_t hit = 0;
-  for (const double v : r.off)
-    if (!std::isnan(v)) worst = std::max(worst, std::abs(v)), sum += v, ++hit;
+  // A ray that misses the box must stay empty; 1e-4 is far above a float32 or png16 read-back's
+  // rounding, and far below a grazing ray's opacity (tau times a chord of at least 1e-9... 0).
+  for (std::size_t p = 0; p < r.off.size(); ++p)
+    if (!std::isnan(r.off[p])) worst = std::max(worst, std::abs(r.off[p])), sum += r.off[p], ++hit;
+    else r.outside += image.data[p * 4 + 3] > 1e-4;
   r.worst = worst, r.mean = hit ? sum / double(hit) : NAN;
   return r;
 }
@@ -316,19 +322,22 @@ std::vector<ClassVerdict> classify(const std::vector<mu::Defect>& all, const std
       battery_sound = battery_sound && std::ranges::none_of(v, [](int x) { return x == 0; });
       continue;
     }
-    std::string detecting, passed;
+    std::string detecting, passed, not_run;
     for (std::size_t t = 0; t < v.size(); ++t)
       if (v[t] == 0) {
         detecting += (detecting.empty() ? "" : "; ") + names[t];
         if (mine[t] == 1) passed += (passed.empty() ? "" : "; ") + names[t];
+        if (mine[t] == -2) not_run += (not_run.empty() ? "" : "; ") + names[t];
       }
     ClassVerdict c{all[i].id, all[i].name, "", detecting, ""};
     if (detecting.empty())
       c.verdict = "unreachable", c.evidence = "no test of this battery detects it with these capabilities";
     else if (!passed.empty())
       c.verdict = "ruled out", c.evidence = "passed " + passed;
+    else if (!not_run.empty())
+      c.verdict = "undetermined", c.evidence = "the renderer failed (crashed or refused) " + not_run;
     else
-      c.verdict = "found", c.evidence = "failed every test that detects it";
+      c.verdict = "found", c.evidence = "failed every test that detects it by what the test measured";
     out.push_back(c);
   }
   return out;
@@ -347,8 +356,11 @@ std::vector<Row> test_rows(const Results& r, const std::vector<std::string>& nam
   for (std::size_t t = 0; t < r.traversals.size(); ++t) {
     const auto& tr = r.traversals[t];
     const std::string name = names[r.orders.size() + t];
-    rows.push_back({name, "traversal", name.ends_with("par") ? "parallel" : "perspective", "tau = " + num(traversal_tau, 3), "|L - D| / d <= 0.5",
-                    tr.ran ? "max " + num(tr.worst, 3) + ", mean " + num(tr.mean, 3) : "-", num(traversal_tolerance, 3),
+    rows.push_back({name, "traversal", name.ends_with("par") ? "parallel" : "perspective", "tau = " + num(traversal_tau, 3), "|L - D| / d <= 0.5, A = 0 off the box",
+                    tr.ran ? "max " + num(tr.worst, 3) + ", mean " + num(tr.mean, 3) +
+                                 (tr.outside ? ", " + std::to_string(tr.outside) + " pixels drawn outside the box" : "")
+                           : "-",
+                    num(traversal_tolerance, 3),
                     tr.ran ? num(traversal_tolerance - tr.worst, 3) : "-", tr.pass() ? "true" : "false",
                     tr.failure.substr(0, tr.failure.find('\n'))});
   }
@@ -363,6 +375,7 @@ std::string xml_escape(const std::string& s) {
     else if (c == '>') out += "&gt;";
     else if (c == '"') out += "&quot;";
     else if (static_cast<unsigned char>(c) < 0x20 && c != '\n' && c != '\t') out += ' ';
+    else if (static_cast<unsigned char>(c) >= 0x80) out += '?';  // a renderer's stderr need not be UTF-8
     else out += c;
   }
   return out;
@@ -370,18 +383,21 @@ std::string xml_escape(const std::string& s) {
 
 // JUnit XML (the schema GitHub Actions, GitLab and Jenkins read): a testcase per test.
 std::string junit(const Options& o, const Results& r, const std::vector<Row>& rows) {
-  std::size_t failures = 0;
-  for (const auto& row : rows) failures += row[8] != "true";
+  std::size_t failures = 0, errors = 0;  // a renderer failure is an error, a measured miss a failure
+  for (const auto& row : rows)
+    if (row[8] != "true") ++(row[9].empty() ? failures : errors);
   std::string x = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites>\n<testsuite name=\"vrquad certify " +
                   xml_escape(o.name) + "\" tests=\"" + std::to_string(rows.size()) + "\" failures=\"" + std::to_string(failures) +
-                  "\" errors=\"0\">\n";
+                  "\" errors=\"" + std::to_string(errors) + "\">\n";
   for (std::size_t t = 0; t < rows.size(); ++t) {
     const auto& row = rows[t];
     const double seconds = t < r.orders.size() ? r.orders[t].seconds : 0;
     x += "  <testcase classname=\"vrquad.certify." + row[1] + "\" name=\"" + xml_escape(row[0]) + "\" time=\"" + num(seconds, 4) + "\">\n";
     const std::string what = "expected " + row[4] + ", observed " + row[5] + ", margin " + row[7];
-    if (row[8] != "true")
-      x += "    <failure message=\"" + xml_escape(what) + "\">" + xml_escape(row[9].empty() ? what : row[9]) + "</failure>\n";
+    if (row[8] != "true" && row[9].empty())
+      x += "    <failure message=\"" + xml_escape(what) + "\">" + xml_escape(what) + "</failure>\n";
+    else if (row[8] != "true")
+      x += "    <error message=\"" + xml_escape(row[9]) + "\">" + xml_escape(what) + "</error>\n";
     else
       x += "    <system-out>" + xml_escape(what) + "</system-out>\n";
     x += "  </testcase>\n";
@@ -432,9 +448,10 @@ std::string report(const Options& o, const std::vector<Row>& rows, const std::ve
     for (const auto& f : o.without) w += (w.empty() ? "" : ", ") + f;
     return w;
   }()) + ".\n\n";
-  md += std::string("**Verdict: ") + (pass ? "PASS" : "FAIL") + "**: " + std::to_string(std::ranges::count_if(rows, [](const Row& r) { return r[8] == "true"; })) +
+  md += std::string("**Verdict: ") + (pass && battery_sound ? "PASS" : pass ? "FAIL (the battery is unsound, below)" : "FAIL") + "**: " + std::to_string(std::ranges::count_if(rows, [](const Row& r) { return r[8] == "true"; })) +
         " of " + std::to_string(rows.size()) + " tests passed. An order test passes when |k - k_expected| <= " + num(tolerance, 3) +
-        " (fitted over the finest four levels); the traversal test when every ray integrated its chord to within half a step. "
+        " (fitted over the finest four levels, or all where a test has fewer); the traversal test when every ray integrated "
+        "its chord to within half a step and no ray off the box drew anything. "
         "The margin is how far inside that a test stayed.\n\n";
   md += markdown_table(certify_csv.header(), rows) + "\n";
   if (fs::exists(o.out / "convergence.png")) md += "![convergence](convergence.png)\n\n";
@@ -442,8 +459,9 @@ std::string report(const Options& o, const std::vector<Row>& rows, const std::ve
   if (fs::exists(o.out / "errors.png")) md += "![errors](errors.png)\n\n";
   if (!classes.empty()) {
     md += "## Defect classes\n\nEach defect of vrquad's catalogue (the mutation study) was run on this battery in-process; the "
-          "tests it failed there detect it. Ruled out: this renderer passed one of them. Found: it failed them all. "
-          "Unreachable: no test of this battery, with these capabilities, detects it.\n\n";
+          "tests it failed there detect it. Ruled out: this renderer passed one of them. Found: it failed them all by what "
+          "they measured. Undetermined: it crashed or refused some of them and passed none. Unreachable: no test of this "
+          "battery, with these capabilities, detects it.\n\n";
     std::vector<Row> r;
     for (const auto& c : classes) r.push_back({c.id, c.name, c.verdict, c.detecting, c.evidence});
     md += markdown_table(classes_csv.header(), r) + "\n";
@@ -520,7 +538,7 @@ int run_certify(const CertifyOptions& given) {
   const std::string md = report(o, rows, classes, pass, sound, seconds);
   write_file(o.out / "report.md", md);
   write_file(o.out / "report.html", markdown_to_html(md, o.out, "vrquad certify: " + o.name));
-  std::cout << "\n" << (pass ? "PASS" : "FAIL") << ": " << std::ranges::count_if(rows, [](const Row& r) { return r[8] == "true"; })
+  std::cout << "\n" << (pass && sound ? "PASS" : "FAIL") << ": " << std::ranges::count_if(rows, [](const Row& r) { return r[8] == "true"; })
             << " of " << rows.size() << " tests passed (" << num(seconds, 3) << " s); wrote " << (o.out / "report.md").string()
             << ", report.html, certify.csv, " << (classes.empty() ? "" : "classes.csv, ") << "junit.xml and the figures\n";
   return pass && sound ? 0 : 1;

@@ -169,9 +169,18 @@ int run_report_card(const CertifyOptions& o) {
     c.rules = e.rules;
     c.without = e.without;
     c.out = o.out / e.name;
-    const int status = run_certify(c);
+    int status = 3;
+    std::vector<Row> rows;
+    try {  // one renderer's trouble (an error in its run, an unreadable CSV) leaves the others on the card
+      status = run_certify(c);
+      rows = read_csv(c.out / "certify.csv", certify_csv);
+    } catch (const std::exception& error) {
+      std::cout << "certify " << e.name << " did not run to the end: " << error.what() << "\n";
+      summary.push_back({e.name, e.what, std::string("not certified: ") + error.what(), "", "", "", "", ""});
+      found += "\n### " + e.name + "\n\nNot certified: the run stopped (" + error.what() + ").\n";
+      continue;
+    }
     if (e.name == "vrquad") control_clean = status == 0;
-    const auto rows = read_csv(c.out / "certify.csv", certify_csv);
     by.emplace_back(e.name, std::map<std::string, Row>{});
     std::size_t passed = 0;
     std::string what = "\n### " + e.name + " (" + e.what + ")\n\nRules " + joined(e.rules) + "; without " + joined(e.without) +
@@ -191,7 +200,7 @@ int run_report_card(const CertifyOptions& o) {
       else if (r[k["refine"]] == "traversal")
         what += "- " + r[k["test"]] + " passed: (L - D) / d " + r[k["observed_order"]] + ".\n";
     }
-    std::size_t ruled_out = 0, classes_found = 0, unreachable = 0;
+    std::size_t ruled_out = 0, classes_found = 0, unreachable = 0;  // and the rest undetermined
     std::string found_ids, unreachable_ids;
     if (fs::exists(c.out / "classes.csv"))
       for (const Row& r : read_csv(c.out / "classes.csv", classes_csv)) {

@@ -105,7 +105,7 @@ if(VRQUAD_BUILD_STUDIES)
     set(_found "certify.csv=,false,$")
     set(_without "|--without=shading")
     if(id MATCHES "^SH")
-      set(_found "certify.csv=^shade [^,]*,step,[^,]*,[^,]*,2,[-0-9][^,]*,[^,]*,[^,]*,false,$")
+      set(_found "certify.csv=^shade [^,]*,step,[^,]*,[^,]*,2,-?[0-9][^,]*,[^,]*,[^,]*,false,$")
       set(_without "")
     endif()
     add_test(NAME certify_defect_${id}
