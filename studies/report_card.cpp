@@ -145,6 +145,10 @@ std::string joined(const std::vector<std::string>& v) {
 }  // namespace
 
 int run_report_card(const CertifyOptions& o) {
+  // Each entrant brings its own command and capabilities: flags naming one renderer's are a mistake.
+  if (!o.renderer.empty() || !o.without.empty() || !o.name.empty())
+    throw std::invalid_argument("certify --all: the card names its renderers and their capabilities; --renderer, --without "
+                                "and --name are for one renderer");
   const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(o.out);
   std::vector<Row> card, summary, speed;

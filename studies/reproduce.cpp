@@ -431,7 +431,7 @@ int run(const Options& o) {
   write_file(o.out / "report.md", md);
   write_file(o.out / "report.html", markdown_to_html(md, o.out, "vrquad: the paper reproduced"));
   std::cout << (ok ? "Every expectation met" : "Some expectations were MISSED or a study failed") << " (" << t.expected - t.missed
-            << " of " << t.expected << " met, " << t.findings << " findings (VTK, observations), " << num(total, 4) << " s). Wrote " << (o.out / "report.md").string()
+            << " of " << t.expected << " met, " << t.findings << " findings (VTK, the report card, observations), " << num(total, 4) << " s). Wrote " << (o.out / "report.md").string()
             << " and report.html\n";
   return ranks.broadcast(ok ? 0 : 1);
 }
