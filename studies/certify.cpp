@@ -220,6 +220,10 @@ struct Results {
   }
 };
 
+std::string traversal_name(const Scene& s) {
+  return std::string("traversal ") + (s.camera.projection == Projection::parallel ? "par" : "persp");
+}
+
 TraversalResult traversal(const Scene& s, const Renderer& render_with) {
   TraversalResult r;
   Image image;
@@ -258,7 +262,7 @@ Results run_subject(const Options& o, const Battery& b, const std::string& comma
   run_experiments(r.orders, 2, std::cout, [](const Experiment& e) { return e.label; },
                   [&](const Experiment& e) { return external(e.scene, e.label); });
   for (const auto& t : b.traversals) {
-    const std::string name = std::string("traversal ") + (t.camera.projection == Projection::parallel ? "par" : "persp");
+    const std::string name = traversal_name(t);
     r.traversals.push_back(traversal(t, external(t, name)));
     const auto& tr = r.traversals.back();
     std::cout << "  " << name << ": max |L - D| / d = " << num(tr.worst, 3) << (tr.pass() ? "" : "  (not met)") << "\n";
@@ -267,18 +271,15 @@ Results run_subject(const Options& o, const Battery& b, const std::string& comma
   return r;
 }
 
-constexpr std::size_t controls = 2;  // the first two are correct (mutations.cpp)
-
 // The catalogue in-process: each defect (and the two correct casters) on every test it takes.
 std::vector<Results> run_catalogue(const Battery& b, const std::vector<mu::Defect>& all) {
   std::vector<Results> out(all.size(), Results{b.orders, {}});
   std::vector<Experiment> runs;
   std::vector<std::pair<std::size_t, std::size_t>> at;
   for (std::size_t i = 0; i < all.size(); ++i) {
-    const bool shades = all[i].id.starts_with("SH");
     for (std::size_t k = 0; k < b.orders.size(); ++k) {
       out[i].orders[k].renderer.clear();  // not run unless below
-      if (i < controls || shades == b.orders[k].scene.shading.has_value()) {
+      if (mu::renders(all[i], i, b.orders[k].scene)) {
         Experiment e = b.orders[k];
         e.renderer = all[i].id;
         runs.push_back(std::move(e));
@@ -294,7 +295,7 @@ std::vector<Results> run_catalogue(const Battery& b, const std::vector<mu::Defec
   for (std::size_t r = 0; r < runs.size(); ++r) out[at[r].first].orders[at[r].second] = std::move(runs[r]);
   for (std::size_t i = 0; i < all.size(); ++i)
     for (const auto& t : b.traversals)
-      out[i].traversals.push_back(all[i].id.starts_with("SH") ? TraversalResult{} : traversal(t, all[i].render));
+      out[i].traversals.push_back(mu::renders(all[i], i, t) ? traversal(t, all[i].render) : TraversalResult{});
   return out;
 }
 
@@ -302,7 +303,7 @@ std::vector<std::string> test_names(const Battery& b) {
   std::vector<std::string> names;
   for (const auto& e : b.orders) names.push_back(e.label);
   for (const auto& t : b.traversals)
-    names.push_back(std::string("traversal ") + (t.camera.projection == Projection::parallel ? "par" : "persp"));
+    names.push_back(traversal_name(t));
   return names;
 }
 
@@ -318,7 +319,7 @@ std::vector<ClassVerdict> classify(const std::vector<mu::Defect>& all, const std
   battery_sound = true;
   for (std::size_t i = 0; i < all.size(); ++i) {
     const auto v = cat[i].verdicts();
-    if (i < controls) {
+    if (i < mu::controls) {
       battery_sound = battery_sound && std::ranges::none_of(v, [](int x) { return x == 0; });
       continue;
     }
@@ -511,7 +512,7 @@ int run_certify(const CertifyOptions& given) {
   bool sound = true;
   if (o.catalogue) {
     const auto all = mu::all_defects();
-    std::cout << "the defect catalogue (" << all.size() - controls << " defects) on the same battery, in-process\n";
+    std::cout << "the defect catalogue (" << all.size() - mu::controls << " defects) on the same battery, in-process\n";
     classes = classify(all, run_catalogue(b, all), subject, names, sound);
   }
   std::cout << "\n";

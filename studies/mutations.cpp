@@ -57,19 +57,10 @@ namespace mu = mutations;
 using mu::Defect;
 
 constexpr double detection_tolerance = 0.15;
-constexpr std::size_t controls = 2;  // the first renderers of defects() are correct ones
 
 using Options = MutationsOptions;
 
-std::vector<Defect> defects() { return mu::all_defects(); }
 
-// Shading's defects break the shaded emission and render only shaded scenes; the others only
-// unshaded ones (their stages do not shade). The controls render both.
-bool shades(const Defect& d) { return d.id.starts_with("SH"); }
-bool shaded_test(const Experiment& t) { return t.scene.shading.has_value(); }
-bool runs_on(const Defect& d, std::size_t index, const Experiment& t) {
-  return index < controls || shades(d) == shaded_test(t);
-}
 
 
 // Table 3's scene: S = xyz + xy + xz + yz + x + y + z + 1 on one cell, tau from 0 to 1 over [0, 8].
@@ -200,7 +191,7 @@ Outcomes run_protocol(const std::vector<Experiment>& tests, const std::vector<De
   std::vector<std::pair<std::size_t, std::size_t>> at;  // [defect, test] of each run
   for (std::size_t i = 0; i < all.size(); ++i)
     for (std::size_t k = 0; k < tests.size(); ++k)
-      if (runs_on(all[i], i, tests[k])) {
+      if (mu::renders(all[i], i, tests[k].scene)) {
         Experiment e = tests[k];
         e.renderer = all[i].id;
         runs.push_back(std::move(e));
@@ -211,7 +202,7 @@ Outcomes run_protocol(const std::vector<Experiment>& tests, const std::vector<De
   };
   // "(not met)" in the log is a detection; the verdicts are tabulate()'s.
   const auto describe = [&](const Experiment& e) {
-    return (defect(e) - all.begin() < std::ptrdiff_t(controls) ? "control " : "defect ") + e.renderer + ", " + e.label;
+    return (defect(e) - all.begin() < std::ptrdiff_t(mu::controls) ? "control " : "defect ") + e.renderer + ", " + e.label;
   };
   run_experiments(runs, 2, std::cout, describe, [&](const Experiment& e) { return defect(e)->render; });
   Outcomes out(all.size(), std::vector<Outcome>(tests.size(), Outcome{true, false, NAN, NAN}));
@@ -241,7 +232,7 @@ Tables tabulate(const std::vector<Defect>& all, const std::vector<Experiment>& f
   t.header.push_back("detected by");
   for (std::size_t i = 0; i < all.size(); ++i) {
     const auto& d = all[i];
-    const bool correct = i < controls;
+    const bool correct = i < mu::controls;
     const Outcome& p = paper_out[i][0];
     std::string by;
     std::size_t first = full.size();
@@ -283,7 +274,7 @@ void contact_sheet(const Options& o, const std::vector<Defect>& all) {
   const Image exact = exact_image(sheet);
   std::vector<Tile> images{{"exact", exact, 1}}, errors{{"exact - exact", Image(exact.width, exact.height), 10}};
   for (const auto& d : all) {
-    if (shades(d)) continue;  // the sheet's scene is unshaded
+    if (mu::shades(d)) continue;  // the sheet's scene is unshaded
     Image im = d.render(sheet), err(im.width, im.height);
     for (std::size_t k = 0; k < im.data.size(); ++k) err.data[k] = std::abs(im.data[k] - exact.data[k]);
     images.push_back({d.id, im, 1});
@@ -320,7 +311,7 @@ std::string report(const std::vector<Defect>& all, const Tables& t, const std::s
                    "these grid scenes on the packet caster (render).\n\nExpected k:";
   md += expected + " A `*` marks a failed test (a detection).\n\n" + markdown_table(t.header, t.rows);
   md += "\nWhy Table 3's protocol misses what it misses (the analysis behind each addition to vrquad's protocol):\n\n";
-  for (std::size_t i = controls; i < all.size(); ++i)
+  for (std::size_t i = mu::controls; i < all.size(); ++i)
     if (paper_out[i][0].ran && paper_out[i][0].pass)
       md += "- " + all[i].id + " (" + all[i].name + "): " +
             (all[i].blind_spot.empty() ? std::string("not analysed before the run") : all[i].blind_spot) + ".\n";
@@ -328,7 +319,7 @@ std::string report(const std::vector<Defect>& all, const Tables& t, const std::s
         "shading tests (a trilinear polynomial with distinct coefficients on a 5 x 9 x 17 grid, an oblique light, "
         "trapezoid x trapezoid, the analytic gradient in both projections and the interpolant's differences):\n\n";
   for (const auto& d : all)
-    if (shades(d)) md += "- " + d.id + " (" + d.name + "): " + d.blind_spot + ".\n";
+    if (mu::shades(d)) md += "- " + d.id + " (" + d.name + "): " + d.blind_spot + ".\n";
   md += "\nLimit: early termination changes a ray only once its opacity passes the threshold, so a threshold above "
         "the scene's largest opacity (0.983 here) changes no image and no image-based test can see it.\n";
   md += "\n![images and errors](mutations.png)\n\n";
@@ -342,12 +333,12 @@ std::string report(const std::vector<Defect>& all, const Tables& t, const std::s
 int run(const Options& o) {
   const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(o.out);
-  const auto all = defects();
+  const auto all = mu::all_defects();
   const auto paper = with_truth(paper_protocol(o.quick));
   auto full_tests = full_protocol(o.quick);
   for (auto& t : shading_protocol(o.quick)) full_tests.push_back(std::move(t));
   const auto full = with_truth(std::move(full_tests));
-  std::cout << "vrquad mutations: " << all.size() - controls << " defects, Table 3's protocol (1 test) and vrquad's ("
+  std::cout << "vrquad mutations: " << all.size() - mu::controls << " defects, Table 3's protocol (1 test) and vrquad's ("
             << full.size() << " tests); a test detects a defect when |k - k_expected| > " << detection_tolerance << "\n";
   const Outcomes paper_out = run_protocol(paper, all), full_out = run_protocol(full, all);
   const Tables t = tabulate(all, full, paper_out, full_out);
@@ -363,7 +354,7 @@ int run(const Options& o) {
   if (t.false_alarm) std::cout << "FAIL: the correct caster failed a test of the protocol (false alarm)\n";
   for (const auto& id : t.misses) std::cout << "FAIL: defect " << id << " was not detected by vrquad's protocol\n";
   if (!t.false_alarm && !t.missed)
-    std::cout << "PASS: no false alarm; every one of the " << all.size() - controls << " defects detected by vrquad's protocol\n";
+    std::cout << "PASS: no false alarm; every one of the " << all.size() - mu::controls << " defects detected by vrquad's protocol\n";
   std::cout << "(" << num(seconds, 3) << " s); wrote " << (o.out / "mutations.csv").string()
             << ", mutations.md and mutations.png\n";
   return t.false_alarm || t.missed ? 1 : 0;

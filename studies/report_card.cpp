@@ -22,6 +22,7 @@
 #include "certify.hpp"
 #include "support/output.hpp"
 #include "support/report.hpp"
+#include "support/speed.hpp"
 #include "support/traversal.hpp"
 #include "vtk.hpp"
 
@@ -101,15 +102,6 @@ Scene speed_scene(bool quick, bool node) {
   s.step = quick ? 1.0 / 256 : 1.0 / 512;
   s.rules = parse_composition("riemann/riemann/product");
   return s;
-}
-
-double samples_of(const Scene& s) {
-  double samples = 0;
-  for (std::size_t j = 0; j < s.height; ++j)
-    for (std::size_t i = 0; i < s.width; ++i)
-      if (const auto seg = intersect(s.camera.pixel_ray(i, j, s.width, s.height), s.box))
-        samples += double(step_count(seg->exit - seg->enter, s.step));
-  return samples;
 }
 
 // Seconds per render, NaN (with the reason in `why`) when the renderer failed.
@@ -226,10 +218,10 @@ int run_report_card(const CertifyOptions& o) {
     const bool node = std::ranges::find(e.without, "node") == e.without.end();
     const Scene s = speed_scene(o.quick, node);
     std::string why;
-    const double seconds = render_seconds(o, e, s, why), rate = samples_of(s) / seconds;
+    const double samples = frame_samples(s), seconds = render_seconds(o, e, s, why), rate = samples / seconds;
     if (e.name == "vrquad") vrquad_rate = rate;
     speed.push_back({e.name, std::to_string(s.width) + "^2", std::string(node ? "node" : "cell") + " " + std::to_string(o.quick ? 64 : 128) + "^3",
-                     num(s.step, 4), num(samples_of(s), 4), std::isfinite(seconds) ? num(seconds, 4) : "failed: " + why,
+                     num(s.step, 4), num(samples, 4), std::isfinite(seconds) ? num(seconds, 4) : "failed: " + why,
                      std::isfinite(rate) ? num(rate, 3) : "-", std::isfinite(rate) ? num(rate / vrquad_rate, 3) : "-"});
     summary.push_back({e.name, e.what, std::to_string(passed) + " of " + std::to_string(rows.size()), std::to_string(ruled_out),
                        std::to_string(classes_found), std::to_string(unreachable), speed.back()[6], speed.back()[7]});

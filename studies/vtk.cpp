@@ -50,6 +50,7 @@
 #include "support/experiment.hpp"
 #include "support/output.hpp"
 #include "support/scenes.hpp"
+#include "support/speed.hpp"
 #include "support/traversal.hpp"
 #include "support/verdict.hpp"
 
@@ -260,11 +261,7 @@ std::vector<Row> speed(const Options& o, const std::vector<std::string>& rendere
   s.field = Grid::random(Box{}, {n, n, n}, 2);
   s.width = s.height = o.quick ? 256 : 512;
   s.step = o.quick ? 1.0 / 256 : 1.0 / 1024;
-  double samples = 0;
-  for (std::size_t j = 0; j < s.height; ++j)
-    for (std::size_t i = 0; i < s.width; ++i)
-      if (const auto seg = intersect(s.camera.pixel_ray(i, j, s.width, s.height), s.box))
-        samples += double(step_count(seg->exit - seg->enter, s.step));
+  const double samples = frame_samples(s);
   double vrquad_rate = NAN;
   for (const auto& name : renderers) {
     double seconds = NAN;

@@ -49,9 +49,18 @@ std::vector<Defect> table3_defects();
 std::vector<Defect> field_defects();
 // Shading's defects (issue 13), for shaded scenes only: the shading protocol's.
 std::vector<Defect> shading_defects();
-// The three lists in that order (the controls first), and the defect with this id from them
-// (throws std::invalid_argument naming the ids).
+// The three lists in that order, the `controls` correct renderers first, and the defect with this
+// id from them (throws std::invalid_argument naming the ids).
+inline constexpr std::size_t controls = 2;
 std::vector<Defect> all_defects();
 Defect defect(const std::string& id);
+
+// Whether all_defects()[index] renders `scene`: shading's defects break the shaded emission and
+// render only shaded scenes, the others only unshaded ones (their stages do not shade); the
+// controls render both.
+inline bool shades(const Defect& d) { return d.id.starts_with("SH"); }
+inline bool renders(const Defect& d, std::size_t index, const Scene& scene) {
+  return index < controls || shades(d) == scene.shading.has_value();
+}
 
 }  // namespace vrquad::studies::mutations
