@@ -13,7 +13,7 @@ Conventions (the same as vrquad's, raycast/problem/*.hpp):
 Exit statuses an adapter uses: 0 written, 2 refused (the scene asks for what the renderer cannot
 express: raise Refusal), 3 the renderer failed.
 """
-import json, os, sys
+import argparse, json, os, sys
 
 import numpy as np
 
@@ -187,6 +187,25 @@ def write_raw(path, rgba):
     os.replace(tmp, path)
 
 
+def adapter_parser(doc):
+    """The arguments every adapter takes: SCENE VOLUME OUT and --timed N; add the adapter's own."""
+    p = argparse.ArgumentParser(description=doc.splitlines()[0])
+    p.add_argument("--timed", type=int, default=1, help="timed renders after the first; the fastest is reported")
+    p.add_argument("scene"); p.add_argument("volume"); p.add_argument("out")
+    return p
+
+
+def _attempt(name, what, render):
+    """render(); the exit status: 0, 2 for a Refusal, 3 for anything else the renderer raised."""
+    try:
+        render()
+        return 0
+    except Refusal as e:
+        print(f"{name}: refused: {e}", file=sys.stderr); return 2
+    except Exception as e:
+        print(f"{name}: {what} failed: {e!r}", file=sys.stderr); return 3
+
+
 def run_isolated(name, what, render, out):
     """render() in a forked child, so that a crash inside the renderer (a segfault in a GL driver)
     still ends in exit 3 and leaves no image behind; a Refusal raised there exits 2, any other
@@ -194,13 +213,7 @@ def run_isolated(name, what, render, out):
     sys.stdout.flush(); sys.stderr.flush()
     pid = os.fork()
     if pid == 0:
-        code = 0
-        try:
-            render()
-        except Refusal as e:
-            print(f"{name}: refused: {e}", file=sys.stderr); code = 2
-        except Exception as e:
-            print(f"{name}: {what} failed: {e!r}", file=sys.stderr); code = 3
+        code = _attempt(name, what, render)
         sys.stdout.flush(); sys.stderr.flush()
         os._exit(code)
     status = os.waitpid(pid, 0)[1]
@@ -209,3 +222,25 @@ def run_isolated(name, what, render, out):
         if os.path.exists(out + ".tmp"): os.remove(out + ".tmp")
         return 3
     return os.waitstatus_to_exitcode(status)
+
+
+def run_adapter(name, what, parser, prepare, render, isolate=True):
+    """An adapter's main: parse, then prepare(args) reads and checks all that can be refused before
+    the renderer starts (a Refusal, an unreadable volume or a malformed scene exits 2), then
+    render(args, *prepared), in a forked child (run_isolated) when isolate, else here with the same
+    exit statuses."""
+    args = parser.parse_args()
+    if args.timed < 1: parser.error("--timed must be at least 1")
+    try:
+        prepared = prepare(args)
+    except Refusal as e:
+        print(f"{name}: refused: {e}", file=sys.stderr); sys.exit(2)
+    except OSError as e:
+        print(f"{name}: refused: cannot read the volume: {e}", file=sys.stderr); sys.exit(2)
+    except (KeyError, IndexError, ValueError, TypeError, AttributeError) as e:
+        print(f"{name}: refused: malformed scene or volume: {e!r}", file=sys.stderr); sys.exit(2)
+    work = lambda: render(args, *prepared)  # noqa: E731
+    if isolate: sys.exit(run_isolated(name, what, work, args.out))
+    code = _attempt(name, what, work)
+    if code and os.path.exists(args.out + ".tmp"): os.remove(args.out + ".tmp")
+    sys.exit(code)

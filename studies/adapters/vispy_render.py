@@ -46,13 +46,13 @@ The fragment lands in our rgba32f framebuffer with the preset's blend (src_alpha
 for RGB, which over black gives rgb A = sum C_i a_i T_i, and (one, one_minus_src_alpha) for alpha, so
 the framebuffer's A is the shader's A (the preset's own alpha factor would store A^2).
 """
-import argparse, json, math, os, sys, time
+import json, math, os, sys, time
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from protocol import (Refusal, colors, effects_named, read_nrrd, read_scene, refuse_unless, rules,  # noqa: E402
-                      run_isolated, tf_eval)
+                      adapter_parser, run_adapter, tf_eval)
 
 LUT_LEN = 1024  # vispy.color.colormap.LUT_len: the colormap texture has this many texels
 
@@ -363,19 +363,11 @@ def prepare(args):
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--timed", type=int, default=1, help="timed renders after the first; the fastest is reported")
+    p = adapter_parser(__doc__)
     p.add_argument("--volume-format", choices=("default", "rgba32f"), default="default",
                    help="default: vispy 0.6's unsized volume texture; rgba32f: a float32 one (diagnostic)")
-    p.add_argument("scene"); p.add_argument("volume"); p.add_argument("out")
-    args = p.parse_args()
-    if args.timed < 1: p.error("--timed must be at least 1")
-    try:
-        sc, vol = prepare(args)
-    except Refusal as e:
-        print(f"vispy_render: refused: {e}", file=sys.stderr); sys.exit(2)
     # vispy/GL run in a child so that a crash inside the driver still ends in exit 3, no image left.
-    sys.exit(run_isolated("vispy_render", "vispy", lambda: render(args, sc, vol), args.out))
+    run_adapter("vispy_render", "vispy", p, prepare, render)
 
 if __name__ == "__main__":
     main()

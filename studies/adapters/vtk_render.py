@@ -11,12 +11,12 @@ What VTK itself does is left visible, not corrected: the FP mapper drops rays wi
 the volume's silhouette, trims 0.01 voxel off every face, composites in 15-bit fixed point; the
 GPU mapper's first sample is entry + d, its lookup tables are stretched by half a texel.
 """
-import argparse, ctypes, json, math, os, sys, time
+import ctypes, json, math, os, sys, time
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from protocol import Refusal, read_nrrd, run_isolated, tf_eval  # noqa: E402  (the shared protocol, next to this file)
+from protocol import Refusal, adapter_parser, read_nrrd, run_adapter, tf_eval  # noqa: E402  (the shared protocol, next to this file)
 
 # Transfer-function nodes over the data range. The GPU mapper sizes its lookup textures from the
 # node spacing (power of two, at most the GL texture limit, 16384 on llvmpipe) and looks them up
@@ -300,19 +300,11 @@ def render(args, sc, vol):
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = adapter_parser(__doc__)
     p.add_argument("--mapper", choices=("fp", "gpu"), required=True)
-    p.add_argument("--timed", type=int, default=1, help="timed renders after the first; the fastest is reported")
-    p.add_argument("scene"); p.add_argument("volume"); p.add_argument("out")
-    args = p.parse_args()
-    if args.timed < 1: p.error("--timed must be at least 1")
-    try:
-        sc, vol = prepare(args)
-    except Refusal as e:
-        print(f"vtk_render: refused: {e}", file=sys.stderr); sys.exit(2)
     # VTK runs in a child process so that a crash inside it (seen with unsupported GL versions:
     # a segfault) still ends in exit 3 and leaves no output behind.
-    sys.exit(run_isolated("vtk_render", "VTK", lambda: render(args, sc, vol), args.out))
+    run_adapter("vtk_render", "VTK", p, prepare, render)
 
 if __name__ == "__main__":
     main()

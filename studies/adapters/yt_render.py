@@ -65,13 +65,13 @@ How yt renders (sources read: /usr/lib/python3/dist-packages/yt/...):
     pixel. --perspective renders it anyway (alpha scaled by the central ray's length, pixels placed
     as above with width[2] = focal) to measure what that does.
 """
-import argparse, json, os, sys, time
+import json, os, sys, time
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from protocol import (Refusal, centering, colors, effects_named, read_nrrd, read_scene, refuse_unless,  # noqa: E402
-                      rules, tf_eval, trilinear, write_raw)
+                      adapter_parser, rules, run_adapter, tf_eval, trilinear, write_raw)
 
 TF_BINS = 16385  # yt's table nodes: linear interpolation between them (FIT_get_value)
 FIELD = ("stream", "scalar")
@@ -280,39 +280,28 @@ def render(args, sc, vol, cent):
                       "tf_bins": TF_BINS, "ray_length": view["length"]}))
 
 
+def prepare(args):
+    """Read and check everything that can be refused, before yt is touched (exit 2)."""
+    sc = read_scene(args.scene)
+    cent = check_scene(sc, args)
+    vol = read_nrrd(args.volume)
+    if args.vertices == "exact":
+        vr = vertex_grid(sc, vol, cent); srange = (float(vr.min()), float(vr.max()))
+    else:
+        srange = yt_vertex_range(vol.transpose(2, 1, 0))
+    view = camera_setup(sc, sc["lo"], sc["hi"])
+    tables(sc, *srange, view["length"])
+    return sc, vol, cent
+
+
 def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = adapter_parser(__doc__)
     p.add_argument("--vertices", choices=("exact", "yt"), default="exact",
                    help="exact: yt samples the scene's interpolant; yt: yt's own cell-to-vertex reconstruction")
     p.add_argument("--perspective", action="store_true", help="render perspective scenes although yt cannot faithfully")
-    p.add_argument("--timed", type=int, default=1, help="timed renders after the first; the fastest is reported")
-    p.add_argument("scene"); p.add_argument("volume"); p.add_argument("out")
-    args = p.parse_args()
-    if args.timed < 1: p.error("--timed must be at least 1")
-    try:
-        sc = read_scene(args.scene)
-        cent = check_scene(sc, args)
-        vol = read_nrrd(args.volume)
-        if args.vertices == "exact":
-            vr = vertex_grid(sc, vol, cent); srange = (float(vr.min()), float(vr.max()))
-        else:
-            srange = yt_vertex_range(vol.transpose(2, 1, 0))
-        view = camera_setup(sc, sc["lo"], sc["hi"])
-        tables(sc, *srange, view["length"])
-    except Refusal as e:
-        print(f"yt_render: refused: {e}", file=sys.stderr); sys.exit(2)
-    except OSError as e:
-        print(f"yt_render: refused: cannot read the volume: {e}", file=sys.stderr); sys.exit(2)
-    except (KeyError, IndexError, ValueError, TypeError, AttributeError) as e:
-        print(f"yt_render: refused: malformed scene or volume: {e!r}", file=sys.stderr); sys.exit(2)
-    try:
-        render(args, sc, vol, cent)
-    except Refusal as e:
-        print(f"yt_render: refused: {e}", file=sys.stderr); sys.exit(2)
-    except Exception as e:  # YtFailure, or anything yt raised
-        print(f"yt_render: yt failed: {e!r}", file=sys.stderr)
-        if os.path.exists(args.out + ".tmp"): os.remove(args.out + ".tmp")
-        sys.exit(3)
+    # yt's renderer is Cython on the CPU: no driver to crash, so it runs here (YtFailure or
+    # anything yt raised is exit 3).
+    run_adapter("yt_render", "yt", p, prepare, render, isolate=False)
 
 
 if __name__ == "__main__":
