@@ -171,7 +171,10 @@ struct GridRun {
 GridRun grid_run(const Options& o, Projection p, Shading::Estimator e, bool polynomial) {
   Scene cont;
   TrilinearPolynomial poly;
-  poly.coef = {0.1, 0.3, -0.2, 0.4, 0.5, -0.3, 0.2, 0.6};
+  // s >= 0.1 on the unit box (its least corner value, at (0, 1, 0)), so that tau = s is an
+  // extinction: with a constant term of 0.1 it dipped to -0.1 there, a negative extinction that
+  // Scene::validate now refuses. The constant moves neither the gradient nor the lighting.
+  poly.coef = {0.3, 0.3, -0.2, 0.4, 0.5, -0.3, 0.2, 0.6};
   if (polynomial) cont.field = poly;
   else cont.field = ZCosXY{};
   cont.camera = paper_camera(p, 0.4);

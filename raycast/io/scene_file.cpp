@@ -94,7 +94,7 @@ class Reader {
 // An opacity is a probability of absorption per reference step, in [0, 1]. Where alpha's values
 // are known without the field (tables, constants, ramps), a value outside is refused here, naming
 // the key; alpha = identity, sin or cos can leave [0, 1] only on some field's values, and is
-// checked where it is evaluated (TransferFunction, at the sample).
+// checked on the field's range by Scene::validate.
 void check_opacity(const Reader& r, const TransferFunction& alpha) {
   using K = TransferFunction::Kind;
   const auto in_range = [](double a) { return a >= 0 && a <= 1; };

@@ -4,6 +4,7 @@
 // A field is callable as s(p) for p in its box. Fields that are polynomial along straight rays say
 // so through along(ray), which returns s(x(l)) as a cubic in l; the exact solutions (exact.hpp) use
 // it. A trilinear polynomial restricted to a line is a cubic: each of x, y, z is linear in l.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -11,6 +12,7 @@
 #include <cstdio>
 #include <memory>
 #include <mutex>
+#include <numbers>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -55,6 +57,17 @@ struct TrilinearPolynomial {
     const auto& k = coef;
     return k[0] + k[1] * x + k[2] * y + k[3] * z + k[4] * x * y + k[5] * x * z + k[6] * y * z + k[7] * x * y * z;
   }
+  // The values s takes on box b: linear in each coordinate with the others held, s has its extremes
+  // at corners.
+  Interval range_on(const Box& b) const {
+    Interval out{HUGE_VAL, -HUGE_VAL};
+    for (int corner = 0; corner < 8; ++corner) {
+      const double v = (*this)(Vec3(corner & 1 ? b.hi.x() : b.lo.x(), corner & 2 ? b.hi.y() : b.lo.y(),
+                                    corner & 4 ? b.hi.z() : b.lo.z()));
+      out.lo = std::min(out.lo, v), out.hi = std::max(out.hi, v);
+    }
+    return out;
+  }
   std::optional<Cubic> along(const Ray& r) const {
     // Products of the linear factors x = ox + ux l, ... as coefficient arrays in l.
     using P = std::array<double, 4>;
@@ -77,6 +90,21 @@ struct TrilinearPolynomial {
 // s = z cos(xy), the field of eq. (50). Along a ray parallel to z it is linear in l.
 struct ZCosXY {
   double operator()(const Vec3& p) const { return p.z() * std::cos(p.x() * p.y()); }
+  // The values s takes on box b: z and w = xy vary independently, w over the range its corners
+  // span (xy is bilinear), cos w over that from its ends and the multiples of pi inside, and a
+  // product of two independent intervals has its extremes at their ends.
+  Interval range_on(const Box& b) const {
+    const double w[4] = {b.lo.x() * b.lo.y(), b.lo.x() * b.hi.y(), b.hi.x() * b.lo.y(), b.hi.x() * b.hi.y()};
+    const double w_lo = std::min({w[0], w[1], w[2], w[3]}), w_hi = std::max({w[0], w[1], w[2], w[3]});
+    double c_lo = std::min(std::cos(w_lo), std::cos(w_hi)), c_hi = std::max(std::cos(w_lo), std::cos(w_hi));
+    const double pi = std::numbers::pi;
+    if (w_hi - w_lo >= 2 * pi) c_lo = -1, c_hi = 1;
+    else
+      for (double k = std::ceil(w_lo / pi); k * pi <= w_hi; ++k)  // cos(k pi) = (-1)^k
+        std::fmod(std::abs(k), 2) == 0 ? c_hi = 1 : c_lo = -1;
+    const double p[4] = {b.lo.z() * c_lo, b.lo.z() * c_hi, b.hi.z() * c_lo, b.hi.z() * c_hi};
+    return {std::min({p[0], p[1], p[2], p[3]}), std::max({p[0], p[1], p[2], p[3]})};
+  }
   std::optional<Cubic> along(const Ray& r) const {
     if (r.direction.x() != 0 || r.direction.y() != 0) return std::nullopt;
     const double c = std::cos(r.origin.x() * r.origin.y());
@@ -222,6 +250,9 @@ class Grid {
   const Sizes& sizes() const { return sizes_; }
   Centering centering() const { return centering_; }
   const std::vector<double>& values() const { return samples_->values; }
+  // The least and greatest sample: the interpolant's range wherever it is evaluated (a trilinear
+  // cell's values are convex combinations of its corners, and the clamp outside repeats edge ones).
+  Interval value_range() const { return samples_->range; }
   // The trilinear polynomial this node-centred grid samples exactly, if it was made from one.
   const std::optional<TrilinearPolynomial>& sampled_polynomial() const { return polynomial_; }
   // Distance between neighbouring samples along each axis (the paper's cell size l).
@@ -240,8 +271,11 @@ class Grid {
   // The samples and what is derived from them, together: a grid stays the size it was without
   // shading (the one-ray caster's machine code depends on the Scene's layout).
   struct Samples {
-    explicit Samples(std::vector<double> v) : values(std::move(v)) {}
+    explicit Samples(std::vector<double> v) : values(std::move(v)) {
+      for (const double x : values) range.lo = std::min(range.lo, x), range.hi = std::max(range.hi, x);
+    }
     std::vector<double> values;
+    Interval range{HUGE_VAL, -HUGE_VAL};
     mutable std::once_flag once;
     mutable std::unique_ptr<const std::array<Grid, 3>> derived;
   };

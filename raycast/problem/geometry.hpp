@@ -26,6 +26,11 @@ struct Ray {
   Vec3 at(double l) const { return origin + l * direction; }
 };
 
+// A closed interval [lo, hi] of reals (a range of s, or of values a function takes).
+struct Interval {
+  double lo = 0, hi = 0;
+};
+
 // The part of a ray inside a box, l in [enter, exit], enter >= 0 (a camera inside the box starts
 // at l = 0).
 struct Segment {

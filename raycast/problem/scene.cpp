@@ -7,6 +7,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <variant>
 
 #include <vrquad/quadrature/text.hpp>
@@ -17,6 +18,69 @@ void require_caster_composition(const Composition& c) {
   detail::narrow<CasterTransmittances>(c.transmittance, "transmittance", c);
   detail::narrow<CasterSummations>(c.summation, "summation", c);
 }
+
+Interval field_range(const Scene& scene) {
+  Box sampled = scene.box;
+  sampled.lo += scene.effects.sample_offset;
+  sampled.hi += scene.effects.sample_offset;
+  return std::visit(
+      [&](const auto& f) {
+        if constexpr (std::is_same_v<std::decay_t<decltype(f)>, Grid>) return f.value_range();
+        else return f.range_on(sampled);
+      },
+      scene.field);
+}
+
+namespace {
+
+std::string interval_text(Interval i) {
+  std::string text(1, '[');  // not "[" + ...: GCC 12 warns of an overlap there (-Wrestrict, a false alarm)
+  return text.append(to_text(i.lo)).append(", ").append(to_text(i.hi)).append("]");
+}
+
+// Refuses a transfer function that is negative anywhere on s's range, naming its key in the scene
+// file: a table's entry where one is to blame, a constant's value, else the function itself.
+// `quantity` is what f is (extinction, emission); the range of s is the field's, so that a
+// function negative only where the field never goes stays legal.
+void require_nonnegative(const TransferFunction& f, Interval s, const std::string& key, const std::string& quantity) {
+  using K = TransferFunction::Kind;
+  const std::string where = "where the field takes its values (s in " + interval_text(s) + " on the box)";
+  if (f.kind() == K::opacity) {
+    const Interval a = f.opacity()->range_on(s);
+    if (!(a.lo >= 0 && a.hi <= 1))
+      throw std::invalid_argument(key + ".alpha: an opacity must lie in [0, 1] " + where + ", but alpha takes " +
+                                  interval_text(a) + " there");
+    return;
+  }
+  const std::vector<Interval> negative = f.negative_on(s, 4);
+  if (negative.empty()) return;
+  std::string cause = key;
+  const auto& x = f.table_x();
+  const auto& y = f.table_y();
+  if (f.kind() == K::constant) cause = key + ".value";
+  if (f.kind() == K::piecewise_linear || f.kind() == K::piecewise_constant) {
+    cause = key + ".scale";  // a negative scale turns positive entries negative
+    // Entry k sets f on (x_{k-1}, x_{k+1}) (linear) or [x_k, x_{k+1}) (constant), beyond the ends
+    // for the first and the last.
+    for (std::size_t k = 0; k < y.size() && f.scale() > 0; ++k) {
+      if (!(y[k] < 0)) continue;
+      const double lo = k == 0 ? -HUGE_VAL : (f.kind() == K::piecewise_linear ? x[k - 1] : x[k]);
+      const double hi = k + 1 == y.size() ? HUGE_VAL : x[k + 1];
+      if (std::any_of(negative.begin(), negative.end(), [&](Interval n) { return n.lo <= hi && n.hi >= lo; })) {
+        cause = key + ".y[" + std::to_string(k) + "]";
+        break;
+      }
+    }
+  }
+  std::string ranges;
+  for (std::size_t i = 0; i < std::min<std::size_t>(3, negative.size()); ++i)
+    ranges += (i ? ", " : "") + interval_text(negative[i]);
+  if (negative.size() > 3) ranges += ", ...";
+  throw std::invalid_argument(cause + ": " + quantity + " must be >= 0 " + where + ", but it is negative for s in " +
+                              ranges + " (least value " + to_text(f.range_on(s).lo) + ")");
+}
+
+}  // namespace
 
 void Scene::validate() const {
   const auto bad = [](const std::string& what) { throw std::invalid_argument("scene: " + what); };
@@ -40,6 +104,14 @@ void Scene::validate() const {
     // normal is not known.
     if (rules.outer == RuleChoice::of<PreIntegrated>()) bad("shading: the outer rule cannot be preintegrated (its table sees s, not n)");
   }
+  // A negative extinction makes T grow past 1 and the opacity negative, a negative emission
+  // subtracts light: neither is a volume any study can verify, and a sign typed wrong is the usual
+  // cause. Checked on the values the field can take, so a function negative elsewhere is legal.
+  const Interval s = field_range(*this);
+  require_nonnegative(tau, s, "scene.tau", "the extinction tau");
+  const bool grey = color[0] == color[1] && color[1] == color[2];
+  for (int c = 0; c < (grey ? 1 : 3); ++c)
+    require_nonnegative(color[c], s, grey ? "scene.color" : std::string("scene.color.") + "rgb"[c], "the emission C");
   camera.validate();
   try {
     require_caster_composition(rules);

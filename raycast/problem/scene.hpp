@@ -62,6 +62,11 @@ struct Scene {
   void validate() const;    // throws std::invalid_argument naming the bad member
 };
 
+// The values the field takes where the casters sample it (the box moved by effects.sample_offset),
+// exactly: a polynomial's or z cos(xy)'s extremes on that box in closed form (field.hpp), a grid's
+// least and greatest sample.
+Interval field_range(const Scene& scene);
+
 // A field's smoothness along rays bounds what a rule can reach: a grid's s has kinks at cell faces
 // (continuous, derivative jumps), a piecewise-linear transfer function adds kinks and a
 // piecewise-constant one jumps. A kink inside a step costs O(d^2) there, a jump O(d); a ray crosses

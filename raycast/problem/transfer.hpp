@@ -16,11 +16,14 @@
 #include <array>
 #include <cmath>
 #include <memory>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <vrquad/quadrature/text.hpp>
+
+#include "geometry.hpp"
 
 namespace vrquad {
 
@@ -99,6 +102,14 @@ class TransferFunction {
   const TransferFunction* opacity() const { return inner_.get(); }
   Kind kind() const { return kind_; }
   double scale() const { return scale_; }
+  // The values f takes for s in [s.lo, s.hi], its exact least and greatest: f is monotone between
+  // the points where it turns (table nodes, ramp ends, the extrema of sin and cos), so they sit at
+  // the ends or at those points. Scene::validate holds tau and C to >= 0 on the field's range.
+  Interval range_on(Interval s) const;
+  // Where f < 0 for s in [s.lo, s.hi]: the first `at_most` maximal intervals from below (the ends
+  // of each are where f crosses 0 or the bounds of s), for an error message to name.
+  std::vector<Interval> negative_on(Interval s, std::size_t at_most = 3) const;
+
   // True when f is affine in s on [lo, hi]: then tau(s(l)) is a cubic wherever s is (the exact
   // solutions integrate it in closed form). A ramp or a linear table is affine within one of its
   // pieces, the constant ends included.
@@ -154,6 +165,70 @@ class TransferFunction {
   std::vector<double> x_, y_;
   std::shared_ptr<const TransferFunction> inner_;
 };
+
+inline Interval TransferFunction::range_on(Interval s) const {
+  if (kind_ == Kind::opacity) {
+    const Interval a = inner_->range_on(s);  // tau = -ln(1 - alpha) / d_ref rises with alpha
+    if (!(a.lo >= 0 && a.hi <= 1))
+      throw std::domain_error("vrquad::TransferFunction: opacities [" + to_text(a.lo) + ", " + to_text(a.hi) +
+                              "] outside [0, 1]");
+    return {-std::log1p(-a.lo) * scale_, a.hi == 1 ? HUGE_VAL : -std::log1p(-a.hi) * scale_};
+  }
+  Interval out{(*this)(s.lo), (*this)(s.lo)};
+  const auto take = [&](double v) { out.lo = std::min(out.lo, v), out.hi = std::max(out.hi, v); };
+  take((*this)(s.hi));
+  if (kind_ == Kind::sin || kind_ == Kind::cos) {
+    // Extrema at s = pi/2 + k pi (sin) or k pi (cos), of value +-scale.
+    const double phase = kind_ == Kind::sin ? std::numbers::pi / 2 : 0;
+    if (s.hi - s.lo >= 2 * std::numbers::pi) return {-std::abs(scale_), std::abs(scale_)};
+    for (double k = std::ceil((s.lo - phase) / std::numbers::pi); phase + k * std::numbers::pi < s.hi; ++k)
+      take(std::fmod(std::abs(k), 2) == 0 ? scale_ : -scale_);
+    return out;
+  }
+  for (const double x : x_)  // a piecewise_constant's value on [x_k, ...) is its value at x_k
+    if (x > s.lo && x <= s.hi) take((*this)(x));
+  return out;
+}
+
+inline std::vector<Interval> TransferFunction::negative_on(Interval s, std::size_t at_most) const {
+  std::vector<Interval> out;
+  const auto add = [&](double lo, double hi) {
+    if (!out.empty() && out.back().hi >= lo) out.back().hi = std::max(out.back().hi, hi);
+    else if (out.size() < at_most) out.push_back({lo, hi});
+  };
+  switch (kind_) {
+    case Kind::opacity: return inner_->negative_on(s, at_most);  // tau < 0 exactly where alpha < 0
+    case Kind::sin:
+    case Kind::cos: {
+      // scale sin(t), t = s + phase, is negative on (a_k, a_k + pi): a_k = (2k - 1) pi for scale > 0,
+      // 2k pi for scale < 0.
+      if (scale_ == 0) return out;
+      const double phase = kind_ == Kind::sin ? 0 : std::numbers::pi / 2, first = scale_ > 0 ? -std::numbers::pi : 0;
+      const double pi = std::numbers::pi;
+      for (double k = std::floor((s.lo + phase - first) / (2 * pi)); out.size() < at_most; ++k) {
+        const double a = first + 2 * k * pi - phase;  // in s
+        if (a >= s.hi) break;
+        if (a + pi > s.lo) add(std::max(a, s.lo), std::min(a + pi, s.hi));
+      }
+      return out;
+    }
+    default: break;
+  }
+  // The rest is linear between the points where it turns, or constant after each node.
+  std::vector<double> knots{s.lo};
+  for (const double x : x_)
+    if (x > s.lo && x < s.hi) knots.push_back(x);
+  knots.push_back(s.hi);
+  for (std::size_t i = 0; i + 1 < knots.size(); ++i) {
+    const double a = knots[i], b = knots[i + 1];
+    const double fa = (*this)(a), fb = kind_ == Kind::piecewise_constant ? fa : (*this)(b);
+    if (fa < 0 && fb < 0) add(a, b);
+    else if (fa < 0) add(a, a + (b - a) * fa / (fa - fb));
+    else if (fb < 0) add(a + (b - a) * fa / (fa - fb), b);
+  }
+  if (kind_ == Kind::piecewise_constant && (*this)(s.hi) < 0) add(s.hi, s.hi);
+  return out;
+}
 
 // Emission per channel; the paper's bug #10 lived in the G and B lookups only, so each has its own.
 struct ColorTransfer {

@@ -77,6 +77,24 @@ double pixel_difference(const Image& coarse, const Image& fine, bool all_channel
   return m;
 }
 
+// Throws std::invalid_argument when no pixel ray of any level passes through the box: every image
+// is then empty, every E_i is 0 and no order can be fitted, whatever the renderer does. Decided by
+// the known solution's own rays and clipping (exact.hpp), so that a defect in the casters' geometry
+// is not taken for it; the search stops at the first ray that meets the box.
+void require_box_in_view(const Scene& s, const VerifyOptions& o) {
+  const std::size_t levels = o.refine == Refine::pixel ? o.levels : 1;
+  for (std::size_t level = 0, w = s.width, h = s.height; level < levels; ++level, w *= 2, h *= 2)
+    for (std::size_t j = 0; j < h; ++j)
+      for (std::size_t i = 0; i < w; ++i)
+        if (const auto seg = detail::reference_clip(detail::reference_pixel_ray(s.camera, i, j, w, h), s.box);
+            seg && seg->length() > 0)
+          return;
+  throw std::invalid_argument("vrquad::verify: the camera sees nothing of the box: no pixel ray meets it (box [" +
+                              to_text(s.box.lo.x()) + ", " + to_text(s.box.hi.x()) + "] x [" + to_text(s.box.lo.y()) +
+                              ", " + to_text(s.box.hi.y()) + "] x [" + to_text(s.box.lo.z()) + ", " +
+                              to_text(s.box.hi.z()) + "]), so every pixel is empty and nothing can be verified");
+}
+
 // Renders the sequence of Algorithm 1 and measures E_i at every level.
 // A RendererFailure ends the sequence: its message goes to *failure and the levels before it stay.
 std::vector<VerifyLevel> render_levels(const Scene& scene, const VerifyOptions& o, const Renderer& renderer,
@@ -181,6 +199,8 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
       throw std::invalid_argument("vrquad::verify: the finest grid would have " + sample_count_text(nodes) +
                                   " samples (more than 12 GB); use fewer levels");
   }
+
+  require_box_in_view(scene, o);
 
   VerifyResult out;
   out.expected = o.expected ? *o.expected

@@ -184,6 +184,11 @@ def test_scene_errors_name_the_key():
         vrquad.render({"field": {"type": "xyz"}, "step": float("nan")})
     with pytest.raises(TypeError, match="expected a dict"):
         vrquad.render(42)
+    # Physically invalid scenes (Scene::validate): a negative extinction on the field's values.
+    with pytest.raises(ValueError, match=r"scene\.tau\.value: the extinction tau must be >= 0"):
+        vrquad.render({"field": {"type": "xyz"}, "tau": {"type": "constant", "value": -1}})
+    with pytest.raises(ValueError, match="the camera sees nothing of the box"):
+        vrquad.verify({"field": {"type": "xyz"}, "camera": {"center": [10, 0, 0]}}, "step", levels=3)
     normal = vrquad.normalize_scene({"field": {"type": "xyz"}})
     assert normal["image"]["width"] == 32 and vrquad.normalize_scene(normal) == normal
 

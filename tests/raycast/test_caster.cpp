@@ -235,12 +235,16 @@ TEST_CASE("Multi-threaded images equal single-threaded ones bit for bit", "[rayc
       if (rule != "riemann" || jitter) CHECK(render(s).data != one.data);
     }
   }
-  // A failure on a worker thread reaches the caller: an opacity table above 1 is a domain error
-  // at the first sample (every pixel hits the box).
+  // A failure on a worker thread reaches the caller: a stage that throws at the first sample (every
+  // pixel hits the box). (An opacity table above 1 did so once; Scene::validate refuses it now.)
   Scene bad = small_scene();
-  bad.tau = TransferFunction::opacity_corrected(TransferFunction::constant(1.5), 0.1);
   bad.threads = 2;
-  CHECK_THROWS_AS(render(bad), std::domain_error);
+  struct Throwing : StandardStages {
+    double tau(const Scene&, double) const { throw std::domain_error("a sample failed"); }
+  };
+  CHECK_THROWS_AS((render_image<Riemann, Riemann, ExactExp>(bad, {}, {}, Throwing{})), std::domain_error);
+  bad.tau = TransferFunction::opacity_corrected(TransferFunction::constant(1.5), 0.1);
+  CHECK_THROWS_WITH(render(bad), Catch::Contains("scene.tau.alpha"));
 }
 
 TEST_CASE("A set cancel flag stops render and parallel_for on every thread, an unset one changes nothing", "[raycast][caster]") {

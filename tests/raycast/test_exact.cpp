@@ -194,14 +194,14 @@ TEST_CASE("The closed-form depth in one outer quadrature agrees with the nested 
   // Boost's depth limit (minutes per ray), so it runs at 1e-10. Each I_k is then within about 1e-10
   // of its share, the fast one within 1e-12, and the colours here are at most 1, so the two agree
   // to 1e-9 (ten times the nominal sum). The scenes: the example perspective_rgb.json (a trilinear
-  // polynomial, a ramp tau cut at its ends, colours identity, sin and a linear table), a random grid
+  // polynomial, a ramp tau cut at its ends, colours identity, a ramp and a linear table), a random grid
   // (cubic pieces between sample planes, tau = s), and a linear table tau on s = xyz.
   std::vector<Scene> scenes(3);
   {
     Scene& s = scenes[0];
     s.field = TrilinearPolynomial{{1, 2, 3, 4, 5, 6, 7, 8}};
     s.tau = TransferFunction::ramp(0, 36, 2);
-    s.color.rgb = {TransferFunction::identity(0.0277), TransferFunction::sine(0.5),
+    s.color.rgb = {TransferFunction::identity(0.0277), TransferFunction::ramp(4, 30, 0.5),
                    TransferFunction::piecewise_linear({0, 10, 36}, {1, 0.2, 0.6})};
     s.camera = perspective();
     s.camera.u_lo = s.camera.v_lo = -0.5;

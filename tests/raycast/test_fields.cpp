@@ -496,3 +496,125 @@ TEST_CASE("Grid cells: voxel coordinates, corners, fractions and the clamp", "[r
   CHECK(cell.to_voxel(Vec3(1.25, 2.5, 4)).x() == Approx(0));
   CHECK(cell.to_voxel(Vec3(1.75, 3.5, 6)).z() == Approx(1));
 }
+
+// ---------------------------------------------------------------------------------------------
+// Ranges: what Scene::validate holds tau and C to (issue 36)
+
+namespace {
+
+// The least and greatest of f on n + 1 equal points of [lo, hi], its nodes inside too.
+Interval sampled_range(const TransferFunction& f, Interval s, int n = 20000) {
+  Interval out{HUGE_VAL, -HUGE_VAL};
+  const auto take = [&](double t) { out.lo = std::min(out.lo, f(t)), out.hi = std::max(out.hi, f(t)); };
+  for (int i = 0; i <= n; ++i) take(s.lo + (s.hi - s.lo) * i / n);
+  for (const double x : f.table_x())
+    if (x >= s.lo && x <= s.hi) take(x);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("A transfer function's range_on and negative_on agree with dense sampling", "[raycast][fields]") {
+  using TF = TransferFunction;
+  Xoshiro256 rng(36);
+  const auto u = [&](double lo, double hi) { return lo + (hi - lo) * rng.uniform(); };
+  for (int trial = 0; trial < 200; ++trial) {
+    const double scale = u(-3, 3);
+    std::vector<double> x{u(-2, -1)}, y;
+    for (int k = 0; k < 4; ++k) x.push_back(x.back() + u(0.2, 1.2));
+    for (std::size_t k = 0; k < x.size(); ++k) y.push_back(u(-1, 2));
+    const std::vector<TF> fs{TF::identity(scale), TF::constant(scale), TF::ramp(x[0], x[1], scale), TF::sine(scale),
+                             TF::cosine(scale), TF::piecewise_linear(x, y, scale), TF::piecewise_constant(x, y, scale)};
+    const double a = u(-4, 4), b = a + (trial % 4 == 0 ? u(5, 9) : u(0, 3));
+    const Interval s{a, b};
+    for (const TF& f : fs) {
+      INFO("kind " << int(f.kind()) << ", s in [" << a << ", " << b << "], scale " << scale);
+      const Interval r = f.range_on(s), sampled = sampled_range(f, s);
+      // Every value lies in the range, and the range's ends are reached: f is Lipschitz with a
+      // constant below |scale| (4 / 0.2) here, so a grid of spacing (b - a) / 20000 comes within
+      // 20 |scale| (b - a) / 20000 of each (a jump of piecewise_constant is reached at its node).
+      const double reach = 20 * std::abs(scale) * (b - a) / 20000 + 1e-12;
+      CHECK(sampled.lo >= r.lo - 1e-12);
+      CHECK(sampled.hi <= r.hi + 1e-12);
+      CHECK(sampled.lo <= r.lo + reach);
+      CHECK(sampled.hi >= r.hi - reach);
+      // negative_on: each interval is where f < 0 (f <= 0 at its ends, < 0 inside), and every
+      // sampled point with f < 0 lies in one of them.
+      const auto negative = f.negative_on(s, 100);
+      CHECK(negative.empty() == (r.lo >= 0));
+      for (const Interval n : negative) {
+        CHECK(n.lo >= a);
+        CHECK(n.hi <= b);
+        CHECK(f(0.5 * (n.lo + n.hi)) <= 1e-12);
+      }
+      for (int i = 0; i <= 2000; ++i) {
+        const double t = a + (b - a) * i / 2000;
+        if (f(t) < -1e-9)
+          CHECK(std::any_of(negative.begin(), negative.end(), [&](Interval n) { return n.lo <= t && t <= n.hi; }));
+      }
+    }
+  }
+  // Hand-checked: sin on [-2, 1] is negative on [-2, 0) and takes [-1, sin 1]; -s on [-2, 1] < 0 on (0, 1].
+  const auto sin_negative = TF::sine().negative_on({-2, 1});
+  REQUIRE(sin_negative.size() == 1u);
+  CHECK(sin_negative[0].lo == -2);
+  CHECK(sin_negative[0].hi == Approx(0).margin(1e-15));
+  CHECK(TF::sine().range_on({-2, 1}).lo == -1);
+  CHECK(TF::sine().range_on({-2, 1}).hi == std::sin(1.0));
+  CHECK(TF::identity(-1).negative_on({-2, 1})[0].lo == 0);
+  CHECK(TF::cosine().negative_on({0, 10}, 3).size() == 2u);  // (pi/2, 3 pi/2), (5 pi/2, 7 pi/2)
+  CHECK(TF::cosine().negative_on({0, 100}, 3).size() == 3u); // at most as many as asked for
+  // An opacity-corrected table: tau rises with alpha; alpha outside [0, 1] is a domain error.
+  const TF tau = TF::opacity_corrected(TF::identity(), 0.5);
+  CHECK(tau.range_on({0.25, 0.5}).lo == Approx(-2 * std::log(0.75)));
+  CHECK(tau.range_on({0.25, 0.5}).hi == Approx(-2 * std::log(0.5)));
+  CHECK(std::isinf(tau.range_on({0, 1}).hi));
+  CHECK_THROWS_AS(tau.range_on({-0.5, 0.5}), std::domain_error);
+  CHECK(tau.negative_on({-0.5, 0.5}).size() == 1u);
+}
+
+TEST_CASE("A field's range on a box is its least and greatest value there", "[raycast][fields]") {
+  Xoshiro256 rng(3636);
+  const auto u = [&](double lo, double hi) { return lo + (hi - lo) * rng.uniform(); };
+  for (int trial = 0; trial < 30; ++trial) {
+    Box b;
+    for (int k = 0; k < 3; ++k) b.lo[k] = u(-2, 1), b.hi[k] = b.lo[k] + u(0.1, 1);
+    TrilinearPolynomial p;
+    for (double& c : p.coef) c = u(-2, 2);
+    const Interval pr = p.range_on(b), zr = ZCosXY{}.range_on(b);
+    // On a lattice of 81^3 points of the box, corners included.
+    Interval ps{HUGE_VAL, -HUGE_VAL}, zs{HUGE_VAL, -HUGE_VAL};
+    const int n = 80;
+    for (int k = 0; k <= n; ++k)
+      for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i) {
+          const Vec3 q = b.lo + (b.hi - b.lo).cwiseProduct(Vec3(i, j, k) / n);
+          ps.lo = std::min(ps.lo, p(q)), ps.hi = std::max(ps.hi, p(q));
+          zs.lo = std::min(zs.lo, ZCosXY{}(q)), zs.hi = std::max(zs.hi, ZCosXY{}(q));
+        }
+    // Every value inside, to rounding; the polynomial's ends are corner values, on the lattice.
+    CHECK(ps.lo >= pr.lo - 1e-12);
+    CHECK(ps.hi <= pr.hi + 1e-12);
+    CHECK(ps.lo == Approx(pr.lo).margin(1e-12));
+    CHECK(ps.hi == Approx(pr.hi).margin(1e-12));
+    CHECK(zs.lo >= zr.lo - 1e-12);
+    CHECK(zs.hi <= zr.hi + 1e-12);
+    // z cos(xy)'s ends are reached: |grad| <= 1 + |z y| + |z x| <= 9 on these boxes (coordinates in
+    // [-2, 2]), and each point of the box is within half a lattice diagonal (sqrt(3) / 160) of the
+    // lattice: 9 sqrt(3) / 160 < 0.1. A missed extremum of cos (+-1 inside the range of xy) is off
+    // by up to 2 |z|.
+    CHECK(zs.lo <= zr.lo + 0.1);
+    CHECK(zs.hi >= zr.hi - 0.1);
+  }
+  // Hand-checked: s = z cos(xy) on [0, 2]^2 x [1, 2]: xy in [0, 4] passes pi, so cos takes [-1, 1].
+  const Interval z = ZCosXY{}.range_on(Box{Vec3(0, 0, 1), Vec3(2, 2, 2)});
+  CHECK(z.lo == -2);
+  CHECK(z.hi == 2);
+  const Interval z1 = ZCosXY{}.range_on(Box{});  // the unit box: xy in [0, 1], cos in [cos 1, 1]
+  CHECK(z1.lo == 0);
+  CHECK(z1.hi == 1);
+  // A grid: its least and greatest sample.
+  const Grid g = Grid::random(Box{}, {3, 4, 5}, 7, -2, 1);
+  CHECK(g.value_range().lo == *std::min_element(g.values().begin(), g.values().end()));
+  CHECK(g.value_range().hi == *std::max_element(g.values().begin(), g.values().end()));
+}

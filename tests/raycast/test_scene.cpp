@@ -421,3 +421,43 @@ TEST_CASE("Grid sizes given as signed JSON integers are accepted", "[raycast][sc
   CHECK(error_of(j).empty());
   CHECK_NOTHROW(scene_from_json(j));
 }
+
+// Issue 36: a negative extinction or emission where the field takes its values is refused, naming
+// the key. s = 3x - 2 takes [-2, 1] on the unit box.
+TEST_CASE("Negative extinction and emission on the field's range are refused", "[raycast][scene]") {
+  const auto scene = [](json tau, json color = nullptr) {
+    json j = {{"field", {{"type", "trilinear"}, {"coefficients", {-2, 3, 0, 0, 0, 0, 0, 0}}}}, {"tau", tau}};
+    if (!color.is_null()) j["color"] = color;
+    return j;
+  };
+  CHECK(error_of(scene({{"type", "identity"}})) != "");  // s itself is negative on [-2, 0)
+  CHECK_THAT(error_of(scene({{"type", "identity"}, {"scale", -1}})),
+             Contains("scene.tau:") && Contains("extinction") && Contains("s in [-2, 1]") && Contains("[0, 1]"));
+  CHECK_THAT(error_of(scene({{"type", "constant"}, {"value", -1}})), Contains("scene.tau.value") && Contains("[-2, 1]"));
+  CHECK_THAT(error_of(scene({{"type", "sin"}})), Contains("scene.tau:") && Contains("negative for s in [-2, "));
+  CHECK_THAT(error_of(scene({{"type", "piecewise_linear"}, {"x", {0, 1}}, {"y", {0, -5}}})), Contains("scene.tau.y[1]"));
+  CHECK_THAT(error_of(scene({{"type", "piecewise_constant"}, {"x", {-3, 0}}, {"y", {-1, 1}}})), Contains("scene.tau.y[0]"));
+  CHECK_THAT(error_of(scene({{"type", "piecewise_linear"}, {"x", {0, 1}}, {"y", {1, 2}}, {"scale", -1}})),
+             Contains("scene.tau.scale"));
+  const json positive = {{"type", "constant"}, {"value", 1}};
+  CHECK_THAT(error_of(scene(positive, {{"type", "constant"}, {"value", -1}})),
+             Contains("scene.color.value") && Contains("emission"));
+  CHECK_THAT(error_of(scene(positive, {{"r", positive}, {"g", {{"type", "identity"}}}, {"b", positive}})),
+             Contains("scene.color.g:") && Contains("emission"));
+  // An opacity table is an opacity on the field's range.
+  CHECK_THAT(error_of(scene({{"type", "opacity"}, {"reference_step", 0.1}, {"alpha", {{"type", "identity"}}}})),
+             Contains("scene.tau.alpha") && Contains("[0, 1]"));
+  // Legal: negative only where the field never goes, or s >= 0 on the box.
+  CHECK(error_of(scene({{"type", "piecewise_linear"}, {"x", {1, 2, 3}}, {"y", {1, 0, -5}}})).empty());
+  CHECK(error_of(scene({{"type", "piecewise_linear"}, {"x", {-3, -2, 1}}, {"y", {-1, 0, 2}}})).empty());
+  CHECK(error_of(scene({{"type", "cos"}, {"scale", -1}})) != "");
+  json xyz = minimal();  // s = xyz in [0, 1] on the box: sin s >= 0 there
+  xyz["tau"] = {{"type", "sin"}};
+  CHECK(error_of(xyz).empty());
+  // The range is where the field is sampled: the box moved by the sample offset.
+  xyz["effects"] = {{"sample_offset", {-0.5, -0.5, -0.5}}};
+  CHECK_THAT(error_of(xyz), Contains("scene.tau:") && Contains("[-0.125, 0.125]"));
+  // A grid's samples bound its interpolant.
+  const json grid = {{"field", {{"type", "grid"}, {"source", "random"}, {"size", {3, 3, 3}}, {"range", {-1, 1}}}}};
+  CHECK_THAT(error_of(grid), Contains("scene.tau:") && Contains("extinction"));
+}

@@ -44,7 +44,7 @@ TEST_CASE("Shading where n is constant along every ray scales each ray's emissio
     INFO(projection);
     nlohmann::json j = {{"field", {{"type", "trilinear"}, {"coefficients", {3.3, 1, 2, -1, 0, 0, 0, 0}}}},
                         {"color", {{"r", {{"type", "identity"}, {"scale", 0.1}}}, {"g", {{"type", "constant"}, {"value", 0.5}}},
-                                   {"b", {{"type", "sin"}}}}},
+                                   {"b", {{"type", "piecewise_linear"}, {"x", {2, 7}}, {"y", {1, 0}}}}}},
                         {"tau", {{"type", "identity"}, {"scale", 0.2}}},
                         {"image", {{"width", 8}, {"height", 6}}}, {"step", 0.05}};
     if (std::string(projection) == "perspective")
@@ -105,7 +105,7 @@ TEST_CASE("Every gradient estimator shades a grid sampled from a trilinear polyn
   // gradient.hpp: each estimator is exact for a trilinear s (differences of a function linear
   // along an axis are its slope over any stencil), so the grid's shaded image is the polynomial's
   // to rounding, on an anisotropic grid.
-  const std::vector<double> coefficients{0.1, 0.3, -0.2, 0.4, 0.5, -0.3, 0.2, 0.6};
+  const std::vector<double> coefficients{0.3, 0.3, -0.2, 0.4, 0.5, -0.3, 0.2, 0.6};  // s >= 0.1: tau = s >= 0
   nlohmann::json j = {{"field", {{"type", "trilinear"}, {"coefficients", coefficients}}}, {"image", {{"width", 8}, {"height", 8}}}, {"step", 0.02},
                       {"shading", {{"ambient", 0.3}, {"diffuse", 0.7}, {"specular", 0.2}, {"light", {0.3, -0.2, -1}}}}};
   const Image analytic = render(scene_from_json(j));

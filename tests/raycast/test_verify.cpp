@@ -194,6 +194,31 @@ TEST_CASE("verify rejects options that do not apply", "[raycast][verify]") {
   CHECK(std::string(to_string(Refine::grid)) == "grid");
 }
 
+// Issue 36: a camera that misses the box makes every pixel of every level empty; verify says so
+// (invalid_argument: exit 2) instead of failing for want of levels above the floor.
+TEST_CASE("verify refuses a camera that sees nothing of the box", "[raycast][verify]") {
+  Scene s = xyz_scene("riemann");
+  s.camera.center = Vec3(10, 0, 0);
+  CHECK_THROWS_WITH(verify(s, step_options(4)), Catch::Contains("sees nothing") && Catch::Contains("every pixel is empty"));
+  VerifyOptions pixel = step_options(4);
+  pixel.refine = Refine::pixel;
+  CHECK_THROWS_AS(verify(s, pixel), std::invalid_argument);
+  // One pixel ray through the box is enough: a 1 x 1 image whose ray passes a corner of it.
+  s.camera.center = Vec3(-0.25, -0.25, 0);
+  s.camera.u_hi = s.camera.v_hi = 1.5;  // the pixel centre is at (0.5, 0.5): through the box
+  s.width = s.height = 1;
+  CHECK_NOTHROW(verify(s, step_options(3)));
+  // At a finer level only: the box lies between the coarse pixel centres.
+  Scene sliver = xyz_scene("riemann");
+  sliver.box = Box{Vec3(0.05, 0.05, 0), Vec3(0.1, 0.1, 1)};
+  sliver.width = sliver.height = 2;  // centres at 0.25 and 0.75; the 16 x 16 level has one at 0.09375
+  CHECK_THROWS_AS(verify(sliver, step_options(3)), std::invalid_argument);
+  VerifyOptions finer = step_options(4);
+  finer.refine = Refine::pixel;
+  finer.known_solution = false;
+  CHECK_NOTHROW(verify(sliver, finer));
+}
+
 TEST_CASE("max_difference compares R or all channels", "[raycast][verify]") {
   Image a(2, 1), b(2, 1);
   b.at(1, 0, 0) = 0.25;

@@ -47,3 +47,29 @@ if(EXISTS "${OUT}/negative.exr")
 endif()
 run(2 render ${OUT}/does_not_exist.json -o ${OUT}/none.exr)
 run(2 verify ${SCENES}/xyz.json --refine grid --out ${OUT}/grid_analytic)
+
+# Physically invalid scenes (issue 36): s = 3x - 2 takes [-2, 1] on the box; each row of the issue's
+# table exits 2 naming the key, and a camera that misses the box cannot be verified.
+set(field "\"field\": {\"type\": \"trilinear\", \"coefficients\": [-2, 3, 0, 0, 0, 0, 0, 0]}, \"image\": {\"width\": 4}")
+set(cases
+  "tau_scale|\"tau\": {\"type\": \"identity\", \"scale\": -1}|scene.tau: the extinction tau must be >= 0"
+  "tau_constant|\"tau\": {\"type\": \"constant\", \"value\": -1}|scene.tau.value:"
+  "tau_sin|\"tau\": {\"type\": \"sin\"}|scene.tau: .* negative for s in .-2, 0."
+  "tau_table|\"tau\": {\"type\": \"piecewise_linear\", \"x\": [0, 1], \"y\": [0, -5]}|scene.tau.y\\[1\\]:"
+  "color|\"tau\": {\"type\": \"constant\", \"value\": 1}, \"color\": {\"type\": \"constant\", \"value\": -1}|scene.color.value: the emission C")
+foreach(case IN LISTS cases)
+  string(REPLACE "|" ";" parts "${case}")
+  list(GET parts 0 name)
+  list(GET parts 1 keys)
+  list(GET parts 2 expected)
+  file(WRITE "${OUT}/invalid_${name}.json" "{${field}, ${keys}}")
+  run(2 render ${OUT}/invalid_${name}.json -o ${OUT}/invalid_${name}.exr)
+  if(NOT last_err MATCHES "${expected}")
+    message(FATAL_ERROR "invalid_${name}: the message does not match '${expected}': ${last_err}")
+  endif()
+endforeach()
+file(WRITE "${OUT}/blind.json" "{\"field\": {\"type\": \"xyz\"}, \"image\": {\"width\": 4}, \"camera\": {\"center\": [10, 0, 0]}}")
+run(2 verify ${OUT}/blind.json --levels 4 --out ${OUT}/blind)
+if(NOT last_err MATCHES "sees nothing of the box.*every pixel is empty")
+  message(FATAL_ERROR "blind camera: ${last_err}")
+endif()
