@@ -29,7 +29,8 @@ add_executable(vrquad_tests
   raycast/test_verify.cpp
   raycast/test_packet.cpp
   raycast/test_external.cpp
-  raycast/test_exact.cpp)
+  raycast/test_exact.cpp
+  raycast/test_reference_functions.cpp)
 target_link_libraries(vrquad_tests PRIVATE vrquad_test_main vrquad::quadrature vrquad::raycast vrquad_warnings)
 target_compile_options(vrquad_tests PRIVATE ${VRQUAD_TEST_OPTIMIZATION})
 # What most of the 15 units include, parsed once: Catch2 and the casters' headers took 2 to 4 s of

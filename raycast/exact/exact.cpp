@@ -89,7 +89,7 @@ const TrilinearPolynomial* grid_polynomial(const Grid& g, const Ray& local, doub
 }  // namespace
 
 double reference_value(const Grid& g, const Vec3& p) {
-  if (const auto* poly = grid_polynomial(g, p)) return (*poly)(p);
+  if (const auto* poly = grid_polynomial(g, p)) return double(reference_field(*poly, p));
   const auto& n = g.sizes();
   std::array<std::size_t, 3> first;
   std::array<Long, 3> frac;
@@ -141,12 +141,10 @@ std::optional<Cubic> reference_cubic(const Scene& scene, const Ray& local, doubl
   return std::visit(
       [&](const auto& f) -> std::optional<Cubic> {
         if constexpr (std::is_same_v<std::decay_t<decltype(f)>, Grid>) {
-          if (const auto* poly = grid_polynomial(f, local, length)) return poly->along(local);
+          if (const auto* poly = grid_polynomial(f, local, length)) return reference_along(*poly, local);
           return std::nullopt;
-        } else if constexpr (requires { f.along(local); }) {
-          return f.along(local);
         } else {
-          return std::nullopt;
+          return reference_along(f, local);
         }
       },
       scene.field);
@@ -188,7 +186,7 @@ std::pair<double, double> range_of(const Cubic& s, double a, double b) {
 bool cubic_depth(const TransferFunction& tau, const Cubic& s, double a, double b) {
   const double margin = 1e-9 * (b - a);
   const auto [lo, hi] = range_of(s, a + margin, b - margin);
-  return tau.affine_on(lo, hi);
+  return reference_affine_on(tau, lo, hi);
 }
 
 // int_a^b tau(s(l)) dl for s a cubic in l on [a, b].
@@ -196,13 +194,14 @@ double depth_of_cubic(const TransferFunction& tau, const Cubic& s, double a, dou
   using K = TransferFunction::Kind;
   const double w = b - a;
   if (w <= 0) return 0;
-  if (cubic_depth(tau, s, a, b)) return gauss_legendre2([&](double l) { return tau(s(l)); }, a, b);
+  const auto f = [&](double l) { return double(reference_transfer(tau, s(l))); };
+  if (cubic_depth(tau, s, a, b)) return gauss_legendre2(f, a, b);
   if ((tau.kind() == K::sin || tau.kind() == K::cos) && s.degree() <= 1) {
     const double slope = s.c[1], s_mid = s((a + b) / 2), half = slope * w / 2;
     const double mean = half == 0 ? 1 : std::sin(half) / half;  // int over [a, b] = w mean f(s_mid)
     return tau.scale() * w * mean * (tau.kind() == K::sin ? std::sin(s_mid) : std::cos(s_mid));
   }
-  return adaptive_integral([&](double l) { return tau(s(l)); }, a, b);
+  return adaptive_integral(f, a, b);
 }
 
 }  // namespace
@@ -243,10 +242,10 @@ std::vector<double> smooth_pieces(const Scene& scene, const Ray& ray, Segment se
     std::sort(cuts.begin(), cuts.end());
   }
   for (double& l : cuts) l -= seg.enter;
-  std::vector<double> levels = scene.tau.breakpoints();
+  std::vector<double> levels = reference_breakpoints(scene.tau);
   if (with_colour)
     for (const auto& c : scene.color.rgb)
-      for (double x : c.breakpoints()) levels.push_back(x);
+      for (double x : reference_breakpoints(c)) levels.push_back(x);
   if (levels.empty()) return cuts;
   const ReferencePath path(scene, ray, seg, 0);
   std::vector<double> out{cuts.front()};
@@ -270,7 +269,7 @@ class PieceDepths {
       : tau_(scene.tau), path_(scene, ray, seg, 0),
         cubic_(reference_cubic(scene, Ray{ray.at(seg.enter) + scene.effects.sample_offset, ray.direction}, seg.length())),
         // Between two sample planes a grid's s is its cell's trilinear polynomial on the ray: a cubic.
-        grid_(std::holds_alternative<Grid>(scene.field)), grid_cubic_(grid_ && tau_.affine_on(-HUGE_VAL, HUGE_VAL)) {}
+        grid_(std::holds_alternative<Grid>(scene.field)), grid_cubic_(grid_ && reference_affine_on(tau_, -HUGE_VAL, HUGE_VAL)) {}
 
   // A piece shorter than 1e-12 of the segment (where the ray grazes a breakpoint, s may straddle it
   // by rounding along the whole piece) counts as cubic: anything integrates it to within its
@@ -290,7 +289,7 @@ class PieceDepths {
   }
   // int_a^l tau(s) for l in a piece [a, b] on which cubic_on(a, b).
   double within(double a, double l) const {
-    if (cubic_) return gauss_legendre2([this](double x) { return tau_((*cubic_)(x)); }, a, l);
+    if (cubic_) return gauss_legendre2([this](double x) { return path_.tau((*cubic_)(x)); }, a, l);
     return gauss_legendre2([this](double x) { return path_.tau(path_.scalar(x)); }, a, l);
   }
 
@@ -326,8 +325,8 @@ namespace {
 // grid. At a sample plane (where the slope jumps, a cut of the reference) the cell above.
 double reference_slope(const Grid& g, const Vec3& p, int k) {
   const std::size_t n = g.sizes()[k];
-  const double lo = g.box().lo[k], h = g.cell_size()[k];
   const double offset = g.centering() == Centering::node ? 0 : 0.5;
+  const double lo = g.box().lo[k], h = (g.box().hi[k] - lo) / (double(n) - 1 + 2 * offset);  // n - 1 or n cells
   const double x = (p[k] - lo) / h - offset;  // in samples
   if (x < -1e-9 || x > double(n - 1) + 1e-9) return 0;  // as gradient.hpp's interpolant_gradient
   const double first = std::min(std::floor(x), double(n - 2));
@@ -336,29 +335,16 @@ double reference_slope(const Grid& g, const Vec3& p, int k) {
   return (reference_value(g, b) - reference_value(g, a)) / h;
 }
 
-// grad s at p for the known solution of a shaded scene, derived again here (the header): a
-// trilinear polynomial is linear along each axis, so ds/dx_k is its difference over a unit step
-// along x_k; eq. 50's by the chain rule; a grid's interpolant by reference_slope. A grid made from
+// grad s at p for the known solution of a shaded scene, derived again here (the header): the
+// analytic fields' by reference_gradient_of, a grid's interpolant by reference_slope. A grid made from
 // a trilinear polynomial is that polynomial inside its box, and each estimator of gradient.hpp is
 // exact for it there (differences of a function linear along the axis, over any stencil, are its
 // slope). Empty for the difference estimators on other grids.
 std::optional<Vec3> reference_gradient(const Scene& scene, const Vec3& p) {
-  const auto linear_slopes = [&](const TrilinearPolynomial& f) {
-    Vec3 g;
-    for (int k = 0; k < 3; ++k) {
-      Vec3 a = p, b = p;
-      a[k] -= 0.5, b[k] += 0.5;
-      g[k] = f(b) - f(a);
-    }
-    return g;
-  };
-  if (const auto* f = std::get_if<TrilinearPolynomial>(&scene.field)) return linear_slopes(*f);
-  if (std::holds_alternative<ZCosXY>(scene.field)) {
-    const double x = p.x(), y = p.y(), z = p.z();
-    return Vec3(-z * y * std::sin(x * y), -z * x * std::sin(x * y), std::cos(x * y));
-  }
+  if (const auto* f = std::get_if<TrilinearPolynomial>(&scene.field)) return reference_gradient_of(*f, p);
+  if (const auto* f = std::get_if<ZCosXY>(&scene.field)) return reference_gradient_of(*f, p);
   const Grid& g = std::get<Grid>(scene.field);
-  if (const auto* poly = grid_polynomial(g, p)) return linear_slopes(*poly);
+  if (const auto* poly = grid_polynomial(g, p)) return reference_gradient_of(*poly, p);
   if (scene.shading->gradient != Shading::Estimator::analytic) return std::nullopt;
   return Vec3(reference_slope(g, p, 0), reference_slope(g, p, 1), reference_slope(g, p, 2));
 }
@@ -373,7 +359,7 @@ Vec3 known_gradient(const Scene& scene, const Vec3& p) {
 
 // The shading factor at l (segment-relative) along the reference path, seen from view.
 double shading_factor(const ReferencePath& path, const Shading& shading, const Vec3& view, double l) {
-  return shading.factor(known_gradient(*path.scene, path.start + l * path.direction), view);
+  return reference_shading_factor(shading, known_gradient(*path.scene, path.start + l * path.direction), view);
 }
 
 // The integrand of a shaded ray piece [a, a + span] for reference_vri. Its "scalar" is the arc
@@ -454,7 +440,7 @@ Rgba exact_ray(const Scene& scene, Ray ray) {
     const TransferFunction& C = scene.color[c];
     if (C.kind() == TransferFunction::Kind::constant && !shading) {
       out[c] = C.scale() * opacity;
-    } else if (c > 0 && C == scene.color[c - 1]) {
+    } else if (c > 0 && detail::reference_same(C, scene.color[c - 1])) {
       out[c] = out[c - 1];
     } else {
       const detail::ReferencePath path(scene, ray, *seg, c);

@@ -23,7 +23,9 @@
 // definitions (camera.hpp's header, the box, field.hpp's layout), in long double and deliberately
 // plainly: the image-plane point and a normalized direction, a plane test per face, the corner-
 // weighted sum of the eight samples. A grid sampled from a trilinear polynomial is evaluated as
-// that polynomial. What is shared is only the scene's data and its transfer functions.
+// that polynomial. The transfer functions, the analytic fields, their gradients and the lighting
+// are evaluated by reference_functions.hpp, again from their definitions. What is shared with the
+// casters is only the scene's data (raycast/README.md, "What the known solutions share").
 #include <cstddef>
 #include <optional>
 #include <type_traits>
@@ -36,6 +38,8 @@
 #include <vrquad/raycast/problem/image.hpp>
 #include <vrquad/raycast/problem/scene.hpp>
 
+#include "reference_functions.hpp"
+
 // Compiled once, in exact.cpp: the adaptive integrals (Boost.Math's Gauss-Kronrod) cost every
 // including unit seconds.
 namespace vrquad {
@@ -43,8 +47,6 @@ namespace vrquad {
 namespace detail {
 
 // --- The reference's own geometry (see the header). ---
-
-using Long = long double;
 
 // The ray through image-plane point (u, v): from the plane point along forward (parallel), or from
 // the eye center - focal forward through it (perspective), with the direction scaled to unit
@@ -89,12 +91,12 @@ struct ReferencePath {
     return std::visit(
         [&](const auto& f) {
           if constexpr (std::is_same_v<std::decay_t<decltype(f)>, Grid>) return reference_value(f, p);
-          else return f(p);
+          else return double(reference_field(f, p));
         },
         scene->field);
   }
-  double tau(double s) const { return scene->tau(s); }
-  double color(double s) const { return scene->color[channel](s); }
+  double tau(double s) const { return double(reference_transfer(scene->tau, s)); }
+  double color(double s) const { return double(reference_transfer(scene->color[channel], s)); }
 };
 
 // Ray pieces [l_k, l_k+1] (segment-relative) on which the integrands are smooth: cut at a grid's

@@ -1,9 +1,9 @@
 #pragma once
 // Scalar fields s(x, y, z): the manufactured analytic fields of the paper and trilinear grids.
 //
-// A field is callable as s(p) for p in its box. Fields that are polynomial along straight rays say
-// so through along(ray), which returns s(x(l)) as a cubic in l; the exact solutions (exact.hpp) use
-// it. A trilinear polynomial restricted to a line is a cubic: each of x, y, z is linear in l.
+// A field is callable as s(p) for p in its box. Where a field is a polynomial along a straight ray
+// (a trilinear polynomial on any: each of x, y, z is linear in l; z cos(xy) along z), the known
+// solutions work with it as a Cubic in l, which they derive themselves (exact/reference_functions.hpp).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -68,26 +68,9 @@ struct TrilinearPolynomial {
     }
     return out;
   }
-  std::optional<Cubic> along(const Ray& r) const {
-    // Products of the linear factors x = ox + ux l, ... as coefficient arrays in l.
-    using P = std::array<double, 4>;
-    const auto lin = [&](int k) { return P{r.origin[k], r.direction[k], 0, 0}; };
-    const auto mul = [](const P& a, const P& b) {
-      P out{0, 0, 0, 0};
-      for (int i = 0; i < 4; ++i)
-        for (int j = 0; i + j < 4; ++j) out[i + j] += a[i] * b[j];
-      return out;
-    };
-    const P x = lin(0), y = lin(1), z = lin(2), xy = mul(x, y);
-    const std::array<P, 8> basis{P{1, 0, 0, 0}, x, y, z, xy, mul(x, z), mul(y, z), mul(xy, z)};
-    Cubic s;
-    for (int b = 0; b < 8; ++b)
-      for (int i = 0; i < 4; ++i) s.c[i] += coef[b] * basis[b][i];
-    return s;
-  }
 };
 
-// s = z cos(xy), the field of eq. (50). Along a ray parallel to z it is linear in l.
+// s = z cos(xy), the field of eq. (50).
 struct ZCosXY {
   double operator()(const Vec3& p) const { return p.z() * std::cos(p.x() * p.y()); }
   // The values s takes on box b: z and w = xy vary independently, w over the range its corners
@@ -104,11 +87,6 @@ struct ZCosXY {
         std::fmod(std::abs(k), 2) == 0 ? c_hi = 1 : c_lo = -1;
     const double p[4] = {b.lo.z() * c_lo, b.lo.z() * c_hi, b.hi.z() * c_lo, b.hi.z() * c_hi};
     return {std::min({p[0], p[1], p[2], p[3]}), std::max({p[0], p[1], p[2], p[3]})};
-  }
-  std::optional<Cubic> along(const Ray& r) const {
-    if (r.direction.x() != 0 || r.direction.y() != 0) return std::nullopt;
-    const double c = std::cos(r.origin.x() * r.origin.y());
-    return Cubic{{c * r.origin.z(), c * r.direction.z(), 0, 0}};
   }
 };
 

@@ -5,6 +5,7 @@
 #include <limits>
 #include <span>
 #include <stdexcept>
+#include <type_traits>
 
 #include <vrquad/quadrature/text.hpp>
 
@@ -40,8 +41,8 @@ int scalar_degree_along_rays(const Scene& s) {
       const Ray ray = s.camera.pixel_ray(i, j, s.width, s.height);
       const auto cubic = std::visit(
           [&](const auto& f) -> std::optional<Cubic> {
-            if constexpr (requires { f.along(ray); }) return f.along(ray);
-            else return std::nullopt;
+            if constexpr (std::is_same_v<std::decay_t<decltype(f)>, Grid>) return std::nullopt;
+            else return detail::reference_along(f, ray);
           },
           s.field);
       if (!cubic) return -1;

@@ -247,6 +247,29 @@ TEST_CASE("Multi-threaded images equal single-threaded ones bit for bit", "[rayc
   CHECK_THROWS_WITH(render(bad), Catch::Contains("scene.tau.alpha"));
 }
 
+// for_each_pixel is shared by the one-ray caster and the known solutions (raycast/README.md, "What
+// the known solutions share"): a pixel skipped, swapped or computed twice would agree between them.
+TEST_CASE("for_each_pixel computes every pixel once and puts it in its place, on any thread count", "[raycast][caster]") {
+  for (const unsigned threads : {1u, 2u, 3u, 8u})
+    for (const auto& [w, h] : std::vector<std::pair<std::size_t, std::size_t>>{{1, 1}, {5, 3}, {3, 17}, {33, 9}}) {
+      std::atomic<std::size_t> calls{0};
+      const Image im = for_each_pixel(w, h, threads, [&](std::size_t i, std::size_t j) {
+        ++calls;
+        return Rgba{double(i), double(j), double(j * w + i), 1};
+      });
+      CHECK(calls == w * h);
+      REQUIRE(im.width == w);
+      REQUIRE(im.height == h);
+      for (std::size_t j = 0; j < h; ++j)
+        for (std::size_t i = 0; i < w; ++i) {
+          CHECK(im.at(i, j, 0) == double(i));
+          CHECK(im.at(i, j, 1) == double(j));
+          CHECK(im.at(i, j, 2) == double(j * w + i));
+          CHECK(im.at(i, j, 3) == 1.0);
+        }
+    }
+}
+
 TEST_CASE("A set cancel flag stops render and parallel_for on every thread, an unset one changes nothing", "[raycast][caster]") {
   Scene s = small_scene();
   s.threads = 2;

@@ -123,7 +123,9 @@ TEST_CASE("The reference interpolant agrees with the grid's, inside and outside 
   const TrilinearPolynomial poly{{8, 5, 6, 7, 2, 3, 4, 1}};
   const Grid g = Grid::sample(poly, box, {2, 2, 2});
   REQUIRE(g.sampled_polynomial());
-  CHECK(detail::reference_value(g, Vec3(0.25, 1.5, 2.2)) == poly(Vec3(0.25, 1.5, 2.2)));
+  // The reference's own evaluation (long double, rounded once) and the field's: the sum of |terms|
+  // there is 50, each side within a few eps of it.
+  CHECK(detail::reference_value(g, Vec3(0.25, 1.5, 2.2)) == Approx(poly(Vec3(0.25, 1.5, 2.2))).margin(16 * eps * 50));
   CHECK(detail::reference_value(g, Vec3(0.25, 1.5, 2.7)) == g(Vec3(0.25, 1.5, 2.7)));
   CHECK(g.refined().sampled_polynomial());
   CHECK_FALSE(Grid::sample(poly, box, {2, 2, 2}, Centering::cell).sampled_polynomial());

@@ -68,7 +68,7 @@ TEST_CASE("TrilinearPolynomial along a ray is the field restricted to the ray", 
     TrilinearPolynomial p;
     for (double& c : p.coef) c = 4 * rng.uniform() - 2;
     const Ray ray{Vec3(2 * rng.uniform() - 0.5, 2 * rng.uniform() - 0.5, 2 * rng.uniform() - 0.5), random_direction(rng)};
-    const auto cubic = p.along(ray);
+    const auto cubic = detail::reference_along(p, ray);
     REQUIRE(cubic);
     CHECK(cubic->degree() <= 3);
     for (int k = 0; k < 5; ++k) {
@@ -84,14 +84,14 @@ TEST_CASE("TrilinearPolynomial along a ray is the field restricted to the ray", 
     }
   }
   // The default s = xyz along z at (x, y) is exactly xy l: degree 1 (the verify code relies on it).
-  const auto c = TrilinearPolynomial{}.along(Ray{Vec3(0.5, 0.25, 0), Vec3(0, 0, 1)});
+  const auto c = detail::reference_along(TrilinearPolynomial{}, Ray{Vec3(0.5, 0.25, 0), Vec3(0, 0, 1)});
   REQUIRE(c);
   CHECK(c->degree() == 1);
   CHECK(c->c[0] == 0.0);
   CHECK(c->c[1] == 0.125);
   // A diagonal ray through the origin: s = (l/sqrt3)^3, a pure cubic.
   const double r3 = 1 / std::sqrt(3.0);
-  const auto d = TrilinearPolynomial{}.along(Ray{Vec3(0, 0, 0), Vec3(r3, r3, r3)});
+  const auto d = detail::reference_along(TrilinearPolynomial{}, Ray{Vec3(0, 0, 0), Vec3(r3, r3, r3)});
   REQUIRE(d);
   CHECK(d->degree() == 3);
   CHECK(d->c[3] == Approx(r3 * r3 * r3).epsilon(4 * eps));  // three products: 3 roundings
@@ -105,14 +105,14 @@ TEST_CASE("ZCosXY takes its values and is linear along z-parallel rays only", "[
 
   // Along +z from (x, y, z0): s = cos(xy) (z0 + l).
   const Ray up{Vec3(0.5, 2, 0.25), Vec3(0, 0, 1)};
-  const auto c = f.along(up);
+  const auto c = detail::reference_along(f, up);
   REQUIRE(c);
   CHECK(c->degree() == 1);
   CHECK(c->c[0] == std::cos(1.0) * 0.25);
   CHECK(c->c[1] == std::cos(1.0));
   // Along -z: the slope changes sign.
   const Ray down{Vec3(0.3, 0.6, 1), Vec3(0, 0, -1)};
-  const auto cd = f.along(down);
+  const auto cd = detail::reference_along(f, down);
   REQUIRE(cd);
   CHECK(cd->c[1] == -std::cos(0.18));
   for (double l : {0.0, 0.1, 0.5, 0.99}) {
@@ -121,9 +121,9 @@ TEST_CASE("ZCosXY takes its values and is linear along z-parallel rays only", "[
     CHECK((*cd)(l) == Approx(f(down.at(l))).epsilon(4 * eps).margin(4 * eps));
   }
   // Any x or y component makes s non-polynomial in l.
-  CHECK_FALSE(f.along(Ray{Vec3(0, 0, 0), Vec3(1, 0, 0)}));
-  CHECK_FALSE(f.along(Ray{Vec3(0, 0, 0), Vec3(0, 1, 0)}));
-  CHECK_FALSE(f.along(Ray{Vec3(0, 0, 0), Vec3(0, 0.6, 0.8)}));
+  CHECK_FALSE(detail::reference_along(f, Ray{Vec3(0, 0, 0), Vec3(1, 0, 0)}));
+  CHECK_FALSE(detail::reference_along(f, Ray{Vec3(0, 0, 0), Vec3(0, 1, 0)}));
+  CHECK_FALSE(detail::reference_along(f, Ray{Vec3(0, 0, 0), Vec3(0, 0.6, 0.8)}));
 }
 
 // ---------------------------------------------------------------------------------------------
