@@ -27,6 +27,8 @@
 //   - trapezoid x trapezoid: a defect with an O(d) error (#12: one step of d missing) hides under
 //     Riemann's own O(d) error and shows only against a rule of higher order;
 //   - opacity near 1: early termination at 0.95 (Voreen) changes nothing on rays that never get there.
+//   - a colour table of three nodes whose last segment S reaches (S in [14.7, 49.7], nodes at 5, 30,
+//     50): a lookup that never returns the last segment (LUT) reads a one-segment table right.
 #include "mutations.hpp"
 
 #include <algorithm>
@@ -76,9 +78,10 @@ Scene paper_scene(bool quick) {
 }
 
 // The full protocol's scene: distinct coefficients over [0.5,1.5] x [0.25,1.25] x [0.25,1.25],
-// tau = s / 10 (optical depth 1.95 to 4.05 along z, opacity 0.86 to 0.983), colours rising, falling and
-// flat in s; `flat_colors` gives per-channel constants instead (closed-form exact rays for the
-// pixel tests, which need exact values at every corner of every level).
+// tau = s / 10 (optical depth 1.95 to 4.05 along z, opacity 0.86 to 0.983), colours rising, falling
+// (with a kink at s = 30: a kink costs O(d^2), scene.hpp, so k = 2 holds) and flat in s;
+// `flat_colors` gives per-channel constants instead (closed-form exact rays for the pixel tests,
+// which need exact values at every corner of every level).
 Scene distinct_scene(Projection projection, bool flat_colors, bool quick) {
   Scene s;
   s.box = Box{Vec3(0.5, 0.25, 0.25), Vec3(1.5, 1.25, 1.25)};
@@ -87,7 +90,7 @@ Scene distinct_scene(Projection projection, bool flat_colors, bool quick) {
   if (flat_colors)
     s.color.rgb = {TransferFunction::constant(1), TransferFunction::constant(0.6), TransferFunction::constant(0.3)};
   else
-    s.color.rgb = {TransferFunction::ramp(5, 50), TransferFunction::piecewise_linear({5, 50}, {1, 0.2}),
+    s.color.rgb = {TransferFunction::ramp(5, 50), TransferFunction::piecewise_linear({5, 30, 50}, {1, 0.5, 0.2}),
                    TransferFunction::constant(0.5)};
   // Parallel: the window is the box's front face. Perspective: the eye 1.75 before the front face,
   // the window small enough that every ray enters through it (no silhouette in the image, where I

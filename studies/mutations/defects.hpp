@@ -259,6 +259,32 @@ struct CellCentredTexcoords : StandardStages {
   double color(const Scene& s, int c, double v) const { return s.color[c](table(v)); }
 };
 
+// A table lookup rewritten as a bisection with its upper end one node short (issue 37): the search
+// over [0, n - 2) instead of [0, n - 1) never returns the last segment, so a table of three or more
+// nodes extrapolates its second-to-last piece over the last one (a piecewise-constant table holds
+// its second-to-last value there). The ends' clamps are kept, and a two-node table, with one
+// segment, is read right. It passed every study while the known solutions evaluated the tables
+// through the same TransferFunction as the caster.
+struct LastSegmentMissed : StandardStages {
+  static double lookup(const TransferFunction& f, double v) {
+    using K = TransferFunction::Kind;
+    if (f.kind() == K::opacity) return -std::log1p(-lookup(*f.opacity(), v)) * f.scale();
+    const auto& x = f.table_x();
+    const auto& y = f.table_y();
+    if ((f.kind() != K::piecewise_linear && f.kind() != K::piecewise_constant) || x.size() < 3 || v <= x.front() ||
+        v >= x.back())
+      return f(v);
+    std::size_t lo = 0, hi = x.size() - 2;  // the defect: x.size() - 1
+    while (hi - lo > 1) {
+      const std::size_t mid = (lo + hi) / 2;
+      (x[mid] <= v ? lo : hi) = mid;
+    }
+    if (f.kind() == K::piecewise_constant) return f.scale() * y[lo];
+    return f.scale() * (y[lo] + (v - x[lo]) / (x[lo + 1] - x[lo]) * (y[lo + 1] - y[lo]));
+  }
+  double tau(const Scene& s, double v) const { return lookup(s.tau, v); }
+  double color(const Scene& s, int c, double v) const { return lookup(s.color[c], v); }
+};
 
 // --- Shading's defects (issue 13): each derives from ShadedStages and breaks one part of the
 // shaded emission, grad s (gradient) or its lighting (lighting).

@@ -19,6 +19,10 @@ std::vector<Defect> field_defects() {
       {"ERT", "Early termination at opacity 0.95 (Voreen)", "termination", "", "", "opacity stays below 0.53 in Table 3's scene",
        render_with<TerminationThreshold>},
       {"TEX", "Cell-centred texture coordinates without eq. 51 (Voreen)", "texture coordinates", "", "", "", render_with<CellCentredTexcoords>},
+      {"LUT", "Table lookup never returns the last segment (a bisection one node short)", "transfer function", "", "",
+       "a table of two nodes has one segment and is read right; it moved the known solution with it while the reference "
+       "evaluated the tables through the caster's TransferFunction",
+       render_with<LastSegmentMissed>},
   };
 }
 
