@@ -27,6 +27,9 @@ int run_certify(const CertifyOptions& o);
 // report_card.csv, speed.csv, certify.md (the report's section), report.html. 0 when vrquad's own
 // renderer certifies clean; the others' results are findings.
 int run_report_card(const CertifyOptions& o);
+// Whether the card's renderer `name` is a control, whose tests are expectations (vrquad's own and
+// the independent numpy caster), rather than a subject, whose tests are findings.
+bool card_control(const std::string& name);
 
 // What `--without` can name: each removes the tests that need it.
 // node: node-centred grids (without them every test runs on a cell-centred grid, and shading, whose

@@ -4,7 +4,9 @@
 // (report_card.csv), the traversal maps side by side, a list of findings per renderer generated
 // from its numbers, and the speed of each on one common scene, timed in this run.
 //
-// vrquad's own renderer is the control: it must certify clean (else exit 1). The others are
+// The controls must certify clean (else exit 1): vrquad's own renderer, and the numpy caster, whose
+// code shares nothing with vrquad's known solutions, so that a defect that moved the references
+// (and with them vrquad's verdict on itself) fails a renderer they did not write. The others are
 // subjects; what they miss is a finding. A renderer that is not installed is listed as such.
 #include <algorithm>
 #include <chrono>
@@ -40,6 +42,11 @@ struct Entrant {
   std::string installed;  // a shell test that succeeds when the renderer is there
   std::string missing;    // what to install
   std::vector<std::string> read_in_source;  // causes read in its source, not isolated by a run here
+  // A control must certify clean, or the card fails: vrquad's renderer, and the numpy caster, which
+  // shares no code with vrquad's references (its tables, interpolant and rays are its own), so that
+  // a defect moving the references fails a renderer they did not write (issue 37). A control's
+  // speed is timed only if it is vrquad's (numpy_render.py is written to be read, not to be fast).
+  bool control = false;
 };
 
 std::string adapter(const std::string& file) { return shell_quote(fs::absolute(default_adapter(file)).string()); }
@@ -50,7 +57,10 @@ std::vector<Entrant> entrants() {
   const std::string vtk_why = "VTK image data are node-centred; its lighting is not the scene's Blinn-Phong (the GPU shader's "
                               "specular term is Phong's, both mappers' normals point down the gradient: `vrquad shading` measures it)";
   return {
-      {"vrquad", "vrquad's renderer (the control)", "", "", {"riemann", "trapezoid"}, {}, "", "true", "", {}},
+      {"vrquad", "vrquad's renderer (the control)", "", "", {"riemann", "trapezoid"}, {}, "", "true", "", {}, true},
+      {"numpy", "numpy_render.py, a Riemann caster written from scratch in numpy (the independent control)",
+       py + adapter("numpy_render.py"), "", {"riemann"}, {"shading"}, "numpy_render.py does not shade",
+       "/usr/bin/python3 -c 'import numpy'", "python3-numpy (`.ci/setup`)", {}, true},
       {"vtk_fp", "VTK 9.1 vtkFixedPointVolumeRayCastMapper", xvfb + py + adapter("vtk_render.py") + " --mapper fp", " --timed 3",
        {"riemann"}, {"cell", "shading"}, vtk_why, vtk_ok, "python3-vtk9 xvfb (`.ci/setup vtk`)",
        {"rays within a pixel of the volume's silhouette are dropped and 0.01 voxel is trimmed off every face "
@@ -82,6 +92,16 @@ std::vector<Entrant> entrants() {
        "python3-paraview, which Debian 12 cannot install beside python3-vtk9 (both ship the vtkmodules package)", {}},
   };
 }
+
+}  // namespace
+
+bool card_control(const std::string& name) {
+  for (const Entrant& e : entrants())
+    if (e.name == name) return e.control;
+  return false;
+}
+
+namespace {
 
 bool installed(const Entrant& e, const fs::path& dir) {
   fs::create_directories(dir);
@@ -147,12 +167,14 @@ int run_report_card(const CertifyOptions& o) {
   std::vector<std::string> tests;  // every test name, in first-seen order
   std::vector<std::pair<std::string, std::map<std::string, Row>>> by;  // per renderer certified: test -> certify.csv row
   std::string found, maps;
-  bool control_clean = false;
+  bool control_clean = true;  // every control certified clean
+  std::string controls_failed;
   double vrquad_rate = NAN;
   for (const auto& e : entrants()) {
     std::cout << "\n== " << e.name << ": " << e.what << "\n" << std::flush;
     if (!installed(e, o.out / e.name)) {
       std::cout << "not installed (" << e.missing << ")\n";
+      if (e.control) control_clean = false, controls_failed += " " + e.name + " (not installed)";
       summary.push_back({e.name, e.what, "not installed: " + e.missing, "", "", "", "", ""});
       found += "\n### " + e.name + "\n\nNot certified: not installed here (" + e.missing + ").\n";
       continue;
@@ -172,11 +194,12 @@ int run_report_card(const CertifyOptions& o) {
       rows = read_csv(c.out / "certify.csv", certify_csv);
     } catch (const std::exception& error) {
       std::cout << "certify " << e.name << " did not run to the end: " << error.what() << "\n";
+      if (e.control) control_clean = false, controls_failed += " " + e.name + " (did not run to the end)";
       summary.push_back({e.name, e.what, std::string("not certified: ") + error.what(), "", "", "", "", ""});
       found += "\n### " + e.name + "\n\nNot certified: the run stopped (" + error.what() + ").\n";
       continue;
     }
-    if (e.name == "vrquad") control_clean = status == 0;
+    if (e.control && status != 0) control_clean = false, controls_failed += " " + e.name;
     by.emplace_back(e.name, std::map<std::string, Row>{});
     std::size_t passed = 0;
     std::string what = "\n### " + e.name + " (" + e.what + ")\n\nRules " + joined(e.rules) + "; without " + joined(e.without) +
@@ -217,8 +240,9 @@ int run_report_card(const CertifyOptions& o) {
     // Speed, on the scene this renderer takes.
     const bool node = std::ranges::find(e.without, "node") == e.without.end();
     const Scene s = speed_scene(o.quick, node);
-    std::string why;
-    const double samples = frame_samples(s), seconds = render_seconds(o, e, s, why), rate = samples / seconds;
+    std::string why = "not timed (a control written to be read)";
+    const bool timed = !e.control || e.command.empty();
+    const double samples = frame_samples(s), seconds = timed ? render_seconds(o, e, s, why) : NAN, rate = samples / seconds;
     if (e.name == "vrquad") vrquad_rate = rate;
     speed.push_back({e.name, std::to_string(s.width) + "^2", std::string(node ? "node" : "cell") + " " + std::to_string(o.quick ? 64 : 128) + "^3",
                      num(s.step, 4), num(samples, 4), std::isfinite(seconds) ? num(seconds, 4) : "failed: " + why,
@@ -253,7 +277,8 @@ int run_report_card(const CertifyOptions& o) {
   std::string md = "# vrquad certify --all: the report card\n\nEvery renderer below was certified by the same battery "
                    "(`vrquad certify`, studies/certify.cpp) through the external-renderer protocol, with the capabilities it has; "
                    "a test it lacks a capability for is left out (-), and the defect classes that only such tests detect are "
-                   "counted unreachable. vrquad's own renderer is the control. An order test passes when |k - k_expected| <= 0.15; "
+                   "counted unreachable. vrquad's own renderer and the numpy caster (studies/adapters/numpy_render.py, which shares no "
+                   "code with vrquad's known solutions) are the controls. An order test passes when |k - k_expected| <= 0.15; "
                    "the traversal test when every ray integrated its chord to within half a step.\n\n";
   md += markdown_table({"renderer", "what", "tests passed", "classes ruled out", "classes found", "classes unreachable",
                         "samples/s", "ratio to vrquad"},
@@ -266,13 +291,16 @@ int run_report_card(const CertifyOptions& o) {
         "of three renders after a first, in this run on this machine, each renderer with its own default threading (vrquad's "
         "on every hardware thread); vrquad's in-process, the others as their adapters time the render alone (no start-up, "
         "no read-back).\n\n" + markdown_table(speed_header, speed);
-  md += "\nVerdict: " + std::string(control_clean ? "vrquad's renderer certifies clean" : "vrquad's renderer did NOT certify clean") +
+  md += "\nVerdict: " +
+        std::string(control_clean ? "vrquad's renderer certifies clean, and so does the independent numpy caster"
+                                  : "a control did NOT certify clean:" + controls_failed) +
         ". Run time " + num(seconds, 3) + " s.\n";
   write_file(o.out / "certify.md", md);
   write_file(o.out / "report.html", markdown_to_html(md, o.out, "vrquad report card"));
   std::cout << "\n";
   print_table(std::cout, {"renderer", "what", "tests passed", "ruled out", "found", "unreachable", "samples/s", "ratio"}, summary);
-  std::cout << (control_clean ? "PASS" : "FAIL") << ": vrquad's renderer " << (control_clean ? "certifies clean" : "did NOT certify clean")
+  std::cout << (control_clean ? "PASS" : "FAIL") << ": "
+            << (control_clean ? "vrquad's renderer and the independent numpy caster certify clean" : "a control did NOT certify clean:" + controls_failed)
             << " (" << num(seconds, 3) << " s); wrote " << (o.out / "report_card.csv").string() << ", speed.csv, certify.md, report.html\n";
   return control_clean ? 0 : 1;
 }

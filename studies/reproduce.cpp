@@ -288,15 +288,15 @@ void shading_lines(const fs::path& file, Lines& out) {
   }
 }
 
-// The report card: vrquad's own tests are expectations (the control must certify clean); the other
-// renderers' are findings.
+// The report card: the controls' tests are expectations (vrquad's and the independent numpy
+// caster's: each must certify clean); the other renderers' are findings.
 void certify_lines(const fs::path& file, Lines& out) {
   constexpr auto& c = report_card_csv;
   for (const Row& r : read_csv(file, c)) {
     const std::string what = r[c["test"]] + ": expected " + r[c["expected_order"]] + ", observed " + r[c["observed_order"]] +
                              (r[c["failure"]].empty() ? "" : " (" + r[c["failure"]] + ")");
-    if (r[c["renderer"]] == "vrquad")
-      out.push_back(met(r[c["pass"]] == "true") + ": certify, vrquad " + what);
+    if (card_control(r[c["renderer"]]))
+      out.push_back(met(r[c["pass"]] == "true") + ": certify, " + r[c["renderer"]] + " " + what);
     else
       out.push_back("finding (" + std::string(r[c["pass"]] == "true" ? "as expected" : "not as expected") + "): certify, " +
                     r[c["renderer"]] + " " + what);

@@ -100,7 +100,7 @@ if(VRQUAD_BUILD_STUDIES)
   if(VRQUAD_SANITIZE)
     set(_certify_ids "")
   else()
-    set(_certify_ids 1 2 3 4 5 6 7 8 9 10 11 12 FP RCM ENT DIR ERT TEX SH1 SH2 SH3 SH4)
+    set(_certify_ids 1 2 3 4 5 6 7 8 9 10 11 12 FP RCM ENT DIR ERT TEX LUT SH1 SH2 SH3 SH4)
   endif()
   foreach(id ${_certify_ids})
     set(_found "certify.csv=,false,$")
@@ -136,7 +136,8 @@ if(VRQUAD_BUILD_STUDIES)
   endif()
 
   # The report card, small (needs `.ci/setup vtk renderers`; the sanitizer build leaves it out, as
-  # it leaves out the VTK study): vrquad certifies clean (the exit status), at least five renderers
+  # it leaves out the VTK study): vrquad and the independent numpy caster certify clean (the exit
+  # status; issue 37), at least five renderers
   # are on the card with their speed, no adapter refused or crashed on a test its capabilities
   # declare, and the findings and figures are in the report.
   if(NOT VRQUAD_SANITIZE)
@@ -145,13 +146,15 @@ if(VRQUAD_BUILD_STUDIES)
       list(APPEND _card "report_card.csv=^${r},traversal par," "speed.csv=^${r},.*,[0-9][0-9.e+-]*,[0-9][0-9.e+-]*$"
                         "certify.md=^### ${r} ")
     endforeach()
-    list(APPEND _card "certify.md=^- Read in the source, not isolated by this run" "certify.md=^Verdict: vrquad's renderer certifies clean"
+    list(APPEND _card "certify.md=^- Read in the source, not isolated by this run"
+                      "certify.md=^Verdict: vrquad's renderer certifies clean, and so does the independent numpy caster"
+                      "report_card.csv=^numpy,traversal par,.*,true," "certify.md=^### numpy "
                       "report.html=data:image/png.base64,")
     list(JOIN _card "|" _card)
     add_test(NAME study_certify_all
              COMMAND ${_certify} -DOUT=${PROJECT_BINARY_DIR}/test-results/certify/all -DSTATUS=0 "-DFLAGS=--all"
                      "-DFILES=report_card.csv|speed.csv|certify.md|report.html|vrquad/report.html|yt/traversal.png" "-DLINES=${_card}"
-                     "-DABSENT=report_card.csv=^vrquad,.*,false,|report_card.csv=the renderer exited|report.html=missing image"
+                     "-DABSENT=report_card.csv=^vrquad,.*,false,|report_card.csv=^numpy,.*,false,|report_card.csv=the renderer exited|report.html=missing image"
                      ${_certify_script})
     set_tests_properties(study_certify_all PROPERTIES COST 900)
   endif()
