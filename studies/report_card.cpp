@@ -187,6 +187,9 @@ int run_report_card(const CertifyOptions& o) {
     c.rules = e.rules;
     c.without = e.without;
     c.out = o.out / e.name;
+    // The numpy control checks the references, not which defect classes its battery rules out: the
+    // in-process catalogue was 57 of its 64 s in the full card.
+    if (e.control && !e.command.empty()) c.catalogue = false;
     int status = 3;
     std::vector<Row> rows;
     try {  // one renderer's trouble (an error in its run, an unreadable CSV) leaves the others on the card
@@ -247,8 +250,9 @@ int run_report_card(const CertifyOptions& o) {
     speed.push_back({e.name, std::to_string(s.width) + "^2", std::string(node ? "node" : "cell") + " " + std::to_string(o.quick ? 64 : 128) + "^3",
                      num(s.step, 4), num(samples, 4), std::isfinite(seconds) ? num(seconds, 4) : "failed: " + why,
                      std::isfinite(rate) ? num(rate, 3) : "-", std::isfinite(rate) ? num(rate / vrquad_rate, 3) : "-"});
-    summary.push_back({e.name, e.what, std::to_string(passed) + " of " + std::to_string(rows.size()), std::to_string(ruled_out),
-                       std::to_string(classes_found), std::to_string(unreachable), speed.back()[6], speed.back()[7]});
+    const auto classes = [&](std::size_t n) { return c.catalogue ? std::to_string(n) : std::string("-"); };
+    summary.push_back({e.name, e.what, std::to_string(passed) + " of " + std::to_string(rows.size()), classes(ruled_out),
+                       classes(classes_found), classes(unreachable), speed.back()[6], speed.back()[7]});
   }
   const Row card_header = report_card_csv.header();
   write_csv(o.out / "report_card.csv", card_header, card);
