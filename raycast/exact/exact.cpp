@@ -83,7 +83,7 @@ const TrilinearPolynomial* grid_polynomial(const Grid& g, const Vec3& p) {
 // The same along a whole ray piece x(l) = local.at(l), l in [0, length] (a box is convex).
 const TrilinearPolynomial* grid_polynomial(const Grid& g, const Ray& local, double length) {
   const TrilinearPolynomial* poly = grid_polynomial(g, local.origin);
-  return poly && grid_polynomial(g, local.at(length)) ? poly : nullptr;
+  return poly && grid_polynomial(g, Vec3(local.origin + length * local.direction)) ? poly : nullptr;
 }
 
 }  // namespace
@@ -234,8 +234,8 @@ void crossings(const F& f, double a, double b, int samples, std::vector<double>&
 std::vector<double> smooth_pieces(const Scene& scene, const Ray& ray, Segment seg, bool with_colour) {
   std::vector<double> cuts{seg.enter, seg.exit};
   const auto* g = std::get_if<Grid>(&scene.field);
-  const Ray local{ray.at(seg.enter) + scene.effects.sample_offset, ray.direction};
-  if (g && !grid_polynomial(*g, local, seg.length())) {
+  const Ray local{ray.origin + seg.enter * ray.direction + scene.effects.sample_offset, ray.direction};
+  if (g && !grid_polynomial(*g, local, seg.exit - seg.enter)) {
     Ray shifted = ray;
     shifted.origin += scene.effects.sample_offset;
     for (double l : sample_planes(*g, shifted, seg)) cuts.push_back(l);
@@ -267,7 +267,8 @@ class PieceDepths {
  public:
   PieceDepths(const Scene& scene, const Ray& ray, Segment seg)
       : tau_(scene.tau), path_(scene, ray, seg, 0),
-        cubic_(reference_cubic(scene, Ray{ray.at(seg.enter) + scene.effects.sample_offset, ray.direction}, seg.length())),
+        cubic_(reference_cubic(scene, Ray{ray.origin + seg.enter * ray.direction + scene.effects.sample_offset, ray.direction},
+                               seg.exit - seg.enter)),
         // Between two sample planes a grid's s is its cell's trilinear polynomial on the ray: a cubic.
         grid_(std::holds_alternative<Grid>(scene.field)), grid_cubic_(grid_ && reference_affine_on(tau_, -HUGE_VAL, HUGE_VAL)) {}
 

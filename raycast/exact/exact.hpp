@@ -83,7 +83,8 @@ struct ReferencePath {
   double span;
   int channel = 0;
   ReferencePath(const Scene& s, const Ray& ray, Segment seg, int c)
-      : scene(&s), start(ray.at(seg.enter) + s.effects.sample_offset), direction(ray.direction), span(seg.length()),
+      : scene(&s), start(ray.origin + seg.enter * ray.direction + s.effects.sample_offset), direction(ray.direction),
+        span(seg.exit - seg.enter),
         channel(c) {}
   double length() const { return span; }
   double scalar(double l) const {

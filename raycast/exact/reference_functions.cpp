@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -33,7 +34,7 @@ Long reference_transfer(const TransferFunction& f, Long s) {
           const Long w = (s - Long(x[k])) / (Long(x[k + 1]) - Long(x[k]));
           return scale * ((1 - w) * Long(y[k]) + w * Long(y[k + 1]));
         }
-      break;  // unreachable: the nodes increase and s lies between the ends
+      return std::numeric_limits<Long>::quiet_NaN();  // s is NaN: the nodes increase and s lies between the ends
     }
     case K::piecewise_constant: {
       // y_k on [x_k, x_k+1): the entry of the last node at or below s, the first below the table.

@@ -79,9 +79,11 @@ struct ZCosXY {
   Interval range_on(const Box& b) const {
     const double w[4] = {b.lo.x() * b.lo.y(), b.lo.x() * b.hi.y(), b.hi.x() * b.lo.y(), b.hi.x() * b.hi.y()};
     const double w_lo = std::min({w[0], w[1], w[2], w[3]}), w_hi = std::max({w[0], w[1], w[2], w[3]});
+    if (!std::isfinite(w_lo) || !std::isfinite(w_hi)) return {NAN, NAN};  // xy overflows: cos of it is NaN
     double c_lo = std::min(std::cos(w_lo), std::cos(w_hi)), c_hi = std::max(std::cos(w_lo), std::cos(w_hi));
     const double pi = std::numbers::pi;
-    if (w_hi - w_lo >= 2 * pi) c_lo = -1, c_hi = 1;
+    if (!(w_hi - w_lo < 2 * pi) || !(std::max(std::abs(w_lo), std::abs(w_hi)) < 0x1p40))  // or too sparse to tell
+      c_lo = -1, c_hi = 1;
     else
       for (double k = std::ceil(w_lo / pi); k * pi <= w_hi; ++k)  // cos(k pi) = (-1)^k
         std::fmod(std::abs(k), 2) == 0 ? c_hi = 1 : c_lo = -1;

@@ -58,6 +58,7 @@ void require_nonnegative(const TransferFunction& f, Interval s, const std::strin
   const auto& x = f.table_x();
   const auto& y = f.table_y();
   if (f.kind() == K::constant) cause = key + ".value";
+  if (f.kind() == K::ramp && f.scale() < 0) cause = key + ".scale";  // a ramp itself lies in [0, 1]
   if (f.kind() == K::piecewise_linear || f.kind() == K::piecewise_constant) {
     cause = key + ".scale";  // a negative scale turns positive entries negative
     // Entry k sets f on (x_{k-1}, x_{k+1}) (linear) or [x_k, x_{k+1}) (constant), beyond the ends
@@ -108,6 +109,9 @@ void Scene::validate() const {
   // subtracts light: neither is a volume any study can verify, and a sign typed wrong is the usual
   // cause. Checked on the values the field can take, so a function negative elsewhere is legal.
   const Interval s = field_range(*this);
+  if (!std::isfinite(s.lo) || !std::isfinite(s.hi))
+    throw std::invalid_argument("scene.field: its values on the box overflow (range [" + to_text(s.lo) + ", " +
+                                to_text(s.hi) + "])");
   require_nonnegative(tau, s, "scene.tau", "the extinction tau");
   const bool grey = color[0] == color[1] && color[1] == color[2];
   for (int c = 0; c < (grey ? 1 : 3); ++c)

@@ -62,9 +62,9 @@ struct Scene {
   void validate() const;    // throws std::invalid_argument naming the bad member
 };
 
-// The values the field takes where the casters sample it (the box moved by effects.sample_offset),
-// exactly: a polynomial's or z cos(xy)'s extremes on that box in closed form (field.hpp), a grid's
-// least and greatest sample.
+// The values the field takes where the casters sample it (the box moved by effects.sample_offset):
+// a polynomial's or z cos(xy)'s extremes on that box in closed form (field.hpp), exact; a grid's
+// least and greatest sample, all of them (a grid larger than the box may not reach some).
 Interval field_range(const Scene& scene);
 
 // A field's smoothness along rays bounds what a rule can reach: a grid's s has kinks at cell faces

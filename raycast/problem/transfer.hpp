@@ -107,7 +107,8 @@ class TransferFunction {
   // the ends or at those points. Scene::validate holds tau and C to >= 0 on the field's range.
   Interval range_on(Interval s) const;
   // Where f < 0 for s in [s.lo, s.hi]: the first `at_most` maximal intervals from below (the ends
-  // of each are where f crosses 0 or the bounds of s), for an error message to name.
+  // of each are where f crosses 0 or the bounds of s), for an error message to name. s finite; sin
+  // and cos beyond |s| = 2^40, where the doubles cannot place their roots, give all of s.
   std::vector<Interval> negative_on(Interval s, std::size_t at_most = 3) const;
 
   // True when f is affine in s on [lo, hi]: then tau(s(l)) is a cubic wherever s is (the exact
@@ -178,9 +179,11 @@ inline Interval TransferFunction::range_on(Interval s) const {
   const auto take = [&](double v) { out.lo = std::min(out.lo, v), out.hi = std::max(out.hi, v); };
   take((*this)(s.hi));
   if (kind_ == Kind::sin || kind_ == Kind::cos) {
-    // Extrema at s = pi/2 + k pi (sin) or k pi (cos), of value +-scale.
+    // Extrema at s = pi/2 + k pi (sin) or k pi (cos), of value +-scale. Beyond 2^40 the doubles
+    // are too sparse to place them (and k + 1 rounds to k past 2^53): the whole range is taken.
     const double phase = kind_ == Kind::sin ? std::numbers::pi / 2 : 0;
-    if (s.hi - s.lo >= 2 * std::numbers::pi) return {-std::abs(scale_), std::abs(scale_)};
+    if (!(s.hi - s.lo < 2 * std::numbers::pi) || !(std::max(std::abs(s.lo), std::abs(s.hi)) < 0x1p40))
+      return {-std::abs(scale_), std::abs(scale_)};
     for (double k = std::ceil((s.lo - phase) / std::numbers::pi); phase + k * std::numbers::pi < s.hi; ++k)
       take(std::fmod(std::abs(k), 2) == 0 ? scale_ : -scale_);
     return out;
@@ -203,6 +206,7 @@ inline std::vector<Interval> TransferFunction::negative_on(Interval s, std::size
       // scale sin(t), t = s + phase, is negative on (a_k, a_k + pi): a_k = (2k - 1) pi for scale > 0,
       // 2k pi for scale < 0.
       if (scale_ == 0) return out;
+      if (!(std::max(std::abs(s.lo), std::abs(s.hi)) < 0x1p40)) return {s};  // as range_on: somewhere on s
       const double phase = kind_ == Kind::sin ? 0 : std::numbers::pi / 2, first = scale_ > 0 ? -std::numbers::pi : 0;
       const double pi = std::numbers::pi;
       for (double k = std::floor((s.lo + phase - first) / (2 * pi)); out.size() < at_most; ++k) {

@@ -108,13 +108,14 @@ TEST_CASE("ZCosXY takes its values and is linear along z-parallel rays only", "[
   const auto c = detail::reference_along(f, up);
   REQUIRE(c);
   CHECK(c->degree() == 1);
-  CHECK(c->c[0] == std::cos(1.0) * 0.25);
-  CHECK(c->c[1] == std::cos(1.0));
+  // The reference's cubic is cos in long double, rounded once: within an ulp of the double cos.
+  CHECK(c->c[0] == Approx(std::cos(1.0) * 0.25).epsilon(2 * eps));
+  CHECK(c->c[1] == Approx(std::cos(1.0)).epsilon(2 * eps));
   // Along -z: the slope changes sign.
   const Ray down{Vec3(0.3, 0.6, 1), Vec3(0, 0, -1)};
   const auto cd = detail::reference_along(f, down);
   REQUIRE(cd);
-  CHECK(cd->c[1] == -std::cos(0.18));
+  CHECK(cd->c[1] == Approx(-std::cos(0.3 * 0.6)).epsilon(2 * eps));
   for (double l : {0.0, 0.1, 0.5, 0.99}) {
     // A product and a sum on each side: ~2 eps relative of |s| <= 1.
     CHECK((*c)(l) == Approx(f(up.at(l))).epsilon(4 * eps).margin(4 * eps));

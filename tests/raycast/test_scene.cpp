@@ -457,6 +457,17 @@ TEST_CASE("Negative extinction and emission on the field's range are refused", "
   // The range is where the field is sampled: the box moved by the sample offset.
   xyz["effects"] = {{"sample_offset", {-0.5, -0.5, -0.5}}};
   CHECK_THAT(error_of(xyz), Contains("scene.tau:") && Contains("[-0.125, 0.125]"));
+  // Huge and overflowing values end in a refusal, not a loop: s in [-1e18, 1e18] (k + 1 rounds to
+  // k past 2^53 in a search over sin's periods), and a polynomial that overflows on the box.
+  json huge = scene({{"type", "sin"}});
+  huge["field"]["coefficients"] = {-1e18, 2e18, 0, 0, 0, 0, 0, 0};
+  CHECK_THAT(error_of(huge), Contains("scene.tau:") && Contains("extinction"));
+  huge["field"]["coefficients"] = {1e18, 0, 0, 0, 0, 0, 0, 0};  // constant: sin beyond 2^40 is taken as all of [-1, 1]
+  CHECK_THAT(error_of(huge), Contains("scene.tau:"));
+  huge["field"]["coefficients"] = {-1e308, -1e308, -1e308, 0, 0, 0, 0, 0};
+  CHECK_THAT(error_of(huge), Contains("scene.field") && Contains("overflow"));
+  json far = {{"field", {{"type", "zcosxy"}}}, {"box", {{"lo", {1e200, 1e200, 0}}, {"hi", {2e200, 2e200, 1}}}}, {"tau", {{"type", "constant"}, {"value", 1}}}};
+  CHECK_THAT(error_of(far), Contains("scene.field") && Contains("overflow"));
   // A grid's samples bound its interpolant.
   const json grid = {{"field", {{"type", "grid"}, {"source", "random"}, {"size", {3, 3, 3}}, {"range", {-1, 1}}}}};
   CHECK_THAT(error_of(grid), Contains("scene.tau:") && Contains("extinction"));
