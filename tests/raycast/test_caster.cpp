@@ -251,7 +251,8 @@ TEST_CASE("Multi-threaded images equal single-threaded ones bit for bit", "[rayc
 // the known solutions share"): a pixel skipped, swapped or computed twice would agree between them.
 TEST_CASE("for_each_pixel computes every pixel once and puts it in its place, on any thread count", "[raycast][caster]") {
   for (const unsigned threads : {1u, 2u, 3u, 8u})
-    for (const auto& [w, h] : std::vector<std::pair<std::size_t, std::size_t>>{{1, 1}, {5, 3}, {3, 17}, {33, 9}}) {
+    for (const auto& size : std::vector<std::pair<std::size_t, std::size_t>>{{1, 1}, {5, 3}, {3, 17}, {33, 9}}) {
+      const std::size_t w = size.first, h = size.second;  // not a structured binding: clang 14 cannot capture one
       std::atomic<std::size_t> calls{0};
       const Image im = for_each_pixel(w, h, threads, [&](std::size_t i, std::size_t j) {
         ++calls;
