@@ -5,14 +5,16 @@
 //
 // A VriIntegrand supplies the ray length D, the scalar s(l) at ray parameter l in [0, D] (l in the
 // same length unit as D), and the transfer functions tau(s) (extinction per unit length, >= 0) and
-// C(s) (emitted radiance). The quadrature rules only see this; rays, fields and cameras live in
-// raycast/, which builds integrands from them.
+// C(s) (emitted radiance: one channel, or several as Channels, the path's color_type, channels.hpp).
+// The quadrature rules only see this; rays, fields and cameras live in raycast/, which builds
+// integrands from them.
 #include <cmath>
 #include <concepts>
 #include <numbers>
 #include <stdexcept>
 #include <string>
 
+#include "channels.hpp"
 #include "lanes.hpp"
 #include "text.hpp"
 
@@ -24,7 +26,7 @@ concept VriIntegrand = requires(const P& p, typename P::real_type x) {
   { p.length() } -> std::convertible_to<typename P::real_type>;
   { p.scalar(x) } -> std::convertible_to<typename P::real_type>;
   { p.tau(x) } -> std::convertible_to<typename P::real_type>;
-  { p.color(x) } -> std::convertible_to<typename P::real_type>;
+  { p.color(x) } -> std::convertible_to<color_t<P>>;
 };
 
 // Rules that are exact when s is linear in l (pre-integration) ask this; integrands that do not

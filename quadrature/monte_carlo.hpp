@@ -21,6 +21,7 @@
 #include <string_view>
 #include <vector>
 
+#include "channels.hpp"
 #include "lanes.hpp"
 #include "random.hpp"
 #include "rule.hpp"
@@ -121,10 +122,13 @@ class MonteCarlo {
   }
 
   template <class S>
-  typename S::real_type emission(S& step) const {
+  typename S::color_type emission(S& step) const {
     using Real = typename S::real_type;
-    Real sum = 0;
-    for_points<Real>([&](std::size_t, const Real& u, const auto& valid) { sum += select(valid, step.integrand(u), Real(0)); });
+    using Color = typename S::color_type;
+    Color sum(Real(0));
+    for_points<Real>([&](std::size_t, const Real& u, const auto& valid) {
+      sum += channel_select(valid, step.integrand(u), Color(Real(0)));
+    });
     return weight<Real>(step) * sum;
   }
 
@@ -178,7 +182,7 @@ class Jittered {
   }
 
   template <class S>
-  typename S::real_type emission(S& step) const {
+  typename S::color_type emission(S& step) const {
     using Real = typename S::real_type;
     return step.d() * step.integrand(load_lanes<Real>(xi_.data()));
   }

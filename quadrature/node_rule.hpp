@@ -26,10 +26,10 @@ struct NodeRule {
   }
 
   template <class S>
-  typename S::real_type emission(S& step) const {
+  typename S::color_type emission(S& step) const {
     using Real = typename S::real_type;
     using Scalar = lane_scalar_t<Real>;
-    Real sum = 0;
+    typename S::color_type sum(Real(0));
     for (std::size_t k = 0; k < Derived::nodes.size(); ++k)
       sum += Real(Scalar(Derived::weights[k])) * step.integrand(Scalar(Derived::nodes[k]));
     return step.d() * sum;

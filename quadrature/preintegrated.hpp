@@ -28,6 +28,7 @@
 #include <utility>
 #include <vector>
 
+#include "channels.hpp"
 #include "gauss_legendre.hpp"
 #include "lanes.hpp"
 
@@ -36,12 +37,13 @@ namespace vrquad {
 namespace detail {
 // Gauss-Legendre on [0, 1], with enough points for Real (see above).
 template <class Real, class F>
-Real gauss_unit(F&& f) {
+auto gauss_unit(F&& f) {
   using Scalar = lane_scalar_t<Real>;
+  using Out = decltype(f(Real(0)));  // Real, or Channels of it (channels.hpp)
   // Looked up once per instance: a pre-integrated step calls this ten times (segment_emission nests it).
   static const GaussHalf& table = gauss_legendre_half(std::numeric_limits<Scalar>::digits > 53 ? 12 : 8);
   const auto& [x, w] = table;
-  Real sum = 0;
+  Out sum(Real(0));
   for (std::size_t i = 0; i < x.size(); ++i) {
     const Real xi = Real(Scalar(x[i]) / 2), wi = Real(Scalar(w[i]) / 2);
     sum += wi * (f(Real(0.5) - xi) + f(Real(0.5) + xi));
@@ -61,31 +63,37 @@ Real segment_mean_tau(const Transfer& tf, Real s_a, Real s_b) {
 // (optical depth dt >> 1, e.g. tau = 1e4, d = 1/3) is split into ceil(dt) panels of depth <= 1 each;
 // panels behind a local transmittance below eps contribute nothing representable and are skipped,
 // so at most ~40 panels are evaluated however stiff the step. In a packet of rays each lane has its
-// own panels; the packet runs to the most any lane needs, the others adding nothing.
+// own panels; the packet runs to the most any lane needs, the others adding nothing. Of the colour
+// type tf.color returns: one channel, or several (channels.hpp), each with its own arithmetic.
 template <class Transfer, class Real>
-Real segment_emission(const Transfer& tf, Real s_a, Real s_b, Real d) {
+auto segment_emission(const Transfer& tf, Real s_a, Real s_b, Real d) {
   using std::ceil, std::exp, std::fmax, std::fmin;
   using Scalar = lane_scalar_t<Real>;
+  using Color = decltype(tf.color(s_a));
   const Real ds = s_b - s_a;
   const Real depth = d * segment_mean_tau(tf, s_a, s_b);
   const Real panels_real = ceil(fmin(fmax(depth, Real(1)), Real(Scalar(1e18))));
   const std::size_t panels = max_count(panels_real);
   const Real du = Real(1) / panels_real, dp = d * du;
-  Real emission = 0, local = 0;
+  Color emission(Real(0));
+  Real local = 0;
   for (std::size_t k = 0; k < panels; ++k) {
     const auto live = Real(Scalar(k)) < panels_real;
     // Panel: s from s0 to s0 + sds. A lane past its own panels reads its first one again (masked):
     // beyond s_b a transfer function may not even be defined.
     const Real s0 = select(live, s_a + Real(Scalar(k)) * du * ds, s_a), sds = du * ds;
-    const Real e = dp * detail::gauss_unit<Real>([&](Real v) {
+    const Color e = dp * detail::gauss_unit<Real>([&](Real v) {
       const Real s = s0 + v * sds;
       const Real tau = tf.tau(s);
-      const Real c = tf.color(s);
+      const Color c = tf.color(s);
       if constexpr (!is_lanes_v<Real>)
-        if (tau == 0 || c == 0) return Real(0);  // one ray skips the nested depth where nothing is emitted
-      return select((tau == Real(0)) | (c == Real(0)), Real(0), c * tau * exp(-(local + dp * v * segment_mean_tau(tf, s0, s))));
+        if (tau == 0 || all_zero(c)) return Color(Real(0));  // one ray skips the nested depth where nothing is emitted
+      const Real attenuation = exp(-(local + dp * v * segment_mean_tau(tf, s0, s)));
+      return channelwise(c, [&](const Real& ck) {
+        return select((tau == Real(0)) | (ck == Real(0)), Real(0), ck * tau * attenuation);
+      });
     });
-    emission += select(live, e, Real(0));
+    emission += channel_select(live, e, Color(Real(0)));
     local += select(live, dp * segment_mean_tau(tf, s0, s0 + sds), Real(0));
     if (all((exp(-local) < Real(std::numeric_limits<Scalar>::epsilon() / 16)) | !live)) break;
   }
@@ -105,7 +113,7 @@ struct PreIntegrated {
     return theta * step.d() * segment_mean_tau(step.path(), s_a, s_a + theta * (s_b - s_a));
   }
   template <class S>
-  typename S::real_type emission(S& step) const {
+  typename S::color_type emission(S& step) const {
     using Scalar = lane_scalar_t<typename S::real_type>;
     return step.transmittance(Scalar(0)) *
            segment_emission(step.path(), step.sample(Scalar(0)).s, step.sample(Scalar(1)).s, step.d());

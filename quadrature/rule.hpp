@@ -4,7 +4,8 @@
 //  * an inner rule estimates the optical depth t over a step, eq. (3): r.depth(step, theta) is the
 //    optical depth from the step's start a to a + theta*d, for theta in [0, 1];
 //  * an outer rule estimates the emission integral over a step, eq. (26): r.emission(step) is
-//    int_a^{a+d} C tau T dl, reading T at its nodes from step.transmittance(theta);
+//    int_a^{a+d} C tau T dl, reading T at its nodes from step.transmittance(theta), of the step's
+//    color_type (one channel or several, channels.hpp);
 //  * a transmittance approximation turns optical depth into T (section 4.1.1).
 //
 // Every rule states its facts as constants, which tests and studies read instead of a second table:
@@ -24,11 +25,11 @@
 
 namespace vrquad {
 
-template <class Real>
+template <class Real, class Color = Real>
 struct Sample {
-  Real s;      // scalar value
-  Real tau;    // extinction tau(s), per unit length
-  Real color;  // emission C(s)
+  Real s;       // scalar value
+  Real tau;     // extinction tau(s), per unit length
+  Color color;  // emission C(s), of one channel or several (channels.hpp)
 };
 
 // What a rule learns about the ray (or, for a packet, each lane's ray) before the first step.
@@ -51,6 +52,7 @@ namespace detail {
 // The step interface that rules are checked against (see Step in vri.hpp); never defined.
 struct StepArchetype {
   using real_type = double;
+  using color_type = double;
   double d() const;
   double position(double theta) const;
   const Sample<double>& sample(double theta);

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "channels.hpp"
 #include "integrand.hpp"
 #include "lanes.hpp"
 #include "random.hpp"
@@ -44,10 +45,12 @@ class Step {
  public:
   using real_type = typename Path::real_type;
   using Real = real_type;
+  using color_type = color_t<Path>;         // one channel or several (channels.hpp)
+  using Sample = vrquad::Sample<Real, color_type>;
   using scalar_type = lane_scalar_t<Real>;  // a position theta common to all lanes
 
   Step(const Path& path, Inner& inner, const Trans& trans, Real a, Real b, Real t_a, Real T_a,
-       const Sample<Real>* start_sample)
+       const Sample* start_sample)
       : path_(path), inner_(inner), trans_(trans), a_(a), b_(b), d_(b - a), t_a_(t_a), T_a_(T_a) {
     if (start_sample) {
       s0_ = *start_sample;
@@ -64,7 +67,7 @@ class Step {
 
   // Theta is scalar_type (the same position in every lane) or Real (one per lane).
   template <class Theta>
-  const Sample<Real>& sample(Theta theta) {
+  const Sample& sample(Theta theta) {
     if constexpr (!is_lanes_v<Theta>) {
       if (theta == 0) return endpoint(s0_, has_s0_, a_);
       if (theta == 1) return endpoint(s1_, has_s1_, b_);
@@ -117,34 +120,35 @@ class Step {
 
   // The integrand of the outer integral of eq. (1), C tau T. Where there is no emission T (possibly
   // 0) is irrelevant: one ray skips it, a packet computes it for all lanes and selects 0.
+  // Of color_type: every channel's C tau with the one T.
   template <class Theta>
-  Real integrand(Theta theta) {
+  color_type integrand(Theta theta) {
     // A copy: transmittance() may evaluate more samples, and one past the cache reuses overflow_.
-    const Sample<Real> s = sample(theta);
+    const Sample s = sample(theta);
     if constexpr (is_lanes_v<Real>) {
-      const Real emitted = s.color * s.tau;  // 0 in a dark lane, and 0 T = 0 for the finite T of finite tau
-      if (all(emitted == Real(0))) return Real(0);
+      const color_type emitted = s.color * s.tau;  // 0 in a dark lane, and 0 T = 0 for the finite T of finite tau
+      if (all_zero(emitted)) return color_type(Real(0));
       return emitted * transmittance(theta);
     } else {
-      if (s.tau == 0 || s.color == 0) return 0;
+      if (s.tau == 0 || all_zero(s.color)) return color_type(Real(0));
       return s.color * s.tau * transmittance(theta);
     }
   }
 
-  const Sample<Real>* end_sample() const { return has_s1_ ? &s1_ : nullptr; }
+  const Sample* end_sample() const { return has_s1_ ? &s1_ : nullptr; }
 
  private:
   // A path whose emission depends on more than s (shading: on the normal at the point) gives the
   // whole sample at l.
-  Sample<Real> evaluate(Real l) const {
-    if constexpr (requires { { path_.sample(l) } -> std::convertible_to<Sample<Real>>; }) {
+  Sample evaluate(Real l) const {
+    if constexpr (requires { { path_.sample(l) } -> std::convertible_to<Sample>; }) {
       return path_.sample(l);
     } else {
       const Real s = path_.scalar(l);
       return {s, path_.tau(s), path_.color(s)};
     }
   }
-  const Sample<Real>& endpoint(Sample<Real>& slot, bool& has, Real l) {
+  const Sample& endpoint(Sample& slot, bool& has, Real l) {
     if (!has) {
       slot = evaluate(l);
       has = true;
@@ -156,10 +160,10 @@ class Step {
   Inner& inner_;
   const Trans& trans_;
   Real a_, b_, d_, t_a_, T_a_;
-  Sample<Real> s0_, s1_, overflow_;  // valid when has_*; left uninitialized on purpose
+  Sample s0_, s1_, overflow_;  // valid when has_*; left uninitialized on purpose
   bool has_s0_ = false, has_s1_ = false, has_depth1_ = false, has_T1_ = false;
   Real depth1_, T1_;
-  std::array<Sample<Real>, 8> cache_;  // entries [0, cached_) are valid; left uninitialized on purpose
+  std::array<Sample, 8> cache_;  // entries [0, cached_) are valid; left uninitialized on purpose
   std::array<Real, 8> cache_theta_;
   std::size_t cached_ = 0;
 };
@@ -168,9 +172,9 @@ class Step {
 #pragma GCC diagnostic pop
 #endif
 
-template <class Real>
+template <class Real, class Color = Real>
 struct VriResult {
-  Real intensity;        // I of eq. (1)
+  Color intensity;       // I of eq. (1), per channel for a path of several (channels.hpp)
   Real transmittance;    // T(D)
   Real optical_depth;    // t(D) by the inner rule
   count_t<Real> steps;   // n
@@ -180,7 +184,8 @@ struct VriResult {
 // an effect set without them compiles to the plain loop:
 //   fx.after_step(T, I) -> bool  may change T and I in place (e.g. fixed-point accumulation) and
 //                                returns false to stop marching (early ray termination); on lanes
-//                                it returns the mask of the lanes that march on;
+//                                it returns the mask of the lanes that march on; I is of the
+//                                path's color_type;
 //   fx.active() -> bool          false: the set does nothing on this ray, after_step is not called.
 struct NoEffects {};
 
@@ -231,17 +236,19 @@ void start_ray(const Path& path, const count_t<typename Path::real_type>& n, Inn
 template <InnerRule Inner, OuterRule Outer, Transmittance Trans = ExactExp,
           template <class> class Sum = CompensatedSum, VriIntegrand Path, class Effects = NoEffects>
   requires Summation<Sum, typename Path::real_type>
-VriResult<typename Path::real_type> integrate_vri(const Path& path, count_t<typename Path::real_type> n,
-                                                  Inner inner = {}, Outer outer = {}, Trans trans = {},
-                                                  stream_t<typename Path::real_type> stream = {},
-                                                  Effects effects = {}) {
+VriResult<typename Path::real_type, color_t<Path>> integrate_vri(const Path& path, count_t<typename Path::real_type> n,
+                                                                 Inner inner = {}, Outer outer = {}, Trans trans = {},
+                                                                 stream_t<typename Path::real_type> stream = {},
+                                                                 Effects effects = {}) {
   using Real = typename Path::real_type;
+  using Color = color_t<Path>;
   const Real D = path.length();
   detail::start_ray(path, n, inner, outer, stream);
 
-  Sum<Real> t, I;
+  Sum<Real> t;
+  ChannelSum<Sum, Color> I;
   Real T = 1;
-  Sample<Real> carried;
+  typename Step<Path, Inner, Trans>::Sample carried;
   bool has_carried = false;
   Real a = 0;
   std::size_t steps = max_count(n);  // the longest ray's; an effect that stops rays may lower it
@@ -256,22 +263,25 @@ VriResult<typename Path::real_type> integrate_vri(const Path& path, count_t<type
     I.add(outer.emission(step));
     t.add(step.depth(lane_scalar_t<Real>(1)));
     T = select(after > n, T, step.transmittance(lane_scalar_t<Real>(1)));  // a done lane keeps its T
-    if (const Sample<Real>* end = step.end_sample()) {
+    if (const auto* end = step.end_sample()) {
       carried = *end;
       has_carried = true;
     } else {
       has_carried = false;
     }
     a = b;
-    if constexpr (requires(Real& x) { effects.after_step(x, x); }) {
+    if constexpr (requires(Real& x, Color& c) { effects.after_step(x, c); }) {
       if (!detail::active(effects)) continue;
-      Real value = I.value();
+      Color value = I.value();
       const auto go_on = effects.after_step(T, value);
-      if (any(value != I.value())) I = Sum<Real>(value);
+      if (differ(value, I.value())) I = ChannelSum<Sum, Color>(value);
       if (!all(go_on)) {
         n = select(go_on | (n < after), n, after);  // a stopped ray has taken its last step
         steps = max_count(n);
       }
+    } else {
+      static_assert(!requires(Real& x) { effects.after_step(x, x); },
+                    "integrate_vri: these effects take one channel's I, and this path has several");
     }
   }
   return {I.value(), T, t.value(), n};

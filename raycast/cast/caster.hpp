@@ -150,13 +150,14 @@ struct RendererEffects {
   explicit RendererEffects(const Effects& e)
       : termination(e.early_termination), quantum(e.quantize_bits > 0 ? std::ldexp(1.0, -e.quantize_bits) : 0) {}
   bool active() const { return termination > 0 || quantum > 0; }
-  // On a packet of rays (lanes.hpp) the same per lane: the mask of the lanes that march on.
-  template <class Real>
-  auto after_step(Real& T, Real& I) const {
+  // On a packet of rays (lanes.hpp) the same per lane: the mask of the lanes that march on. I is
+  // one channel's or, in the packet kernel, every channel's (channels.hpp), each quantized alike.
+  template <class Real, class Color>
+  auto after_step(Real& T, Color& I) const {
     if constexpr (is_lanes_v<Real>) {
       if (quantum > 0) {
         T = round(T / Real(quantum)) * Real(quantum);
-        I = round(I / Real(quantum)) * Real(quantum);
+        I = channelwise(I, [&](const Real& v) { return round(v / Real(quantum)) * Real(quantum); });
       }
       return !(Real(1) - T >= Real(termination > 0 ? termination : HUGE_VAL));
     } else {
@@ -174,8 +175,8 @@ template <class A, class B>
 struct BothEffects {
   A a;
   B b;
-  template <class Real>
-  bool after_step(Real& T, Real& I) const {
+  template <class Real, class Color>
+  bool after_step(Real& T, Color& I) const {
     bool go_on = true;
     if constexpr (requires { a.after_step(T, I); }) go_on = a.after_step(T, I) && go_on;
     if constexpr (requires { b.after_step(T, I); }) go_on = b.after_step(T, I) && go_on;

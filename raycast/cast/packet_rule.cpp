@@ -16,10 +16,13 @@
 // 7 x 7 compositions, which would take some 15 minutes to compile on 2 cores. A rule paired with
 // itself is compiled as one piece (the fused unit, for packet::FusedRules), the same arithmetic
 // without the calls.
+#include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <type_traits>
 #include <variant>
 
 #include "packet.hpp"
@@ -250,15 +253,120 @@ class GridLanes {
   Real v_[8];  // corner, x-difference, for the 4 x-edges of the cell
 };
 
-// The VRI integrand of one colour channel along the packet's rays (the VriIntegrand of vri.hpp on
-// lanes). The grid lookup keeps its cell between samples, hence mutable.
+// A transfer function on lanes, with TransferFunction's arithmetic (transfer.hpp) operation for
+// operation, so that every value is the one-ray caster's: identity, constant and a ramp as vector
+// arithmetic; a table by one segment search for all lanes (a count of the nodes at or below s for
+// up to 16 nodes, a binary search past them) and one gather of its entries. The kinds with no vector
+// form here (sin, cos, an opacity table) go lane by lane through transfer_lanes (packet.cpp), out
+// of line. Before, every kind but identity and constant went that way: a ramp colour was a call
+// per lane and sample.
 template <class Real>
+class TransferLanes {
+ public:
+  using Kind = TransferFunction::Kind;
+  explicit TransferLanes(const TransferFunction& tf)
+      : tf_(&tf), kind_(tf.kind()), scale_(tf.scale()), x_(tf.table_x().data()), y_(tf.table_y().data()), m_(tf.table_x().size()) {}
+
+  // A table of two or more nodes, which needs a segment search.
+  bool searches() const { return (kind_ == Kind::piecewise_linear || kind_ == Kind::piecewise_constant) && m_ >= 2; }
+  bool same_nodes(const TransferLanes& o) const {
+    return searches() && o.searches() && m_ == o.m_ && std::equal(x_, x_ + m_, o.x_);
+  }
+  // Per lane, the index of the last node x_k <= s, 0 below the table (TransferFunction::segment).
+  HWY_NOINLINE Real segment(const Real& s) const {
+    if (m_ <= 16) {  // the nodes increase: the count of those at or below s, past the first
+      Real k = Real(0);
+      for (std::size_t j = 1; j < m_; ++j) k += select(Real(x_[j]) <= s, Real(1), Real(0));
+      return k;
+    }
+    alignas(64) double at[lanes], k[lanes];
+    s.store(at);
+    for (std::size_t lane = 0; lane < lanes; ++lane) {
+      std::size_t i = 0;
+      for (std::size_t half = std::bit_floor(m_ - 1); half > 0; half /= 2)
+        if (i + half < m_ && x_[i + half] <= at[lane]) i += half;
+      k[lane] = double(i);
+    }
+    return Real::load(k);
+  }
+  // f at s, given segment(s) for a table that searches (ignored otherwise). Identity and constant
+  // inline; the others are called, as every sample's lookup was (see Path::scalar).
+  Real at(const Real& s, const Real& segment) const {
+    if (kind_ == Kind::identity) return Real(scale_) * s;
+    if (kind_ == Kind::constant) return Real(scale_);
+    return other(s, segment);
+  }
+  Real operator()(const Real& s) const {
+    if (kind_ == Kind::identity) return Real(scale_) * s;
+    if (kind_ == Kind::constant) return Real(scale_);
+    return searched(s);
+  }
+
+ private:
+  HWY_NOINLINE Real searched(const Real& s) const { return other(s, searches() ? segment(s) : Real(0)); }
+  HWY_NOINLINE Real other(const Real& s, const Real& segment) const {
+    switch (kind_) {
+      case Kind::ramp: {  // std::clamp((s - lo) / (hi - lo), 0, 1)
+        const Real v = (s - Real(x_[0])) / Real(x_[1] - x_[0]);
+        return Real(scale_) * select(v < Real(0), Real(0), select(Real(1) < v, Real(1), v));
+      }
+      case Kind::piecewise_constant:
+        if (m_ < 2) return Real(scale_) * Real(y_[0]);
+        return Real(scale_) * gather(y_, segment);
+      case Kind::piecewise_linear: {
+        if (m_ < 2) return Real(scale_) * Real(y_[0]);
+        // Lanes beyond the ends take the end values; the others interpolate in their segment,
+        // which then lies below the last node.
+        const Real k = select(segment > Real(double(m_ - 2)), Real(double(m_ - 2)), segment);
+        const Real x0 = gather(x_, k), x1 = gather(x_, k + Real(1)), y0 = gather(y_, k), y1 = gather(y_, k + Real(1));
+        const Real w = (s - x0) / (x1 - x0);
+        const Real inside = y0 + w * (y1 - y0);
+        return Real(scale_) * select(s <= Real(x_[0]), Real(y_[0]), select(s >= Real(x_[m_ - 1]), Real(y_[m_ - 1]), inside));
+      }
+      default: {
+        alignas(64) double in[lanes], out[lanes];
+        s.store(in);
+        transfer_lanes(*tf_, in, out);
+        return Real::load(out);
+      }
+    }
+  }
+  static Real gather(const double* v, const Real& index) {
+    alignas(64) double at[lanes], out[lanes];
+    index.store(at);
+    for (std::size_t lane = 0; lane < lanes; ++lane) out[lane] = v[std::size_t(at[lane])];
+    return Real::load(out);
+  }
+  const TransferFunction* tf_;
+  Kind kind_;
+  double scale_;
+  const double* x_;
+  const double* y_;
+  std::size_t m_;
+};
+
+// The VRI integrand along the packet's rays, every colour channel at once (the VriIntegrand of
+// vri.hpp on lanes, its color_type three channels, quadrature/channels.hpp): the field, tau and T
+// once per sample for R, G and B, where a march per channel took them three times (studies/README,
+// "Colour at lane speed", has the figures). A channel equal
+// to the one before it is copied, and a table whose nodes are the one before it's is not searched
+// again. Channels = 1 where the three are one function (a constant colour, a grey map): then the
+// march carries one channel, as before, and the three-channel sums and products cost it nothing
+// (they made such a scene 1.2x slower, studies/README). The grid lookup keeps its cell between
+// samples, hence mutable.
+template <class Real, std::size_t Channels>
 class Path {
  public:
   using real_type = Real;
-  Path(const Scene& scene, const Rays& rays, int channel)
-      : scene_(scene), rays_(rays), channel_(channel), length_(Real::load(rays.length)) {
+  using color_type = std::conditional_t<Channels == 1, Real, vrquad::Channels<Real, Channels>>;
+  Path(const Scene& scene, const Rays& rays)
+      : scene_(scene), rays_(rays), length_(Real::load(rays.length)), tau_(scene.tau),
+        color_{TransferLanes<Real>(scene.color[0]), TransferLanes<Real>(scene.color[1]), TransferLanes<Real>(scene.color[2])} {
     if (const Grid* g = std::get_if<Grid>(&scene.field)) grid_.emplace(*g, rays);
+    for (int c = 1; c < 3; ++c) {
+      copy_[c] = scene.color[c] == scene.color[c - 1];
+      shares_search_[c] = color_[c].same_nodes(color_[c - 1]);
+    }
   }
   Real length() const { return length_; }
   // Out of line: the kernel inlines everything else (HWY_FLATTEN), and a sample's lookups inlined at
@@ -270,32 +378,48 @@ class Path {
     field_lanes(scene_.field, rays_, at, out);
     return Real::load(out);
   }
-  Real tau(const Real& s) const { return apply(scene_.tau, s); }
-  Real color(const Real& s) const { return apply(scene_.color[channel_], s); }
+  Real tau(const Real& s) const { return tau_(s); }
+  color_type color(const Real& s) const {
+    if constexpr (Channels == 1) {
+      return color_[0](s);
+    } else {
+      return colors(s);
+    }
+  }
 
  private:
-  static Real apply(const TransferFunction& tf, const Real& s) {
-    if (tf.kind() == TransferFunction::Kind::identity) return Real(tf.scale()) * s;
-    if (tf.kind() == TransferFunction::Kind::constant) return Real(tf.scale());
-    alignas(64) double at[lanes], out[lanes];
-    s.store(at);
-    transfer_lanes(tf, at, out);
-    return Real::load(out);
+  vrquad::Channels<Real, 3> colors(const Real& s) const {
+    vrquad::Channels<Real, 3> out;
+    Real segment = Real(0);  // of the last channel that searched
+    for (int c = 0; c < 3; ++c) {
+      if (c > 0 && copy_[c]) {
+        out[c] = out[c - 1];
+        continue;
+      }
+      if (color_[c].searches() && !(c > 0 && shares_search_[c])) segment = color_[c].segment(s);
+      out[c] = color_[c].at(s, segment);
+    }
+    return out;
   }
   const Scene& scene_;
   const Rays& rays_;
-  int channel_;
   Real length_;
+  TransferLanes<Real> tau_;
+  TransferLanes<Real> color_[3];
+  bool copy_[3] = {false, false, false}, shares_search_[3] = {false, false, false};
   mutable std::optional<GridLanes<Real>> grid_;
 };
 
 // Pre-integration's segment integrals (preintegrated.hpp) on this ISA, compiled once here instead of
 // inlined into every composition that uses them (found by argument-dependent lookup from the rule:
 // 64 nested lookups per step made each such composition minutes to compile).
-[[maybe_unused]] inline HWY_NOINLINE HWY_FLATTEN Real segment_mean_tau(const Path<Real>& path, Real s_a, Real s_b) {
+template <std::size_t N>
+[[maybe_unused]] inline HWY_NOINLINE HWY_FLATTEN Real segment_mean_tau(const Path<Real, N>& path, Real s_a, Real s_b) {
   return vrquad::segment_mean_tau(path, s_a, s_b);
 }
-[[maybe_unused]] inline HWY_NOINLINE HWY_FLATTEN Real segment_emission(const Path<Real>& path, Real s_a, Real s_b, Real d) {
+template <std::size_t N>
+[[maybe_unused]] inline HWY_NOINLINE HWY_FLATTEN typename Path<Real, N>::color_type segment_emission(const Path<Real, N>& path, Real s_a,
+                                                                                                    Real s_b, Real d) {
   return vrquad::segment_emission(path, s_a, s_b, d);
 }
 
@@ -305,26 +429,27 @@ class Path {
 // Path is this file's. One call per depth the outer rule asks for past the step's start (the
 // step's end is asked once and kept: one call per step for Riemann, trapezoid and pre-integration
 // as outer rules, one per interior node or point for the others).
-template <class Trans>
+// P is the Path, of one channel or three.
+template <class Trans, class P>
 class AnyInner;
-template <class Trans>
-using AnyStep = Step<Path<Real>, AnyInner<Trans>, Trans>;
-template <class Trans>
+template <class Trans, class P>
+using AnyStep = Step<P, AnyInner<Trans, P>, Trans>;
+template <class Trans, class P>
 struct InnerOps {
   void (*start)(void* rule, const RayPlan<Real>& plan);
-  void (*begin_step)(void* rule, AnyStep<Trans>& step);
-  Real (*depth)(void* rule, AnyStep<Trans>& step, double theta);        // theta common to all lanes
-  Real (*depth_lanes)(void* rule, AnyStep<Trans>& step, Real theta);    // theta per lane
+  void (*begin_step)(void* rule, AnyStep<Trans, P>& step);
+  Real (*depth)(void* rule, AnyStep<Trans, P>& step, double theta);        // theta common to all lanes
+  Real (*depth_lanes)(void* rule, AnyStep<Trans, P>& step, Real theta);    // theta per lane
 };
 
-template <class Trans>
+template <class Trans, class P>
 class AnyInner {
  public:
   static constexpr std::string_view name = "any";  // the facts are the chosen rule's (Composition)
   static constexpr double order = 0;
   static constexpr bool stochastic = false, exact_for_linear_scalar = false;
 
-  AnyInner(void* rule, const InnerOps<Trans>& ops) : rule_(rule), ops_(&ops) {}
+  AnyInner(void* rule, const InnerOps<Trans, P>& ops) : rule_(rule), ops_(&ops) {}
   void start(const RayPlan<Real>& plan) { ops_->start(rule_, plan); }
   template <class S>
   void begin_step(S& step) {
@@ -338,39 +463,43 @@ class AnyInner {
 
  private:
   void* rule_;
-  const InnerOps<Trans>* ops_;
+  const InnerOps<Trans, P>* ops_;
 };
 
 // Inner rule I's table, compiled in I's unit only (the extern declarations below keep the others
 // from instantiating it).
-template <class I, class Trans>
+template <class I, class Trans, class P>
 struct Erased {
   static I& of(void* rule) { return *static_cast<I*>(rule); }
   static HWY_FLATTEN void start(void* rule, const RayPlan<Real>& plan) { detail::start_rule(of(rule), plan); }
-  static HWY_FLATTEN void begin_step(void* rule, AnyStep<Trans>& step) { of(rule).begin_step(step); }
-  static HWY_FLATTEN Real depth(void* rule, AnyStep<Trans>& step, double theta) { return of(rule).depth(step, theta); }
-  static HWY_FLATTEN Real depth_lanes(void* rule, AnyStep<Trans>& step, Real theta) { return of(rule).depth(step, theta); }
+  static HWY_FLATTEN void begin_step(void* rule, AnyStep<Trans, P>& step) { of(rule).begin_step(step); }
+  static HWY_FLATTEN Real depth(void* rule, AnyStep<Trans, P>& step, double theta) { return of(rule).depth(step, theta); }
+  static HWY_FLATTEN Real depth_lanes(void* rule, AnyStep<Trans, P>& step, Real theta) { return of(rule).depth(step, theta); }
 };
-template <class I, class Trans>
-const InnerOps<Trans>& inner_ops() {
+template <class I, class Trans, class P>
+const InnerOps<Trans, P>& inner_ops() {
   // No begin_step where the rule has none: a call spills every live register of the caller.
   constexpr auto begin_step = [] {
-    void (*f)(void*, AnyStep<Trans>&) = nullptr;
-    if constexpr (requires(I& r, AnyStep<Trans>& st) { r.begin_step(st); }) f = &Erased<I, Trans>::begin_step;
+    void (*f)(void*, AnyStep<Trans, P>&) = nullptr;
+    if constexpr (requires(I& r, AnyStep<Trans, P>& st) { r.begin_step(st); }) f = &Erased<I, Trans, P>::begin_step;
     return f;
   }();
-  static constexpr InnerOps<Trans> ops{&Erased<I, Trans>::start, begin_step, &Erased<I, Trans>::depth,
-                                       &Erased<I, Trans>::depth_lanes};
+  static constexpr InnerOps<Trans, P> ops{&Erased<I, Trans, P>::start, begin_step, &Erased<I, Trans, P>::depth,
+                                          &Erased<I, Trans, P>::depth_lanes};
   return ops;
 }
 // The mixed unit of a rule defines its table (VRQUAD_PACKET_MIXED: this file is compiled twice for
 // a fused rule, fused and mixed, to keep each unit's compile time under a minute).
-#define VRQUAD_INNER_OPS(I, T) template const InnerOps<T>& inner_ops<std::tuple_element_t<I, StepRules>, T>();
+#define VRQUAD_INNER_OPS(I, T)                                                                      \
+  template const InnerOps<T, Path<Real, 1>>& inner_ops<std::tuple_element_t<I, StepRules>, T, Path<Real, 1>>(); \
+  template const InnerOps<T, Path<Real, 3>>& inner_ops<std::tuple_element_t<I, StepRules>, T, Path<Real, 3>>();
 #define VRQUAD_INNER_OPS_ALL(X, I) X(I, ExactExp) X(I, ProductTransmittance)
 #define VRQUAD_EACH_RULE(X, Y) Y(X, 0) Y(X, 1) Y(X, 2) Y(X, 3) Y(X, 4) Y(X, 5) Y(X, 6)
 static_assert(std::tuple_size_v<StepRules> == 7 && std::is_same_v<CasterTransmittances, std::tuple<ExactExp, ProductTransmittance>>,
               "the inner-rule tables below are listed by hand");
-#define VRQUAD_EXTERN_OPS(I, T) extern VRQUAD_INNER_OPS(I, T)
+#define VRQUAD_EXTERN_OPS(I, T)                                                                            \
+  extern template const InnerOps<T, Path<Real, 1>>& inner_ops<std::tuple_element_t<I, StepRules>, T, Path<Real, 1>>(); \
+  extern template const InnerOps<T, Path<Real, 3>>& inner_ops<std::tuple_element_t<I, StepRules>, T, Path<Real, 3>>();
 VRQUAD_EACH_RULE(VRQUAD_EXTERN_OPS, VRQUAD_INNER_OPS_ALL)
 VRQUAD_INNER_OPS_ALL(VRQUAD_INNER_OPS, VRQUAD_INNER_RULE)
 #else
@@ -381,13 +510,13 @@ namespace {
 
 using Outer = std::tuple_element_t<VRQUAD_INNER_RULE, StepRules>;
 
-// Pixels i0 .. i0 + lanes - 1 of row j, as cast_ray does one pixel: each colour channel (once per
-// distinct transfer function) is the VRI along the rays, alpha = 1 - T(D). The scene's loop effects
-// are tested after every step, a branch on their settings when the scene names none. Each channel
-// takes a copy of `inner`: in the fused unit the seeded rule itself, in the mixed unit a handle to
-// the one rule object of the row, which every channel and packet shares. Both are right because a
-// rule's start() resets all its depth reads (a stochastic rule's generator, per ray and role).
-template <class Outer, class Trans, class Inner>
+// Pixels i0 .. i0 + lanes - 1 of row j, as cast_ray does one pixel: every colour channel is the VRI
+// along the rays, in one march (Path), alpha = 1 - T(D). The scene's loop effects are tested after
+// every step, a branch on their settings when the scene names none. The march takes a copy of
+// `inner`: in the fused unit the seeded rule itself, in the mixed unit a handle to the one rule
+// object of the row, which every packet shares. Both are right because a rule's start() resets all
+// its depth reads (a stochastic rule's generator, per ray and role).
+template <class Outer, class Trans, std::size_t Channels, class Inner>
 HWY_FLATTEN void shade(const Scene& scene, std::size_t j, std::size_t i0, Image& image, const Inner& inner) {
   Rays rays;
   make_rays(scene, j, i0, rays);
@@ -395,20 +524,14 @@ HWY_FLATTEN void shade(const Scene& scene, std::size_t j, std::size_t i0, Image&
   stream_t<Real> stream;
   for (std::size_t k = 0; k < lanes; ++k) stream.id[k] = rays.stream[k];
   const RendererEffects effects(scene.effects);
-  Real I[3], T = 1;
-  for (int c = 0; c < 3; ++c) {
-    if (c > 0 && StandardStages{}.same_color(scene, c, c - 1)) {
-      I[c] = I[c - 1];
-      continue;
-    }
-    const Path<Real> path(scene, rays, c);
-    const auto r = integrate_vri(path, n, Inner(inner), default_rule<Outer>(scene.seed, 0), Trans{}, stream, effects);
-    I[c] = r.intensity;
-    T = r.transmittance;
-  }
+  const Path<Real, Channels> path(scene, rays);
+  const auto r = integrate_vri(path, n, Inner(inner), default_rule<Outer>(scene.seed, 0), Trans{}, stream, effects);
   for (std::size_t k = 0; k < lanes && i0 + k < scene.width; ++k) {
-    for (int c = 0; c < 3; ++c) image.at(i0 + k, j, c) = I[c][k];
-    image.at(i0 + k, j, 3) = 1 - T[k];
+    for (std::size_t c = 0; c < 3; ++c) {
+      if constexpr (Channels == 1) image.at(i0 + k, j, c) = r.intensity[k];
+      else image.at(i0 + k, j, c) = r.intensity[c][k];
+    }
+    image.at(i0 + k, j, 3) = 1 - r.transmittance[k];
   }
 }
 
@@ -417,23 +540,30 @@ HWY_FLATTEN void shade(const Scene& scene, std::size_t j, std::size_t i0, Image&
 // The fused unit takes the rule as inner rule too, inlined; the mixed unit any other inner rule,
 // through its table. Inlined, Riemann's own pair ran 1.2 times as fast as through the table (vrquad
 // bench, parallel); the richer rules within noise.
-void ShadeRows(const Scene& scene, std::size_t j0, std::size_t j1, Image& image) {
+template <std::size_t Channels>
+void shade_rows_of(const Scene& scene, std::size_t j0, std::size_t j1, Image& image) {
 #if VRQUAD_PACKET_MIXED
   dispatch<StepRules, std::tuple<Outer>, CasterTransmittances, CasterSummations>(
       scene.rules, [&]<class I, class O, class T, class S>(I, O, T, S) {
+        using P = Path<Real, Channels>;
         I rule = default_rule<I>(scene.seed, 0);
-        const AnyInner<T> any(&rule, inner_ops<I, T>());  // one kernel for every inner rule
+        const AnyInner<T, P> any(&rule, inner_ops<I, T, P>());  // one kernel for every inner rule
         for (std::size_t i0 = 0; i0 < scene.width; i0 += lanes)
-          for (std::size_t j = j0; j < j1; ++j) shade<O, T>(scene, j, i0, image, any);
+          for (std::size_t j = j0; j < j1; ++j) shade<O, T, Channels>(scene, j, i0, image, any);
       });
 #else
   dispatch<std::tuple<Outer>, std::tuple<Outer>, CasterTransmittances, CasterSummations>(
       scene.rules, [&]<class I, class O, class T, class S>(I, O, T, S) {
         const I rule = default_rule<I>(scene.seed, 0);
         for (std::size_t i0 = 0; i0 < scene.width; i0 += lanes)
-          for (std::size_t j = j0; j < j1; ++j) shade<O, T>(scene, j, i0, image, rule);
+          for (std::size_t j = j0; j < j1; ++j) shade<O, T, Channels>(scene, j, i0, image, rule);
       });
 #endif
+}
+void ShadeRows(const Scene& scene, std::size_t j0, std::size_t j1, Image& image) {
+  const auto& c = scene.color;
+  if (c[0] == c[1] && c[1] == c[2]) shade_rows_of<1>(scene, j0, j1, image);
+  else shade_rows_of<3>(scene, j0, j1, image);
 }
 
 }  // namespace

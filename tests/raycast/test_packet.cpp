@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -152,6 +153,48 @@ TEST_CASE("packet caster evaluates other transfer functions lane by lane", "[ray
     INFO(camera);
     require_close(render_packet(s), generic(s));
   }
+}
+
+TEST_CASE("packet caster marches every colour channel at once, tables searched on lanes", "[raycast][packet]") {
+  // Three colour channels in one march (quadrature/channels.hpp) and the tables' vector segment
+  // search (packet_rule.cpp, TransferLanes): two tables on the same nodes (one search), a table of
+  // 40 nodes (past the 16 that are counted: the binary search), a step table, a ramp; tau a table of
+  // 40 nodes too, all inside the field's range [0, 1].
+  std::vector<double> x, y, y2;
+  for (int k = 0; k < 40; ++k) {
+    x.push_back(k / 39.0);
+    y.push_back(0.5 + 0.4 * std::sin(0.7 * k));
+    y2.push_back(1.5 + std::cos(0.3 * k));
+  }
+  const auto big = TransferFunction::piecewise_linear(x, y), big_tau = TransferFunction::piecewise_linear(x, y2, 2);
+  const auto a = TransferFunction::piecewise_linear({0.1, 0.4, 0.7}, {0.2, 1, 0.5}),
+             b = TransferFunction::piecewise_linear({0.1, 0.4, 0.7}, {0.9, 0.1, 0.6}, 0.5),
+             step = TransferFunction::piecewise_constant({0, 0.25, 0.5, 0.75}, {0.3, 0.9, 0.1, 0.6}),
+             big_step = TransferFunction::piecewise_constant(x, y);
+  struct Case {
+    std::array<TransferFunction, 3> rgb;
+    TransferFunction tau;
+  };
+  const std::vector<Case> cases{{{a, b, TransferFunction::ramp(0.2, 0.8, 0.7)}, TransferFunction::identity(3)},
+                                {{big, a, step}, big_tau},
+                                {{step, step, big_step}, TransferFunction::ramp(0.1, 0.9, 4)},
+                                {{TransferFunction::ramp(0, 1), TransferFunction::constant(0.5), TransferFunction::identity()},
+                                 TransferFunction::identity(2)}};
+  for (const std::string camera : {"parallel", "perspective"})
+    for (const std::string rule : {"riemann", "trapezoid", "preintegrated", "monte_carlo"})
+      for (std::size_t k = 0; k < cases.size(); ++k) {
+        Scene s = small_scene(camera, k % 2 ? Centering::cell : Centering::node);
+        s.rules.inner = s.rules.outer = RuleChoice::parse(rule, "rule");
+        s.color.rgb = cases[k].rgb;
+        s.tau = cases[k].tau;
+        if (k == 2) {  // fixed-point accumulation, per channel
+          s.rules.transmittance = TransmittanceChoice::of<ProductTransmittance>();
+          s.effects.quantize_bits = 15;
+        }
+        s.effects.early_termination = k == 1 ? 0.9 : 0;
+        INFO(camera << " " << rule << " case " << k);
+        require_close(render_packet(s), generic(s));
+      }
 }
 
 TEST_CASE("packet caster absorption only gives the generic alpha", "[raycast][packet]") {
