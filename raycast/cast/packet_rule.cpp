@@ -524,14 +524,26 @@ HWY_FLATTEN void shade(const Scene& scene, std::size_t j, std::size_t i0, Image&
   stream_t<Real> stream;
   for (std::size_t k = 0; k < lanes; ++k) stream.id[k] = rays.stream[k];
   const RendererEffects effects(scene.effects);
-  const Path<Real, Channels> path(scene, rays);
-  const auto r = integrate_vri(path, n, Inner(inner), default_rule<Outer>(scene.seed, 0), Trans{}, stream, effects);
-  for (std::size_t k = 0; k < lanes && i0 + k < scene.width; ++k) {
-    for (std::size_t c = 0; c < 3; ++c) {
-      if constexpr (Channels == 1) image.at(i0 + k, j, c) = r.intensity[k];
-      else image.at(i0 + k, j, c) = r.intensity[c][k];
+  // One march, written as a pass per channel of which the first marches and the others take its
+  // results. Straight-line, the march with its results read after it, GCC 12 compiled it with
+  // some 55 to 160 more instructions per step of a packet (callgrind, the fused Riemann kernel on
+  // AVX2, a 256^2 image of one colour: 729 to 943 million in `shade` against 610 million so).
+  Real I[3], T = 1;
+  for (std::size_t c = 0; c < 3; ++c) {
+    if (c > 0) {
+      if constexpr (Channels == 1) I[c] = I[0];
+      continue;
     }
-    image.at(i0 + k, j, 3) = 1 - r.transmittance[k];
+    const Path<Real, Channels> path(scene, rays);
+    const auto r = integrate_vri(path, n, Inner(inner), default_rule<Outer>(scene.seed, 0), Trans{}, stream, effects);
+    T = r.transmittance;
+    if constexpr (Channels == 1) I[0] = r.intensity;
+    else
+      for (std::size_t k = 0; k < 3; ++k) I[k] = r.intensity[k];
+  }
+  for (std::size_t k = 0; k < lanes && i0 + k < scene.width; ++k) {
+    for (std::size_t c = 0; c < 3; ++c) image.at(i0 + k, j, c) = I[c][k];
+    image.at(i0 + k, j, 3) = 1 - T[k];
   }
 }
 
