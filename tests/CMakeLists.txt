@@ -226,7 +226,25 @@ if(VRQUAD_BUILD_STUDIES)
   # study_certify_all below, rather than three times more (this run and the two MPI runs).
   set(_reproduce_flags "--skip=certify")
   if(VRQUAD_SANITIZE)
-    set(_reproduce_flags "--skip=vtk,shading,bench,certify")
+    # Sanitized, the refinement study took 111 of the quick reproduce's 161 s, and the reproduce was
+    # the whole suite's critical path (2026-12-24): it runs as a test of its own, beside the others.
+    set(_reproduce_flags "--skip=vtk,shading,bench,certify,refinement")
+    set(_refinement_files "")
+    set(_refinement_lines "")
+    foreach(kind files lines)
+      foreach(entry ${_${kind}})
+        if(entry MATCHES "^refinement/(.*)")
+          list(APPEND _refinement_${kind} "${CMAKE_MATCH_1}")
+        endif()
+      endforeach()
+      list(FILTER _${kind} EXCLUDE REGEX "^refinement/")
+    endforeach()
+    list(JOIN _refinement_files "|" _refinement_files)
+    list(JOIN _refinement_lines "|" _refinement_lines)
+    add_test(NAME study_refinement_quick
+             COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=refinement -DOUT=${PROJECT_BINARY_DIR}/test-results/refinement
+                     "-DFILES=${_refinement_files}" "-DLINES=${_refinement_lines}" -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
+    set_tests_properties(study_refinement_quick PROPERTIES COST 1100)
   else()
     study_checks(vtk
       FILES vtk.csv vtk_levels.csv traversal.csv speed.csv vtk.png traversal.png errors.png vtk.md
@@ -275,8 +293,15 @@ if(VRQUAD_BUILD_STUDIES)
   endif()
   # The report, with its figures embedded in the HTML: a met line for every expectation and no
   # MISSED one, every study's section and log.
-  list(APPEND _files report.md report.html table1.log refinement.log mutations.log stability.log)
-  list(APPEND _lines "report.md=^- met: Table 1, riemann x riemann" "report.md=^- met: Fig. 7 pixel refinement"
+  list(APPEND _files report.md report.html table1.log mutations.log stability.log)
+  if(NOT VRQUAD_SANITIZE)
+    list(APPEND _files refinement.log)
+  endif()
+  list(APPEND _lines "report.md=^- met: Table 1, riemann x riemann")
+  if(NOT VRQUAD_SANITIZE)
+    list(APPEND _lines "report.md=^- met: Fig. 7 pixel refinement")
+  endif()
+  list(APPEND _lines
        "report.md=^- met: Table 3, defect 12" "report.md=^## vrquad mutations" "report.md=^## vrquad stability"
        "report.html=data:image/png.base64,")
   list(APPEND _absent "report.md=MISSED" "report.html=missing image")
@@ -287,13 +312,15 @@ if(VRQUAD_BUILD_STUDIES)
            COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=reproduce -DOUT=${PROJECT_BINARY_DIR}/test-results/reproduce
                    "-DFILES=${_files}" "-DLINES=${_lines}" "-DABSENT=${_absent}" "-DFLAGS=${_reproduce_flags}"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
-  # The MPI sweep (studies/support/ranks.hpp): over 2 and 4 ranks on this machine, the same CSV
-  # cells and expectations as the one-process run above, whose output is their reference (a
-  # fixture: they run after it). One at a time (RESOURCE_LOCK): six ranks on two cores would only
-  # slow both.
+  # The MPI sweep (studies/support/ranks.hpp): over 3 ranks on this machine, the same CSV cells and
+  # expectations as the one-process run above, whose output is its reference (a fixture: it runs
+  # after it). Three ranks for the seven studies: every rank runs more than one and rank 0 gathers
+  # from two. Runs over 2 and over 4 ranks were both here, each after the one-process run, and the
+  # three made the release suite's critical path (114 + 92 + 55 of its 261 s on 2026-12-24); one
+  # of them exercises the same schedule and transfers.
   if(VRQUAD_MPIEXEC AND VRQUAD_PYTHON)
     set_tests_properties(study_reproduce_quick PROPERTIES FIXTURES_SETUP reproduce_quick)
-    foreach(ranks 2 4)
+    foreach(ranks 3)
       add_test(NAME study_reproduce_mpi_${ranks}
                COMMAND ${CMAKE_COMMAND} -DMPIEXEC=${VRQUAD_MPIEXEC} -DRANKS=${ranks} -DVRQUAD=$<TARGET_FILE:vrquad>
                        "-DFLAGS=${_reproduce_flags}" -DOUT=${PROJECT_BINARY_DIR}/test-results/reproduce_mpi_${ranks}
