@@ -53,7 +53,7 @@ foreach(rule RANGE ${_last})
   # the fused rules, paired with itself inlined (fused).
   set(_parts render render_shaded packet_mixed)
   if(rule IN_LIST VRQUAD_FUSED_RULES)
-    list(APPEND _parts packet)
+    list(APPEND _parts packet packet_shaded)  # the fused unit, and the same shaded
   endif()
   foreach(part ${_parts})
     string(REGEX REPLACE "_(mixed|shaded)$" "" _source ${part})
@@ -61,7 +61,7 @@ foreach(rule RANGE ${_last})
     set(_shaded 0)
     if(part STREQUAL "packet_mixed")
       set(_mixed 1)
-    elseif(part STREQUAL "render_shaded")
+    elseif(part MATCHES "_shaded$")
       set(_shaded 1)
     endif()
     add_library(vrquad_${part}_rule_${rule} OBJECT cast/${_source}_rule.cpp)
@@ -75,6 +75,11 @@ foreach(rule RANGE ${_last})
     # of lanes.hpp inlined into the kernel, where vri.hpp's own pragma for that warning does not
     # reach: the cache is read only below its fill mark.
     target_compile_options(vrquad_${part}_rule_${rule} PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-psabi -Wno-maybe-uninitialized>)
+    if(part STREQUAL "packet_shaded")
+      # No fused multiply-adds: the shaded kernel locates samples on cell faces as the one-ray caster
+      # (the baseline, without FMA) does, where the interpolant's gradient jumps (ShadedPath).
+      target_compile_options(vrquad_${part}_rule_${rule} PRIVATE -ffp-contract=off)
+    endif()
     target_sources(vrquad_raycast PRIVATE $<TARGET_OBJECTS:vrquad_${part}_rule_${rule}>)
   endforeach()
 endforeach()

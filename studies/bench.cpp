@@ -166,9 +166,10 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
   Scene ert = base;
   ert.effects.early_termination = 0.999;  // the opacity here stays below 0.75
   add("riemann/riemann/exp early_termination=0.999", ert);
-  // What shading costs: Blinn-Phong with a specular term (shading.hpp), cast one ray at a time (the
-  // packet kernel does not shade), with the grid interpolant's own gradient and with central
-  // differences (three more grids, built once per grid, before the timing).
+  // What shading costs: Blinn-Phong with a specular term (shading.hpp), in the packet kernel's
+  // shaded unit, with the grid interpolant's own gradient (from the corners each sample gathers) and
+  // with central differences (three more grids, built once per grid, before the timing; looked up
+  // lane by lane).
   for (const auto e : {Shading::Estimator::analytic, Shading::Estimator::central_differences}) {
     Scene shaded = base;
     Shading sh;

@@ -285,7 +285,7 @@ if(VRQUAD_BUILD_STUDIES)
             "bench.csv=^riemann/riemann/exp,parallel,[A-Z0-9]+,"
             "bench.csv=^preintegrated/preintegrated/product,perspective,[A-Z0-9]+,"
             "bench.csv=^monte_carlo/monte_carlo/exp,parallel,[A-Za-z0-9 ]+,"  # an ISA, or "one ray"
-            "bench.csv=^riemann/riemann/exp shaded central_differences,perspective,one ray,")
+            "bench.csv=^riemann/riemann/exp shaded central_differences,perspective,[A-Z0-9]+,")  # the packet kernel
     # (--quick times rules paired with themselves; the mixed pairs' kernel is held to the generic
     # caster by test_packet.cpp.)
     list(APPEND _files bench.log)

@@ -50,12 +50,26 @@ void transfer_lanes(const TransferFunction& tf, const double* s, double* out) {
   for (std::size_t k = 0; k < lanes; ++k) out[k] = tf(s[k]);
 }
 
+void gradient_lanes(const Scene& scene, const Rays& rays, const double* l, double (*out)[lanes]) {
+  std::visit(
+      [&](const auto& f) {
+        for (std::size_t k = 0; k < lanes; ++k) {
+          const Vec3 g = scene.shading->gradient_at(
+              f, Vec3(rays.origin[0][k], rays.origin[1][k], rays.origin[2][k]) +
+                     l[k] * Vec3(rays.direction[0][k], rays.direction[1][k], rays.direction[2][k]));
+          for (int a = 0; a < 3; ++a) out[a][k] = g[a];
+        }
+      },
+      scene.field);
+}
+
 }  // namespace packet
 
 std::string packet_unsupported(const Scene& scene) {
   if (scene.compositing != Compositing::front_to_back) return "compositing is not front to back";
   if (scene.exact_rays) return "exact rays are not a cast";
-  if (scene.shading) return "shading is cast one ray at a time";
+  if (scene.shading && !(packet::fused(scene.rules.outer) && scene.rules.inner == scene.rules.outer))
+    return "shading is cast in packets only by a rule paired with itself among riemann, trapezoid, gauss_legendre3 and jittered";
   return "";
 }
 
@@ -71,8 +85,13 @@ Image render_packet(const Scene& scene) {
       const std::size_t j0 = b * packet::band_rows, j1 = std::min(j0 + packet::band_rows, scene.height);
       constexpr bool fused = []<class... R>(std::tuple<R...>*) { return (std::is_same_v<Outer, R> || ...); }(
           static_cast<packet::FusedRules*>(nullptr));
-      if (fused && scene.rules.inner == scene.rules.outer) packet::shade_rows<Outer, fused>(scene, j0, j1, image);
-      else packet::shade_rows<Outer, false>(scene, j0, j1, image);
+      if constexpr (fused) {
+        if (scene.shading) packet::shade_rows<Outer, true, true>(scene, j0, j1, image);
+        else if (scene.rules.inner == scene.rules.outer) packet::shade_rows<Outer, true, false>(scene, j0, j1, image);
+        else packet::shade_rows<Outer, false, false>(scene, j0, j1, image);
+      } else {
+        packet::shade_rows<Outer, false, false>(scene, j0, j1, image);
+      }
     });
   });
   return image;

@@ -35,7 +35,7 @@
 namespace vrquad {
 
 // Why the packet caster cannot render `scene`, or "" if it can: it composites front to back and
-// casts rays (a scene of exact rays has no quadrature).
+// casts rays (a scene of exact rays has no quadrature), and shades with the fused rules only.
 std::string packet_unsupported(const Scene& scene);
 
 // The image by the packet kernel of the best instruction set this CPU has. Throws
@@ -58,7 +58,9 @@ namespace packet {
 // if the scene's inner rule is Outer too and Outer is one of FusedRules, the mixed unit's otherwise.
 // The packets go column by column: those of one column, on adjacent rows, step through the same
 // cells, so each finds the grid lines the one before it loaded still in cache.
-template <class Outer, bool Fused>
+// Shaded: the scene's shading (the fused unit's rules only, in a unit of its own: shaded units
+// beside the unshaded ones leave those as they were compiled).
+template <class Outer, bool Fused, bool Shaded>
 void shade_rows(const Scene& scene, std::size_t j0, std::size_t j1, Image& image);
 // The rows a thread takes at a time (see shade_rows). On the VTK study's speed scene (256^3 grid,
 // 512^2 parallel rays, d = 1/1024, 2 threads) bands of 4 rendered in 0.62 s, of 8 in 0.64 s, and
@@ -72,6 +74,11 @@ inline constexpr std::size_t band_rows = 4;
 // pre-integration 1.06 to 1.09 and Monte Carlo 0.96 to 1.0, where a step's work dwarfs the call:
 // those three have no fused unit (one each took 12 to 24 s of a clean build on 2 cores).
 using FusedRules = std::tuple<Riemann, Trapezoid, GaussLegendre3, Jittered>;
+// Whether `rule` is one of FusedRules.
+inline bool fused(const RuleChoice& rule) {
+  return []<class... R>(const RuleChoice& r, std::tuple<R...>*) { return ((r == RuleChoice::of<R>()) || ...); }(
+      rule, static_cast<FusedRules*>(nullptr));
+}
 }  // namespace packet
 
 }  // namespace vrquad

@@ -34,5 +34,8 @@ void make_rays(const Scene& scene, std::size_t j, std::size_t i0, Rays& rays);
 void field_lanes(const Field& field, const Rays& rays, const double* l, double* out);
 // A transfer function lane by lane (the kinds without a vector form here).
 void transfer_lanes(const TransferFunction& tf, const double* s, double* out);
+// grad s at origin + l direction by the scene's shading estimator (Shading::gradient_at), lane by
+// lane: out[axis][lane].
+void gradient_lanes(const Scene& scene, const Rays& rays, const double* l, double (*out)[lanes]);
 
 }  // namespace vrquad::packet

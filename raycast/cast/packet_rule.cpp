@@ -83,7 +83,10 @@ using Real = Lanes<lanes, Isa>;
 // What is prefetched is the next packet's cells (prefetch_right), not this one's: prefetching the
 // cell each lane would enter next, lane by lane, ran 3% slower in parallel and 23% slower in
 // perspective (caster benchmark), and 8 samples ahead 25% slower in perspective.
-template <class Real>
+// Exact: the coordinate as Grid forms it, ((o + l u) - lo) / h (shaded paths: see ShadedPath), not
+// w0 + l slope. A template parameter: a run-time flag in the lookup cost the unshaded kernel 19%
+// more instructions there (callgrind).
+template <class Real, bool Exact = false>
 class GridLanes {
  public:
   GridLanes(const Grid& g, const Rays& rays) : base_(g.values().data()), cell_(g.centering() == Centering::cell) {
@@ -98,7 +101,10 @@ class GridLanes {
       a.inv = cells / (g.box().hi[k] - g.box().lo[k]);  // the expression Grid uses
       a.top = double(n[k] - 1);
       a.stride = stride[k];
+      a.h = g.cell_size()[k];
       const Real o = Real::load(rays.origin[k]), u = Real::load(rays.direction[k]);
+      a.o = o;
+      a.u = u;
       a.w0 = (o - Real(a.lo)) * Real(a.inv);
       if (cell_) a.w0 -= Real(0.5);
       a.slope = u * Real(a.inv);
@@ -113,30 +119,65 @@ class GridLanes {
   }
 
   Real operator()(const Real& l) {
-    Real f[3], index = held_;
-    for (int k = 0; k < 3; ++k) {
-      const Axis& a = axis_[k];
-      if (a.held) {
-        f[k] = a.f;
-        continue;
-      }
-      Real part;
-      locate(a, a.w0 + l * a.slope, f[k], part);
-      index += part;
-    }
-    if (any(index != index_)) load(index);
+    Real f[3], w[3];
+    enter(l, f, w);
     const Real c00 = v_[0] + f[0] * v_[1], c10 = v_[2] + f[0] * v_[3];
     const Real c01 = v_[4] + f[0] * v_[5], c11 = v_[6] + f[0] * v_[7];
     const Real c0 = c00 + f[1] * (c10 - c00), c1 = c01 + f[1] * (c11 - c01);
     return c0 + f[2] * (c1 - c0);
   }
+  // The value and the gradient of the trilinear interpolant in world units, as
+  // detail::interpolant_gradient (gradient.hpp) gives it: along each axis the slope of the cell's
+  // interpolant over the cell size, 0 where the point lies beyond the samples along that axis.
+  // d/dx is its arithmetic exactly; d/dy and d/dz difference the x-interpolated edges (c10 - c00
+  // for v2 - v0 + x (v3 - v1 - v2 + v0)), the same to rounding.
+  Real operator()(const Real& l, Real (&gradient)[3]) {
+    Real f[3], w[3];
+    enter(l, f, w);
+    const Real c00 = v_[0] + f[0] * v_[1], c10 = v_[2] + f[0] * v_[3];
+    const Real c01 = v_[4] + f[0] * v_[5], c11 = v_[6] + f[0] * v_[7];
+    const Real c0 = c00 + f[1] * (c10 - c00), c1 = c01 + f[1] * (c11 - c01);
+    const auto lerp = [](const Real& a, const Real& b, const Real& t) { return a + t * (b - a); };
+    const Real slope[3] = {lerp(lerp(v_[1], v_[3], f[1]), lerp(v_[5], v_[7], f[1]), f[2]),
+                           lerp(c10 - c00, c11 - c01, f[2]), lerp(c01 - c00, c11 - c10, f[1])};
+    constexpr double slack = 1e-9;  // voxels, as gradient.hpp
+    for (int k = 0; k < 3; ++k) {
+      const Axis& a = axis_[k];
+      gradient[k] = select((w[k] < Real(-slack)) | (w[k] > Real(a.top + slack)), Real(0), slope[k] / Real(a.h));
+    }
+    return c0 + f[2] * (c1 - c0);
+  }
 
  private:
   struct Axis {
-    double lo, inv, top, stride;
+    double lo, inv, top, stride, h;  // h: the cell size, Grid::cell_size()
     Real w0, slope, f, index;  // the grid coordinate at l is w0 + l slope
+    Real o, u;                 // the rays' start and direction along the axis
     bool held;
   };
+  // Locates every lane at l: the fraction along each axis in its cell, whose corners it loads if
+  // some lane entered another; w the grid coordinate before it is clamped to the samples.
+  void enter(const Real& l, Real (&f)[3], Real (&w)[3]) {
+    Real index = held_;
+    for (int k = 0; k < 3; ++k) {
+      const Axis& a = axis_[k];
+      if (a.held) {
+        f[k] = a.f;
+        w[k] = a.w0;
+        continue;
+      }
+      Real part;
+      if constexpr (Exact) {
+        w[k] = ((a.o + l * a.u) - Real(a.lo)) * Real(a.inv);
+        if (cell_) w[k] -= Real(0.5);
+      } else {
+        w[k] = a.w0 + l * a.slope;
+      }
+      locate(a, w[k], f[k], part);
+      index += part;
+    }
+    if (any(index != index_)) load(index);
+  }
   // Cell (as its offset in the value array) and fraction along one axis at grid coordinate w, per lane.
   void locate(const Axis& a, Real w, Real& f, Real& index) const {
     w = select(w < Real(0), Real(0), select(w > Real(a.top), Real(a.top), w));  // edge values outside
@@ -354,7 +395,7 @@ class TransferLanes {
 // march carries one channel, as before, and the three-channel sums and products cost it nothing
 // (they made such a scene 1.2x slower, studies/README). The grid lookup keeps its cell between
 // samples, hence mutable.
-template <class Real, std::size_t Channels>
+template <class Real, std::size_t Channels, bool ExactCoordinates = false>
 class Path {
  public:
   using real_type = Real;
@@ -401,25 +442,133 @@ class Path {
     }
     return out;
   }
+
+ protected:
   const Scene& scene_;
   const Rays& rays_;
   Real length_;
   TransferLanes<Real> tau_;
   TransferLanes<Real> color_[3];
   bool copy_[3] = {false, false, false}, shares_search_[3] = {false, false, false};
-  mutable std::optional<GridLanes<Real>> grid_;
+  mutable std::optional<GridLanes<Real, ExactCoordinates>> grid_;
 };
+
+#if VRQUAD_SHADED
+// sqrt on lanes, correctly rounded as std::sqrt is (Highway's Sqrt is the instruction).
+Real sqrt_lanes(const Real& x) {
+  alignas(64) double v[lanes];
+  x.store(v);
+  if constexpr (HWY_LANES(double) == Real::W) {
+    const hn::ScalableTag<double> d;
+    for (std::size_t c = 0; c < lanes; c += Real::W) hn::Store(hn::Sqrt(hn::Load(d, v + c)), d, v + c);
+  } else {
+    for (double& e : v) e = std::sqrt(e);
+  }
+  return Real::load(v);
+}
+
+// Path with the shaded emission of shading.hpp on lanes: C(s) times
+// k_a + k_d lit(n . L) + k_s lit(n . H)^p at every sample, each channel's C by the one factor, as
+// ShadedRayPath (caster.hpp) gives one ray. The gradient of a grid's interpolant (the analytic
+// estimator) comes with the sample, from the corners GridLanes gathered for it; central differences
+// are the three derivative grids (CentralDifferences::grids) looked up on lanes as the field is;
+// interpolant differences and the analytic fields' gradients are taken lane by lane
+// (gradient_lanes, packet.cpp).
+// The factor's arithmetic is Shading::factor's, operation for operation, with pow lane by lane.
+// The interpolant's gradient jumps across cell faces, so a sample within an ulp of a face takes the
+// one cell's slope or the other's as its coordinate rounds: the grid coordinate is formed as Grid
+// forms it, and the shaded units are compiled without fused multiply-adds (raycast/CMakeLists.txt),
+// as the baseline one-ray caster is. With w0 + l slope (the unshaded kernel's), Gauss-Legendre's
+// nodes on oblique rays through a cell-centred grid met faces so and differed by 1e-2.
+template <class Real, std::size_t Channels>
+class ShadedPath : public Path<Real, Channels, true> {
+  using Base = Path<Real, Channels, true>;
+
+ public:
+  using typename Base::color_type;
+  ShadedPath(const Scene& scene, const Rays& rays)
+      : Base(scene, rays), shading_(*scene.shading),
+        lanes_gradient_(!(this->grid_ && (shading_.gradient == Shading::Estimator::analytic ||
+                                           shading_.gradient == Shading::Estimator::central_differences))) {
+    if (this->grid_ && shading_.gradient == Shading::Estimator::central_differences) {
+      const auto& axis = CentralDifferences::grids(std::get<Grid>(scene.field));
+      for (int k = 0; k < 3; ++k) differences_[k].emplace(axis[k], rays);
+    }
+    const Real u[3] = {Real::load(rays.direction[0]), Real::load(rays.direction[1]), Real::load(rays.direction[2])};
+    const Real norm = sqrt_lanes(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    // V = -direction / |direction|; a lane that missed the box (direction 0) marches steps of
+    // length 0, and its V = 0 keeps the factor finite there.
+    for (int k = 0; k < 3; ++k) view_[k] = select(norm > Real(0), -u[k] / norm, Real(0));
+    for (int k = 0; k < 3; ++k) light_[k] = Real(shading_.light[k]);
+    if (shading_.specular > 0) {
+      Real half[3];
+      for (int k = 0; k < 3; ++k) half[k] = light_[k] + view_[k];
+      half_norm_ = sqrt_lanes(half[0] * half[0] + half[1] * half[1] + half[2] * half[2]);
+      for (int k = 0; k < 3; ++k) half_[k] = half[k];
+    }
+  }
+  HWY_NOINLINE Sample<Real, color_type> sample(const Real& l) const {
+    Real g[3];
+    Real s;
+    if (lanes_gradient_) {
+      s = this->scalar(l);
+      alignas(64) double at[lanes], out[3][lanes];
+      l.store(at);
+      gradient_lanes(this->scene_, this->rays_, at, out);
+      for (int k = 0; k < 3; ++k) g[k] = Real::load(out[k]);
+    } else if (differences_[0]) {
+      s = (*this->grid_)(l);
+      for (int k = 0; k < 3; ++k) g[k] = (*differences_[k])(l);
+    } else {
+      s = (*this->grid_)(l, g);
+    }
+    const Real f = factor(g);
+    return {s, this->tau(s), this->color(s) * f};
+  }
+
+ private:
+  Real lit(const Real& c) const { return shading_.two_sided ? abs(c) : select(c > Real(0), c, Real(0)); }
+  Real factor(const Real (&g)[3]) const {
+    const Real length = sqrt_lanes(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    Real n[3];
+    for (int k = 0; k < 3; ++k) n[k] = shading_.normalize ? g[k] / length : g[k];
+    Real f = Real(shading_.ambient) + Real(shading_.diffuse) * lit(n[0] * light_[0] + n[1] * light_[1] + n[2] * light_[2]);
+    if (shading_.specular > 0) {
+      const Real c = lit((n[0] * half_[0] + n[1] * half_[1] + n[2] * half_[2]) / half_norm_);
+      alignas(64) double base[lanes], h[lanes];
+      c.store(base);
+      half_norm_.store(h);
+      for (std::size_t k = 0; k < lanes; ++k) base[k] = h[k] > 0 ? shading_.specular * std::pow(base[k], shading_.shininess) : 0.0;
+      f += Real::load(base);
+    }
+    return select(length > Real(0), f, Real(shading_.ambient));  // no normal where grad s = 0
+  }
+  const Shading& shading_;
+  bool lanes_gradient_;
+  mutable std::optional<GridLanes<Real, true>> differences_[3];  // central differences: d/dx_k's grids
+  Real view_[3], light_[3], half_[3], half_norm_ = Real(0);
+};
+#endif
+
+// The path this unit's kernel marches: shaded in the shaded unit (VRQUAD_SHADED).
+#if VRQUAD_SHADED
+template <std::size_t Channels>
+using KernelPath = ShadedPath<Real, Channels>;
+#else
+template <std::size_t Channels>
+using KernelPath = Path<Real, Channels>;
+#endif
 
 // Pre-integration's segment integrals (preintegrated.hpp) on this ISA, compiled once here instead of
 // inlined into every composition that uses them (found by argument-dependent lookup from the rule:
 // 64 nested lookups per step made each such composition minutes to compile).
-template <std::size_t N>
-[[maybe_unused]] inline HWY_NOINLINE HWY_FLATTEN Real segment_mean_tau(const Path<Real, N>& path, Real s_a, Real s_b) {
+template <std::size_t N, bool E>
+[[maybe_unused]] inline HWY_NOINLINE HWY_FLATTEN Real segment_mean_tau(const Path<Real, N, E>& path, Real s_a, Real s_b) {
   return vrquad::segment_mean_tau(path, s_a, s_b);
 }
-template <std::size_t N>
-[[maybe_unused]] inline HWY_NOINLINE HWY_FLATTEN typename Path<Real, N>::color_type segment_emission(const Path<Real, N>& path, Real s_a,
-                                                                                                    Real s_b, Real d) {
+template <std::size_t N, bool E>
+[[maybe_unused]] inline HWY_NOINLINE HWY_FLATTEN typename Path<Real, N, E>::color_type segment_emission(const Path<Real, N, E>& path,
+                                                                                                       Real s_a, Real s_b, Real d) {
   return vrquad::segment_emission(path, s_a, s_b, d);
 }
 
@@ -534,7 +683,7 @@ HWY_FLATTEN void shade(const Scene& scene, std::size_t j, std::size_t i0, Image&
       if constexpr (Channels == 1) I[c] = I[0];
       continue;
     }
-    const Path<Real, Channels> path(scene, rays);
+    const KernelPath<Channels> path(scene, rays);
     const auto r = integrate_vri(path, n, Inner(inner), default_rule<Outer>(scene.seed, 0), Trans{}, stream, effects);
     T = r.transmittance;
     if constexpr (Channels == 1) I[0] = r.intensity;
@@ -586,12 +735,12 @@ HWY_AFTER_NAMESPACE();
 namespace vrquad::packet {
 HWY_EXPORT(ShadeRows);
 
-template <class Outer, bool Fused>
+template <class Outer, bool Fused, bool Shaded>
 void shade_rows(const Scene& scene, std::size_t j0, std::size_t j1, Image& image) {
   HWY_DYNAMIC_DISPATCH(ShadeRows)(scene, j0, j1, image);
 }
-template void shade_rows<std::tuple_element_t<VRQUAD_INNER_RULE, StepRules>, !VRQUAD_PACKET_MIXED>(const Scene&, std::size_t,
-                                                                                                  std::size_t, Image&);
+template void shade_rows<std::tuple_element_t<VRQUAD_INNER_RULE, StepRules>, !VRQUAD_PACKET_MIXED, bool(VRQUAD_SHADED)>(
+    const Scene&, std::size_t, std::size_t, Image&);
 
 }  // namespace vrquad::packet
 #endif  // HWY_ONCE

@@ -86,10 +86,14 @@ class CentralDifferences {
   static constexpr std::string_view name = "central_differences";
   static constexpr double grid_order = 2;
   Vec3 operator()(const Grid& g, const Vec3& p) const {
-    const auto& axis = g.derived([](const Grid& grid) {
+    const auto& axis = grids(g);
+    return {axis[0](p), axis[1](p), axis[2](p)};
+  }
+  // ds/dx_k at the samples, one grid per axis, the grid's own (built on the first call).
+  static const std::array<Grid, 3>& grids(const Grid& g) {
+    return g.derived([](const Grid& grid) {
       return std::array<Grid, 3>{differences(grid, 0), differences(grid, 1), differences(grid, 2)};
     });
-    return {axis[0](p), axis[1](p), axis[2](p)};
   }
 
  private:

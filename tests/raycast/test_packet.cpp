@@ -220,10 +220,71 @@ TEST_CASE("packet caster gives the same image on any number of threads", "[rayca
   CHECK(render_packet(s).data == one.data);
 }
 
+TEST_CASE("packet caster shades as the one-ray caster does, every estimator, both projections", "[raycast][packet]") {
+  // The shaded unit (packet_rule.cpp, ShadedPath): on a grid with the analytic estimator the
+  // interpolant's gradient from the corners the sample gathered, elsewhere the estimator lane by
+  // lane; the lighting on lanes. Specular, two-sided and unnormalized variants; one colour (one
+  // channel marched) and three; a grid whose gradient vanishes in a cell (no normal: ambient).
+  using E = Shading::Estimator;
+  for (const std::string camera : {"parallel", "perspective", "oblique"})
+    for (const E estimator : {E::analytic, E::central_differences, E::interpolant_differences})
+      for (const std::string rule : {"riemann", "trapezoid", "gauss_legendre3", "jittered"})
+        for (int variant = 0; variant < 4; ++variant) {
+          Scene s = small_scene(camera, variant % 2 ? Centering::cell : Centering::node);
+          s.rules.inner = s.rules.outer = RuleChoice::parse(rule, "rule");
+          Shading sh;
+          sh.ambient = 0.2, sh.diffuse = 0.7, sh.specular = variant == 1 ? 0 : 0.3, sh.shininess = 8;
+          sh.light = Vec3(1, 1, -1).normalized();
+          sh.gradient = estimator;
+          sh.two_sided = variant == 2;
+          sh.normalize = variant != 3;
+          s.shading = sh;
+          if (variant >= 2)
+            s.color.rgb = {TransferFunction::ramp(0, 1), TransferFunction::constant(0.5), TransferFunction::identity(0.7)};
+          if (variant == 3) {  // a constant corner block: grad s = 0 in the first cell
+            std::vector<double> v(125);
+            for (std::size_t k = 0; k < v.size(); ++k) v[k] = 0.5 + 0.4 * std::sin(0.37 * double(k));
+            for (const std::size_t k : {0, 1, 5, 6, 25, 26, 30, 31}) v[k] = 0.4;
+            s.field = Grid(Box{}, {5, 5, 5}, v, variant % 2 ? Centering::cell : Centering::node);
+          }
+          INFO(camera << " " << to_string(estimator) << " " << rule << " variant " << variant);
+          REQUIRE(packet_unsupported(s).empty());
+          require_close(render_packet(s), generic(s));
+        }
+  for (const std::string& isa : packet_isas()) {  // every instruction set's shaded kernel
+    Scene s = small_scene("oblique", Centering::cell);
+    Shading sh;
+    sh.diffuse = 0.7, sh.specular = 0.3, sh.shininess = 8, sh.light = Vec3(1, 1, -1).normalized();
+    s.shading = sh;
+    s.rules.inner = s.rules.outer = RuleChoice::of<GaussLegendre3>();
+    INFO(isa);
+    require_close(render_packet_on(s, isa), generic(s));
+  }
+  for (const std::string camera : {"parallel", "perspective"}) {  // analytic fields: their own gradients
+    Scene s = small_scene(camera, Centering::node);
+    Shading sh;
+    sh.diffuse = 0.6, sh.specular = 0.2, sh.shininess = 4;
+    s.shading = sh;
+    for (const Field& f : {Field(TrilinearPolynomial{}), Field(ZCosXY{})}) {
+      s.field = f;
+      INFO(camera);
+      require_close(render_packet(s), generic(s));
+    }
+  }
+}
+
 TEST_CASE("packet caster refuses what it does not implement", "[raycast][packet]") {
   Scene s = small_scene("parallel", Centering::node);
   CHECK(packet_unsupported(s).empty());
   s.rules.outer = RuleChoice::of<Trapezoid>();  // a mixed pair is a composition like any other
+  CHECK(packet_unsupported(s).empty());
+  s.shading = Shading{};  // shaded only by the fused rules paired with themselves
+  CHECK(!packet_unsupported(s).empty());
+  CHECK_THROWS_AS(render_packet(s), std::invalid_argument);
+  s.rules.outer = RuleChoice::of<Simpson>();
+  s.rules.inner = s.rules.outer;
+  CHECK(!packet_unsupported(s).empty());
+  s.rules.inner = s.rules.outer = RuleChoice::of<Trapezoid>();
   CHECK(packet_unsupported(s).empty());
   s = small_scene("parallel", Centering::node);
   s.compositing = Compositing::back_to_front;
