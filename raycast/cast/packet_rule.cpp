@@ -129,8 +129,10 @@ class GridLanes {
   // The value and the gradient of the trilinear interpolant in world units, as
   // detail::interpolant_gradient (gradient.hpp) gives it: along each axis the slope of the cell's
   // interpolant over the cell size, 0 where the point lies beyond the samples along that axis.
-  // d/dx is its arithmetic exactly; d/dy and d/dz difference the x-interpolated edges (c10 - c00
-  // for v2 - v0 + x (v3 - v1 - v2 + v0)), the same to rounding.
+  // d/dx is its arithmetic exactly. d/dy and d/dz difference samples and x-differences, as it does
+  // (its lerp(v2 - v0, v3 - v1, x) is v2 - v0 + x (d1 - d0) here, d_e the x-difference of edge e),
+  // so their error is an ulp of the differences, not of s: differencing the x-interpolated edges
+  // (c10 - c00) would cost an ulp of s, 1e-10 relative for values near 1000 varying by 1e-3.
   Real operator()(const Real& l, Real (&gradient)[3]) {
     Real f[3], w[3];
     enter(l, f, w);
@@ -139,7 +141,8 @@ class GridLanes {
     const Real c0 = c00 + f[1] * (c10 - c00), c1 = c01 + f[1] * (c11 - c01);
     const auto lerp = [](const Real& a, const Real& b, const Real& t) { return a + t * (b - a); };
     const Real slope[3] = {lerp(lerp(v_[1], v_[3], f[1]), lerp(v_[5], v_[7], f[1]), f[2]),
-                           lerp(c10 - c00, c11 - c01, f[2]), lerp(c01 - c00, c11 - c10, f[1])};
+                           lerp((v_[2] - v_[0]) + f[0] * (v_[3] - v_[1]), (v_[6] - v_[4]) + f[0] * (v_[7] - v_[5]), f[2]),
+                           lerp((v_[4] - v_[0]) + f[0] * (v_[5] - v_[1]), (v_[6] - v_[2]) + f[0] * (v_[7] - v_[3]), f[1])};
     constexpr double slack = 1e-9;  // voxels, as gradient.hpp
     for (int k = 0; k < 3; ++k) {
       const Axis& a = axis_[k];
@@ -345,6 +348,8 @@ class TransferLanes {
 
  private:
   HWY_NOINLINE Real searched(const Real& s) const { return other(s, searches() ? segment(s) : Real(0)); }
+  // A ramp here too: inline, as identity and constant, the card's scene (identity, constant, ramp)
+  // rendered in the same time (0.349 s against 0.350 s, studies/README "Colour at lane speed").
   HWY_NOINLINE Real other(const Real& s, const Real& segment) const {
     switch (kind_) {
       case Kind::ramp: {  // std::clamp((s - lo) / (hi - lo), 0, 1)
@@ -372,6 +377,8 @@ class TransferLanes {
       }
     }
   }
+  // v at each lane's index, lane by lane: Highway's GatherIndex instead rendered three linear tables
+  // in 1.02 s against 0.82 s (AVX-512, this machine's gathers; studies/README "Colour at lane speed").
   static Real gather(const double* v, const Real& index) {
     alignas(64) double at[lanes], out[lanes];
     index.store(at);

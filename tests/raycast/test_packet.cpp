@@ -194,6 +194,11 @@ TEST_CASE("packet caster marches every colour channel at once, tables searched o
         s.effects.early_termination = k == 1 ? 0.9 : 0;
         INFO(camera << " " << rule << " case " << k);
         require_close(render_packet(s), generic(s));
+        if (rule == "riemann")  // every instruction set's lane search and gathers
+          for (const std::string& isa : packet_isas()) {
+            INFO(isa);
+            require_close(render_packet_on(s, isa), generic(s));
+          }
       }
 }
 
@@ -222,44 +227,55 @@ TEST_CASE("packet caster gives the same image on any number of threads", "[rayca
 
 TEST_CASE("packet caster shades as the one-ray caster does, every estimator, both projections", "[raycast][packet]") {
   // The shaded unit (packet_rule.cpp, ShadedPath): on a grid with the analytic estimator the
-  // interpolant's gradient from the corners the sample gathered, elsewhere the estimator lane by
-  // lane; the lighting on lanes. Specular, two-sided and unnormalized variants; one colour (one
-  // channel marched) and three; a grid whose gradient vanishes in a cell (no normal: ambient).
+  // interpolant's gradient from the corners the sample gathered, central differences from their
+  // grids on lanes, interpolant differences lane by lane; the lighting on lanes. Variants: 0 the
+  // plain specular case, 1 no specular term, 2 two-sided with three colours, 3 unnormalized,
+  // 4 a constant corner block where grad s = 0 (no normal: ambient) two-sided and normalized, where
+  // a missing guard would give NaN, 5 values near 1000 varying by 1e-3, where the gradient must
+  // difference samples rather than interpolated values.
   using E = Shading::Estimator;
+  const auto scene = [](const std::string& camera, E estimator, const std::string& rule, int variant) {
+    Scene s = small_scene(camera, variant % 2 ? Centering::cell : Centering::node);
+    s.rules.inner = s.rules.outer = RuleChoice::parse(rule, "rule");
+    Shading sh;
+    sh.ambient = 0.2, sh.diffuse = 0.7, sh.specular = variant == 1 ? 0 : 0.3, sh.shininess = 8;
+    sh.light = Vec3(1, 1, -1).normalized();
+    sh.gradient = estimator;
+    sh.two_sided = variant == 2 || variant == 4;
+    sh.normalize = variant != 3;
+    s.shading = sh;
+    if (variant == 2 || variant == 4)
+      s.color.rgb = {TransferFunction::ramp(0, 1), TransferFunction::constant(0.5), TransferFunction::identity(0.7)};
+    if (variant >= 4) {
+      std::vector<double> v(125);
+      for (std::size_t k = 0; k < v.size(); ++k) v[k] = 0.5 + 0.4 * std::sin(0.37 * double(k));
+      if (variant == 4)
+        for (const std::size_t k : {0, 1, 5, 6, 25, 26, 30, 31}) v[k] = 0.4;
+      if (variant == 5) {
+        for (double& x : v) x = 1000 + 1e-3 * x;
+        s.tau = TransferFunction::constant(2);
+        s.color.rgb = {TransferFunction::ramp(1000, 1000.001), TransferFunction::constant(0.5), TransferFunction::constant(0.5)};
+      }
+      s.field = Grid(Box{}, {5, 5, 5}, v, variant % 2 ? Centering::cell : Centering::node);
+    }
+    return s;
+  };
   for (const std::string camera : {"parallel", "perspective", "oblique"})
     for (const E estimator : {E::analytic, E::central_differences, E::interpolant_differences})
       for (const std::string rule : {"riemann", "trapezoid", "gauss_legendre3", "jittered"})
-        for (int variant = 0; variant < 4; ++variant) {
-          Scene s = small_scene(camera, variant % 2 ? Centering::cell : Centering::node);
-          s.rules.inner = s.rules.outer = RuleChoice::parse(rule, "rule");
-          Shading sh;
-          sh.ambient = 0.2, sh.diffuse = 0.7, sh.specular = variant == 1 ? 0 : 0.3, sh.shininess = 8;
-          sh.light = Vec3(1, 1, -1).normalized();
-          sh.gradient = estimator;
-          sh.two_sided = variant == 2;
-          sh.normalize = variant != 3;
-          s.shading = sh;
-          if (variant >= 2)
-            s.color.rgb = {TransferFunction::ramp(0, 1), TransferFunction::constant(0.5), TransferFunction::identity(0.7)};
-          if (variant == 3) {  // a constant corner block: grad s = 0 in the first cell
-            std::vector<double> v(125);
-            for (std::size_t k = 0; k < v.size(); ++k) v[k] = 0.5 + 0.4 * std::sin(0.37 * double(k));
-            for (const std::size_t k : {0, 1, 5, 6, 25, 26, 30, 31}) v[k] = 0.4;
-            s.field = Grid(Box{}, {5, 5, 5}, v, variant % 2 ? Centering::cell : Centering::node);
-          }
+        for (int variant = 0; variant < 6; ++variant) {
+          const Scene s = scene(camera, estimator, rule, variant);
           INFO(camera << " " << to_string(estimator) << " " << rule << " variant " << variant);
           REQUIRE(packet_unsupported(s).empty());
           require_close(render_packet(s), generic(s));
         }
-  for (const std::string& isa : packet_isas()) {  // every instruction set's shaded kernel
-    Scene s = small_scene("oblique", Centering::cell);
-    Shading sh;
-    sh.diffuse = 0.7, sh.specular = 0.3, sh.shininess = 8, sh.light = Vec3(1, 1, -1).normalized();
-    s.shading = sh;
-    s.rules.inner = s.rules.outer = RuleChoice::of<GaussLegendre3>();
-    INFO(isa);
-    require_close(render_packet_on(s, isa), generic(s));
-  }
+  for (const std::string& isa : packet_isas())  // every instruction set's shaded kernel
+    for (const E estimator : {E::analytic, E::central_differences})
+      for (const int variant : {0, 2, 4, 5}) {
+        const Scene s = scene("oblique", estimator, "gauss_legendre3", variant);
+        INFO(isa << " " << to_string(estimator) << " variant " << variant);
+        require_close(render_packet_on(s, isa), generic(s));
+      }
   for (const std::string camera : {"parallel", "perspective"}) {  // analytic fields: their own gradients
     Scene s = small_scene(camera, Centering::node);
     Shading sh;
@@ -280,12 +296,13 @@ TEST_CASE("packet caster refuses what it does not implement", "[raycast][packet]
   CHECK(packet_unsupported(s).empty());
   s.shading = Shading{};  // shaded only by the fused rules paired with themselves
   CHECK(!packet_unsupported(s).empty());
-  CHECK_THROWS_AS(render_packet(s), std::invalid_argument);
+  CHECK_THROWS_WITH(render_packet(s), Catch::Contains("shading is cast in packets only by a rule paired with itself"));
   s.rules.outer = RuleChoice::of<Simpson>();
   s.rules.inner = s.rules.outer;
   CHECK(!packet_unsupported(s).empty());
   s.rules.inner = s.rules.outer = RuleChoice::of<Trapezoid>();
   CHECK(packet_unsupported(s).empty());
+  require_close(render_packet(s), generic(s));
   s = small_scene("parallel", Centering::node);
   s.compositing = Compositing::back_to_front;
   CHECK_THROWS_AS(render_packet(s), std::invalid_argument);
