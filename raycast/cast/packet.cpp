@@ -36,12 +36,18 @@ void make_rays(const Scene& scene, std::size_t j, std::size_t i0, Rays& rays) {
   }
 }
 
+namespace {
+// Lane k's point at parameter l: start + l direction, as RayPath (caster.hpp) forms it for one ray.
+Vec3 lane_point(const Rays& rays, std::size_t k, double l) {
+  return Vec3(rays.origin[0][k], rays.origin[1][k], rays.origin[2][k]) +
+         l * Vec3(rays.direction[0][k], rays.direction[1][k], rays.direction[2][k]);
+}
+}  // namespace
+
 void field_lanes(const Field& field, const Rays& rays, const double* l, double* out) {
   std::visit(
       [&](const auto& f) {
-        for (std::size_t k = 0; k < lanes; ++k)
-          out[k] = f(Vec3(rays.origin[0][k], rays.origin[1][k], rays.origin[2][k]) +
-                     l[k] * Vec3(rays.direction[0][k], rays.direction[1][k], rays.direction[2][k]));
+        for (std::size_t k = 0; k < lanes; ++k) out[k] = f(lane_point(rays, k, l[k]));
       },
       field);
 }
@@ -54,9 +60,7 @@ void gradient_lanes(const Scene& scene, const Rays& rays, const double* l, doubl
   std::visit(
       [&](const auto& f) {
         for (std::size_t k = 0; k < lanes; ++k) {
-          const Vec3 g = scene.shading->gradient_at(
-              f, Vec3(rays.origin[0][k], rays.origin[1][k], rays.origin[2][k]) +
-                     l[k] * Vec3(rays.direction[0][k], rays.direction[1][k], rays.direction[2][k]));
+          const Vec3 g = scene.shading->gradient_at(f, lane_point(rays, k, l[k]));
           for (int a = 0; a < 3; ++a) out[a][k] = g[a];
         }
       },
@@ -83,9 +87,7 @@ Image render_packet(const Scene& scene) {
   scene.rules.outer.visit([&]<class Outer>(std::type_identity<Outer>) {
     parallel_for(bands, scene.threads, [&](std::size_t b) {
       const std::size_t j0 = b * packet::band_rows, j1 = std::min(j0 + packet::band_rows, scene.height);
-      constexpr bool fused = []<class... R>(std::tuple<R...>*) { return (std::is_same_v<Outer, R> || ...); }(
-          static_cast<packet::FusedRules*>(nullptr));
-      if constexpr (fused) {
+      if constexpr (packet::is_fused<Outer>) {
         if (scene.shading) packet::shade_rows<Outer, true, true>(scene, j0, j1, image);
         else if (scene.rules.inner == scene.rules.outer) packet::shade_rows<Outer, true, false>(scene, j0, j1, image);
         else packet::shade_rows<Outer, false, false>(scene, j0, j1, image);

@@ -24,6 +24,7 @@
 #include <cstddef>
 #include <string>
 #include <tuple>
+#include <type_traits>
 #include <vector>
 
 #include <vrquad/quadrature/rules.hpp>
@@ -74,10 +75,12 @@ inline constexpr std::size_t band_rows = 4;
 // pre-integration 1.06 to 1.09 and Monte Carlo 0.96 to 1.0, where a step's work dwarfs the call:
 // those three have no fused unit (one each took 12 to 24 s of a clean build on 2 cores).
 using FusedRules = std::tuple<Riemann, Trapezoid, GaussLegendre3, Jittered>;
-// Whether `rule` is one of FusedRules.
+// Whether a rule is one of FusedRules: by its type, and as chosen at run time.
+template <class Rule>
+inline constexpr bool is_fused = []<class... R>(std::tuple<R...>*) { return (std::is_same_v<Rule, R> || ...); }(
+    static_cast<FusedRules*>(nullptr));
 inline bool fused(const RuleChoice& rule) {
-  return []<class... R>(const RuleChoice& r, std::tuple<R...>*) { return ((r == RuleChoice::of<R>()) || ...); }(
-      rule, static_cast<FusedRules*>(nullptr));
+  return rule.visit([]<class R>(std::type_identity<R>) { return is_fused<R>; });
 }
 }  // namespace packet
 

@@ -133,6 +133,8 @@ class GridLanes {
   // (its lerp(v2 - v0, v3 - v1, x) is v2 - v0 + x (d1 - d0) here, d_e the x-difference of edge e),
   // so their error is an ulp of the differences, not of s: differencing the x-interpolated edges
   // (c10 - c00) would cost an ulp of s, 1e-10 relative for values near 1000 varying by 1e-3.
+  // Its value is operator()(l)'s, written again: a helper shared by the two made GCC 12 split the
+  // unshaded lookup out of line differently, 1.10x the instructions on a 256^2 image (callgrind).
   Real operator()(const Real& l, Real (&gradient)[3]) {
     Real f[3], w[3];
     enter(l, f, w);
@@ -300,7 +302,7 @@ class GridLanes {
 // A transfer function on lanes, with TransferFunction's arithmetic (transfer.hpp) operation for
 // operation, so that every value is the one-ray caster's: identity, constant and a ramp as vector
 // arithmetic; a table by one segment search for all lanes (a count of the nodes at or below s for
-// up to 16 nodes, a binary search past them) and one gather of its entries. The kinds with no vector
+// up to 16 nodes, a binary search past them) and gathers of its entries there. The kinds with no vector
 // form here (sin, cos, an opacity table) go lane by lane through transfer_lanes (packet.cpp), out
 // of line. Before, every kind but identity and constant went that way: a ramp colour was a call
 // per lane and sample.
@@ -400,8 +402,9 @@ class TransferLanes {
 // to the one before it is copied, and a table whose nodes are the one before it's is not searched
 // again. Channels = 1 where the three are one function (a constant colour, a grey map): then the
 // march carries one channel, as before, and the three-channel sums and products cost it nothing
-// (they made such a scene 1.2x slower, studies/README). The grid lookup keeps its cell between
-// samples, hence mutable.
+// (marched as three, a constant colour rendered in 0.314 s against 0.257 s one channel at a time,
+// the speed scene of studies/README's "Colour at lane speed"). The grid lookup keeps its cell
+// between samples, hence mutable.
 template <class Real, std::size_t Channels, bool ExactCoordinates = false>
 class Path {
  public:
@@ -411,10 +414,11 @@ class Path {
       : scene_(scene), rays_(rays), length_(Real::load(rays.length)), tau_(scene.tau),
         color_{TransferLanes<Real>(scene.color[0]), TransferLanes<Real>(scene.color[1]), TransferLanes<Real>(scene.color[2])} {
     if (const Grid* g = std::get_if<Grid>(&scene.field)) grid_.emplace(*g, rays);
-    for (int c = 1; c < 3; ++c) {
-      copy_[c] = scene.color[c] == scene.color[c - 1];
-      shares_search_[c] = color_[c].same_nodes(color_[c - 1]);
-    }
+    if constexpr (Channels > 1)
+      for (int c = 1; c < 3; ++c) {
+        copy_[c] = StandardStages{}.same_color(scene, c, c - 1);
+        shares_search_[c] = color_[c].same_nodes(color_[c - 1]);
+      }
   }
   Real length() const { return length_; }
   // Out of line: the kernel inlines everything else (HWY_FLATTEN), and a sample's lookups inlined at
@@ -495,23 +499,19 @@ class ShadedPath : public Path<Real, Channels, true> {
   using typename Base::color_type;
   ShadedPath(const Scene& scene, const Rays& rays)
       : Base(scene, rays), shading_(*scene.shading),
-        lanes_gradient_(!(this->grid_ && (shading_.gradient == Shading::Estimator::analytic ||
-                                           shading_.gradient == Shading::Estimator::central_differences))) {
+        lanes_gradient_(!this->grid_ || shading_.gradient == Shading::Estimator::interpolant_differences) {
     if (this->grid_ && shading_.gradient == Shading::Estimator::central_differences) {
       const auto& axis = CentralDifferences::grids(std::get<Grid>(scene.field));
       for (int k = 0; k < 3; ++k) differences_[k].emplace(axis[k], rays);
     }
-    const Real u[3] = {Real::load(rays.direction[0]), Real::load(rays.direction[1]), Real::load(rays.direction[2])};
-    const Real norm = sqrt_lanes(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
-    // V = -direction / |direction|; a lane that missed the box (direction 0) marches steps of
-    // length 0, and its V = 0 keeps the factor finite there.
-    for (int k = 0; k < 3; ++k) view_[k] = select(norm > Real(0), -u[k] / norm, Real(0));
     for (int k = 0; k < 3; ++k) light_[k] = Real(shading_.light[k]);
-    if (shading_.specular > 0) {
-      Real half[3];
-      for (int k = 0; k < 3; ++k) half[k] = light_[k] + view_[k];
-      half_norm_ = sqrt_lanes(half[0] * half[0] + half[1] * half[1] + half[2] * half[2]);
-      for (int k = 0; k < 3; ++k) half_[k] = half[k];
+    if (shading_.specular > 0) {  // H = L + V, V = -direction / |direction|
+      const Real u[3] = {Real::load(rays.direction[0]), Real::load(rays.direction[1]), Real::load(rays.direction[2])};
+      const Real norm = sqrt_lanes(dot(u, u));
+      // A lane that missed the box (direction 0) marches steps of length 0: its V = 0 keeps the
+      // factor finite there.
+      for (int k = 0; k < 3; ++k) half_[k] = light_[k] + select(norm > Real(0), -u[k] / norm, Real(0));
+      half_norm_ = sqrt_lanes(dot(half_, half_));
     }
   }
   HWY_NOINLINE Sample<Real, color_type> sample(const Real& l) const {
@@ -534,14 +534,15 @@ class ShadedPath : public Path<Real, Channels, true> {
   }
 
  private:
+  static Real dot(const Real (&a)[3], const Real (&b)[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
   Real lit(const Real& c) const { return shading_.two_sided ? abs(c) : select(c > Real(0), c, Real(0)); }
   Real factor(const Real (&g)[3]) const {
-    const Real length = sqrt_lanes(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    const Real length = sqrt_lanes(dot(g, g));
     Real n[3];
     for (int k = 0; k < 3; ++k) n[k] = shading_.normalize ? g[k] / length : g[k];
-    Real f = Real(shading_.ambient) + Real(shading_.diffuse) * lit(n[0] * light_[0] + n[1] * light_[1] + n[2] * light_[2]);
+    Real f = Real(shading_.ambient) + Real(shading_.diffuse) * lit(dot(n, light_));
     if (shading_.specular > 0) {
-      const Real c = lit((n[0] * half_[0] + n[1] * half_[1] + n[2] * half_[2]) / half_norm_);
+      const Real c = lit(dot(n, half_) / half_norm_);
       alignas(64) double base[lanes], h[lanes];
       c.store(base);
       half_norm_.store(h);
@@ -553,7 +554,7 @@ class ShadedPath : public Path<Real, Channels, true> {
   const Shading& shading_;
   bool lanes_gradient_;
   mutable std::optional<GridLanes<Real, true>> differences_[3];  // central differences: d/dx_k's grids
-  Real view_[3], light_[3], half_[3], half_norm_ = Real(0);
+  Real light_[3], half_[3], half_norm_ = Real(0);  // half_: L + V, unnormalized
 };
 #endif
 
@@ -729,8 +730,8 @@ void shade_rows_of(const Scene& scene, std::size_t j0, std::size_t j1, Image& im
 #endif
 }
 void ShadeRows(const Scene& scene, std::size_t j0, std::size_t j1, Image& image) {
-  const auto& c = scene.color;
-  if (c[0] == c[1] && c[1] == c[2]) shade_rows_of<1>(scene, j0, j1, image);
+  const StandardStages stages;
+  if (stages.same_color(scene, 1, 0) && stages.same_color(scene, 2, 1)) shade_rows_of<1>(scene, j0, j1, image);
   else shade_rows_of<3>(scene, j0, j1, image);
 }
 
