@@ -22,6 +22,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <string_view>
 #include <type_traits>
 #include <variant>
 
@@ -659,6 +660,32 @@ static_assert(std::tuple_size_v<StepRules> == 7 && std::is_same_v<CasterTransmit
   extern template const InnerOps<T, Path<Real, 3>>& inner_ops<std::tuple_element_t<I, StepRules>, T, Path<Real, 3>>();
 VRQUAD_EACH_RULE(VRQUAD_EXTERN_OPS, VRQUAD_INNER_OPS_ALL)
 VRQUAD_INNER_OPS_ALL(VRQUAD_INNER_OPS, VRQUAD_INNER_RULE)
+
+// The outer rule of a row in the mixed unit: one rule object for every packet of the row, as the
+// inner rule is (AnyInner), reached through this handle, since integrate_vri takes its rules by
+// value. A rule's start() resets what it keeps per ray, so sharing leaves every value as it was;
+// what it keeps across rays is then made once per row: Monte Carlo's table of log(1 - 1/m) (1024
+// std::log1p per packet at d = 1/1024) and its point buffers, which a rule made per packet filled
+// and allocated again.
+template <class R>
+class RowRule {
+ public:
+  static constexpr std::string_view name = R::name;
+  static constexpr double order = R::order;
+  static constexpr bool stochastic = R::stochastic, exact_for_linear_scalar = R::exact_for_linear_scalar;
+
+  explicit RowRule(R& rule) : rule_(&rule) {}
+  template <class P>
+  void start(const RayPlan<P>& plan) { detail::start_rule(*rule_, plan); }
+  template <class S>
+    requires requires(R& r, S& st) { r.begin_step(st); }
+  void begin_step(S& step) { rule_->begin_step(step); }
+  template <class S>
+  typename S::color_type emission(S& step) const { return rule_->emission(step); }
+
+ private:
+  R* rule_;
+};
 #else
 }  // namespace
 #endif
@@ -669,12 +696,13 @@ using Outer = std::tuple_element_t<VRQUAD_INNER_RULE, StepRules>;
 
 // Pixels i0 .. i0 + lanes - 1 of row j, as cast_ray does one pixel: every colour channel is the VRI
 // along the rays, in one march (Path), alpha = 1 - T(D). The scene's loop effects are tested after
-// every step, a branch on their settings when the scene names none. The march takes a copy of
-// `inner`: in the fused unit the seeded rule itself, in the mixed unit a handle to the one rule
-// object of the row, which every packet shares. Both are right because a rule's start() resets all
-// its depth reads (a stochastic rule's generator, per ray and role).
-template <class Outer, class Trans, std::size_t Channels, class Inner>
-HWY_FLATTEN void shade(const Scene& scene, std::size_t j, std::size_t i0, Image& image, const Inner& inner) {
+// every step, a branch on their settings when the scene names none. The march takes copies of
+// `inner` and `outer`: in the fused unit the seeded rules themselves, in the mixed unit handles to
+// the one rule object of each role for the row (AnyInner, RowRule), which every packet shares. Both
+// are right because a rule's start() resets all it keeps per ray (a stochastic rule's generator,
+// per ray and role).
+template <class Trans, std::size_t Channels, class Inner, class Outer>
+HWY_FLATTEN void shade(const Scene& scene, std::size_t j, std::size_t i0, Image& image, const Inner& inner, const Outer& outer) {
   Rays rays;
   make_rays(scene, j, i0, rays);
   const Real n = Real::load(rays.steps);
@@ -692,7 +720,7 @@ HWY_FLATTEN void shade(const Scene& scene, std::size_t j, std::size_t i0, Image&
       continue;
     }
     const KernelPath<Channels> path(scene, rays);
-    const auto r = integrate_vri(path, n, Inner(inner), default_rule<Outer>(scene.seed, 0), Trans{}, stream, effects);
+    const auto r = integrate_vri(path, n, Inner(inner), Outer(outer), Trans{}, stream, effects);
     T = r.transmittance;
     if constexpr (Channels == 1) I[0] = r.intensity;
     else
@@ -717,15 +745,18 @@ void shade_rows_of(const Scene& scene, std::size_t j0, std::size_t j1, Image& im
         using P = Path<Real, Channels>;
         I rule = default_rule<I>(scene.seed, 0);
         const AnyInner<T, P> any(&rule, inner_ops<I, T, P>());  // one kernel for every inner rule
+        O outer = default_rule<O>(scene.seed, 0);
+        const RowRule<O> row_outer(outer);
         for (std::size_t i0 = 0; i0 < scene.width; i0 += lanes)
-          for (std::size_t j = j0; j < j1; ++j) shade<O, T, Channels>(scene, j, i0, image, any);
+          for (std::size_t j = j0; j < j1; ++j) shade<T, Channels>(scene, j, i0, image, any, row_outer);
       });
 #else
   dispatch<std::tuple<Outer>, std::tuple<Outer>, CasterTransmittances, CasterSummations>(
       scene.rules, [&]<class I, class O, class T, class S>(I, O, T, S) {
         const I rule = default_rule<I>(scene.seed, 0);
+        const O outer = default_rule<O>(scene.seed, 0);
         for (std::size_t i0 = 0; i0 < scene.width; i0 += lanes)
-          for (std::size_t j = j0; j < j1; ++j) shade<O, T, Channels>(scene, j, i0, image, rule);
+          for (std::size_t j = j0; j < j1; ++j) shade<T, Channels>(scene, j, i0, image, rule, outer);
       });
 #endif
 }
