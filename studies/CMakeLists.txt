@@ -1,13 +1,14 @@
 find_package(CLI11 REQUIRED)
 
-add_executable(vrquad main.cpp certify.cpp report_card.cpp table1.cpp table1_cost.cpp render_verify.cpp refinement.cpp mutations.cpp mutations/table3.cpp mutations/field.cpp mutations/shading.cpp stability.cpp vtk.cpp shading.cpp bench.cpp reproduce.cpp support/output.cpp support/report.cpp support/ranks.cpp)
+add_executable(vrquad main.cpp certify.cpp report_card.cpp table1.cpp table1_cost.cpp render_verify.cpp refinement.cpp mutations.cpp mutations/table3.cpp mutations/field.cpp mutations/shading.cpp stability.cpp vtk.cpp shading.cpp bench.cpp reproduce.cpp support/output.cpp support/report.cpp support/ranks.cpp support/machine.cpp)
 target_include_directories(vrquad PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # vrquad vtk and certify run the adapters of studies/adapters unless --adapter names another: the installed one (share/vrquad,
 # found from the binary's own directory), else the source tree's.
 file(RELATIVE_PATH _vrquad_data_from_bin "/${CMAKE_INSTALL_BINDIR}" "/${VRQUAD_INSTALL_DATADIR}")
 target_compile_definitions(vrquad PRIVATE VRQUAD_ADAPTERS="${CMAKE_CURRENT_SOURCE_DIR}/adapters"
                            VRQUAD_DATA_FROM_BIN="${_vrquad_data_from_bin}" VRQUAD_VERSION="${PROJECT_VERSION}")
-target_link_libraries(vrquad PRIVATE vrquad::quadrature vrquad::raycast CLI11::CLI11 vrquad_warnings)
+find_package(hwy 1.0 REQUIRED CONFIG)  # support/machine.cpp: the CPU's rates, per instruction set as the packet kernel
+target_link_libraries(vrquad PRIVATE vrquad::quadrature vrquad::raycast CLI11::CLI11 hwy::hwy vrquad_warnings)
 # MPI (Open MPI, Debian's libopenmpi-dev) distributes vrquad reproduce over ranks
 # (support/ranks.hpp); without it the same program runs every study in one process.
 # The C API from C++: FindMPI's CXX component, without the C++ bindings MPI 3 removed.

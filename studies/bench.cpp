@@ -26,6 +26,7 @@
 #include <vrquad/raycast/cast/packet.hpp>
 #include <vrquad/raycast/cast/render.hpp>
 
+#include "support/machine.hpp"
 #include "support/output.hpp"
 #include "support/speed.hpp"
 
@@ -122,7 +123,8 @@ const Row header{"composition", "projection", "isa", "samples_per_s_core", "scal
 struct Measured {
   std::vector<Row> rows;
   std::vector<std::string> findings;
-  bool wrong = false;  // a vectorized image left packet.hpp's bound
+  bool wrong = false;          // a vectorized image left packet.hpp's bound
+  double riemann_parallel = 0;  // riemann/riemann/exp's rate in parallel, for the machine's bound
 };
 
 // The rows of one projection: the plain loop, then each composition as render() runs it beside the
@@ -134,7 +136,7 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
   // The generic caster's rate on the middle row alone (the same rays as one row of the frame): its
   // slowest compositions take over a second per frame of four rows, and a rate needs whole frames.
   const Scene middle = bench_scene(p, 1);
-  double plain_best = 0;
+  double plain_best = 0, last_rate = 0;
   std::vector<Row> rows_out;
   const auto add = [&](const std::string& name, const Scene& s) {
     Scene row = middle;
@@ -153,15 +155,17 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
       std::cout << "WRONG: " << name << " " << to_string(p) << ": the vectorized image leaves packet.hpp's bound\n";
     }
     rows_out.push_back({name, to_string(p), render_kernel(s), num(fast, 3), num(scalar, 3), num(fast / scalar, 3), num(fast / plain, 3)});
+    last_rate = fast;
     return fast / plain;
   };
   for (const Composition& c : compositions) {
     Scene s = base;
     s.rules = c;
     const double vs_plain = add(to_string(c), s);
+    if (c == Composition{} && p == Projection::parallel) m.riemann_parallel = last_rate;
     if (c == Composition{})
       m.findings.push_back("riemann/riemann/exp " + std::string(to_string(p)) + ": " + num(vs_plain, 3) +
-                           "x the plain loop per core (target: " + (p == Projection::parallel ? "5" : "4") + "x)");
+                           "x the plain loop per core (target: " + (p == Projection::parallel ? "6" : "4") + "x)");
   }
   Scene ert = base;
   ert.effects.early_termination = 0.999;  // the opacity here stays below 0.75
@@ -182,6 +186,55 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
   m.rows.insert(m.rows.end(), rows_out.begin(), rows_out.end());
 }
 
+// What one lane's sample of riemann/riemann/exp costs the packet kernel on the bench's parallel
+// scene, counted operation by operation in studies/README ("The machine's bound"): multiplies and
+// multiply-adds, the other vector operations (additions, comparisons, selects, integer and bit
+// operations), divisions, doubles gathered, and bytes the frame must read from memory.
+struct SampleWork {
+  double multiply_adds, others, divisions, gathered, bytes;
+};
+SampleWork riemann_work(const Scene& s) {
+  const Grid& grid = std::get<Grid>(s.field);
+  // A ray along z enters a new cell every cell_size / d samples; only the new z face, 4 values (2
+  // x-edges, each a value and its neighbour), is gathered then, and 14 operations sort the lanes.
+  const double per_cell = grid.cell_size()[2] / s.step;
+  // The frame's rays pass through a few node rows along y: each value of those rows read once.
+  std::vector<bool> row(grid.sizes()[1], false);
+  for (std::size_t j = 0; j < s.height; ++j) {
+    const double y = s.camera.pixel_ray(0, j, s.width, s.height).origin.y() / grid.cell_size()[1];
+    const auto below = std::size_t(std::clamp(std::floor(y), 0.0, double(row.size() - 2)));
+    row[below] = row[below + 1] = true;
+  }
+  const double values = double(std::count(row.begin(), row.end(), true)) * double(grid.sizes()[0] * grid.sizes()[2]);
+  return {36, 55 + 14 / per_cell, 1, 4 / per_cell, values * sizeof(double) / frame_samples(s)};
+}
+
+// The bound, the resource that sets it, and the rate beside it as a fraction of it.
+std::vector<Row> bound_rows(const SampleWork& w, const MachineRates& m, double rate, std::vector<std::string>& findings) {
+  const struct {
+    const char* resource;
+    double count, per_second;
+  } limits[] = {{"multiply-adds", w.multiply_adds, m.fma},
+                {"all vector operations", w.multiply_adds + w.others, m.mixed},
+                {"divisions", w.divisions, m.division},
+                {"gathered doubles", w.gathered, m.gather},
+                {"bytes from memory", w.bytes, m.stream_bytes}};
+  std::vector<Row> rows;
+  double slowest = 0;
+  std::string binding;
+  for (const auto& l : limits) {
+    const double seconds = l.count / l.per_second;
+    rows.push_back({l.resource, num(l.count, 3), num(l.per_second, 3), num(seconds * 1e9, 3)});
+    if (seconds > slowest) slowest = seconds, binding = l.resource;
+  }
+  rows.push_back({"bound (the slowest resource)", "", "", num(slowest * 1e9, 3)});
+  rows.push_back({"riemann/riemann/exp parallel, measured", "", "", num(1e9 / rate, 3)});
+  findings.push_back("riemann/riemann/exp parallel: " + num(rate, 3) + " samples/s per core, " + num(rate * slowest, 3) +
+                     " of the machine's bound (" + num(1 / slowest, 3) + " samples/s, set by " + binding + "; " + m.isa + ")");
+  return rows;
+}
+const Row bound_header{"resource", "per_sample", "machine_per_s", "ns_per_sample"};
+
 int run(const Options& o) {
   const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(o.out);
@@ -195,6 +248,11 @@ int run(const Options& o) {
   for (const Projection p : {Projection::parallel, Projection::perspective}) measure(p, compositions, rows, seconds, m);
   print_table(std::cout, header, m.rows);
   write_csv(o.out / "bench.csv", header, m.rows);
+  const MachineRates machine = measure_machine();
+  const std::vector<Row> bound = bound_rows(riemann_work(bench_scene(Projection::parallel, rows)), machine, m.riemann_parallel, m.findings);
+  std::cout << "\nThe machine's bound on a sample of riemann/riemann/exp, parallel (studies/README):\n";
+  print_table(std::cout, bound_header, bound);
+  write_csv(o.out / "bound.csv", bound_header, bound);
 
   const double run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::string md = "# vrquad bench\n\nSamples per CPU second on one thread, of the fastest frame rendered in " + num(seconds, 2) + " s of CPU time (`samples_per_s_core`), of each composition "
@@ -203,6 +261,9 @@ int run(const Options& o) {
                    isa + " (`isa` one ray: render() casts that composition one ray at a time, as the cost tables name it). Scene: 256^3 random node grid, 512 x " +
                    std::to_string(rows) + " rays (the generic caster timed on the middle row), d = 1/1024, tau = s, C = 1.\n\n" +
                    markdown_table(header, m.rows) +
+                   "\nThe machine's bound on one lane's sample of riemann/riemann/exp in parallel: the kernel's operations per sample "
+                   "(counted in studies/README), this core's rates for them (measured now, " + machine.isa + "), and the time each "
+                   "takes per sample; the slowest is the bound.\n\n" + markdown_table(bound_header, bound) +
                    "\nFindings:\n\n";
   for (const auto& f : m.findings) md += "- " + f + "\n";
   md += "\nRun time " + num(run_seconds, 3) + " s.\n";
@@ -210,7 +271,7 @@ int run(const Options& o) {
   std::cout << "\n";
   for (const auto& f : m.findings) std::cout << f << "\n";
   std::cout << (m.wrong ? "FAIL: a vectorized image was wrong" : "every vectorized image within packet.hpp's bound") << " ("
-            << num(run_seconds, 3) << " s); wrote " << (o.out / "bench.csv").string() << " and bench.md\n";
+            << num(run_seconds, 3) << " s); wrote " << (o.out / "bench.csv").string() << ", bound.csv and bench.md\n";
   return m.wrong ? 1 : 0;
 }
 

@@ -279,8 +279,10 @@ if(VRQUAD_BUILD_STUDIES)
     # (packets above the baseline instruction set: render_vectorized). The study fails only when a
     # vectorized image is wrong.
     study_checks(bench
-      FILES bench.csv bench.md
+      FILES bench.csv bench.md bound.csv
       LINES "bench.csv=^composition,projection,isa,samples_per_s_core,scalar_samples_per_s_core,speedup,vs_plain_loop$"
+            "bound.csv=^resource,per_sample,machine_per_s,ns_per_sample$" "bound.csv=^bound .the slowest resource.,,,[0-9]"
+            "bench.md=of the machine's bound .[0-9.e+]+ samples/s, set by "
             "bench.csv=^plain_loop,parallel," "bench.csv=^plain_loop,perspective,"
             "bench.csv=^riemann/riemann/exp,parallel,[A-Z0-9]+,"
             "bench.csv=^preintegrated/preintegrated/product,perspective,[A-Z0-9]+,"
