@@ -28,6 +28,16 @@
 //               and sample placement; a ray one step short or long is off by d. Passes when every
 //               ray is within d / 2.
 //   shade P     shading on (trapezoid if declared, else Riemann): the mutation study's shading tests.
+//   units P     the opacity's units: the renderer's image of the first step test's scene at its finest
+//               level d, beside its images of that scene with every length times lambda = 2.5 and
+//               tau / lambda, and on the grid refined by the two-scale relation (support/units.hpp):
+//               all three have the same exact image F. Each lies within E(d) of F, E(d) the
+//               renderer's own error at d, so two differ by at most 2 E(d), the tolerance; E(d) is
+//               the larger of the step test's fit beta d^k and the error it measured at d (a fit
+//               over four levels can pass below its finest point). Not judged (as a renderer's
+//               failure: no evidence either way) when the step test failed. An opacity tied to the box's
+//               extent, the grid's size or the number of samples changes the optical depth by a
+//               factor, O(1) in I, where 2 E(d) is about 1e-3 (EXT: the depth over lambda).
 // P is parallel and perspective. Detection rule, the mutation study's: an order test fails when
 // |k - k_expected| > 0.15 over the finest four levels.
 //
@@ -62,6 +72,7 @@
 #include "support/output.hpp"
 #include "support/report.hpp"
 #include "support/traversal.hpp"
+#include "support/units.hpp"
 #include "support/verdict.hpp"
 
 namespace vrquad::studies {
@@ -74,6 +85,7 @@ using Options = CertifyOptions;
 constexpr double tolerance = 0.15;          // the mutation study's detection rule
 constexpr double traversal_tolerance = 0.5;  // steps: a ray a step short or long is off by 1
 constexpr double traversal_tau = 0.01;
+constexpr double units_lambda = 2.5;  // not a power of 2: the scaled lengths round
 
 bool lacks(const Options& o, const std::string& feature) { return std::ranges::find(o.without, feature) != o.without.end(); }
 
@@ -118,7 +130,8 @@ Experiment order_test(const std::string& name, Scene scene, Refine refine, std::
 
 struct Battery {
   std::vector<Experiment> orders;
-  std::vector<Scene> traversals;  // parallel, then perspective
+  std::vector<Scene> traversals;    // parallel, then perspective
+  std::vector<std::size_t> units;   // per projection, the step test (in orders) its units test starts from
 };
 
 Battery battery(const Options& o) {
@@ -131,6 +144,7 @@ Battery battery(const Options& o) {
     for (const auto& rule : o.rules) {
       Scene s = battery_scene(p, o);
       s.rules = composition(rule);
+      if (rule == o.rules.front() && !lacks(o, "units")) b.units.push_back(b.orders.size());
       b.orders.push_back(order_test("step " + view + " " + rule, s, Refine::step, step_levels));
     }
     if (!lacks(o, "cell") && !lacks(o, "node")) {
@@ -206,9 +220,17 @@ struct TraversalResult {
   std::string failure;
   bool pass() const { return ran && worst <= traversal_tolerance && outside == 0; }
 };
+// A units test (see the header): the largest differences over pixels and channels.
+struct UnitsResult {
+  bool ran = false;
+  double scaled = NAN, resampled = NAN, tolerance = NAN;
+  std::string failure;
+  bool pass() const { return ran && scaled <= tolerance && resampled <= tolerance; }
+};
 struct Results {
   std::vector<Experiment> orders;
   std::vector<TraversalResult> traversals;
+  std::vector<UnitsResult> units;
   // Per test (orders, then traversals): passed (1), failed by what it measured (0), the renderer
   // failed it (-2: a crash or refusal is no evidence of a defect), or not run (-1: the defect
   // does not take it).
@@ -216,6 +238,7 @@ struct Results {
     std::vector<int> v;
     for (const auto& e : orders) v.push_back(e.renderer.empty() ? -1 : !e.result.failure.empty() ? -2 : int(e.result.pass));
     for (const auto& t : traversals) v.push_back(!t.failure.empty() ? -2 : t.ran ? int(t.pass()) : -1);
+    for (const auto& u : units) v.push_back(!u.failure.empty() ? -2 : u.ran ? int(u.pass()) : -1);
     return v;
   }
 };
@@ -247,6 +270,41 @@ TraversalResult traversal(const Scene& s, const Renderer& render_with) {
   return r;
 }
 
+std::string units_name(const Experiment& step) {
+  return std::string("units ") + (step.scene.camera.projection == Projection::parallel ? "par" : "persp");
+}
+
+// The units test from `step`, a step test that ran (see the header); render(scene, part) renders
+// the scaled or resampled scene.
+template <class Render>
+UnitsResult units(const Experiment& step, const Render& render) {
+  UnitsResult r;
+  const auto& levels = step.result.levels;
+  if (levels.empty()) {
+    r.failure = "its step test rendered no level: " + step.result.failure;
+    return r;
+  }
+  if (!step.result.pass) {  // a renderer that does not converge has no E(d) that bounds anything
+    r.failure = "not judged: " + step.label + " did not pass, so the renderer's error at d is no tolerance";
+    return r;
+  }
+  const VerifyLevel& finest = levels.back();
+  Scene base = step.scene;
+  base.step = finest.step;
+  const OrderFit& fit = step.result.fit;
+  const double fitted = fit.beta > 0 ? fit.beta * std::pow(finest.step, fit.order) : 0;
+  r.tolerance = 2 * std::max(std::isfinite(fitted) ? fitted : 0.0, finest.error);
+  try {
+    r.scaled = max_difference(render(scaled(base, units_lambda), "scaled"), finest.image, true);
+    r.resampled = max_difference(render(resampled(base), "resampled"), finest.image, true);
+  } catch (const RendererFailure& e) {
+    r.failure = e.what();
+    return r;
+  }
+  r.ran = true;
+  return r;
+}
+
 std::string slug(std::string s) {
   std::replace(s.begin(), s.end(), ' ', '_');
   return s;
@@ -254,7 +312,7 @@ std::string slug(std::string s) {
 
 // The renderer under test, through the protocol: each test's images under out/levels/TEST.
 Results run_subject(const Options& o, const Battery& b, const std::string& command, ImageFormat format) {
-  Results r{b.orders, {}};
+  Results r{b.orders, {}, {}};
   for (auto& e : r.orders) e.renderer = o.name;
   const auto external = [&](const Scene& s, const std::string& test) {
     return external_renderer({command, o.out / "levels" / slug(test), format, o.timeout}, s);
@@ -268,12 +326,20 @@ Results run_subject(const Options& o, const Battery& b, const std::string& comma
     std::cout << "  " << name << ": max |L - D| / d = " << num(tr.worst, 3) << (tr.pass() ? "" : "  (not met)") << "\n";
     if (!tr.failure.empty()) std::cout << "  the renderer FAILED:\n" << tr.failure << "\n";
   }
+  for (const std::size_t k : b.units) {
+    const std::string name = units_name(r.orders[k]);
+    r.units.push_back(units(r.orders[k], [&](const Scene& s, const std::string& part) { return external(s, name + " " + part)(s); }));
+    const auto& u = r.units.back();
+    std::cout << "  " << name << ": max |I' - I| " << num(u.scaled, 3) << " scaled, " << num(u.resampled, 3)
+              << " resampled, tolerance " << num(u.tolerance, 3) << (u.pass() ? "" : "  (not met)") << "\n";
+    if (!u.failure.empty()) std::cout << "  the renderer FAILED:\n" << u.failure << "\n";
+  }
   return r;
 }
 
 // The catalogue in-process: each defect (and the two correct casters) on every test it takes.
 std::vector<Results> run_catalogue(const Battery& b, const std::vector<mu::Defect>& all) {
-  std::vector<Results> out(all.size(), Results{b.orders, {}});
+  std::vector<Results> out(all.size(), Results{b.orders, {}, {}});
   std::vector<Experiment> runs;
   std::vector<std::pair<std::size_t, std::size_t>> at;
   for (std::size_t i = 0; i < all.size(); ++i) {
@@ -293,9 +359,15 @@ std::vector<Results> run_catalogue(const Battery& b, const std::vector<mu::Defec
                     return std::find_if(all.begin(), all.end(), [&](const mu::Defect& d) { return d.id == e.renderer; })->render;
                   });
   for (std::size_t r = 0; r < runs.size(); ++r) out[at[r].first].orders[at[r].second] = std::move(runs[r]);
-  for (std::size_t i = 0; i < all.size(); ++i)
+  for (std::size_t i = 0; i < all.size(); ++i) {
     for (const auto& t : b.traversals)
       out[i].traversals.push_back(mu::renders(all[i], i, t) ? traversal(t, all[i].render) : TraversalResult{});
+    for (const std::size_t k : b.units) {
+      const Experiment& step = out[i].orders[k];
+      out[i].units.push_back(step.renderer.empty() ? UnitsResult{}
+                                                   : units(step, [&](const Scene& s, const std::string&) { return all[i].render(s); }));
+    }
+  }
   return out;
 }
 
@@ -304,6 +376,7 @@ std::vector<std::string> test_names(const Battery& b) {
   for (const auto& e : b.orders) names.push_back(e.label);
   for (const auto& t : b.traversals)
     names.push_back(traversal_name(t));
+  for (const std::size_t k : b.units) names.push_back(units_name(b.orders[k]));
   return names;
 }
 
@@ -364,6 +437,17 @@ std::vector<Row> test_rows(const Results& r, const std::vector<std::string>& nam
                     num(traversal_tolerance, 3),
                     tr.ran ? num(traversal_tolerance - tr.worst, 3) : "-", tr.pass() ? "true" : "false",
                     tr.failure.substr(0, tr.failure.find('\n'))});
+  }
+  for (std::size_t t = 0; t < r.units.size(); ++t) {
+    const auto& u = r.units[t];
+    const std::string name = names[r.orders.size() + r.traversals.size() + t];
+    const double worst = std::max(u.scaled, u.resampled);
+    rows.push_back({name, "units", name.ends_with("par") ? "parallel" : "perspective",
+                    "x " + num(units_lambda, 3) + ", tau / " + num(units_lambda, 3) + "; the grid refined",
+                    "|I' - I| <= 2 E(d), the step test's error at its finest d",
+                    u.ran ? "max " + num(worst, 3) + " (scaled " + num(u.scaled, 3) + "; resampled " + num(u.resampled, 3) + ")" : "-",
+                    num(u.tolerance, 3), u.ran ? num(u.tolerance - worst, 3) : "-", u.pass() ? "true" : "false",
+                    u.failure.substr(0, u.failure.find('\n'))});
   }
   return rows;
 }
@@ -452,7 +536,9 @@ std::string report(const Options& o, const std::vector<Row>& rows, const std::ve
   md += std::string("**Verdict: ") + (pass && battery_sound ? "PASS" : pass ? "FAIL (the battery is unsound, below)" : "FAIL") + "**: " + std::to_string(std::ranges::count_if(rows, [](const Row& r) { return r[8] == "true"; })) +
         " of " + std::to_string(rows.size()) + " tests passed. An order test passes when |k - k_expected| <= " + num(tolerance, 3) +
         " (fitted over the finest four levels, or all where a test has fewer); the traversal test when every ray integrated "
-        "its chord to within half a step and no ray off the box drew anything. "
+        "its chord to within half a step and no ray off the box drew anything; the units test when the images of the scene "
+        "scaled by " + num(units_lambda, 3) + " (tau divided by it) and of its grid refined differ from the scene's by at most twice "
+        "the renderer's own error at that step. "
         "The margin is how far inside that a test stayed.\n\n";
   md += markdown_table(certify_csv.header(), rows) + "\n";
   if (fs::exists(o.out / "convergence.png")) md += "![convergence](convergence.png)\n\n";
@@ -487,7 +573,7 @@ int run_certify(const CertifyOptions& given) {
   for (const auto& f : o.without)
     if (std::ranges::find(certify_features, f) == certify_features.end())
       throw std::invalid_argument("certify: --without: unknown feature '" + f +
-                                  "' (known: perspective, node, cell, shading, color, pixel, grid)");
+                                  "' (known: perspective, node, cell, shading, color, pixel, grid, units)");
   ImageFormat format = parse_image_format(o.image_format);
   if (o.renderer.empty()) {  // vrquad's own renderer, through the protocol like any other
     std::error_code error;

@@ -33,8 +33,9 @@ bool card_control(const std::string& name);
 
 // What `--without` can name: each removes the tests that need it.
 // node: node-centred grids (without them every test runs on a cell-centred grid, and shading, whose
-// known solution needs a node grid, is left out).
-inline const std::vector<std::string> certify_features{"perspective", "node", "cell", "shading", "color", "pixel", "grid"};
+// known solution needs a node grid, is left out). units: a box of any extent and a grid of any size
+// at one step (the units tests, which scale the box and refine the grid).
+inline const std::vector<std::string> certify_features{"perspective", "node", "cell", "shading", "color", "pixel", "grid", "units"};
 inline const std::vector<std::string> certify_rules{"riemann", "trapezoid"};
 
 // certify.csv: a row per test. margin = tolerance - |observed - expected| for orders (> 0: passed

@@ -181,7 +181,7 @@ void add_certify(CLI::App& app, int& result) {
       ->check(CLI::IsMember(certify_rules))
       ->capture_default_str();
   cmd->add_option("--without", o->without,
-                  "What it lacks, each removing the tests that need it: perspective, node, cell, shading, color, pixel, grid")
+                  "What it lacks, each removing the tests that need it: perspective, node, cell, shading, color, pixel, grid, units")
       ->delimiter(',')
       ->check(CLI::IsMember(certify_features));
   cmd->add_option("--out", o->out, "Directory for report.md, report.html, certify.csv, classes.csv, junit.xml")->capture_default_str();

@@ -29,6 +29,8 @@
 //   - opacity near 1: early termination at 0.95 (Voreen) changes nothing on rays that never get there.
 //   - a colour table of three nodes whose last segment S reaches (S in [14.7, 49.7], nodes at 5, 30,
 //     50): a lookup that never returns the last segment (LUT) reads a one-segment table right.
+//   - a box of another extent (the parallel step test scaled by 2.5, tau by 1 / 2.5): an opacity tied
+//     to the box's extent (EXT) is exact on a box of extent 1.
 #include "mutations.hpp"
 
 #include <algorithm>
@@ -50,6 +52,7 @@
 #include "mutations/catalogue.hpp"
 #include "support/experiment.hpp"
 #include "support/output.hpp"
+#include "support/units.hpp"
 
 namespace vrquad::studies {
 namespace {
@@ -144,6 +147,10 @@ std::vector<Experiment> full_protocol(bool quick) {
     pixel.step = quick ? 1.0 / 128 : 1.0 / 256;
     tests.push_back(test("pixel " + view, pixel, Refine::pixel, 6, true));
   }
+  // The parallel step test with every length 2.5 times as long and tau / 2.5 (support/units.hpp):
+  // the same image, against the scaled scene's own known solution. On the box of extent 1 above an
+  // opacity tied to the box's extent (EXT) is exact.
+  tests.push_back(test("step par R x2.5", scaled(distinct_scene(Projection::parallel, false, quick), 2.5), Refine::step, step_levels, true));
   return tests;
 }
 

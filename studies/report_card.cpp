@@ -273,6 +273,7 @@ int run_report_card(const CertifyOptions& o) {
       constexpr auto& k = certify_csv;
       std::string v = at->second[k["observed_order"]];
       if (at->second[k["refine"]] == "traversal") v = v.substr(0, v.find(','));
+      if (at->second[k["refine"]] == "units") v = v.substr(0, v.find(" ("));
       r.push_back(v + (at->second[k["pass"]] == "true" ? "" : "*"));
     }
     matrix.push_back(r);
@@ -283,11 +284,13 @@ int run_report_card(const CertifyOptions& o) {
                    "a test it lacks a capability for is left out (-), and the defect classes that only such tests detect are "
                    "counted unreachable. vrquad's own renderer and the numpy caster (studies/adapters/numpy_render.py, which shares no "
                    "code with vrquad's known solutions) are the controls. An order test passes when |k - k_expected| <= 0.15; "
-                   "the traversal test when every ray integrated its chord to within half a step.\n\n";
+                   "the traversal test when every ray integrated its chord to within half a step; the units test when the scene "
+                   "scaled (its tau divided alike) and on a refined grid gives the same image to within twice the renderer's own "
+                   "error at that step.\n\n";
   md += markdown_table({"renderer", "what", "tests passed", "classes ruled out", "classes found", "classes unreachable",
                         "samples/s", "ratio to vrquad"},
                        summary);
-  md += "\nObserved order per test (traversal: max |L - D| / d), `*` where the test failed:\n\n" + markdown_table(matrix_header, matrix);
+  md += "\nObserved order per test (traversal: max |L - D| / d; units: max |I' - I|), `*` where the test failed:\n\n" + markdown_table(matrix_header, matrix);
   md += "\n## Traversal maps\n\n(L - D) / d per pixel, tau = 0.01, C = 1, the box's silhouette in the image: blue where rays "
         "are short, red where long, full colour at one step.\n\n" + maps;
   md += "## What we found\n" + found;

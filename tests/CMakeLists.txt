@@ -100,7 +100,7 @@ if(VRQUAD_BUILD_STUDIES)
   if(VRQUAD_SANITIZE)
     set(_certify_ids "")
   else()
-    set(_certify_ids 1 2 3 4 5 6 7 8 9 10 11 12 FP RCM ENT DIR ERT TEX LUT SH1 SH2 SH3 SH4)
+    set(_certify_ids 1 2 3 4 5 6 7 8 9 10 11 12 FP RCM ENT DIR ERT TEX LUT EXT SH1 SH2 SH3 SH4)
   endif()
   foreach(id ${_certify_ids})
     set(_found "certify.csv=,false,$")
@@ -194,7 +194,8 @@ if(VRQUAD_BUILD_STUDIES)
   # Table 3: every defect detected by vrquad's protocol, and no false alarm on the correct caster
   # (the study exits 1 otherwise); Table 3's own protocol misses exactly #9 to #12, as in the paper,
   # and of section 6.3's issues those its parallel step test cannot see (FP, RCM, ERT), and the
-  # unnormalized perspective directions (DIR), which change only perspective rays. Shading's defects
+  # unnormalized perspective directions (DIR), which change only perspective rays, and an opacity
+  # per unit of the box's extent (EXT), exact on its unit box: the scaled step test finds it. Shading's defects
   # (SH1 to SH4) are found by the shading tests, which only shaded renderers take.
   set(_detected "[^,]*,[^,]*,[^,]*,[^,]*,[^,]*,[^,]*,yes,")
   set(_missed_by_paper "[^,]*,[^,]*,[^,]*,[^,]*,no,[^,]*,yes,")
@@ -202,7 +203,7 @@ if(VRQUAD_BUILD_STUDIES)
   foreach(id 1 2 3 4 5 6 7 8 TEX ENT SH1 SH2 SH3 SH4)
     list(APPEND _mutation_lines "mutations.csv=^${id},${_detected}")
   endforeach()
-  foreach(id 9 10 11 12 FP RCM ERT DIR)
+  foreach(id 9 10 11 12 FP RCM ERT DIR EXT)
     list(APPEND _mutation_lines "mutations.csv=^${id},${_missed_by_paper}")
   endforeach()
   study_checks(mutations FILES mutations.csv mutations.md mutations.png LINES ${_mutation_lines})

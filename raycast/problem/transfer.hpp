@@ -55,6 +55,15 @@ class TransferFunction {
     return tf;
   }
 
+  // The same function times `factor` (its scale multiplied): tau / lambda for a scene whose
+  // lengths are lambda times as long (studies/support/units.hpp).
+  TransferFunction scaled(double factor) const {
+    TransferFunction tf = *this;
+    tf.scale_ *= factor;
+    if (!std::isfinite(tf.scale_)) throw std::invalid_argument("vrquad::TransferFunction: the scale must be finite");
+    return tf;
+  }
+
   double operator()(double s) const {
     switch (kind_) {
       case Kind::identity: return scale_ * s;

@@ -286,6 +286,17 @@ struct LastSegmentMissed : StandardStages {
   double color(const Scene& s, int c, double v) const { return lookup(s.color[c], v); }
 };
 
+// EXT: distances in the box's normalized coordinates, as a renderer that steps in texture space
+// [0, 1]^3 and forgets to scale back: a step's optical depth is tau d / E, E the box's largest
+// extent, so the opacity depends on the data's extent (VisIt #5016, pyvista #430). Exact on a box
+// of extent 1, every protocol's but the units tests' (support/units.hpp): on it no step, grid or
+// pixel refinement can see the defect.
+struct BoxExtentOpacity : StandardStages {
+  double extent;
+  explicit BoxExtentOpacity(const Scene& s) : extent((s.box.hi - s.box.lo).maxCoeff()) {}
+  double tau(const Scene& s, double v) const { return s.tau(v) / extent; }
+};
+
 // --- Shading's defects (issue 13): each derives from ShadedStages and breaks one part of the
 // shaded emission, grad s (gradient) or its lighting (lighting).
 

@@ -23,6 +23,9 @@ std::vector<Defect> field_defects() {
        "a table of two nodes has one segment and is read right; it moved the known solution with it while the reference "
        "evaluated the tables through the caster's TransferFunction",
        render_with<LastSegmentMissed>},
+      {"EXT", "Opacity per unit of the box's extent (distances in texture coordinates)", "opacity units", "", "",
+       "every protocol's box but the scaled one has extent 1, where the defect is exact",
+       render_with<BoxExtentOpacity>},
   };
 }
 

@@ -440,6 +440,17 @@ TEST_CASE("Invalid transfer functions are rejected", "[raycast][fields]") {
   CHECK_THROWS_AS(TF::piecewise_linear({0, nan}, {1, 2}), std::invalid_argument);
   CHECK_THROWS_AS(TF::piecewise_constant({0, 1}, {1, nan}), std::invalid_argument);
   CHECK_THROWS_WITH(TF::piecewise_linear({0, 2, 1}, {1, 2, 3}), Catch::Contains("entry 2"));
+  CHECK_THROWS_AS(TF::identity(1e300).scaled(1e10), std::invalid_argument);  // inf
+}
+
+TEST_CASE("A scaled transfer function is the function times the factor, of every kind", "[raycast][fields]") {
+  using TF = TransferFunction;
+  for (const TF& f : {TF::identity(2), TF::constant(0.7), TF::ramp(1, 3, 0.5), TF::sine(1.5), TF::piecewise_linear({0, 1, 4}, {1, 3, 2}),
+                      TF::piecewise_constant({0, 2}, {4, 1}), TF::opacity_corrected(TF::ramp(0, 4, 0.9), 0.25)})
+    for (const double s : {-1.0, 0.0, 0.5, 1.7, 3.2, 5.0}) {
+      INFO("kind " << int(f.kind()) << ", s = " << s);
+      CHECK(f.scaled(0.4)(s) == Approx(0.4 * f(s)).epsilon(1e-15));
+    }
 }
 
 TEST_CASE("affine_on and equality of transfer functions", "[raycast][fields]") {
