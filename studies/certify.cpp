@@ -218,6 +218,7 @@ struct TraversalResult {
   std::vector<double> off;         // per pixel, NaN where the ray misses
   std::size_t width = 0, height = 0;
   std::string failure;
+  bool refused = false;  // the failure was the renderer's refusal (exit 2)
   bool pass() const { return ran && worst <= traversal_tolerance && outside == 0; }
 };
 // A units test (see the header): the largest differences over pixels and channels.
@@ -225,20 +226,25 @@ struct UnitsResult {
   bool ran = false;
   double scaled = NAN, resampled = NAN, tolerance = NAN;
   std::string failure;
+  bool refused = false;
   bool pass() const { return ran && scaled <= tolerance && resampled <= tolerance; }
 };
 struct Results {
   std::vector<Experiment> orders;
   std::vector<TraversalResult> traversals;
   std::vector<UnitsResult> units;
-  // Per test (orders, then traversals): passed (1), failed by what it measured (0), the renderer
-  // failed it (-2: a crash or refusal is no evidence of a defect), or not run (-1: the defect
-  // does not take it).
+  // Per test (orders, traversals, units): passed (1), failed by what it measured (0), the renderer
+  // failed it (-2: a crash, or a units test not judged) or refused it (-3: exit 2), neither of which
+  // is evidence of a defect, or not run (-1: the defect does not take it).
+  static constexpr int passed = 1, missed = 0, not_run = -1, failed = -2, refused = -3;
   std::vector<int> verdicts() const {
+    const auto of = [](bool ran, const std::string& failure, bool refusal, bool pass) {
+      return refusal ? refused : !failure.empty() ? failed : !ran ? not_run : pass ? passed : missed;
+    };
     std::vector<int> v;
-    for (const auto& e : orders) v.push_back(e.renderer.empty() ? -1 : !e.result.failure.empty() ? -2 : int(e.result.pass));
-    for (const auto& t : traversals) v.push_back(!t.failure.empty() ? -2 : t.ran ? int(t.pass()) : -1);
-    for (const auto& u : units) v.push_back(!u.failure.empty() ? -2 : u.ran ? int(u.pass()) : -1);
+    for (const auto& e : orders) v.push_back(of(!e.renderer.empty(), e.result.failure, e.result.refused, e.result.pass));
+    for (const auto& t : traversals) v.push_back(of(t.ran, t.failure, t.refused, t.pass()));
+    for (const auto& u : units) v.push_back(of(u.ran, u.failure, u.refused, u.pass()));
     return v;
   }
 };
@@ -254,6 +260,7 @@ TraversalResult traversal(const Scene& s, const Renderer& render_with) {
     image = render_with(s);
   } catch (const RendererFailure& e) {
     r.failure = e.what();
+    r.refused = dynamic_cast<const RendererRefusal*>(&e) != nullptr;
     return r;
   }
   r.ran = true;
@@ -299,6 +306,7 @@ UnitsResult units(const Experiment& step, const Render& render) {
     r.resampled = max_difference(render(resampled(base), "resampled"), finest.image, true);
   } catch (const RendererFailure& e) {
     r.failure = e.what();
+    r.refused = dynamic_cast<const RendererRefusal*>(&e) != nullptr;
     return r;
   }
   r.ran = true;
@@ -393,15 +401,15 @@ std::vector<ClassVerdict> classify(const std::vector<mu::Defect>& all, const std
   for (std::size_t i = 0; i < all.size(); ++i) {
     const auto v = cat[i].verdicts();
     if (i < mu::controls) {
-      battery_sound = battery_sound && std::ranges::none_of(v, [](int x) { return x == 0; });
+      battery_sound = battery_sound && std::ranges::none_of(v, [](int x) { return x == Results::missed; });
       continue;
     }
     std::string detecting, passed, not_run;
     for (std::size_t t = 0; t < v.size(); ++t)
-      if (v[t] == 0) {
+      if (v[t] == Results::missed) {
         detecting += (detecting.empty() ? "" : "; ") + names[t];
-        if (mine[t] == 1) passed += (passed.empty() ? "" : "; ") + names[t];
-        if (mine[t] == -2) not_run += (not_run.empty() ? "" : "; ") + names[t];
+        if (mine[t] == Results::passed) passed += (passed.empty() ? "" : "; ") + names[t];
+        if (mine[t] == Results::failed || mine[t] == Results::refused) not_run += (not_run.empty() ? "" : "; ") + names[t];
       }
     ClassVerdict c{all[i].id, all[i].name, "", detecting, ""};
     if (detecting.empty())
@@ -523,8 +531,44 @@ void figures(const Options& o, const Results& r, const std::vector<std::string>&
   if (!errors.empty()) image_sheet_png(o.out / "errors.png", "Errors at the finest step, scaled to their maximum", errors, 4);
 }
 
+// What the verdicts say, the tests the renderer refused (exit 2) kept apart from those it missed by
+// what they measured and those it failed (a crash, a timeout, a units test not judged); and first,
+// where it refused every test of one kind, the capability it should declare instead.
+std::string explanation(const Results& r, const std::vector<std::string>& names) {
+  const std::vector<int> v = r.verdicts();
+  std::string out;
+  const struct {
+    const char *kind, *feature;
+  } kinds[] = {{"shade", "shading"}, {"cell", "cell"}, {"grid", "grid"}, {"pixel", "pixel"}, {"units", "units"}, {"persp", "perspective"}};
+  for (const auto& k : kinds) {
+    std::size_t of_kind = 0, refused = 0;
+    for (std::size_t t = 0; t < v.size(); ++t) {
+      const bool is = k.feature == std::string("perspective") ? names[t].ends_with(" persp") || names[t].find(" persp ") != std::string::npos
+                                                              : names[t].starts_with(std::string(k.kind) + " ");
+      of_kind += is, refused += is && v[t] == Results::refused;
+    }
+    if (of_kind > 0 && refused == of_kind)
+      out += "The renderer refused every " + std::string(k.kind) + " test (" + std::to_string(of_kind) + "): if it has no " + k.feature +
+             ", declare that with --without " + k.feature + ". ";
+  }
+  std::size_t count[4] = {0, 0, 0, 0};  // passed, missed, failed, refused
+  std::string missed, failed, refused;
+  for (std::size_t t = 0; t < v.size(); ++t) {
+    const auto add = [&](std::string& list) { list += (list.empty() ? "" : ", ") + names[t]; };
+    if (v[t] == Results::passed) ++count[0];
+    if (v[t] == Results::missed) ++count[1], add(missed);
+    if (v[t] == Results::failed) ++count[2], add(failed);
+    if (v[t] == Results::refused) ++count[3], add(refused);
+  }
+  out += std::to_string(count[0]) + " of " + std::to_string(v.size()) + " tests passed; " + std::to_string(count[1]) +
+         " missed by what they measured" + (missed.empty() ? "" : " (" + missed + ")") + "; " + std::to_string(count[3]) +
+         " refused by the renderer" + (refused.empty() ? "" : " (" + refused + ")") + "; " + std::to_string(count[2]) +
+         " failed by it (a crash, a timeout, or a units test not judged)" + (failed.empty() ? "" : " (" + failed + ")") + ".";
+  return out;
+}
+
 std::string report(const Options& o, const std::vector<Row>& rows, const std::vector<ClassVerdict>& classes, bool pass,
-                   bool battery_sound, double seconds) {
+                   bool battery_sound, double seconds, const std::string& why) {
   std::string md = "# vrquad certify: " + o.name + "\n\n";
   md += "Renderer: `" + o.renderer + "`; rules declared: ";
   for (const auto& r : o.rules) md += r + (&r == &o.rules.back() ? "" : ", ");
@@ -533,8 +577,8 @@ std::string report(const Options& o, const std::vector<Row>& rows, const std::ve
     for (const auto& f : o.without) w += (w.empty() ? "" : ", ") + f;
     return w;
   }()) + ".\n\n";
-  md += std::string("**Verdict: ") + (pass && battery_sound ? "PASS" : pass ? "FAIL (the battery is unsound, below)" : "FAIL") + "**: " + std::to_string(std::ranges::count_if(rows, [](const Row& r) { return r[8] == "true"; })) +
-        " of " + std::to_string(rows.size()) + " tests passed. An order test passes when |k - k_expected| <= " + num(tolerance, 3) +
+  md += std::string("**Verdict: ") + (pass && battery_sound ? "PASS" : pass ? "FAIL (the battery is unsound, below)" : "FAIL") + "**: " + why +
+        " An order test passes when |k - k_expected| <= " + num(tolerance, 3) +
         " (fitted over the finest four levels, or all where a test has fewer); the traversal test when every ray integrated "
         "its chord to within half a step and no ray off the box drew anything; the units test when the images of the scene "
         "scaled by " + num(units_lambda, 3) + " (tau divided by it) and of its grid refined differ from the scene's by at most twice "
@@ -622,12 +666,19 @@ int run_certify(const CertifyOptions& given) {
   write_file(o.out / "junit.xml", junit(o, subject, rows));
   figures(o, subject, names);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const std::string md = report(o, rows, classes, pass, sound, seconds);
+  const std::string why = explanation(subject, names);
+  const std::string md = report(o, rows, classes, pass, sound, seconds, why);
   write_file(o.out / "report.md", md);
   write_file(o.out / "report.html", markdown_to_html(md, o.out, "vrquad certify: " + o.name));
-  std::cout << "\n" << (pass && sound ? "PASS" : "FAIL") << ": " << std::ranges::count_if(rows, [](const Row& r) { return r[8] == "true"; })
-            << " of " << rows.size() << " tests passed (" << num(seconds, 3) << " s); wrote " << (o.out / "report.md").string()
-            << ", report.html, certify.csv, " << (classes.empty() ? "" : "classes.csv, ") << "junit.xml and the figures\n";
+  std::cout << "\n" << (pass && sound ? "PASS" : "FAIL") << ": " << why << " (" << num(seconds, 3) << " s); wrote "
+            << (o.out / "report.md").string() << ", report.html, certify.csv, " << (classes.empty() ? "" : "classes.csv, ")
+            << "junit.xml and the figures\n";
+  if (!(pass && sound))
+    std::cout << "exit status 1: "
+              << (!sound ? "the correct casters failed a test of this battery, so its verdicts cannot be trusted"
+                         : "not every test passed; a refused test counts, since the battery judges what the renderer was declared "
+                           "to do (--rules, --without)")
+              << "\n";
   return pass && sound ? 0 : 1;
 }
 

@@ -133,6 +133,15 @@ if(VRQUAD_BUILD_STUDIES)
                      "-DFLAGS=--without=shading|--image-format=raw|--renderer=${_numpy} --steps fixed --drop-last {scene} {volume} {image}"
                      "-DLINES=certify.csv=^traversal par,.*,false,$|certify.csv=^traversal persp,.*,false,$|classes.csv=^12,.*,found,"
                      ${_certify_script})
+    # A first run as a new user makes it (issue 38): the numpy caster, which has no shading, without
+    # --without shading. It refuses the three shading tests (exit 2); the verdict says so first, names
+    # the flag, and counts the refusals apart from measured misses, of which there are none (a CMake
+    # list splits at semicolons: "." stands for them below).
+    add_test(NAME certify_numpy_refuses
+             COMMAND ${_certify} -DOUT=${PROJECT_BINARY_DIR}/test-results/certify/numpy_refuses -DSTATUS=1
+                     "-DFLAGS=--no-catalogue|--image-format=raw|--renderer=${_numpy} {scene} {volume} {image}"
+                     "-DLINES=report.md=^..Verdict: FAIL..: The renderer refused every shade test .3.: if it has no shading, declare that with --without shading. 12 of 15 tests passed. 0 missed by what they measured. 3 refused by the renderer|certify.csv=^shade par,.*refused the scene .exit status 2."
+                     ${_certify_script})
   endif()
 
   # The report card, small (needs `.ci/setup vtk renderers`; the sanitizer build leaves it out, as

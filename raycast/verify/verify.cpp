@@ -97,9 +97,10 @@ void require_box_in_view(const Scene& s, const VerifyOptions& o) {
 }
 
 // Renders the sequence of Algorithm 1 and measures E_i at every level.
-// A RendererFailure ends the sequence: its message goes to *failure and the levels before it stay.
+// A RendererFailure ends the sequence: its message goes to *failure (and whether it was a refusal
+// to *refused) and the levels before it stay.
 std::vector<VerifyLevel> render_levels(const Scene& scene, const VerifyOptions& o, const Renderer& renderer,
-                                       std::string* failure = nullptr) {
+                                       std::string* failure = nullptr, bool* refused = nullptr) {
   std::vector<VerifyLevel> levels;
   Scene s = scene;
   std::shared_ptr<const Image> truth = o.truth;  // step and grid: the same at every level
@@ -123,6 +124,7 @@ std::vector<VerifyLevel> render_levels(const Scene& scene, const VerifyOptions& 
     } catch (const RendererFailure& e) {
       if (!failure) throw;
       *failure = e.what();
+      if (refused) *refused = dynamic_cast<const RendererRefusal*>(&e) != nullptr;
       break;
     }
     level.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -212,7 +214,7 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
     out.levels = render_levels(scene, o, renderer);
     return fit_over_seeds(scene, o, renderer, std::move(out));
   }
-  out.levels = render_levels(scene, o, renderer, &out.failure);
+  out.levels = render_levels(scene, o, renderer, &out.failure, &out.refused);
   VerifyResult result = fit_levels(o, std::move(out));
   if (!result.failure.empty()) {
     result.pass = false;

@@ -72,6 +72,7 @@ struct VerifyResult {
   bool pass = false;
   std::string verdict;    // one line: what was compared with what
   std::string failure;    // the renderer's failure (RendererFailure) on the level after the last one kept
+  bool refused = false;   // that failure was a refusal (RendererRefusal)
 };
 
 // What renders each level: render() (render.hpp) by default; studies/mutations passes defective
@@ -83,6 +84,12 @@ using Renderer = std::function<Image(const Scene&)>;
 // fails the run with the reason in VerifyResult::failure. With options.seeds > 1 it propagates.
 struct RendererFailure : std::runtime_error {
   using std::runtime_error::runtime_error;
+};
+// The failure of a renderer that declined the scene: the protocol's exit status 2, "I cannot
+// express this faithfully" (external.hpp). No evidence of a defect, and not a crash: the studies
+// report refusals apart from both (certify names the capability to declare instead).
+struct RendererRefusal : RendererFailure {
+  using RendererFailure::RendererFailure;
 };
 
 // Throws std::invalid_argument when the refinement does not apply (grid refinement of an analytic

@@ -22,6 +22,7 @@
 
 using namespace vrquad;
 using Catch::Contains;
+using Catch::StartsWith;
 namespace fs = std::filesystem;
 
 namespace {
@@ -190,6 +191,20 @@ TEST_CASE("External renderer failures name the reason and the renderer's stderr"
     return std::string("no failure");
   };
   CHECK_THAT(fails("echo 'cannot open volume' >&2; exit 4 # {image}", 10), Contains("exited with status 4") && Contains("cannot open volume"));
+  // Exit status 2 is the protocol's refusal: a RendererFailure of its own type, and only that status.
+  const auto refuses = [&](const std::string& cmd) {
+    try {
+      external_renderer({cmd, dir / "work", ImageFormat::raw, 10}, s)(s);
+    } catch (const RendererRefusal& e) {
+      return std::string("refused: ") + e.what();
+    } catch (const RendererFailure& e) {
+      return std::string("failed: ") + e.what();
+    }
+    return std::string("no failure");
+  };
+  CHECK_THAT(refuses("echo 'r: refused: no shading' >&2; exit 2 # {image}"),
+             StartsWith("refused: ") && Contains("refused the scene (exit status 2)") && Contains("no shading"));
+  CHECK_THAT(refuses("exit 3 # {image}"), StartsWith("failed: ") && Contains("exited with status 3"));
   CHECK_THAT(fails("sleep 20 # {image}", 0.3), Contains("ran past the timeout"));
   CHECK_THAT(fails("true {image}", 10), Contains("wrote no image"));
   CHECK_THAT(fails("printf 1234 > {image}", 10), Contains("4 bytes, expected 8 x 8 RGBA float32 = 1024"));
@@ -211,7 +226,17 @@ TEST_CASE("verify keeps the levels rendered before a renderer failure and fails 
   const VerifyResult v = verify(s, o, flaky);
   CHECK(v.levels.size() == 4);
   CHECK(v.failure == "level_4: simulated");
+  CHECK_FALSE(v.refused);
   CHECK_FALSE(v.pass);
+  calls = 0;
+  const Renderer refusing = [&](const Scene& level) {
+    if (++calls == 3) throw RendererRefusal("level_2: simulated refusal");
+    return render(level);
+  };
+  const VerifyResult refused = verify(s, o, refusing);
+  CHECK(refused.levels.size() == 2);
+  CHECK(refused.refused);
+  CHECK_FALSE(refused.pass);
   // The kept levels are fitted exactly as a run of that many levels would fit them.
   o.levels = 4;
   const VerifyResult four = verify(s, o);
