@@ -165,7 +165,7 @@ if(VRQUAD_BUILD_STUDIES)
                      "-DFILES=report_card.csv|speed.csv|certify.md|report.html|vrquad/report.html|yt/traversal.png" "-DLINES=${_card}"
                      "-DABSENT=report_card.csv=^vrquad,.*,false,|report_card.csv=^numpy,.*,false,|report_card.csv=the renderer exited|report.html=missing image"
                      ${_certify_script})
-    set_tests_properties(study_certify_all PROPERTIES COST 900)
+    set_tests_properties(study_certify_all PROPERTIES COST 900 FIXTURES_SETUP certify_all)
   endif()
 
   # The studies end to end, each run once: README's main command in its quick form runs every
@@ -330,8 +330,8 @@ if(VRQUAD_BUILD_STUDIES)
   # from two. Runs over 2 and over 4 ranks were both here, each after the one-process run, and the
   # three made the release suite's critical path (114 + 92 + 55 of its 261 s on 2026-12-24); one
   # of them exercises the same schedule and transfers.
+  set_tests_properties(study_reproduce_quick PROPERTIES FIXTURES_SETUP reproduce_quick)
   if(VRQUAD_MPIEXEC AND VRQUAD_PYTHON)
-    set_tests_properties(study_reproduce_quick PROPERTIES FIXTURES_SETUP reproduce_quick)
     foreach(ranks 3)
       add_test(NAME study_reproduce_mpi_${ranks}
                COMMAND ${CMAKE_COMMAND} -DMPIEXEC=${VRQUAD_MPIEXEC} -DRANKS=${ranks} -DVRQUAD=$<TARGET_FILE:vrquad>
@@ -342,6 +342,21 @@ if(VRQUAD_BUILD_STUDIES)
       set_tests_properties(study_reproduce_mpi_${ranks} PROPERTIES FIXTURES_REQUIRED reproduce_quick RESOURCE_LOCK mpi
                            ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1" COST 900)
     endforeach()
+  endif()
+  # The reports in a real browser (issue 38): the reproduce's report.html and the report card's,
+  # opened in Debian's Chromium by studies/web/check_pages.mjs (playwright-core; `.ci/setup web`),
+  # fail on a console error, a resource that does not load or an image that does not decode; the
+  # screenshots stay in test-results/browser. Each report embeds its figures, more than 5.
+  find_program(VRQUAD_NODE node)
+  if(VRQUAD_NODE AND EXISTS ${PROJECT_SOURCE_DIR}/studies/web/node_modules/playwright-core AND EXISTS /usr/lib/chromium/chromium
+     AND NOT VRQUAD_SANITIZE)
+    add_test(NAME report_in_browser
+             COMMAND ${VRQUAD_NODE} ${PROJECT_SOURCE_DIR}/studies/web/check_pages.mjs --shots ${PROJECT_BINARY_DIR}/test-results/browser
+                     --min-images 5 ${PROJECT_BINARY_DIR}/test-results/reproduce/report.html
+                     ${PROJECT_BINARY_DIR}/test-results/certify/all/report.html)
+    set_tests_properties(report_in_browser PROPERTIES FIXTURES_REQUIRED "reproduce_quick;certify_all")
+  elseif(NOT VRQUAD_SANITIZE)
+    message(STATUS "vrquad: the reports' browser test is left out: bash .ci/setup web installs Chromium and playwright-core")
   endif()
   # A fresh build has no timings for CTest to order by, and would start the longest tests last
   # (they are declared last) with the other core idle: COST starts them first.

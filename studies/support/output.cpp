@@ -207,8 +207,15 @@ void image_sheet_png(const std::filesystem::path& png, const std::string& title,
   const auto dat = std::filesystem::path(stem.string() + ".dat");
   const auto gp = std::filesystem::path(stem.string() + ".gp");
   const int rows = (static_cast<int>(tiles.size()) + columns - 1) / columns;
+  // Wide enough for every title: a tile for its own (8 pt, about 5.5 pixels a character at the
+  // terminal's 72 dpi, with a margin), the sheet for the sheet's (9 pt, about 6.5). Sized to the
+  // tiles alone, a traversal map's legend ran off both edges of a sheet of two.
+  std::size_t longest = 0;
+  for (const auto& t : tiles) longest = std::max(longest, t.title.size());
+  const int tile_width = std::max(tile_pixels, static_cast<int>(5.5 * double(longest)) + 16);
+  const int width = std::max(columns * tile_width, static_cast<int>(6.5 * double(title.size())) + 24);
   std::ostringstream data, script;
-  script << "set terminal pngcairo size " << columns * tile_pixels << "," << rows * (tile_pixels + 24) + 40
+  script << "set terminal pngcairo size " << width << "," << rows * (tile_pixels + 24) + 40
          << " font 'Sans,9'\nset output " << gp_string(png.filename().string() + ".tmp") << "\n"
          << "unset key\nunset tics\nunset border\nunset colorbox\nset size ratio -1\n"
          << "set multiplot layout " << rows << "," << columns << " title " << label(title) << "\n";
