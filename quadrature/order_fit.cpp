@@ -112,13 +112,42 @@ double norm_l2(std::span<const double> e) {
   return static_cast<double>(std::sqrt(s / e.size()));
 }
 
+namespace {
+// The half-width of a two-sided Student-t interval at `confidence` on `dof` degrees of freedom, in
+// units of the standard error.
+double t_quantile(double confidence, double dof) {
+  const boost::math::students_t dist(dof);
+  return boost::math::quantile(boost::math::complement(dist, (1 - confidence) / 2));
+}
+void check_seeds(std::size_t seeds, double confidence, const char* who) {
+  if (seeds < 2) throw std::invalid_argument(std::string("vrquad::") + who + ": need at least 2 seeds");
+  if (!(confidence > 0 && confidence < 1)) throw std::invalid_argument(std::string("vrquad::") + who + ": confidence must lie in (0, 1)");
+}
+}  // namespace
+
+JackknifeOrderFit fit_order_jackknife(std::span<const double> r, std::span<const double> full,
+                                      const std::vector<std::vector<double>>& leave_one_out, double confidence) {
+  check_seeds(leave_one_out.size(), confidence, "fit_order_jackknife");
+  JackknifeOrderFit out;
+  out.confidence = confidence;
+  out.seeds = leave_one_out.size();
+  out.fit = fit_order(r, full);
+  std::vector<double> k;
+  double mean = 0;
+  for (const auto& e : leave_one_out) mean += k.emplace_back(fit_order(r, e).order);
+  const double n = static_cast<double>(out.seeds);
+  mean /= n;
+  double ss = 0;
+  for (const double x : k) ss += (x - mean) * (x - mean);
+  out.standard_error = std::sqrt((n - 1) / n * ss);
+  out.half_width = t_quantile(confidence, n - 1) * out.standard_error;
+  return out;
+}
+
 StochasticOrderFit fit_order_over_seeds(std::span<const double> r,
                                                const std::vector<std::vector<double>>& errors_per_seed,
                                                double confidence) {
-  if (errors_per_seed.size() < 2)
-    throw std::invalid_argument("vrquad::fit_order_over_seeds: need at least 2 seeds");
-  if (!(confidence > 0 && confidence < 1))
-    throw std::invalid_argument("vrquad::fit_order_over_seeds: confidence must lie in (0, 1)");
+  check_seeds(errors_per_seed.size(), confidence, "fit_order_over_seeds");
   StochasticOrderFit out;
   out.confidence = confidence;
   out.seeds = errors_per_seed.size();
@@ -132,9 +161,7 @@ StochasticOrderFit fit_order_over_seeds(std::span<const double> r,
   double ss = 0;
   for (const auto& f : out.per_seed) ss += (f.order - out.mean_order) * (f.order - out.mean_order);
   out.stddev = std::sqrt(ss / (n - 1));
-  const boost::math::students_t dist(n - 1);
-  out.half_width = boost::math::quantile(boost::math::complement(dist, (1 - confidence) / 2)) *
-                   out.stddev / std::sqrt(n);
+  out.half_width = t_quantile(confidence, n - 1) * out.stddev / std::sqrt(n);
   return out;
 }
 

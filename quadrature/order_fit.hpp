@@ -55,4 +55,19 @@ struct StochasticOrderFit {
 StochasticOrderFit fit_order_over_seeds(std::span<const double> r, const std::vector<std::vector<double>>& errors_per_seed,
                                         double confidence = 0.99);
 
+// The jackknife (Quenouille 1956, Tukey 1958; consistent for smooth statistics of i.i.d. samples,
+// Efron and Stein 1981) of an order fitted to a statistic of N seeds, such as the error of their
+// mean image: `full` is the statistic's error sequence over all seeds, leave_one_out[s] the same
+// without seed s. The estimate is the full fit; its standard error
+// sqrt((N - 1)/N sum_s (k_(s) - mean k_(.))^2), and the Student-t interval on N - 1 degrees of freedom.
+struct JackknifeOrderFit {
+  OrderFit fit;
+  double standard_error = 0;
+  double half_width = 0;
+  double confidence = 0;
+  std::size_t seeds = 0;
+};
+JackknifeOrderFit fit_order_jackknife(std::span<const double> r, std::span<const double> full,
+                                      const std::vector<std::vector<double>>& leave_one_out, double confidence = 0.99);
+
 }  // namespace vrquad

@@ -41,6 +41,12 @@
 // P is parallel and perspective. Detection rule, the mutation study's: an order test fails when
 // |k - k_expected| > 0.15 over the finest four levels.
 //
+// --seeds N, a stochastic renderer: the step tests render each level with N seeds and are judged by
+// the mean image's order and the spread's, each within 0.15 plus its jackknife interval
+// (verify.hpp's mean_of_seeds); riemann and trapezoid with a jittered start, whose skip of u d caps
+// both orders at 1 (render.hpp), jittered with its own 3/2 (monte_carlo.hpp). The units tests are
+// left out there.
+//
 // Legitimate differences from vrquad do not fail it (the CTest's controls, numpy_render.py): right
 // instead of left sums and samples anywhere inside a step move the error by O(d), steps of exactly
 // d with a shorter last one are a Riemann sum of O(d) error too, and float32 arithmetic adds
@@ -92,7 +98,13 @@ bool lacks(const Options& o, const std::string& feature) { return std::ranges::f
 // The catalogue's defects render these two compositions (catalogue.hpp); Riemann's transmittance
 // is the product, trapezoid's the exponential, as there.
 Composition composition(const std::string& rule) {
-  return parse_composition(rule == "riemann" ? "riemann/riemann/product" : "trapezoid/trapezoid/exp");
+  return parse_composition(rule == "riemann" ? "riemann/riemann/product" : rule + "/" + rule + "/exp");
+}
+bool stochastic(const std::string& rule) { return rule == "jittered"; }
+// The rule the shading tests take: the last declared that is not stochastic (the rules are sorted
+// with the stochastic ones last, and one deterministic rule is required).
+const std::string& last_deterministic(const Options& o) {
+  return *std::find_if(o.rules.rbegin(), o.rules.rend(), [](const std::string& r) { return !stochastic(r); });
 }
 
 // A renderer without node-centred grids gets the cell-centred one in every test.
@@ -144,8 +156,12 @@ Battery battery(const Options& o) {
     for (const auto& rule : o.rules) {
       Scene s = battery_scene(p, o);
       s.rules = composition(rule);
-      if (rule == o.rules.front() && !lacks(o, "units")) b.units.push_back(b.orders.size());
+      if (rule == o.rules.front() && !lacks(o, "units") && o.seeds == 1) b.units.push_back(b.orders.size());
+      // A stochastic renderer (--seeds): the deterministic rules with a jittered start, each level
+      // rendered with every seed, judged by the mean image and the spread (verify.hpp).
+      if (o.seeds > 1 && !stochastic(rule)) s.effects.jitter_start = true;
       b.orders.push_back(order_test("step " + view + " " + rule, s, Refine::step, step_levels));
+      if (o.seeds > 1) b.orders.back().options.seeds = o.seeds, b.orders.back().options.mean_of_seeds = true;
     }
     if (!lacks(o, "cell") && !lacks(o, "node")) {
       // Constant colours (distinct per channel): the test is about the cell-centred addressing,
@@ -179,7 +195,7 @@ Battery battery(const Options& o) {
         s.field = Grid::sample(TrilinearPolynomial{{0.1, 0.3, -0.2, 0.4, 0.5, -0.3, 0.2, 0.6}}, s.box, {5, 9, 17});
         s.tau = TransferFunction::constant(2);
         s.color.rgb = {TransferFunction::constant(1), TransferFunction::constant(0.7), TransferFunction::constant(0.4)};
-        s.rules = composition(o.rules.back());
+        s.rules = composition(last_deterministic(o));
         Shading sh;
         sh.ambient = 0.2, sh.diffuse = 0.6, sh.specular = 0.2, sh.shininess = 4, sh.light = Vec3(1, 1, -1).normalized();
         sh.gradient = estimator;
@@ -429,9 +445,19 @@ std::vector<ClassVerdict> classify(const std::vector<mu::Defect>& all, const std
 std::vector<Row> test_rows(const Results& r, const std::vector<std::string>& names) {
   std::vector<Row> rows;
   for (const auto& e : r.orders) {
-    const std::string observed = observed_text(e.result, "-");  // "-" when too few levels were rendered to fit
-    const double margin = tolerance - std::abs(e.result.fit.order - e.result.expected);
-    rows.push_back({e.label, e.refine, e.projection, to_string(e.scene.rules), order_text(e.result.expected), observed,
+    std::string observed = observed_text(e.result, "-");  // "-" when too few levels were rendered to fit
+    std::string expected = order_text(e.result.expected);
+    double margin = tolerance - std::abs(e.result.fit.order - e.result.expected);
+    if (const auto& m = e.result.mean_fit) {  // --seeds: the mean image's order and the spread's, each with its interval
+      const auto& sp = e.result.spread_fit;
+      margin += m->half_width;
+      observed += " (mean of " + std::to_string(e.result.seeds_rendered) + " seeds +-" + num(m->half_width, 2) + "; spread " +
+                  (sp ? num(sp->fit.order, 3) + " +-" + num(sp->half_width, 2) : std::string("none")) + ")";
+      expected += "; spread " + (std::isfinite(e.result.expected_spread) ? order_text(e.result.expected_spread) : std::string("none"));
+      if (sp && std::isfinite(e.result.expected_spread))
+        margin = std::min(margin, tolerance + sp->half_width - std::abs(sp->fit.order - e.result.expected_spread));
+    }
+    rows.push_back({e.label, e.refine, e.projection, to_string(e.scene.rules), expected, observed,
                     num(tolerance, 3), observed != "-" && std::isfinite(margin) ? num(margin, 3) : "-",
                     e.result.pass ? "true" : "false", failure_line(e.result)});
   }
@@ -611,9 +637,16 @@ int run_certify(const CertifyOptions& given) {
   if (o.rules.empty()) throw std::invalid_argument("certify: --rules needs at least one rule");
   for (const auto& r : o.rules)
     if (std::ranges::find(certify_rules, r) == certify_rules.end())
-      throw std::invalid_argument("certify: --rules: unknown rule '" + r + "' (known: riemann, trapezoid)");
-  std::ranges::sort(o.rules, [](const std::string& a, const std::string& b) { return a == "riemann" && b != "riemann"; });
+      throw std::invalid_argument("certify: --rules: unknown rule '" + r + "' (known: riemann, trapezoid, jittered)");
+  // Riemann first (the tests of one rule take the first), the stochastic rules last.
+  const auto rank = [](const std::string& r) { return std::ranges::find(certify_rules, r) - certify_rules.begin(); };
+  std::ranges::sort(o.rules, [&](const std::string& a, const std::string& b) { return rank(a) < rank(b); });
   o.rules.erase(std::unique(o.rules.begin(), o.rules.end()), o.rules.end());
+  if (o.seeds == 2) throw std::invalid_argument("certify: --seeds needs at least 3 seeds (the jackknife intervals), or 1");
+  if (stochastic(o.rules.back()) && o.seeds < 3)
+    throw std::invalid_argument("certify: --rules jittered is stochastic: give --seeds (3 or more)");
+  if (stochastic(o.rules.front()))
+    throw std::invalid_argument("certify: declare riemann or trapezoid beside jittered: the tests other than the step tests are deterministic");
   for (const auto& f : o.without)
     if (std::ranges::find(certify_features, f) == certify_features.end())
       throw std::invalid_argument("certify: --without: unknown feature '" + f +
@@ -641,7 +674,9 @@ int run_certify(const CertifyOptions& given) {
   std::vector<ClassVerdict> classes;
   bool sound = true;
   if (o.catalogue) {
-    const auto all = mu::all_defects();
+    auto all = mu::all_defects();
+    if (o.seeds > 1)
+      for (auto& d : mu::jitter_defects()) all.push_back(std::move(d));
     std::cout << "the defect catalogue (" << all.size() - mu::controls << " defects) on the same battery, in-process\n";
     classes = classify(all, run_catalogue(b, all), subject, names, sound);
   }

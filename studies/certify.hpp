@@ -12,6 +12,7 @@ struct CertifyOptions {
   std::string renderer;              // the command, with {scene}, {volume}, {image}; empty: vrquad's own `render`
   std::string image_format = "exr";  // what it writes: exr, png16 or raw
   std::vector<std::string> rules{"riemann"};  // the rules it implements for both integrals
+  std::size_t seeds = 1;   // > 1: a stochastic renderer, each step level rendered with this many seeds (certify.cpp)
   std::vector<std::string> without;           // capabilities it lacks (certify_features)
   std::filesystem::path out = "certify";
   bool quick = false;      // smaller images, fewer levels
@@ -36,7 +37,7 @@ bool card_control(const std::string& name);
 // known solution needs a node grid, is left out). units: a box of any extent and a grid of any size
 // at one step (the units tests, which scale the box and refine the grid).
 inline const std::vector<std::string> certify_features{"perspective", "node", "cell", "shading", "color", "pixel", "grid", "units"};
-inline const std::vector<std::string> certify_rules{"riemann", "trapezoid"};
+inline const std::vector<std::string> certify_rules{"riemann", "trapezoid", "jittered"};
 
 // certify.csv: a row per test. margin = tolerance - |observed - expected| for orders (> 0: passed
 // by that much), 0.5 - max |L - D| / d for the traversal map.

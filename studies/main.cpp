@@ -176,7 +176,8 @@ void add_certify(CLI::App& app, int& result) {
   cmd->add_option("--image-format", o->image_format, "What the --renderer writes: exr, png16 or raw")
       ->check(CLI::IsMember({"exr", "png16", "raw"}))
       ->capture_default_str();
-  cmd->add_option("--rules", o->rules, "The rules it implements for both integrals: riemann, trapezoid (comma-separated)")
+  cmd->add_option("--rules", o->rules,
+                  "The rules it implements for both integrals: riemann, trapezoid, jittered (stochastic: with --seeds; comma-separated)")
       ->delimiter(',')
       ->check(CLI::IsMember(certify_rules))
       ->capture_default_str();
@@ -185,6 +186,11 @@ void add_certify(CLI::App& app, int& result) {
       ->delimiter(',')
       ->check(CLI::IsMember(certify_features));
   cmd->add_option("--out", o->out, "Directory for report.md, report.html, certify.csv, classes.csv, junit.xml")->capture_default_str();
+  cmd->add_option("--seeds", o->seeds,
+                  "A stochastic renderer: each step level rendered with this many seeds ({seed} in the command), judged by the "
+                  "mean image's order and the spread's (at least 3; riemann and trapezoid then jitter their start)")
+      ->check(CLI::Range(std::size_t(1), std::size_t(1000)))
+      ->capture_default_str();
   cmd->add_flag("--quick", o->quick, "Smaller images and fewer levels");
   cmd->add_flag("!--no-catalogue", o->catalogue, "Do not run the defect catalogue (no per-class verdicts)");
   cmd->add_option("--timeout", o->timeout, "Seconds the renderer may take per image")->check(CLI::PositiveNumber)->capture_default_str();

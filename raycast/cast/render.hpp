@@ -17,7 +17,16 @@ namespace vrquad {
 // degree >= q computes the optical depth, hence T, without error (e.g. trapezoid for s = xyz along
 // parallel rays, q = 1; Simpson in perspective, q = 3); pre-integration is exact when q <= 1. The
 // outer integrand C tau T contains exp(-t) and no node rule is exact for it.
+// A jittered start (Effects::jitter_start) caps it at 1: the ray skips u d of its chord, u uniform
+// on [0, 1), an O(d) error whatever the rules.
 double expected_step_order(const Scene& scene, int scalar_degree);
+// The order in d of the spread of a stochastic scene's image over seeds (the per-pixel standard
+// deviation; NaN for a deterministic one): a jittered start skips u d at the entry, so I moves by
+// u d C tau T there, a standard deviation d |C tau T| / sqrt(12): order 1 (2 where C tau vanishes
+// at every ray's entry, e.g. tau = s with s = 0 on the front face); a stochastic rule's error
+// is its spread, of the rule's order (monte_carlo.hpp: 1/2 for i.i.d. Monte Carlo, 3/2 jittered);
+// the smallest of these where there are several.
+double expected_spread_order(const Scene& scene);
 
 // The image by the scene's rules and effects, or its exact image when scene.exact_rays. Casts run
 // on the packet caster (packet.hpp) where render_vectorized says so, else on caster.hpp's.

@@ -1,5 +1,6 @@
 #include "verify.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -30,6 +31,8 @@ double max_difference(const Image& a, const Image& b, bool all_channels) {
     for (int c = 0; c < (all_channels ? 4 : 1); ++c) m = std::max(m, std::abs(a.data[p * 4 + c] - b.data[p * 4 + c]));
   return m;
 }
+
+static VerifyResult fit_levels(const VerifyOptions& o, VerifyResult out);
 
 namespace {
 
@@ -178,9 +181,95 @@ VerifyResult fit_over_seeds(const Scene& scene, const VerifyOptions& o, const Re
   return out;
 }
 
-}  // namespace
+// Mean of seeds (VerifyOptions::mean_of_seeds): out.levels are seed 0's. Each further seed renders
+// the sequence again (a failure stops there; the seeds done so far are used, at the levels all of
+// them reached). Per level the mean image M_i, its error, and the spread: the standard deviation
+// over the seeds per pixel and checked channel (two passes: the mean, then the squares about it),
+// its largest value. The leave-one-out means and spreads give each fit's jackknife interval.
+VerifyResult fit_mean_of_seeds(const Scene& scene, const VerifyOptions& o, const Renderer& renderer, VerifyResult out) {
+  std::vector<std::vector<VerifyLevel>> runs{std::move(out.levels)};
+  for (std::size_t seed = 1; seed < o.seeds && out.failure.empty(); ++seed) {
+    Scene s = scene;
+    s.seed = scene.seed + seed;
+    auto levels = render_levels(s, o, renderer, &out.failure, &out.refused);
+    if (!levels.empty()) runs.push_back(std::move(levels));
+  }
+  std::size_t count = runs[0].size();
+  for (const auto& r : runs) count = std::min(count, r.size());
+  const std::size_t n = runs.size(), values = count ? runs[0][0].image.data.size() : 0;
+  out.seeds_rendered = n;
+  out.expected_spread = o.expected_spread ? *o.expected_spread : expected_spread_order(scene);
+  const int channels = o.all_channels ? 4 : 1;
+  const Image truth = o.truth ? *o.truth : exact_image(scene);  // step and grid: one image for every level
+  // The mean image and the spread over the seeds in `use` (a mask over 0 .. n - 1).
+  const auto statistics = [&](std::size_t level, const std::vector<bool>& use, Image& mean) {
+    mean = runs[0][level].image;
+    const double m = double(std::count(use.begin(), use.end(), true));
+    double spread = 0;
+    for (std::size_t v = 0; v < values; ++v) {
+      double sum = 0, squares = 0;
+      for (std::size_t s = 0; s < n; ++s)
+        if (use[s]) sum += runs[s][level].image.data[v];
+      mean.data[v] = sum / m;
+      for (std::size_t s = 0; s < n; ++s)
+        if (use[s]) squares += (runs[s][level].image.data[v] - mean.data[v]) * (runs[s][level].image.data[v] - mean.data[v]);
+      if (int(v % 4) < channels) spread = std::max(spread, std::sqrt(squares / (m - 1)));
+    }
+    return spread;
+  };
+  std::vector<std::vector<double>> error_without(n, std::vector<double>(count)), spread_without = error_without;
+  for (std::size_t i = 0; i < count; ++i) {
+    VerifyLevel level = runs[0][i];
+    level.spread = statistics(i, std::vector<bool>(n, true), level.image);
+    level.error = max_difference(level.image, truth, o.all_channels);
+    out.levels.push_back(std::move(level));
+    for (std::size_t s = 0; s < n && n >= 3; ++s) {
+      std::vector<bool> use(n, true);
+      use[s] = false;
+      Image mean;
+      spread_without[s][i] = statistics(i, use, mean);
+      error_without[s][i] = max_difference(mean, truth, o.all_channels);
+    }
+  }
+  VerifyOptions one = o;
+  one.seeds = 1;
+  out = fit_levels(one, std::move(out));
+  if (n < 3 || out.fit_count < 2) {
+    out.pass = false;
+    out.verdict = "mean of " + std::to_string(n) + " seeds: too few seeds (3) or levels to fit with an interval";
+    return out;
+  }
+  const auto window = [&](const auto& f) {
+    std::vector<double> w;
+    for (std::size_t i = out.fit_first; i < out.fit_first + out.fit_count; ++i) w.push_back(f(i));
+    return w;
+  };
+  const std::vector<double> r = window([&](std::size_t i) { return out.levels[i].r; });
+  std::vector<std::vector<double>> e_loo, s_loo;
+  for (std::size_t s = 0; s < n; ++s) {
+    e_loo.push_back(window([&](std::size_t i) { return error_without[s][i]; }));
+    s_loo.push_back(window([&](std::size_t i) { return spread_without[s][i]; }));
+  }
+  out.mean_fit = fit_order_jackknife(r, window([&](std::size_t i) { return out.levels[i].error; }), e_loo, o.confidence);
+  out.fit = out.mean_fit->fit;
+  out.pass = std::abs(out.fit.order - out.expected) <= o.tolerance + out.mean_fit->half_width;
+  out.verdict = "the mean of " + std::to_string(n) + " seeds against the known solution, levels " + std::to_string(out.fit_first) +
+                ".." + std::to_string(out.fit_first + out.fit_count - 1) + ", " + std::to_string(int(o.confidence * 100)) +
+                "% jackknife interval +-" + to_text(out.mean_fit->half_width);
+  const std::vector<double> spread = window([&](std::size_t i) { return out.levels[i].spread; });
+  if (std::ranges::all_of(spread, [&](double x) { return x > o.floor; })) {
+    out.spread_fit = fit_order_jackknife(r, spread, s_loo, o.confidence);
+    out.verdict += "; spread order " + to_text(out.spread_fit->fit.order) + " +-" + to_text(out.spread_fit->half_width);
+  }
+  if (std::isfinite(out.expected_spread)) {
+    const bool spread_ok = out.spread_fit && std::abs(out.spread_fit->fit.order - out.expected_spread) <= o.tolerance + out.spread_fit->half_width;
+    if (!out.spread_fit) out.verdict += "; no spread above the floor where order " + to_text(out.expected_spread) + " was expected";
+    out.pass = out.pass && spread_ok;
+  }
+  return out;
+}
 
-static VerifyResult fit_levels(const VerifyOptions& o, VerifyResult out);
+}  // namespace
 
 VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& renderer) {
   scene.validate();
@@ -210,6 +299,14 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
                  : o.refine == Refine::step ? expected_step_order(scene, scalar_degree_along_rays(scene))
                  : o.refine == Refine::grid ? 0.0
                                             : 1.0;
+  if (o.seeds > 1 && o.mean_of_seeds) {
+    if (!o.known_solution || o.refine == Refine::pixel)
+      throw std::invalid_argument("vrquad::verify: the mean of seeds is judged against the known solution, by step or grid refinement");
+    out.levels = render_levels(scene, o, renderer, &out.failure, &out.refused);
+    VerifyResult result = fit_mean_of_seeds(scene, o, renderer, std::move(out));
+    if (!result.failure.empty()) result.pass = false, result.verdict = "the renderer failed; " + result.verdict;
+    return result;
+  }
   if (o.seeds > 1) {
     out.levels = render_levels(scene, o, renderer);
     return fit_over_seeds(scene, o, renderer, std::move(out));

@@ -14,6 +14,7 @@
 // refinement each pixel of image i is compared with the four pixels of image i+1 it covers.
 // The fit (eqs. 39, 49) is over the finest `fit_window` levels whose error is above the noise floor.
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <functional>
 #include <memory>
@@ -48,6 +49,15 @@ struct VerifyOptions {
   // percent from level to level (a maximum over a few pixels of random errors).
   std::size_t seeds = 1;
   double confidence = 0.99;
+  // Or, with mean_of_seeds (certify --seeds), judged by its statistics: each level's image is the
+  // mean over the seeds, E_i its error against the known solution (step and grid refinement), k
+  // fitted to it with a jackknife interval over the seeds (JackknifeOrderFit); beside it the
+  // spread, the largest per-pixel standard deviation over the seeds, whose order must be
+  // expected_spread (default expected_spread_order(scene), render.hpp; none for a deterministic
+  // scene) within tolerance + its own jackknife interval. A renderer whose jitter does not shrink
+  // with d fails the spread; one whose mean is biased, the mean's order.
+  bool mean_of_seeds = false;
+  std::optional<double> expected_spread;
   // The known solution's image for step and grid refinement (the same at every level), when the
   // caller has it already, e.g. a study verifying many renderers on one scene; else exact_image.
   std::shared_ptr<const Image> truth;
@@ -59,6 +69,7 @@ struct VerifyLevel {
   std::size_t width = 0, height = 0, grid_nodes = 0;
   std::array<std::size_t, 3> grid_sizes{0, 0, 0};  // of a gridded field, else 0
   double error = 0;      // E_i (for eq. 46: the difference to the next level; NaN on the last)
+  double spread = NAN;   // mean_of_seeds: the largest per-pixel standard deviation over the seeds
   double seconds = 0;    // render time of this level
   Image image;
 };
@@ -68,6 +79,11 @@ struct VerifyResult {
   OrderFit fit;           // over the fitted levels
   std::size_t fit_first = 0, fit_count = 0;
   std::optional<StochasticOrderFit> over_seeds;  // when options.seeds > 1; levels then hold seed 0
+  // mean_of_seeds: the mean image's order (fit is its fit too) and the spread's, over the same
+  // levels, which then hold the mean images; expected_spread NaN where none is expected.
+  std::optional<JackknifeOrderFit> mean_fit, spread_fit;
+  double expected_spread = NAN;
+  std::size_t seeds_rendered = 0;
   double expected = 0;
   bool pass = false;
   std::string verdict;    // one line: what was compared with what

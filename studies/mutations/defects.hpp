@@ -297,6 +297,50 @@ struct BoxExtentOpacity : StandardStages {
   double tau(const Scene& s, double v) const { return s.tau(v) / extent; }
 };
 
+// --- The jitter's defects (issue 38), for certify's stochastic battery (certify --seeds) only: in
+// a deterministic scene they are correct.
+
+// JOF: the jittered start drawn over a fixed length, not over the step: a renderer that jitters by
+// a table of offsets in world units. Every ray skips u L, L = 0.0375 (the battery's fourth step),
+// whatever d: a bias that does not shrink (the mean image's order 0) and a spread that does not
+// either (its order 0, where 1 is expected).
+struct FixedJitterLength : StandardStages {
+  static constexpr double length = 0.0375;
+  std::optional<Segment> segment(const Scene& s, const Ray& r, std::uint64_t stream) const {
+    auto seg = intersect(r, s.box);
+    if (seg && s.effects.jitter_start) {
+      Xoshiro256 rng(mix_seed(s.seed, mix_seed(stream, 3)));  // ray_segment's stream (caster.hpp)
+      seg->enter = std::min(seg->exit, seg->enter + rng.uniform() * length);
+    }
+    return seg;
+  }
+};
+
+// JHS: the jittered rule (monte_carlo.hpp) with its point drawn over the first half of each step
+// only, xi = a + u d / 2: the mean point sits a quarter step in, so the mean image carries a
+// Riemann sum's O(d) bias where the full jitter has none to first order (its bias is O(d^2), from
+// T's curvature): the mean's order falls from the rule's 3/2 to 1. The spread still shrinks at 3/2
+// (d (f(xi) - mean f) with xi over d / 2). One ray at a time, as the generic caster runs it.
+class HalfStepJittered {
+ public:
+  static constexpr std::string_view name = Jittered::name;
+  static constexpr double order = Jittered::order;
+  static constexpr bool stochastic = true, exact_for_linear_scalar = false;
+  explicit HalfStepJittered(std::uint64_t seed = 0) : seed_(seed) {}
+  void start(const RayPlan<double>& plan) { rng_ = Xoshiro256(mix_seed(seed_, plan.stream)); }
+  template <class S>
+  void begin_step(S&) { xi_ = 0.5 * rng_.uniform(); }
+  template <class S, class Theta>
+  double depth(S& step, Theta theta) const { return xi_ < double(theta) ? step.d() * step.tau(xi_) : 0.0; }
+  template <class S>
+  double emission(S& step) const { return step.d() * step.integrand(xi_); }
+
+ private:
+  std::uint64_t seed_;
+  Xoshiro256 rng_{0};
+  double xi_ = 0;
+};
+
 // --- Shading's defects (issue 13): each derives from ShadedStages and breaks one part of the
 // shaded emission, grad s (gradient) or its lighting (lighting).
 

@@ -29,4 +29,19 @@ std::vector<Defect> field_defects() {
   };
 }
 
+std::vector<Defect> jitter_defects() {
+  static const Composition jittered = parse_composition("jittered/jittered/exp");
+  return {
+      {"JOF", "Start jitter over a fixed length, not over the step", "jitter", "", "", "a deterministic scene has no jitter",
+       render_with<FixedJitterLength>},
+      {"JHS", "Jittered rule drawing its point over the first half of each step", "jitter", "", "",
+       "a deterministic scene has no jittered rule",
+       [](const Scene& s) {
+         if (s.rules != jittered) throw std::invalid_argument("mutations: JHS renders jittered/jittered/exp, not " + to_string(s.rules));
+         return render_image<HalfStepJittered, HalfStepJittered, ExactExp>(s, HalfStepJittered(s.seed), HalfStepJittered(s.seed));
+       },
+       true},
+  };
+}
+
 }  // namespace vrquad::studies::mutations

@@ -41,7 +41,9 @@ std::vector<Defect> all_defects() {
 
 Defect defect(const std::string& id) {
   std::string ids;
-  for (auto& d : all_defects()) {
+  auto all = all_defects();
+  for (auto& d : jitter_defects()) all.push_back(std::move(d));
+  for (auto& d : all) {
     if (d.id == id) return d;
     ids += (ids.empty() ? "" : ", ") + d.id;
   }

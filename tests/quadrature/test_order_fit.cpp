@@ -119,3 +119,21 @@ TEST_CASE("orders over seeds give the mean and its Student-t interval", "[fit][s
   CHECK_THAT(fit.half_width, WithinRel(9.9248 * 0.1 / std::sqrt(3.0), 1e-4));
   CHECK_THROWS_AS(fit_order_over_seeds(r, {e[0]}), std::invalid_argument);
 }
+
+TEST_CASE("the jackknife of an order: the full fit, and the leave-one-out spread as its interval", "[fit][stochastic]") {
+  // Leave-one-out fits of orders 0.9, 1.0, 1.1 (mean 1, sum of squares 0.02): standard error
+  // sqrt(2/3 0.02) = 0.11547, times the 99% t(2) quantile 9.925; the estimate is the full fit's 1.2.
+  std::vector<double> r{1, 0.5, 0.25, 0.125}, full;
+  for (double x : r) full.push_back(std::pow(x, 1.2));
+  std::vector<std::vector<double>> without;
+  for (double k : {0.9, 1.0, 1.1}) {
+    without.emplace_back();
+    for (double x : r) without.back().push_back(std::pow(x, k));
+  }
+  const auto fit = fit_order_jackknife(r, full, without, 0.99);
+  CHECK_THAT(fit.fit.order, WithinAbs(1.2, 1e-12));
+  CHECK_THAT(fit.standard_error, WithinRel(std::sqrt(2.0 / 3 * 0.02), 1e-12));
+  CHECK_THAT(fit.half_width, WithinRel(9.9248 * std::sqrt(2.0 / 3 * 0.02), 1e-4));
+  CHECK(fit.seeds == 3);
+  CHECK_THROWS_AS(fit_order_jackknife(r, full, {without[0]}), std::invalid_argument);
+}

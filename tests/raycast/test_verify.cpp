@@ -9,6 +9,7 @@
 #include <vrquad/raycast/exact/exact.hpp>
 #include <vrquad/raycast/problem/scene.hpp>
 #include <vrquad/raycast/verify/verify.hpp>
+#include <vrquad/quadrature/random.hpp>
 
 #include <cmath>
 #include <cstddef>
@@ -288,4 +289,53 @@ TEST_CASE("verify takes any renderer: a biased one is caught and the given known
   CHECK(verify(s, o).levels.back().error == correct.levels.back().error);
   o.truth = std::make_shared<const Image>(Image(s.width + 1, s.height));
   CHECK_THROWS_AS(verify(s, o), std::invalid_argument);
+}
+
+TEST_CASE("The mean of seeds judges a jittered renderer by its mean and its spread, and fails a spread that does not shrink", "[raycast][verify][stochastic]") {
+  // A jittered start skips u d, u uniform: the mean's error and the spread are both O(d)
+  // (render.hpp's expected_spread_order); the jittered rule's spread is O(d^{3/2}). The spread's
+  // O(d) term is d C tau T at the entry: tau = s + 1, not s, which is 0 on the face z = 0 (there
+  // the spread measured order 2.0).
+  Scene s = xyz_scene("riemann");
+  s.tau = TransferFunction::ramp(-1, 1, 2);  // s + 1 on [-1, 1], s in [0, 1] here
+  s.effects.jitter_start = true;
+  VerifyOptions o = step_options();
+  o.seeds = 8;
+  o.mean_of_seeds = true;
+  o.all_channels = true;
+  o.tolerance = 0.15;
+  const VerifyResult r = verify(s, o);
+  INFO(describe(r));
+  CHECK(r.expected == 1);
+  CHECK(r.expected_spread == 1);
+  REQUIRE(r.mean_fit);
+  REQUIRE(r.spread_fit);
+  CHECK(r.seeds_rendered == 8);
+  CHECK(std::abs(r.spread_fit->fit.order - 1) <= 0.15 + r.spread_fit->half_width);
+  CHECK(r.pass);
+  CHECK(r.levels[2].spread > r.levels[3].spread);
+
+  Scene rule = xyz_scene("jittered");
+  CHECK(std::isnan(expected_spread_order(xyz_scene("riemann"))));
+  CHECK(expected_spread_order(rule) == 1.5);
+  const VerifyResult j = verify(rule, o);
+  INFO(describe(j));
+  CHECK(j.pass);
+
+  // A renderer whose noise does not shrink with d: seeded noise of width 1e-2 on every pixel, above
+  // the jitter's own spread at these steps (1e-3 of it left the fitted order at 0.72, a mixture).
+  const Renderer noisy = [](const Scene& level) {
+    Image image = render(level);
+    Xoshiro256 rng(level.seed + 1);
+    for (double& v : image.data) v += 1e-2 * (rng.uniform() - 0.5);
+    return image;
+  };
+  const VerifyResult n = verify(s, o, noisy);
+  INFO(describe(n));
+  REQUIRE(n.spread_fit);
+  CHECK(std::abs(n.spread_fit->fit.order) < 0.3);
+  CHECK_FALSE(n.pass);
+  VerifyOptions pixel = o;
+  pixel.refine = Refine::pixel;
+  CHECK_THROWS_AS(verify(s, pixel), std::invalid_argument);
 }
