@@ -60,6 +60,9 @@ StochasticOrderFit fit_order_over_seeds(std::span<const double> r, const std::ve
 // mean image: `full` is the statistic's error sequence over all seeds, leave_one_out[s] the same
 // without seed s. The estimate is the full fit; its standard error
 // sqrt((N - 1)/N sum_s (k_(s) - mean k_(.))^2), and the Student-t interval on N - 1 degrees of freedom.
+// The Efron-Stein bound makes the jackknife variance conservative (biased upward) for any symmetric
+// statistic; a maximum over pixels, as verify's, is not smooth, and its intervals are wide (studies/README,
+// "Stochastic renderers").
 struct JackknifeOrderFit {
   OrderFit fit;
   double standard_error = 0;

@@ -44,6 +44,7 @@ math(EXPR _last "${VRQUAD_INNER_RULES} - 1")
 # The packet kernel's instruction sets (packet.hpp): AVX-512, AVX2 and the baseline. SSSE3 and SSE4
 # would add two more copies of every kernel for a few percent over SSE2 on the CPUs that lack AVX2.
 set(VRQUAD_HWY_DISABLED "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SSE4)")
+set(VRQUAD_HWY_DISABLED ${VRQUAD_HWY_DISABLED} PARENT_SCOPE)  # studies/support/machine.cpp measures the same ISAs
 target_compile_definitions(vrquad_raycast PRIVATE ${VRQUAD_HWY_DISABLED})
 # The rules (indices of StepRules) whose pair with itself has a fused unit: packet::FusedRules.
 set(VRQUAD_FUSED_RULES 0 1 3 5)

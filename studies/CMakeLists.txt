@@ -8,6 +8,7 @@ file(RELATIVE_PATH _vrquad_data_from_bin "/${CMAKE_INSTALL_BINDIR}" "/${VRQUAD_I
 target_compile_definitions(vrquad PRIVATE VRQUAD_ADAPTERS="${CMAKE_CURRENT_SOURCE_DIR}/adapters"
                            VRQUAD_DATA_FROM_BIN="${_vrquad_data_from_bin}" VRQUAD_VERSION="${PROJECT_VERSION}")
 find_package(hwy 1.0 REQUIRED CONFIG)  # support/machine.cpp: the CPU's rates, per instruction set as the packet kernel
+set_source_files_properties(support/machine.cpp PROPERTIES COMPILE_DEFINITIONS "${VRQUAD_HWY_DISABLED}")
 target_link_libraries(vrquad PRIVATE vrquad::quadrature vrquad::raycast CLI11::CLI11 hwy::hwy vrquad_warnings)
 # MPI (Open MPI, Debian's libopenmpi-dev) distributes vrquad reproduce over ranks
 # (support/ranks.hpp); without it the same program runs every study in one process.

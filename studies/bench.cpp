@@ -186,8 +186,9 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
   m.rows.insert(m.rows.end(), rows_out.begin(), rows_out.end());
 }
 
-// What one lane's sample of riemann/riemann/exp costs the packet kernel on the bench's parallel
-// scene, counted operation by operation in studies/README ("The machine's bound"): multiplies and
+// What one lane's sample of riemann/riemann/exp costs the packet kernel's AVX-512 code on the bench's
+// parallel scene, counted operation by operation in studies/README ("The machine's bound"; AVX2 and
+// the baseline gather all 8 corners, so the counts are not theirs): multiplies and
 // multiply-adds, the other vector operations (additions, comparisons, selects, integer and bit
 // operations), divisions, doubles gathered, and bytes the frame must read from memory.
 struct SampleWork {
@@ -206,7 +207,7 @@ SampleWork riemann_work(const Scene& s) {
     row[below] = row[below + 1] = true;
   }
   const double values = double(std::count(row.begin(), row.end(), true)) * double(grid.sizes()[0] * grid.sizes()[2]);
-  return {36, 55 + 14 / per_cell, 1, 4 / per_cell, values * sizeof(double) / frame_samples(s)};
+  return {36, 56 + 14 / per_cell, 1, 4 / per_cell, values * sizeof(double) / frame_samples(s)};
 }
 
 // The bound, the resource that sets it, and the rate beside it as a fraction of it.
@@ -249,9 +250,16 @@ int run(const Options& o) {
   print_table(std::cout, header, m.rows);
   write_csv(o.out / "bench.csv", header, m.rows);
   const MachineRates machine = measure_machine();
-  const std::vector<Row> bound = bound_rows(riemann_work(bench_scene(Projection::parallel, rows)), machine, m.riemann_parallel, m.findings);
-  std::cout << "\nThe machine's bound on a sample of riemann/riemann/exp, parallel (studies/README):\n";
-  print_table(std::cout, bound_header, bound);
+  const Scene riemann = bench_scene(Projection::parallel, rows);
+  std::vector<Row> bound;
+  if (isa.starts_with("AVX3") && render_vectorized(riemann) && machine.isa == isa) {
+    bound = bound_rows(riemann_work(riemann), machine, m.riemann_parallel, m.findings);
+    std::cout << "\nThe machine's bound on a sample of riemann/riemann/exp, parallel (studies/README):\n";
+    print_table(std::cout, bound_header, bound);
+  } else {
+    m.findings.push_back("no machine's bound: its counts are the AVX-512 packet kernel's, and this run's kernel is " + isa +
+                         " (rates measured on " + machine.isa + ")");
+  }
   write_csv(o.out / "bound.csv", bound_header, bound);
 
   const double run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -263,7 +271,7 @@ int run(const Options& o) {
                    markdown_table(header, m.rows) +
                    "\nThe machine's bound on one lane's sample of riemann/riemann/exp in parallel: the kernel's operations per sample "
                    "(counted in studies/README), this core's rates for them (measured now, " + machine.isa + "), and the time each "
-                   "takes per sample; the slowest is the bound.\n\n" + markdown_table(bound_header, bound) +
+                   "takes per sample; the slowest is the bound.\n\n" + (bound.empty() ? std::string("(Not computed here: see the findings.)\n") : markdown_table(bound_header, bound)) +
                    "\nFindings:\n\n";
   for (const auto& f : m.findings) md += "- " + f + "\n";
   md += "\nRun time " + num(run_seconds, 3) + " s.\n";

@@ -92,6 +92,7 @@ constexpr double tolerance = 0.15;          // the mutation study's detection ru
 constexpr double traversal_tolerance = 0.5;  // steps: a ray a step short or long is off by 1
 constexpr double traversal_tau = 0.01;
 constexpr double units_lambda = 2.5;  // not a power of 2: the scaled lengths round
+constexpr double units_floor = 1e-6;  // the units tests' least tolerance: float32 images of values near 1 round by 6e-8
 
 bool lacks(const Options& o, const std::string& feature) { return std::ranges::find(o.without, feature) != o.without.end(); }
 
@@ -237,22 +238,25 @@ struct TraversalResult {
   bool refused = false;  // the failure was the renderer's refusal (exit 2)
   bool pass() const { return ran && worst <= traversal_tolerance && outside == 0; }
 };
-// A units test (see the header): the largest differences over pixels and channels.
+// A units test (see the header): the largest differences over pixels and channels (resampled NaN
+// for a renderer without grid refinement: that half is left out).
 struct UnitsResult {
   bool ran = false;
   double scaled = NAN, resampled = NAN, tolerance = NAN;
   std::string failure;
-  bool refused = false;
-  bool pass() const { return ran && scaled <= tolerance && resampled <= tolerance; }
+  bool refused = false;     // the renderer refused it, or refused its step test
+  std::string not_judged;   // why there is no tolerance: its step test did not pass
+  bool pass() const { return ran && scaled <= tolerance && !(resampled > tolerance); }
 };
 struct Results {
   std::vector<Experiment> orders;
   std::vector<TraversalResult> traversals;
   std::vector<UnitsResult> units;
   // Per test (orders, traversals, units): passed (1), failed by what it measured (0), the renderer
-  // failed it (-2: a crash, or a units test not judged) or refused it (-3: exit 2), neither of which
-  // is evidence of a defect, or not run (-1: the defect does not take it).
-  static constexpr int passed = 1, missed = 0, not_run = -1, failed = -2, refused = -3;
+  // failed it (-2: a crash, a timeout) or refused it (-3: exit 2), a units test not judged (-4: its
+  // step test did not pass), none of which is evidence of a defect, or not run (-1: the defect does
+  // not take it).
+  static constexpr int passed = 1, missed = 0, not_run = -1, failed = -2, refused = -3, not_judged = -4;
   std::vector<int> verdicts() const {
     const auto of = [](bool ran, const std::string& failure, bool refusal, bool pass) {
       return refusal ? refused : !failure.empty() ? failed : !ran ? not_run : pass ? passed : missed;
@@ -260,9 +264,11 @@ struct Results {
     std::vector<int> v;
     for (const auto& e : orders) v.push_back(of(!e.renderer.empty(), e.result.failure, e.result.refused, e.result.pass));
     for (const auto& t : traversals) v.push_back(of(t.ran, t.failure, t.refused, t.pass()));
-    for (const auto& u : units) v.push_back(of(u.ran, u.failure, u.refused, u.pass()));
+    for (const auto& u : units) v.push_back(u.not_judged.empty() ? of(u.ran, u.failure, u.refused, u.pass()) : not_judged);
     return v;
   }
+  // No evidence either way: the renderer failed, refused or left it unjudged.
+  static bool no_evidence(int verdict) { return verdict == failed || verdict == refused || verdict == not_judged; }
 };
 
 std::string traversal_name(const Scene& s) {
@@ -300,15 +306,16 @@ std::string units_name(const Experiment& step) {
 // The units test from `step`, a step test that ran (see the header); render(scene, part) renders
 // the scaled or resampled scene.
 template <class Render>
-UnitsResult units(const Experiment& step, const Render& render) {
+UnitsResult units(const Experiment& step, bool grid, const Render& render) {
   UnitsResult r;
   const auto& levels = step.result.levels;
   if (levels.empty()) {
     r.failure = "its step test rendered no level: " + step.result.failure;
+    r.refused = step.result.refused;
     return r;
   }
   if (!step.result.pass) {  // a renderer that does not converge has no E(d) that bounds anything
-    r.failure = "not judged: " + step.label + " did not pass, so the renderer's error at d is no tolerance";
+    r.not_judged = "not judged: " + step.label + " did not pass, so the renderer's error at d is no tolerance";
     return r;
   }
   const VerifyLevel& finest = levels.back();
@@ -316,10 +323,11 @@ UnitsResult units(const Experiment& step, const Render& render) {
   base.step = finest.step;
   const OrderFit& fit = step.result.fit;
   const double fitted = fit.beta > 0 ? fit.beta * std::pow(finest.step, fit.order) : 0;
-  r.tolerance = 2 * std::max(std::isfinite(fitted) ? fitted : 0.0, finest.error);
+  // Not below units_floor: a renderer nearly exact at d would be held to its rounding.
+  r.tolerance = std::max(2 * std::max(std::isfinite(fitted) ? fitted : 0.0, finest.error), units_floor);
   try {
     r.scaled = max_difference(render(scaled(base, units_lambda), "scaled"), finest.image, true);
-    r.resampled = max_difference(render(resampled(base), "resampled"), finest.image, true);
+    if (grid) r.resampled = max_difference(render(resampled(base), "resampled"), finest.image, true);
   } catch (const RendererFailure& e) {
     r.failure = e.what();
     r.refused = dynamic_cast<const RendererRefusal*>(&e) != nullptr;
@@ -352,17 +360,22 @@ Results run_subject(const Options& o, const Battery& b, const std::string& comma
   }
   for (const std::size_t k : b.units) {
     const std::string name = units_name(r.orders[k]);
-    r.units.push_back(units(r.orders[k], [&](const Scene& s, const std::string& part) { return external(s, name + " " + part)(s); }));
+    r.units.push_back(units(r.orders[k], !lacks(o, "grid"),
+                            [&](const Scene& s, const std::string& part) { return external(s, name + " " + part)(s); }));
     const auto& u = r.units.back();
+    if (!u.not_judged.empty()) {
+      std::cout << "  " << name << ": " << u.not_judged << "\n";
+      continue;
+    }
     std::cout << "  " << name << ": max |I' - I| " << num(u.scaled, 3) << " scaled, " << num(u.resampled, 3)
               << " resampled, tolerance " << num(u.tolerance, 3) << (u.pass() ? "" : "  (not met)") << "\n";
-    if (!u.failure.empty()) std::cout << "  the renderer FAILED:\n" << u.failure << "\n";
+    if (!u.failure.empty()) std::cout << "  the renderer " << (u.refused ? "refused it" : "FAILED") << ":\n" << u.failure << "\n";
   }
   return r;
 }
 
 // The catalogue in-process: each defect (and the two correct casters) on every test it takes.
-std::vector<Results> run_catalogue(const Battery& b, const std::vector<mu::Defect>& all) {
+std::vector<Results> run_catalogue(const Battery& b, const std::vector<mu::Defect>& all, bool has_grid) {
   std::vector<Results> out(all.size(), Results{b.orders, {}, {}});
   std::vector<Experiment> runs;
   std::vector<std::pair<std::size_t, std::size_t>> at;
@@ -389,7 +402,7 @@ std::vector<Results> run_catalogue(const Battery& b, const std::vector<mu::Defec
     for (const std::size_t k : b.units) {
       const Experiment& step = out[i].orders[k];
       out[i].units.push_back(step.renderer.empty() ? UnitsResult{}
-                                                   : units(step, [&](const Scene& s, const std::string&) { return all[i].render(s); }));
+                                                   : units(step, has_grid, [&](const Scene& s, const std::string&) { return all[i].render(s); }));
     }
   }
   return out;
@@ -425,7 +438,7 @@ std::vector<ClassVerdict> classify(const std::vector<mu::Defect>& all, const std
       if (v[t] == Results::missed) {
         detecting += (detecting.empty() ? "" : "; ") + names[t];
         if (mine[t] == Results::passed) passed += (passed.empty() ? "" : "; ") + names[t];
-        if (mine[t] == Results::failed || mine[t] == Results::refused) not_run += (not_run.empty() ? "" : "; ") + names[t];
+        if (Results::no_evidence(mine[t])) not_run += (not_run.empty() ? "" : "; ") + names[t];
       }
     ClassVerdict c{all[i].id, all[i].name, "", detecting, ""};
     if (detecting.empty())
@@ -433,7 +446,7 @@ std::vector<ClassVerdict> classify(const std::vector<mu::Defect>& all, const std
     else if (!passed.empty())
       c.verdict = "ruled out", c.evidence = "passed " + passed;
     else if (!not_run.empty())
-      c.verdict = "undetermined", c.evidence = "the renderer failed (crashed or refused) " + not_run;
+      c.verdict = "undetermined", c.evidence = "the renderer failed, refused or left unjudged " + not_run;
     else
       c.verdict = "found", c.evidence = "failed every test that detects it by what the test measured";
     out.push_back(c);
@@ -475,13 +488,13 @@ std::vector<Row> test_rows(const Results& r, const std::vector<std::string>& nam
   for (std::size_t t = 0; t < r.units.size(); ++t) {
     const auto& u = r.units[t];
     const std::string name = names[r.orders.size() + r.traversals.size() + t];
-    const double worst = std::max(u.scaled, u.resampled);
+    const double worst = std::isnan(u.resampled) ? u.scaled : std::max(u.scaled, u.resampled);
     rows.push_back({name, "units", name.ends_with("par") ? "parallel" : "perspective",
                     "x " + num(units_lambda, 3) + ", tau / " + num(units_lambda, 3) + "; the grid refined",
                     "|I' - I| <= 2 E(d), the step test's error at its finest d",
                     u.ran ? "max " + num(worst, 3) + " (scaled " + num(u.scaled, 3) + "; resampled " + num(u.resampled, 3) + ")" : "-",
                     num(u.tolerance, 3), u.ran ? num(u.tolerance - worst, 3) : "-", u.pass() ? "true" : "false",
-                    u.failure.substr(0, u.failure.find('\n'))});
+                    u.not_judged.empty() ? u.failure.substr(0, u.failure.find('\n')) : u.not_judged});
   }
   return rows;
 }
@@ -558,7 +571,7 @@ void figures(const Options& o, const Results& r, const std::vector<std::string>&
 }
 
 // What the verdicts say, the tests the renderer refused (exit 2) kept apart from those it missed by
-// what they measured and those it failed (a crash, a timeout, a units test not judged); and first,
+// what they measured, those it failed (a crash, a timeout) and the units tests not judged; and first,
 // where it refused every test of one kind, the capability it should declare instead.
 std::string explanation(const Results& r, const std::vector<std::string>& names) {
   const std::vector<int> v = r.verdicts();
@@ -577,19 +590,21 @@ std::string explanation(const Results& r, const std::vector<std::string>& names)
       out += "The renderer refused every " + std::string(k.kind) + " test (" + std::to_string(of_kind) + "): if it has no " + k.feature +
              ", declare that with --without " + k.feature + ". ";
   }
-  std::size_t count[4] = {0, 0, 0, 0};  // passed, missed, failed, refused
-  std::string missed, failed, refused;
+  std::size_t count[5] = {0, 0, 0, 0, 0};  // passed, missed, failed, refused, not judged
+  std::string missed, failed, refused, unjudged;
   for (std::size_t t = 0; t < v.size(); ++t) {
     const auto add = [&](std::string& list) { list += (list.empty() ? "" : ", ") + names[t]; };
     if (v[t] == Results::passed) ++count[0];
     if (v[t] == Results::missed) ++count[1], add(missed);
     if (v[t] == Results::failed) ++count[2], add(failed);
     if (v[t] == Results::refused) ++count[3], add(refused);
+    if (v[t] == Results::not_judged) ++count[4], add(unjudged);
   }
+  const auto listed = [](const std::string& l) { return l.empty() ? std::string() : " (" + l + ")"; };
   out += std::to_string(count[0]) + " of " + std::to_string(v.size()) + " tests passed; " + std::to_string(count[1]) +
-         " missed by what they measured" + (missed.empty() ? "" : " (" + missed + ")") + "; " + std::to_string(count[3]) +
-         " refused by the renderer" + (refused.empty() ? "" : " (" + refused + ")") + "; " + std::to_string(count[2]) +
-         " failed by it (a crash, a timeout, or a units test not judged)" + (failed.empty() ? "" : " (" + failed + ")") + ".";
+         " missed by what they measured" + listed(missed) + "; " + std::to_string(count[3]) + " refused by the renderer" +
+         listed(refused) + "; " + std::to_string(count[2]) + " failed by it (a crash, a timeout)" + listed(failed) +
+         (count[4] ? "; " + std::to_string(count[4]) + " not judged, their step test having failed" + listed(unjudged) : std::string()) + ".";
   return out;
 }
 
@@ -678,7 +693,7 @@ int run_certify(const CertifyOptions& given) {
     if (o.seeds > 1)
       for (auto& d : mu::jitter_defects()) all.push_back(std::move(d));
     std::cout << "the defect catalogue (" << all.size() - mu::controls << " defects) on the same battery, in-process\n";
-    classes = classify(all, run_catalogue(b, all), subject, names, sound);
+    classes = classify(all, run_catalogue(b, all, !lacks(o, "grid")), subject, names, sound);
   }
   std::cout << "\n";
   print_table(std::cout, certify_csv.header(), rows);

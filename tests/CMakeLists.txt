@@ -156,6 +156,13 @@ if(VRQUAD_BUILD_STUDIES)
                      "-DFLAGS=--no-catalogue|--image-format=raw|--renderer=${_numpy} {scene} {volume} {image}"
                      "-DLINES=report.md=^..Verdict: FAIL..: The renderer refused every shade test .3.: if it has no shading, declare that with --without shading. 12 of 15 tests passed. 0 missed by what they measured. 3 refused by the renderer|certify.csv=^shade par,.*refused the scene .exit status 2."
                      ${_certify_script})
+    # The same caster behind a wrapper that refuses perspective scenes: every persp test is
+    # refused, its units test with its step test, and the verdict names --without perspective.
+    add_test(NAME certify_refuses_perspective
+             COMMAND ${_certify} -DOUT=${PROJECT_BINARY_DIR}/test-results/certify/refuses_perspective -DSTATUS=1
+                     "-DFLAGS=--no-catalogue|--without=shading|--image-format=raw|--renderer=/bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/studies/refuse_perspective.sh {scene} ${_numpy} {scene} {volume} {image}"
+                     "-DLINES=report.md=The renderer refused every persp test .6.: if it has no perspective, declare that with --without perspective. 6 of 12 tests passed. 0 missed|certify.csv=^units persp,units,.*refused the scene"
+                     ${_certify_script})
   endif()
 
   # The report card, small (needs `.ci/setup vtk renderers`; the sanitizer build leaves it out, as

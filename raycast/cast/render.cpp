@@ -23,7 +23,7 @@ double expected_step_order(const Scene& scene, int scalar_degree) {
   const bool inner_exact = (inner.exact_for_linear_scalar && linear) || (tau_degree >= 0 && tau_degree <= inner.exact_degree);
   const bool outer_exact = outer.exact_for_linear_scalar && linear;
   return std::min({inner_exact ? exact : inner.order, outer_exact ? exact : outer.order,
-                   scene.rules.transmittance.facts().order, smoothness_order(scene), scene.effects.jitter_start ? 1.0 : exact});
+                   scene.rules.transmittance.facts().order, smoothness_order(scene)});
 }
 
 double expected_spread_order(const Scene& scene) {

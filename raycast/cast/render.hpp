@@ -17,8 +17,8 @@ namespace vrquad {
 // degree >= q computes the optical depth, hence T, without error (e.g. trapezoid for s = xyz along
 // parallel rays, q = 1; Simpson in perspective, q = 3); pre-integration is exact when q <= 1. The
 // outer integrand C tau T contains exp(-t) and no node rule is exact for it.
-// A jittered start (Effects::jitter_start) caps it at 1: the ray skips u d of its chord, u uniform
-// on [0, 1), an O(d) error whatever the rules.
+// A jittered start (Effects::jitter_start) caps it at 1 (smoothness_order, scene.hpp): the ray
+// skips u d of its chord, u uniform on [0, 1), an O(d) error whatever the rules.
 double expected_step_order(const Scene& scene, int scalar_degree);
 // The order in d of the spread of a stochastic scene's image over seeds (the per-pixel standard
 // deviation; NaN for a deterministic one): a jittered start skips u d at the entry, so I moves by

@@ -250,6 +250,16 @@ VerifyResult fit_mean_of_seeds(const Scene& scene, const VerifyOptions& o, const
     e_loo.push_back(window([&](std::size_t i) { return error_without[s][i]; }));
     s_loo.push_back(window([&](std::size_t i) { return spread_without[s][i]; }));
   }
+  // Every sequence the jackknife fits must lie above the floor (a log of 0 has no fit).
+  const auto above = [&](const std::vector<std::vector<double>>& all) {
+    return std::ranges::all_of(all, [&](const auto& e) { return std::ranges::all_of(e, [&](double x) { return x > o.floor; }); });
+  };
+  if (!above(e_loo)) {
+    out.pass = false;
+    out.verdict = "mean of " + std::to_string(n) + " seeds: a mean without one seed is at the floor " + to_text(o.floor) +
+                  " at some fitted level, so the order has no interval";
+    return out;
+  }
   out.mean_fit = fit_order_jackknife(r, window([&](std::size_t i) { return out.levels[i].error; }), e_loo, o.confidence);
   out.fit = out.mean_fit->fit;
   out.pass = std::abs(out.fit.order - out.expected) <= o.tolerance + out.mean_fit->half_width;
@@ -257,7 +267,7 @@ VerifyResult fit_mean_of_seeds(const Scene& scene, const VerifyOptions& o, const
                 ".." + std::to_string(out.fit_first + out.fit_count - 1) + ", " + std::to_string(int(o.confidence * 100)) +
                 "% jackknife interval +-" + to_text(out.mean_fit->half_width);
   const std::vector<double> spread = window([&](std::size_t i) { return out.levels[i].spread; });
-  if (std::ranges::all_of(spread, [&](double x) { return x > o.floor; })) {
+  if (std::ranges::all_of(spread, [&](double x) { return x > o.floor; }) && above(s_loo)) {
     out.spread_fit = fit_order_jackknife(r, spread, s_loo, o.confidence);
     out.verdict += "; spread order " + to_text(out.spread_fit->fit.order) + " +-" + to_text(out.spread_fit->half_width);
   }

@@ -1,13 +1,16 @@
 // The loops of measure_machine (machine.hpp), compiled once per instruction set Highway targets
 // (hwy/foreach_target.h includes this file again for each), the best one chosen at run time. Each
-// loop runs `chains` independent dependency chains, twice latency times throughput of its
-// operation on the x86 cores here (4 cycles x 2 pipes for a multiply-add), so that it measures
-// throughput, not latency (12 chains measured the mix at 0.8 of 16's: 6 multiply-add chains could
-// not fill 2 pipes); each returns a value that depends on every operation, so none is removed.
+// arithmetic loop runs `chains` independent dependency chains, twice latency times throughput of
+// its operation on the x86 cores here (4 cycles x 2 pipes for a multiply-add), so that it measures
+// throughput, not latency (12 chains measured the mix at 0.8 of 16's on AVX-512: 6 multiply-add
+// chains could not fill 2 pipes); the gathers and loads run 4 accumulators. Each returns a value
+// that depends on every lane of every operation, so none is removed. Timed in CPU seconds, as the
+// bench's rates are.
 #include "machine.hpp"
 
+#include "speed.hpp"  // cpu_seconds
+
 #include <algorithm>
-#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <random>
@@ -24,7 +27,9 @@ namespace vrquad::studies::HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 using D = hn::ScalableTag<double>;
 
-constexpr int chains = 16;
+// 16 where the ISA has 32 vector registers (AVX-512); 12 on the others' 16, where 16 chains and two
+// constants would spill.
+constexpr int chains = HWY_TARGET <= HWY_AVX3 ? 16 : 12;
 
 // `chains` chains of step(c, a_c) run `iterations` times: the lane operations done, the sum of the
 // chains added to *sink.
@@ -37,7 +42,7 @@ HWY_INLINE double Chains(std::size_t iterations, double* sink, const Step& step)
     for (int c = 0; c < chains; ++c) a[c] = step(c, a[c]);
   auto s = a[0];
   for (int c = 1; c < chains; ++c) s = hn::Add(s, a[c]);
-  *sink += hn::GetLane(s);
+  *sink += hn::GetLane(hn::SumOfLanes(d, s));  // every lane's result reaches the sink
   return double(iterations) * chains * double(hn::Lanes(d));
 }
 double Fma(std::size_t iterations, double* sink) {
@@ -71,7 +76,7 @@ double Gather(const double* table, const std::int64_t* index, std::size_t count,
       s2 = hn::Add(s2, hn::GatherIndex(d, table, hn::LoadU(di, index + i + 2 * N)));
       s3 = hn::Add(s3, hn::GatherIndex(d, table, hn::LoadU(di, index + i + 3 * N)));
     }
-  *sink += hn::GetLane(hn::Add(hn::Add(s0, s1), hn::Add(s2, s3)));
+  *sink += hn::GetLane(hn::SumOfLanes(d, hn::Add(hn::Add(s0, s1), hn::Add(s2, s3))));
   return double(passes) * double(count / (4 * N) * 4 * N);
 }
 double Stream(const double* data, std::size_t count, double* sink) {
@@ -84,7 +89,7 @@ double Stream(const double* data, std::size_t count, double* sink) {
     s2 = hn::Add(s2, hn::LoadU(d, data + i + 2 * N));
     s3 = hn::Add(s3, hn::LoadU(d, data + i + 3 * N));
   }
-  *sink += hn::GetLane(hn::Add(hn::Add(s0, s1), hn::Add(s2, s3)));
+  *sink += hn::GetLane(hn::SumOfLanes(d, hn::Add(hn::Add(s0, s1), hn::Add(s2, s3))));
   return double(count / (4 * N) * 4 * N) * sizeof(double);
 }
 const char* Isa() { return hwy::TargetName(HWY_TARGET); }
@@ -107,9 +112,9 @@ template <class Work>
 double best_rate(int runs, Work&& work) {
   double best = 0;
   for (int r = 0; r < runs; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
+    const double t0 = cpu_seconds();
     const double done = work();
-    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double t = cpu_seconds() - t0;
     best = std::max(best, done / t);
   }
   return best;
@@ -125,11 +130,11 @@ MachineRates measure_machine() {
   m.mixed = best_rate(3, [&] { return HWY_DYNAMIC_DISPATCH(Mixed)(iterations, &sink); });
   m.division = best_rate(3, [&] { return HWY_DYNAMIC_DISPATCH(Division)(iterations / 8, &sink); });
 
-  std::vector<double> table(2048, 1.0);  // 16 KiB: in L1 on any core here
-  std::vector<std::int64_t> index(1 << 14);
+  std::vector<double> table(2048, 1.0);  // 16 KiB, and the indices 16 KiB: both in L1 on any core here
+  std::vector<std::int64_t> index(2048);
   std::mt19937_64 random(20261224);
   for (auto& i : index) i = std::int64_t(random() % table.size());
-  m.gather = best_rate(3, [&] { return HWY_DYNAMIC_DISPATCH(Gather)(table.data(), index.data(), index.size(), 256, &sink); });
+  m.gather = best_rate(3, [&] { return HWY_DYNAMIC_DISPATCH(Gather)(table.data(), index.data(), index.size(), 2048, &sink); });
 
   std::vector<double> buffer(std::size_t(16) << 20, 1.0);  // 128 MiB, 4 times the 32 MiB L3 of this machine kind
   m.stream_bytes = best_rate(3, [&] { return HWY_DYNAMIC_DISPATCH(Stream)(buffer.data(), buffer.size(), &sink); });

@@ -3,11 +3,12 @@
 // downloaded. A page fails when it logs a console error, throws, fails to load a resource, or shows
 // an image that did not decode (an <img> not complete, or 0 pixels wide), or shows fewer than
 // --min-images images. A full-page screenshot of each is kept in --shots DIR as NAME.png, NAME
-// the page's path with '/' as '_'. Exit 0 when every page passed, 1 when one failed, 2 bad usage.
+// the page's absolute path with '/' as '_'. Exit 0 when every page passed, 1 when one failed (or
+// did not open), 2 bad usage.
 //
 //   node check_pages.mjs [--shots DIR] [--min-images N] PAGE.html ...
 import { existsSync, mkdirSync } from 'node:fs';
-import { basename, dirname, join, resolve } from 'node:path';
+import { join, resolve } from 'node:path';
 import { pathToFileURL } from 'node:url';
 import { chromium } from 'playwright-core';
 
@@ -44,13 +45,18 @@ for (const path of pages) {
   page.on('console', (m) => { if (m.type() === 'error') problems.push(`console error: ${m.text()}`); });
   page.on('pageerror', (e) => problems.push(`uncaught exception: ${e.message}`));
   page.on('requestfailed', (r) => problems.push(`failed to load ${r.url().slice(0, 120)}: ${r.failure()?.errorText}`));
-  await page.goto(pathToFileURL(path).href, { waitUntil: 'load' });
-  const images = await page.$$eval('img', (all) =>
-    all.map((i) => ({ src: (i.getAttribute('src') ?? '').slice(0, 60), ok: i.complete && i.naturalWidth > 0 })));
+  const shot = join(shots, `${path.replace(/^\//, '').replaceAll('/', '_').replace(/\.html?$/, '')}.png`);
+  let images = [];
+  try {
+    await page.goto(pathToFileURL(path).href, { waitUntil: 'load' });
+    images = await page.$$eval('img', (all) =>
+      all.map((i) => ({ src: (i.getAttribute('src') ?? '').slice(0, 60), ok: i.complete && i.naturalWidth > 0 })));
+    await page.screenshot({ path: shot, fullPage: true });
+  } catch (e) {
+    problems.push(`did not open: ${e.message.split('\n')[0]}`);
+  }
   for (const i of images) if (!i.ok) problems.push(`broken image: ${i.src}...`);
   if (images.length < minImages) problems.push(`${images.length} images, expected at least ${minImages}`);
-  const shot = join(shots, `${dirname(path).split('/').slice(-2).join('_')}_${basename(path, '.html')}.png`);
-  await page.screenshot({ path: shot, fullPage: true });
   await page.close();
   console.log(`${path}: ${images.length} images, ${problems.length ? 'FAILED' : 'every one shown, no console error'}; screenshot ${shot}`);
   for (const p of problems) console.log(`  ${p}`);

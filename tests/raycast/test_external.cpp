@@ -205,6 +205,7 @@ TEST_CASE("External renderer failures name the reason and the renderer's stderr"
   CHECK_THAT(refuses("echo 'r: refused: no shading' >&2; exit 2 # {image}"),
              StartsWith("refused: ") && Contains("refused the scene (exit status 2)") && Contains("no shading"));
   CHECK_THAT(refuses("exit 3 # {image}"), StartsWith("failed: ") && Contains("exited with status 3"));
+  CHECK_THAT(refuses("echo 'usage: r SCENE' >&2; exit 2 # {image}"), StartsWith("failed: ") && Contains("without saying 'refused'"));
   CHECK_THAT(fails("sleep 20 # {image}", 0.3), Contains("ran past the timeout"));
   CHECK_THAT(fails("true {image}", 10), Contains("wrote no image"));
   CHECK_THAT(fails("printf 1234 > {image}", 10), Contains("4 bytes, expected 8 x 8 RGBA float32 = 1024"));
