@@ -218,7 +218,10 @@ int run_report_card(const CertifyOptions& o) {
       if (!ok)
         what += "- " + r[k["test"]] + ": expected " + r[k["expected_order"]] + ", observed " + r[k["observed_order"]] +
                 (r[k["margin"]] == "-" ? "" : " (margin " + r[k["margin"]] + ")") +
-                (r[k["failure"]].empty() ? "" : "; the renderer failed: " + r[k["failure"]]) + ".\n";
+                (r[k["failure"]].empty()                     ? ""
+                 : r[k["failure"]].starts_with("not judged") ? "; " + r[k["failure"]]  // a units test without a tolerance
+                                                             : "; the renderer failed: " + r[k["failure"]]) +
+                ".\n";
       else if (r[k["refine"]] == "traversal")
         what += "- " + r[k["test"]] + " passed: (L - D) / d " + r[k["observed_order"]] + ".\n";
     }
