@@ -34,8 +34,8 @@
 //               all three have the same exact image F. Each lies within E(d) of F, E(d) the
 //               renderer's own error at d, so two differ by at most 2 E(d), the tolerance; E(d) is
 //               the larger of the step test's fit beta d^k and the error it measured at d (a fit
-//               over four levels can pass below its finest point). Not judged (as a renderer's
-//               failure: no evidence either way) when the step test failed. An opacity tied to the box's
+//               over four levels can pass below its finest point; at least 1e-6). Not judged (a
+//               verdict of its own: no evidence either way) when the step test failed. An opacity tied to the box's
 //               extent, the grid's size or the number of samples changes the optical depth by a
 //               factor, O(1) in I, where 2 E(d) is about 1e-3 (EXT: the depth over lambda).
 // P is parallel and perspective. Detection rule, the mutation study's: an order test fails when
@@ -282,7 +282,7 @@ TraversalResult traversal(const Scene& s, const Renderer& render_with) {
     image = render_with(s);
   } catch (const RendererFailure& e) {
     r.failure = e.what();
-    r.refused = dynamic_cast<const RendererRefusal*>(&e) != nullptr;
+    r.refused = is_refusal(e);
     return r;
   }
   r.ran = true;
@@ -330,7 +330,7 @@ UnitsResult units(const Experiment& step, bool grid, const Render& render) {
     if (grid) r.resampled = max_difference(render(resampled(base), "resampled"), finest.image, true);
   } catch (const RendererFailure& e) {
     r.failure = e.what();
-    r.refused = dynamic_cast<const RendererRefusal*>(&e) != nullptr;
+    r.refused = is_refusal(e);
     return r;
   }
   r.ran = true;

@@ -35,15 +35,19 @@ struct Marching {
   double stride = 1;   // the sample at parameter l is taken at distance stride * l along the ray
 };
 
-// The segment a ray integrates over, after the jittered-start effect (a random fraction of a step
-// skipped at the entry, from a stream of its own per pixel).
-inline std::optional<Segment> ray_segment(const Scene& scene, const Ray& ray, std::uint64_t stream) {
+// The segment a ray integrates over, after the jittered-start effect: a random fraction of
+// `length` skipped at the entry, from a stream of its own per pixel.
+inline std::optional<Segment> jittered_segment(const Scene& scene, const Ray& ray, std::uint64_t stream, double length) {
   auto seg = intersect(ray, scene.box);
   if (seg && scene.effects.jitter_start) {
     Xoshiro256 rng(mix_seed(scene.seed, mix_seed(stream, 3)));
-    seg->enter = std::min(seg->exit, seg->enter + rng.uniform() * scene.step);
+    seg->enter = std::min(seg->exit, seg->enter + rng.uniform() * length);
   }
   return seg;
+}
+// The jittered start as the scene asks for it: a fraction of a step.
+inline std::optional<Segment> ray_segment(const Scene& scene, const Ray& ray, std::uint64_t stream) {
+  return jittered_segment(scene, ray, stream, scene.step);
 }
 
 struct StandardStages {

@@ -127,7 +127,7 @@ std::vector<VerifyLevel> render_levels(const Scene& scene, const VerifyOptions& 
     } catch (const RendererFailure& e) {
       if (!failure) throw;
       *failure = e.what();
-      if (refused) *refused = dynamic_cast<const RendererRefusal*>(&e) != nullptr;
+      if (refused) *refused = is_refusal(e);
       break;
     }
     level.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -181,7 +181,7 @@ VerifyResult fit_over_seeds(const Scene& scene, const VerifyOptions& o, const Re
   return out;
 }
 
-// Mean of seeds (VerifyOptions::mean_of_seeds): out.levels are seed 0's. Each further seed renders
+// Mean of seeds (VerifyOptions::mean_of_seeds), o.truth given: out.levels are seed 0's. Each further seed renders
 // the sequence again (a failure stops there; the seeds done so far are used, at the levels all of
 // them reached). Per level the mean image M_i, its error, and the spread: the standard deviation
 // over the seeds per pixel and checked channel (two passes: the mean, then the squares about it),
@@ -200,7 +200,7 @@ VerifyResult fit_mean_of_seeds(const Scene& scene, const VerifyOptions& o, const
   out.seeds_rendered = n;
   out.expected_spread = o.expected_spread ? *o.expected_spread : expected_spread_order(scene);
   const int channels = o.all_channels ? 4 : 1;
-  const Image truth = o.truth ? *o.truth : exact_image(scene);  // step and grid: one image for every level
+  const Image& truth = *o.truth;  // step and grid: one image for every level (verify made it)
   // The mean image and the spread over the seeds in `use` (a mask over 0 .. n - 1).
   const auto statistics = [&](std::size_t level, const std::vector<bool>& use, Image& mean) {
     mean = runs[0][level].image;
@@ -312,8 +312,11 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
   if (o.seeds > 1 && o.mean_of_seeds) {
     if (!o.known_solution || o.refine == Refine::pixel)
       throw std::invalid_argument("vrquad::verify: the mean of seeds is judged against the known solution, by step or grid refinement");
-    out.levels = render_levels(scene, o, renderer, &out.failure, &out.refused);
-    VerifyResult result = fit_mean_of_seeds(scene, o, renderer, std::move(out));
+    // The known solution once for every seed's sequence (render_levels would make it per call).
+    VerifyOptions with_truth = o;
+    if (!with_truth.truth) with_truth.truth = std::make_shared<const Image>(exact_image(scene));
+    out.levels = render_levels(scene, with_truth, renderer, &out.failure, &out.refused);
+    VerifyResult result = fit_mean_of_seeds(scene, with_truth, renderer, std::move(out));
     if (!result.failure.empty()) result.pass = false, result.verdict = "the renderer failed; " + result.verdict;
     return result;
   }

@@ -107,6 +107,7 @@ struct RendererFailure : std::runtime_error {
 struct RendererRefusal : RendererFailure {
   using RendererFailure::RendererFailure;
 };
+inline bool is_refusal(const RendererFailure& e) { return dynamic_cast<const RendererRefusal*>(&e) != nullptr; }
 
 // Throws std::invalid_argument when the refinement does not apply (grid refinement of an analytic
 // field) or the options are inconsistent.

@@ -307,12 +307,7 @@ struct BoxExtentOpacity : StandardStages {
 struct FixedJitterLength : StandardStages {
   static constexpr double length = 0.0375;
   std::optional<Segment> segment(const Scene& s, const Ray& r, std::uint64_t stream) const {
-    auto seg = intersect(r, s.box);
-    if (seg && s.effects.jitter_start) {
-      Xoshiro256 rng(mix_seed(s.seed, mix_seed(stream, 3)));  // ray_segment's stream (caster.hpp)
-      seg->enter = std::min(seg->exit, seg->enter + rng.uniform() * length);
-    }
-    return seg;
+    return jittered_segment(s, r, stream, length);
   }
 };
 
