@@ -30,14 +30,19 @@ class VtkFailure(Exception):
 
 # ---------------------------------------------------------------- scene pieces
 
-def check_scene(sc):
-    """Refuse what VTK cannot honour; return (box lo, hi, camera dict, W, H, step)."""
+def check_scene(sc, jitters=False, centering="node"):
+    """Refuse what VTK cannot honour; return (box lo, hi, camera dict, W, H, step). jitters: the
+    renderer jitters its ray starts whatever it is asked (vtk.js), so a scene's jitter_start is its;
+    centering: the grids it renders (vtk.js's volume spans the cells around its samples)."""
     field = sc.get("field", {})
     if field.get("type") != "grid": raise Refusal("only grid fields can be handed to VTK")
-    if field.get("centering", "node") != "node":
-        raise Refusal("cell-centred grids: VTK image data is node-centred (the half cell at each face would be lost)")
+    if field.get("centering", "node") != centering:
+        raise Refusal("cell-centred grids: VTK image data is node-centred (the half cell at each face would be lost)"
+                      if centering == "node" else
+                      "node-centred grids: vtk.js's volume spans half a voxel past the outer samples (VolumeMapper.js: "
+                      "its box is dimensions x spacing from the spatial extent's corner), so its grids are cell-centred")
     eff = sc.get("effects", {})
-    if eff.get("early_termination", 0) > 0 or eff.get("quantize_bits", 0) > 0 or eff.get("jitter_start", False):
+    if eff.get("early_termination", 0) > 0 or eff.get("quantize_bits", 0) > 0 or (eff.get("jitter_start", False) and not jitters):
         raise Refusal("effects (early_termination / quantize_bits / jitter_start) are not modelled in VTK")
     if sc.get("exact_rays", False): raise Refusal("exact_rays cannot be rendered by VTK")
     sh = sc.get("shading")

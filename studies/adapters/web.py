@@ -1,0 +1,64 @@
+"""The browser half of the web adapters (vtkjs_render.py, niivue_render.py): a job and its volume
+rendered by studies/web/render_page.mjs in headless Chromium, read back as float32 RGBA, row 0 on
+top.
+
+Chromium is shared: the first render starts `render_page.mjs --serve`, which keeps one Chromium
+until two minutes pass without a render, and later renders post their jobs to it (a render that
+starts Chromium and loads vtk.js afresh takes 1.8 s, one posted to a running server about 0.3 s).
+Its address is in CHROMIUM_ENDPOINT (default /tmp/vrquad-chromium-UID.json; taken under a lock, so
+that concurrent adapters start one). VRQUAD_SHARED_BROWSER=0 starts a browser per render instead.
+"""
+import fcntl, json, os, subprocess, sys, tempfile, time
+
+import numpy as np
+
+WEB = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "web")
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+        return True
+    except OSError:
+        return False
+
+
+def shared_browser():
+    """The address file of a running render server, started here if none runs; None when sharing is off."""
+    if os.environ.get("VRQUAD_SHARED_BROWSER", "1") == "0": return None
+    path = os.environ.get("CHROMIUM_ENDPOINT", os.path.join(tempfile.gettempdir(), f"vrquad-chromium-{os.getuid()}.json"))
+    with open(path + ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            with open(path) as f:
+                if _alive(json.load(f)["pid"]): return path
+        except (OSError, ValueError, KeyError):
+            pass
+        if os.path.exists(path): os.remove(path)
+        log = open(path + ".log", "w")
+        subprocess.Popen(["node", os.path.join(WEB, "render_page.mjs"), "--serve", path], stdin=subprocess.DEVNULL, stdout=log, stderr=log,
+                         start_new_session=True)  # outlives this adapter: the next render connects to it
+        for _ in range(300):
+            if os.path.exists(path): return path
+            time.sleep(0.05)
+        raise RuntimeError(f"render_page.mjs --serve did not start within 15 s (see {path}.log)")
+
+
+def render_in_page(renderer, job, vol, seed):
+    """Renders job (its volume vol as float32, x fastest) with studies/web/RENDERER.mjs; returns
+    (rgba [H, W, 4] row 0 on top, the page's report)."""
+    with tempfile.TemporaryDirectory(prefix=f"{renderer}_") as tmp:
+        job = dict(job, volume="volume.f32")
+        np.ascontiguousarray(vol, "<f4").tofile(os.path.join(tmp, "volume.f32"))
+        with open(os.path.join(tmp, "job.json"), "w") as f:
+            json.dump(job, f)
+        raw = os.path.join(tmp, "image.raw")
+        browser = shared_browser()
+        command = ["node", os.path.join(WEB, "render_page.mjs"), "--renderer", renderer, "--seed", str(seed)]
+        if browser: command += ["--server", browser]
+        run = subprocess.run(command + [os.path.join(tmp, "job.json"), raw], capture_output=True, text=True)
+        sys.stderr.write(run.stderr)
+        if run.returncode == 2: raise RuntimeError(f"render_page.mjs usage: {run.stderr.strip()}")
+        if run.returncode != 0: raise RuntimeError(f"the page failed (exit {run.returncode})")
+        img = np.fromfile(raw, "<f4").reshape(job["height"], job["width"], 4)[::-1]  # GL row 0 is the bottom
+    return img, json.loads(run.stdout.strip().splitlines()[-1])
