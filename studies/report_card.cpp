@@ -47,6 +47,8 @@ struct Entrant {
   // a defect moving the references fails a renderer they did not write (issue 37). A control's
   // speed is timed only if it is vrquad's (numpy_render.py is written to be read, not to be fast).
   bool control = false;
+  // > 1: a stochastic renderer (it jitters whatever it is asked), certified with --seeds.
+  std::size_t seeds = 1;
 };
 
 std::string adapter(const std::string& file) { return shell_quote(fs::absolute(default_adapter(file)).string()); }
@@ -85,6 +87,21 @@ std::vector<Entrant> entrants() {
         "vispy's source; fixed in vispy 0.9)",
         "the colormap and the volume are 8-bit textures on llvmpipe (glir.py creates them without an internal format), "
         "so a sample's opacity is a multiple of 1/255 (read in vispy's source)"}},
+      {"vtkjs", "vtk.js 37.4.3 vtkVolumeMapper in headless Chromium (WebGL2 on SwiftShader, float32 read-back)",
+       py + adapter("vtkjs_render.py") + " --seed {seed}", " --timed 3", {"riemann"}, {"node", "shading"},
+       "vtk.js's volume spans the cells around its samples (VolumeMapper.js): its grids are cell-centred; its lighting is "
+       "not mapped by the adapter",
+       "command -v node >/dev/null && test -x /usr/lib/chromium/chromium && test -d " +
+           shell_quote((fs::absolute(default_adapter("vtkjs_render.py")).parent_path().parent_path() / "web" / "node_modules" /
+                        "@kitware" / "vtk.js").string()),
+       "chromium and studies/web's npm packages (`.ci/setup web`)",
+       {"a sample whose opacity is below 0.001 contributes nothing (vtkVolumeFS.glsl.js, getColorForValue: alpha < EPSILON), "
+        "so a volume vanishes once tau d < 0.001 (read in vtk.js's source)",
+        "the colour table is 8-bit, C rounded to a multiple of 1/255 (VolumeMapper.js, read in vtk.js's source)",
+        "a ray stops once A > 0.99 and A is set to 1 (applyBlend, read in vtk.js's source)",
+        "every ray's start is jittered by 0.01 + 0.99 u, with no switch to turn it off (applyBlend and getFragmentSeed, read in "
+        "vtk.js's source): certified by its mean and spread over seeds"},
+       false, 4},
       {"paraview", "ParaView 5.11 volume representation (pvbatch)", xvfb + "pvbatch " + adapter("paraview_render.py") + " --mode smart",
        " --timed 3", {"riemann"}, {"cell", "shading"},
        "VTK image data are node-centred; the lighting is VTK's",
@@ -187,6 +204,7 @@ int run_report_card(const CertifyOptions& o) {
     c.rules = e.rules;
     c.without = e.without;
     c.out = o.out / e.name;
+    c.seeds = e.seeds;
     // The numpy control checks the references, not which defect classes its battery rules out: the
     // in-process catalogue was 57 of its 64 s in the full card.
     if (e.control && !e.command.empty()) c.catalogue = false;
