@@ -59,10 +59,14 @@
 #include "certify.hpp"
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <chrono>
+#include <cstdint>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -71,6 +75,8 @@
 #include <vrquad/raycast/cast/render.hpp>
 #include <vrquad/raycast/exact/exact.hpp>
 #include <vrquad/raycast/external/external.hpp>
+#include <nlohmann/json.hpp>
+#include <vrquad/raycast/io/scene_file.hpp>
 #include <vrquad/raycast/verify/verify.hpp>
 
 #include "mutations/catalogue.hpp"
@@ -374,20 +380,47 @@ Results run_subject(const Options& o, const Battery& b, const std::string& comma
   return r;
 }
 
+// What a catalogue run's outcome depends on: the defect, the scene (with its grid's values:
+// scene_to_json summarizes a grid by its size) and the options that judge it. Runs are
+// deterministic, seeds being part of the scene, so a run with the same key gives the same result.
+std::string run_key(const std::string& defect, const Scene& s, const VerifyOptions* o = nullptr) {
+  std::ostringstream k;
+  k << defect << '\n' << scene_to_json(s).dump() << '\n';
+  if (const Grid* g = std::get_if<Grid>(&s.field)) {
+    std::uint64_t h = 14695981039346656037ull;  // FNV-1a over the samples' bytes
+    for (const double v : g->values())
+      for (const unsigned char c : std::bit_cast<std::array<unsigned char, sizeof v>>(v)) h = (h ^ c) * 1099511628211ull;
+    k << h << '\n';
+  }
+  if (o)
+    k << to_string(o->refine) << ' ' << o->levels << ' ' << o->known_solution << o->all_channels << ' ' << o->fit_window << ' '
+      << std::hexfloat << o->floor << ' ' << o->tolerance << ' ' << o->expected.value_or(NAN) << ' ' << o->seeds << ' '
+      << o->mean_of_seeds << ' ' << o->expected_spread.value_or(NAN);
+  return k.str();
+}
+
 // The catalogue in-process: each defect (and the two correct casters) on every test it takes.
+// The report card certifies renderers with batteries that share most tests (the same scene and
+// options under another renderer's capabilities), so each run's result is kept for the process's
+// life and a test met again is not run again: in the full card that leaves four of eight
+// catalogues to run.
 std::vector<Results> run_catalogue(const Battery& b, const std::vector<mu::Defect>& all, bool has_grid) {
+  static std::map<std::string, VerifyResult> orders_done;
+  static std::map<std::string, TraversalResult> traversals_done;
+  static std::map<std::string, UnitsResult> units_done;
   std::vector<Results> out(all.size(), Results{b.orders, {}, {}});
   std::vector<Experiment> runs;
   std::vector<std::pair<std::size_t, std::size_t>> at;
   for (std::size_t i = 0; i < all.size(); ++i) {
     for (std::size_t k = 0; k < b.orders.size(); ++k) {
-      out[i].orders[k].renderer.clear();  // not run unless below
-      if (mu::renders(all[i], i, b.orders[k].scene)) {
-        Experiment e = b.orders[k];
-        e.renderer = all[i].id;
-        runs.push_back(std::move(e));
-        at.emplace_back(i, k);
-      }
+      Experiment& e = out[i].orders[k];
+      e.renderer.clear();  // not run unless below
+      if (!mu::renders(all[i], i, e.scene)) continue;
+      e.renderer = all[i].id;
+      if (const auto done = orders_done.find(run_key(e.renderer, e.scene, &e.options)); done != orders_done.end())
+        e.result = done->second;
+      else
+        runs.push_back(e), at.emplace_back(i, k);
     }
   }
   std::ostringstream quiet;  // the catalogue's runs are summarised by the class table, not logged
@@ -395,14 +428,30 @@ std::vector<Results> run_catalogue(const Battery& b, const std::vector<mu::Defec
                   [&](const Experiment& e) {
                     return std::find_if(all.begin(), all.end(), [&](const mu::Defect& d) { return d.id == e.renderer; })->render;
                   });
-  for (std::size_t r = 0; r < runs.size(); ++r) out[at[r].first].orders[at[r].second] = std::move(runs[r]);
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    orders_done[run_key(runs[r].renderer, runs[r].scene, &runs[r].options)] = runs[r].result;
+    out[at[r].first].orders[at[r].second] = std::move(runs[r]);
+  }
   for (std::size_t i = 0; i < all.size(); ++i) {
-    for (const auto& t : b.traversals)
-      out[i].traversals.push_back(mu::renders(all[i], i, t) ? traversal(t, all[i].render) : TraversalResult{});
+    for (const auto& t : b.traversals) {
+      if (!mu::renders(all[i], i, t)) {
+        out[i].traversals.push_back(TraversalResult{});
+        continue;
+      }
+      const std::string key = run_key(all[i].id, t);
+      if (!traversals_done.contains(key)) traversals_done[key] = traversal(t, all[i].render);
+      out[i].traversals.push_back(traversals_done[key]);
+    }
     for (const std::size_t k : b.units) {
       const Experiment& step = out[i].orders[k];
-      out[i].units.push_back(step.renderer.empty() ? UnitsResult{}
-                                                   : units(step, has_grid, [&](const Scene& s, const std::string&) { return all[i].render(s); }));
+      if (step.renderer.empty()) {
+        out[i].units.push_back(UnitsResult{});
+        continue;
+      }
+      const std::string key = run_key(step.renderer, step.scene, &step.options) + (has_grid ? " grid" : "");
+      if (!units_done.contains(key))
+        units_done[key] = units(step, has_grid, [&](const Scene& s, const std::string&) { return all[i].render(s); });
+      out[i].units.push_back(units_done[key]);
     }
   }
   return out;

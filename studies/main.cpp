@@ -196,7 +196,7 @@ void add_certify(CLI::App& app, int& result) {
   cmd->add_option("--timeout", o->timeout, "Seconds the renderer may take per image")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--name", o->name, "The renderer's name in the report (default: the command)");
   cmd->add_flag("--all", o->all,
-                "The report card: vrquad, numpy, VTK FP and GPU, yt, vispy, vtk.js and ParaView (those installed), each certified into OUT/NAME");
+                "The report card: vrquad, numpy, VTK FP and GPU, yt, vispy, vtk.js, NiiVue and ParaView (those installed), each certified into OUT/NAME");
 }
 
 void add_bench(CLI::App& app, int& result) {

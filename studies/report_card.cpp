@@ -56,6 +56,11 @@ std::string adapter(const std::string& file) { return shell_quote(fs::absolute(d
 std::vector<Entrant> entrants() {
   const std::string py = "/usr/bin/python3 ", xvfb = "xvfb-run -a -s '-screen 0 2048x2048x24' ";
   const std::string vtk_ok = "command -v xvfb-run >/dev/null && /usr/bin/python3 -c 'import vtkmodules.vtkRenderingVolumeOpenGL2, numpy'";
+  // Node, Debian's Chromium and the npm package, installed by `.ci/setup web`.
+  const auto in_browser = [](const std::string& package) {
+    return "command -v node >/dev/null && test -x /usr/lib/chromium/chromium && test -d " +
+           shell_quote((fs::absolute(default_adapter("web.py")).parent_path().parent_path() / "web" / "node_modules" / package).string());
+  };
   const std::string vtk_why = "VTK image data are node-centred; its lighting is not the scene's Blinn-Phong (the GPU shader's "
                               "specular term is Phong's, both mappers' normals point down the gradient: `vrquad shading` measures it)";
   return {
@@ -91,10 +96,7 @@ std::vector<Entrant> entrants() {
        py + adapter("vtkjs_render.py") + " --seed {seed}", " --timed 3", {"riemann"}, {"node", "shading"},
        "vtk.js's volume spans the cells around its samples (VolumeMapper.js): its grids are cell-centred; its lighting is "
        "not mapped by the adapter",
-       "command -v node >/dev/null && test -x /usr/lib/chromium/chromium && test -d " +
-           shell_quote((fs::absolute(default_adapter("vtkjs_render.py")).parent_path().parent_path() / "web" / "node_modules" /
-                        "@kitware" / "vtk.js").string()),
-       "chromium and studies/web's npm packages (`.ci/setup web`)",
+       in_browser("@kitware/vtk.js"), "chromium and studies/web's npm packages (`.ci/setup web`)",
        {"a sample whose opacity is below 0.001 contributes nothing (vtkVolumeFS.glsl.js, getColorForValue: alpha < EPSILON), "
         "so a volume vanishes once tau d < 0.001 (read in vtk.js's source)",
         "the colour table is 8-bit, C rounded to a multiple of 1/255 (VolumeMapper.js, read in vtk.js's source)",
@@ -102,6 +104,20 @@ std::vector<Entrant> entrants() {
         "every ray's start is jittered by 0.01 + 0.99 u, with no switch to turn it off (applyBlend and getFragmentSeed, read in "
         "vtk.js's source): certified by its mean and spread over seeds"},
        false, 4},
+      {"niivue", "NiiVue 0.69.0 3-D render view in headless Chromium (WebGL2 on SwiftShader, float32 read-back)",
+       py + adapter("niivue_render.py"), " --timed 3", {"riemann"}, {"node", "shading", "perspective"},
+       "NiiVue's volume box is the voxels' outer edges (RenderingUtils.ts): its grids are cell-centred; its 3-D view is "
+       "orthographic only; its render shader has no Blinn-Phong lighting",
+       in_browser("@niivue/niivue"), "chromium and studies/web's npm packages (`.ci/setup web`)",
+       {"the step is one voxel whatever is asked (fragRenderShader's sliceSize; the adapter sets the colormap's alpha per "
+        "voxel, 1 - exp(-tau h), since NiiVue does not correct it for the step: read in NiiVue's source)",
+        "the colormap is applied before interpolation, into an 8-bit RGBA volume (fragOrientShader, read in NiiVue's source)",
+        "a ray stops at A > 0.95, its alpha is output as A / 0.95, and the final blend multiplies the colour by that "
+        "alpha again (fragRenderShader, VolumeRenderer.ts drawImage3D, read in NiiVue's source)",
+        "samples of opacity below 0.01 are skipped, and a ray's start moves by a hash of its pixel, the same every frame "
+        "(fragRenderShader, read in NiiVue's source)",
+        "its speed counts the samples of the scene's d, like every renderer's, but it takes one per voxel: a quarter of them "
+        "on the speed scene (d = 1/4 of a cell), so its rate is that of a four times coarser step"}},
       {"paraview", "ParaView 5.11 volume representation (pvbatch)", xvfb + "pvbatch " + adapter("paraview_render.py") + " --mode smart",
        " --timed 3", {"riemann"}, {"cell", "shading"},
        "VTK image data are node-centred; the lighting is VTK's",

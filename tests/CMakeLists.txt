@@ -172,7 +172,7 @@ if(VRQUAD_BUILD_STUDIES)
   # declare, and the findings and figures are in the report.
   if(NOT VRQUAD_SANITIZE)
     set(_card "report_card.csv=^renderer,test,refine,projection,expected_order,observed_order,margin,pass,failure$")
-    foreach(r vrquad vtk_fp vtk_gpu yt vispy vtkjs)
+    foreach(r vrquad vtk_fp vtk_gpu yt vispy vtkjs niivue)
       list(APPEND _card "report_card.csv=^${r},traversal par," "speed.csv=^${r},.*,[0-9][0-9.e+-]*,[0-9][0-9.e+-]*$"
                         "certify.md=^### ${r} ")
     endforeach()
@@ -376,12 +376,13 @@ if(VRQUAD_BUILD_STUDIES)
                      --min-images 5 ${PROJECT_BINARY_DIR}/test-results/reproduce/report.html
                      ${PROJECT_BINARY_DIR}/test-results/certify/all/report.html)
     set_tests_properties(report_in_browser PROPERTIES FIXTURES_REQUIRED "reproduce_quick;certify_all")
-    # The vtk.js adapter on closed-form images: a constant medium exact to float32, the same seed
-    # the same image and another seed another, faint samples dropped as vtk.js drops them, and the
-    # refusals (tests/studies/test_vtkjs_adapter.py).
-    if(EXISTS ${PROJECT_SOURCE_DIR}/studies/web/node_modules/@kitware/vtk.js)
-      add_test(NAME vtkjs_adapter COMMAND ${VRQUAD_PYTHON} -m pytest -q -p no:cacheprovider
-                                          ${CMAKE_CURRENT_SOURCE_DIR}/studies/test_vtkjs_adapter.py)
+    # The browser adapters on closed-form images (tests/studies/test_web_adapters.py): a constant
+    # medium exact to float32 in vtk.js and in NiiVue (with NiiVue's step, alpha and blend), the
+    # same seed the same image and another seed another, faint samples dropped as vtk.js drops
+    # them, and the refusals.
+    if(EXISTS ${PROJECT_SOURCE_DIR}/studies/web/node_modules/@kitware/vtk.js AND EXISTS ${PROJECT_SOURCE_DIR}/studies/web/node_modules/@niivue/niivue)
+      add_test(NAME web_adapters COMMAND ${VRQUAD_PYTHON} -m pytest -q -p no:cacheprovider
+                                         ${CMAKE_CURRENT_SOURCE_DIR}/studies/test_web_adapters.py)
     endif()
   elseif(NOT VRQUAD_SANITIZE)
     message(STATUS "vrquad: the reports' browser test is left out: bash .ci/setup web installs Chromium and playwright-core")

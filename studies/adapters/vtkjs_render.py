@@ -64,7 +64,7 @@ def prepare(args):
 
 
 def render(args, job, vol, flip):
-    img, report = render_in_page("vtkjs", job, vol, args.seed)
+    img, report = render_in_page("vtkjs", job, np.ascontiguousarray(vol, "<f4").tobytes(), "volume.f32", args.seed)  # x fastest
     if flip: img = img[:, ::-1]
     write_raw(args.out, img)
     print(json.dumps({"renderer": "vtk.js 37.4.3", "seed": args.seed, **report}))

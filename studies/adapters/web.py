@@ -5,10 +5,10 @@ top.
 Chromium is shared: the first render starts `render_page.mjs --serve`, which keeps one Chromium
 until two minutes pass without a render, and later renders post their jobs to it (a render that
 starts Chromium and loads vtk.js afresh takes 1.8 s, one posted to a running server about 0.3 s).
-Its address is in CHROMIUM_ENDPOINT (default /tmp/vrquad-chromium-UID.json; taken under a lock, so
-that concurrent adapters start one). VRQUAD_SHARED_BROWSER=0 starts a browser per render instead.
+Its address is in CHROMIUM_ENDPOINT (default /tmp/vrquad-chromium-UID-TAG.json, TAG from this
+checkout's path; taken under a lock, so that concurrent adapters start one). VRQUAD_SHARED_BROWSER=0 starts a browser per render instead.
 """
-import fcntl, json, os, subprocess, sys, tempfile, time
+import fcntl, hashlib, json, os, subprocess, sys, tempfile, time
 
 import numpy as np
 
@@ -26,7 +26,9 @@ def _alive(pid):
 def shared_browser():
     """The address file of a running render server, started here if none runs; None when sharing is off."""
     if os.environ.get("VRQUAD_SHARED_BROWSER", "1") == "0": return None
-    path = os.environ.get("CHROMIUM_ENDPOINT", os.path.join(tempfile.gettempdir(), f"vrquad-chromium-{os.getuid()}.json"))
+    # One server per user and checkout: a server serves its own checkout's pages.
+    tag = hashlib.sha1(os.path.realpath(WEB).encode()).hexdigest()[:12]
+    path = os.environ.get("CHROMIUM_ENDPOINT", os.path.join(tempfile.gettempdir(), f"vrquad-chromium-{os.getuid()}-{tag}.json"))
     with open(path + ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         try:
@@ -44,12 +46,14 @@ def shared_browser():
         raise RuntimeError(f"render_page.mjs --serve did not start within 15 s (see {path}.log)")
 
 
-def render_in_page(renderer, job, vol, seed):
-    """Renders job (its volume vol as float32, x fastest) with studies/web/RENDERER.mjs; returns
-    (rgba [H, W, 4] row 0 on top, the page's report)."""
+def render_in_page(renderer, job, volume, name, seed=0):
+    """Renders job with studies/web/RENDERER.mjs, its volume the bytes `volume` (the page fetches
+    job["volume"], here `name`), Math.random seeded with seed; returns (rgba [H, W, 4] row 0 on
+    top, the page's report)."""
     with tempfile.TemporaryDirectory(prefix=f"{renderer}_") as tmp:
-        job = dict(job, volume="volume.f32")
-        np.ascontiguousarray(vol, "<f4").tofile(os.path.join(tmp, "volume.f32"))
+        job = dict(job, volume=name)
+        with open(os.path.join(tmp, name), "wb") as f:
+            f.write(volume)
         with open(os.path.join(tmp, "job.json"), "w") as f:
             json.dump(job, f)
         raw = os.path.join(tmp, "image.raw")

@@ -64,8 +64,8 @@ function inside(root, path) {
   return p === root || p.startsWith(root + sep) ? p : null;
 }
 
-// The server: static files (cacheable: the packages do not change while it runs), the jobs' files
-// (never cached), and, when serving, POST /render.
+// The server: static files (the packages cacheable: they do not change while it runs), the jobs'
+// files, and, when serving, POST /render.
 async function startServer(jobs, onRender) {
   const server = createServer(async (req, res) => {
     const url = decodeURIComponent(new URL(req.url, 'http://x').pathname);
@@ -90,7 +90,7 @@ export default module.exports;`;
     } else {
       const m = url.match(/^\/job\/(\d+)\/(.*)$/);
       const file = m ? (jobs.has(m[1]) ? inside(jobs.get(m[1]), m[2]) : null) : inside(here, url.slice(1));
-      if (m) cache = 'no-store';
+      if (m || !url.startsWith('/node_modules/')) cache = 'no-store';  // the packages are cached, this checkout's pages not
       if (file && existsSync(file) && statSync(file).isFile()) body = readFileSync(file), type = types[extname(file)] ?? type;
     }
     if (body === null) { res.writeHead(404); res.end(); return; }
@@ -111,15 +111,17 @@ async function launch() {
   return { browser, context: await browser.newContext() };
 }
 
-// The page a renderer's jobs run in, loaded once per renderer and context: its modules stay
-// loaded between jobs (their load is 0.4 s of a job). Math.random is a generator (mulberry32) whose
-// seed vrquadSeed(s) sets, installed before any script runs; its console errors, uncaught
-// exceptions and failed requests are the current job's problems.
-const pages = new Map();
-async function pageFor(context, origin, renderer) {
-  if (pages.has(renderer)) return pages.get(renderer);
+// The pages a renderer's jobs run in, loaded once and reused (their modules' load is 0.4 s of a
+// job), one per job in flight: certify renders two tests at once, and each page has its own
+// Math.random and WebGL state. Math.random is a generator (mulberry32) whose seed vrquadSeed(s)
+// sets, installed before any script runs; a page's console errors, uncaught exceptions and failed
+// requests are its current job's problems.
+const idle = new Map();  // renderer -> pages loaded and free
+async function takePage(context, origin, renderer) {
+  const free = idle.get(renderer) ?? [];
+  if (free.length) return free.pop();
   const page = await context.newPage();
-  const entry = { page, problems: [] };
+  const entry = { page, renderer, problems: [] };
   page.on('console', (m) => { if (m.type() === 'error') entry.problems.push(`console error: ${m.text()}`); });
   page.on('pageerror', (e) => entry.problems.push(`uncaught exception: ${e.message}`));
   page.on('response', (r) => { if (r.status() >= 400) entry.problems.push(`${r.status()} for ${r.url()}`); });
@@ -135,18 +137,22 @@ async function pageFor(context, origin, renderer) {
     };
   });
   await page.goto(`${origin}/`, { waitUntil: 'load' });
-  pages.set(renderer, entry);
   return entry;
 }
+function releasePage(entry) {
+  if (!idle.has(entry.renderer)) idle.set(entry.renderer, []);
+  idle.get(entry.renderer).push(entry);
+}
 
-// One job; { ok, report } or { ok: false, error }. A page that failed is not reused.
+// One job; { ok, report } or { ok: false, error }. A page whose job failed is closed, not reused.
 let job_count = 0;
 async function renderJob(context, origin, jobs, { renderer, seed, job: jobPath, out: outPath }) {
   const id = String(++job_count);
   jobs.set(id, dirname(jobPath));
+  let entry = null;
   try {
     const job = JSON.parse(readFileSync(jobPath, 'utf8'));
-    const entry = await pageFor(context, origin, renderer);
+    entry = await takePage(context, origin, renderer);
     entry.problems = [];
     await entry.page.setViewportSize({ width: Math.max(job.width, 64), height: Math.max(job.height, 64) });
     // The job (a megabyte of table nodes) is fetched by the page: handing it to evaluate costs 0.5 s.
@@ -163,10 +169,9 @@ async function renderJob(context, origin, jobs, { renderer, seed, job: jobPath, 
     writeFileSync(`${outPath}.tmp`, rgba);
     renameSync(`${outPath}.tmp`, outPath);
     delete result.rgba;
+    releasePage(entry);
     return { ok: true, report: { ...result, browser: context.browser().version() } };
   } catch (e) {
-    const entry = pages.get(renderer);
-    pages.delete(renderer);
     if (entry) await entry.page.close().catch(() => {});
     return { ok: false, error: `${renderer} failed in the page: ${e.message.split('\n')[0]}` };
   } finally {
@@ -179,13 +184,9 @@ if (opt.serve) {
   const { context } = await launch();
   let last = Date.now(), busy = 0;
   const jobs = new Map();
-  // One job at a time: a job's seed and WebGL context are the page's while it runs.
-  let queue = Promise.resolve();
-  const { server, origin } = await startServer(jobs, (request) => {
+  const { server, origin } = await startServer(jobs, async (request) => {
     ++busy;
-    const done = queue.then(() => renderJob(context, origin, jobs, request)).finally(() => { --busy; last = Date.now(); });
-    queue = done.catch(() => {});
-    return done;
+    try { return await renderJob(context, origin, jobs, request); } finally { --busy; last = Date.now(); }
   });
   writeFileSync(`${opt.serve}.tmp`, JSON.stringify({ url: origin, pid: process.pid }));
   renameSync(`${opt.serve}.tmp`, opt.serve);

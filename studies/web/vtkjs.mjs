@@ -2,13 +2,8 @@
 // render_page.mjs serves. Only vtk.js's public API is used, as an application would; what is
 // measured is vtk.js's own ray caster (Rendering/OpenGL/glsl/vtkVolumeFS.glsl.js, applyBlend).
 //
-// Read-back: the canvas holds 8 bits per channel. With job.readback "float" the context's default
-// framebuffer is replaced by an RGBA32F one of the same size (every bind of framebuffer null binds
-// it), so the image is the shader's float output blended once over the zero background: the
-// shader computes in float32 either way, and the read-back floor falls from 1/510 to float32's.
-// What the canvas's 8-bit target would do besides rounding is kept: its blending clamps the
-// shader's output to [0, 1], so the NaN of C / A where a ray's opacity rounds to 0 (a ray that
-// grazes an edge, vtkVolumeFS.glsl: vec4(color.rgb / color.a, color.a)) becomes 0 there too.
+// Read-back (readback.mjs): job.readback "float", an RGBA32F framebuffer in place of the canvas's,
+// or "canvas", its 8 bits.
 import '@kitware/vtk.js/Rendering/OpenGL/Profiles/Volume.js';  // WebGL only (Rendering/Profiles/Volume.js adds WebGPU's)
 import vtkOpenGLRenderWindow from '@kitware/vtk.js/Rendering/OpenGL/RenderWindow.js';
 import vtkRenderWindow from '@kitware/vtk.js/Rendering/Core/RenderWindow.js';
@@ -20,58 +15,7 @@ import vtkColorTransferFunction from '@kitware/vtk.js/Rendering/Core/ColorTransf
 import vtkPiecewiseFunction from '@kitware/vtk.js/Common/DataModel/PiecewiseFunction.js';
 import vtkImageData from '@kitware/vtk.js/Common/DataModel/ImageData.js';
 import vtkDataArray from '@kitware/vtk.js/Common/Core/DataArray.js';
-
-// Makes every WebGL2 context created from now on draw into a float32 framebuffer of width x height
-// in place of its default one; returns a function that reads that framebuffer back.
-function floatDefaultFramebuffer(width, height) {
-  let gl = null, fbo = null;
-  const original = HTMLCanvasElement.prototype.getContext;
-  HTMLCanvasElement.prototype.getContext = function (kind, options) {
-    const ctx = original.call(this, kind, options);
-    if (kind !== 'webgl2' || !ctx || gl) return ctx;
-    gl = ctx;
-    if (!gl.getExtension('EXT_color_buffer_float')) throw new Error('no EXT_color_buffer_float: no float read-back');
-    const bind = gl.bindFramebuffer.bind(gl);
-    fbo = gl.createFramebuffer();
-    bind(gl.FRAMEBUFFER, fbo);
-    for (const [attachment, format] of [[gl.COLOR_ATTACHMENT0, gl.RGBA32F], [gl.DEPTH_STENCIL_ATTACHMENT, gl.DEPTH24_STENCIL8]]) {
-      const rb = gl.createRenderbuffer();
-      gl.bindRenderbuffer(gl.RENDERBUFFER, rb);
-      gl.renderbufferStorage(gl.RENDERBUFFER, format, width, height);
-      gl.framebufferRenderbuffer(gl.FRAMEBUFFER, attachment, gl.RENDERBUFFER, rb);
-    }
-    gl.bindRenderbuffer(gl.RENDERBUFFER, null);
-    if (gl.checkFramebufferStatus(gl.FRAMEBUFFER) !== gl.FRAMEBUFFER_COMPLETE) throw new Error('float framebuffer incomplete');
-    gl.bindFramebuffer = (target, framebuffer) => bind(target, framebuffer ?? fbo);
-    return gl;
-  };
-  const restore = () => { HTMLCanvasElement.prototype.getContext = original; };
-  return () => {
-    restore();
-    if (!gl) throw new Error('vtk.js created no WebGL2 context');
-    gl.bindFramebuffer(gl.READ_FRAMEBUFFER, null);
-    const out = new Float32Array(4 * width * height);
-    gl.readPixels(0, 0, width, height, gl.RGBA, gl.FLOAT, out);
-    return out.map((v) => (v > 0 ? Math.min(v, 1) : 0));  // NaN > 0 is false
-  };
-}
-
-function canvasReadback(canvas, width, height) {
-  return () => {
-    const gl = canvas.getContext('webgl2');
-    const bytes = new Uint8Array(4 * width * height);
-    gl.bindFramebuffer(gl.READ_FRAMEBUFFER, null);
-    gl.readPixels(0, 0, width, height, gl.RGBA, gl.UNSIGNED_BYTE, bytes);
-    return Float32Array.from(bytes, (b) => b / 255);
-  };
-}
-
-function base64(floats) {
-  const bytes = new Uint8Array(floats.buffer);
-  let s = '';
-  for (let i = 0; i < bytes.length; i += 0x8000) s += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
-  return btoa(s);
-}
+import { base64, canvasReadback, floatDefaultFramebuffer } from './readback.mjs';
 
 export async function render(job) {
   const { width, height } = job;

@@ -1,18 +1,20 @@
-"""The vtk.js adapter (studies/adapters/vtkjs_render.py) on scenes whose image is known in closed
-form, rendered in headless Chromium. Run by CTest `vtkjs_adapter` (pytest).
+"""The browser adapters (studies/adapters/vtkjs_render.py, niivue_render.py) on scenes whose image
+is known in closed form, rendered in headless Chromium. Run by CTest `web_adapters` (pytest).
 
 With tau and C constant, every ray of the default parallel camera crosses the unit box along z,
-D = 1, and vtk.js's per-sample opacities 1 - (1 - a)^w with a = 1 - exp(-tau d) (the adapter's
-table, vtkjs_render.py) multiply to exactly exp(-tau D) whatever the jitter: A = 1 - exp(-tau),
-I = C A, to float32 rounding over ~100 samples (1e-5). C = 0.6 is 153 / 255 exactly, so vtk.js's
-8-bit colour table does not round it.
+D = 1. vtk.js's per-sample opacities 1 - (1 - a)^w with a = 1 - exp(-tau d) (the adapter's table,
+vtkjs_render.py) multiply to exactly exp(-tau D) whatever the jitter: A = 1 - exp(-tau), I = C A,
+to float32 rounding over ~100 samples (1e-5). C = 0.6 is 153 / 255 exactly, so neither renderer's
+8-bit colour table rounds it.
 """
 import json, os, subprocess, sys
 
 import numpy as np
 import pytest
 
-ADAPTER = os.path.join(os.path.dirname(__file__), "..", "..", "studies", "adapters", "vtkjs_render.py")
+ADAPTERS = os.path.join(os.path.dirname(__file__), "..", "..", "studies", "adapters")
+ADAPTER = os.path.join(ADAPTERS, "vtkjs_render.py")
+NIIVUE = os.path.join(ADAPTERS, "niivue_render.py")
 
 
 def scene(tmp_path, tau, color=0.6, centering="cell", step=0.01, width=8):
@@ -28,8 +30,8 @@ def scene(tmp_path, tau, color=0.6, centering="cell", step=0.01, width=8):
     return tmp_path / "scene.json", tmp_path / "volume.nrrd"
 
 
-def render(sc, vol, out, *flags):
-    run = subprocess.run([sys.executable, ADAPTER, *flags, str(sc), str(vol), str(out)], capture_output=True, text=True)
+def render(sc, vol, out, *flags, adapter=ADAPTER):
+    run = subprocess.run([sys.executable, adapter, *flags, str(sc), str(vol), str(out)], capture_output=True, text=True)
     image = np.fromfile(out, "<f4").reshape(-1, 4) if run.returncode == 0 else None
     return run, image
 
@@ -67,12 +69,38 @@ def test_faint_samples_vanish(tmp_path):
     assert np.abs(img).max() == 0
 
 
-@pytest.mark.parametrize("what,change", [("node-centred", {"centering": "node"}), ("shading", {"shading": {}})])
-def test_refusals(tmp_path, what, change):
+def test_niivue_constant_medium(tmp_path):
+    # NiiVue steps one voxel, h = 1/8, with the colormap's alpha 1 - exp(-tau h) in 8 bits
+    # (niivue_render.py), from entry + ran h while the position is <= the ray's length: 8 samples,
+    # or 9 where its pixel hash ran rounds to 0 (then both the entry and the exit are sampled). So
+    # A = 1 - (1 - a8)^N, a8 = round(255 a) / 255, N = 8 or 9, output as A' = A / 0.95, and over
+    # black a pixel shows C A A' (the final blend multiplies by the alpha again). All exact in
+    # float32 but the 8-bit a8, so 1e-5 again.
+    sc, vol = scene(tmp_path, tau=1.0, width=16)
+    run, img = render(sc, vol, tmp_path / "n.raw", adapter=NIIVUE)
+    assert run.returncode == 0, run.stderr
+    a8 = np.rint(255 * -np.expm1(-1.0 / 8)) / 255
+    closed = {n: (1 - (1 - a8) ** n) / 0.95 for n in (8, 9)}
+    n = np.where(np.abs(img[:, 3] - closed[8]) < 1e-5, 8, np.where(np.abs(img[:, 3] - closed[9]) < 1e-5, 9, 0))
+    assert np.all(n > 0), img[n == 0]
+    assert np.mean(n == 8) > 0.95
+    a = np.where(n == 8, closed[8], closed[9])
+    assert np.abs(img[:, :3] - (0.6 * a * a * 0.95)[:, None]).max() < 1e-5
+    assert json.loads(run.stdout)["step_used"] == 1 / 8
+
+
+REFUSALS = [("node-centred", {"centering": "node"}), ("shading", {"shading": {}})]
+NIIVUE_REFUSALS = [("perspective", {"camera": {"projection": "perspective"}}),
+                   ("oblique", {"camera": {"forward": [0, 0.6, 0.8], "up": [0, 0.8, -0.6]}}),
+                   ("off-centre", {"camera": {"window": [0, 0.8, 0, 0.8]}})]
+
+
+@pytest.mark.parametrize("adapter,what,change", [(ADAPTER, *r) for r in REFUSALS] + [(NIIVUE, *r) for r in REFUSALS + NIIVUE_REFUSALS])
+def test_refusals(tmp_path, adapter, what, change):
     sc, vol = scene(tmp_path, tau=1.0)
     data = json.loads(sc.read_text())
     if "centering" in change: data["field"]["centering"] = change["centering"]
     else: data.update(change)
     sc.write_text(json.dumps(data))
-    run, _ = render(sc, vol, tmp_path / "r.raw")
+    run, _ = render(sc, vol, tmp_path / "r.raw", adapter=adapter)
     assert run.returncode == 2 and "refused" in run.stderr, (what, run.stderr)
