@@ -77,6 +77,11 @@ std::vector<Entrant> entrants() {
        " --timed 3", {"riemann"}, {"cell", "shading"}, vtk_why, vtk_ok, "python3-vtk9 xvfb (`.ci/setup vtk`)",
        {"the first sample is at entry + d, and the lookup tables are stretched by half a texel (raycasterfs.glsl and "
         "vtkOpenGLGPUVolumeRayCastMapper.cxx, read in VTK's source)"}},
+      {"vtk_gpu_jitter", "VTK 9.1 vtkGPUVolumeRayCastMapper with UseJittering on", xvfb + py + adapter("vtk_render.py") + " --mapper gpu --jitter",
+       " --timed 3", {"riemann"}, {"cell", "shading"}, vtk_why, vtk_ok, "python3-vtk9 xvfb (`.ci/setup vtk`)",
+       {"the jitter is a noise texture of the window's size made once (CreateNoiseTexture, a Perlin noise, read in VTK's "
+        "source), the same in every render (CTest vtk_gpu_jitter: two renders are byte-identical): a fixed per-pixel offset, so it is "
+        "certified as a deterministic renderer, without seeds"}},
       {"yt", "yt 4.1 volume rendering (load_uniform_grid, VolumeSource)", py + adapter("yt_render.py"), " --timed 3", {"riemann"},
        {"perspective", "shading"},
        "yt's perspective lens marches from the camera outwards with its back-to-front update and scales each ray's depth by "

@@ -172,7 +172,7 @@ if(VRQUAD_BUILD_STUDIES)
   # declare, and the findings and figures are in the report.
   if(NOT VRQUAD_SANITIZE)
     set(_card "report_card.csv=^renderer,test,refine,projection,expected_order,observed_order,margin,pass,failure$")
-    foreach(r vrquad vtk_fp vtk_gpu yt vispy vtkjs niivue)
+    foreach(r vrquad vtk_fp vtk_gpu vtk_gpu_jitter yt vispy vtkjs niivue)
       list(APPEND _card "report_card.csv=^${r},traversal par," "speed.csv=^${r},.*,[0-9][0-9.e+-]*,[0-9][0-9.e+-]*$"
                         "certify.md=^### ${r} ")
     endforeach()
@@ -363,6 +363,11 @@ if(VRQUAD_BUILD_STUDIES)
       set_tests_properties(study_reproduce_mpi_${ranks} PROPERTIES FIXTURES_REQUIRED reproduce_quick RESOURCE_LOCK mpi
                            ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1" COST 900)
     endforeach()
+  endif()
+  # VTK's GPU mapper with UseJittering, as the report card certifies it: visible and the same in
+  # every render (tests/studies/test_vtk_jitter.py).
+  if(VRQUAD_PYTHON AND NOT VRQUAD_SANITIZE)
+    add_test(NAME vtk_gpu_jitter COMMAND ${VRQUAD_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/studies/test_vtk_jitter.py)
   endif()
   # The reports in a real browser (issue 38): the reproduce's report.html and the report card's,
   # opened in Debian's Chromium by studies/web/check_pages.mjs (playwright-core; `.ci/setup web`),

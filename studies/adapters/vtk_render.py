@@ -91,7 +91,7 @@ def tables(sc, vol, d):
 
 # ---------------------------------------------------------------- VTK pipeline
 
-def build(sc, vol, kind):
+def build(sc, vol, kind, jitter=False):
     from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
     from vtkmodules.vtkRenderingCore import (vtkColorTransferFunction, vtkRenderer, vtkRenderWindow,
                                              vtkVolume, vtkVolumeProperty)
@@ -99,7 +99,7 @@ def build(sc, vol, kind):
     import vtkmodules.vtkRenderingOpenGL2, vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: F401 (factories)
     from vtkmodules.util.numpy_support import numpy_to_vtk
 
-    lo, hi, cam, W, H, d = check_scene(sc)
+    lo, hi, cam, W, H, d = check_scene(sc, jitters=jitter)
     s, alpha, rgb = tables(sc, vol, d)
     nz, ny, nx = vol.shape
     img = vtkImageData()
@@ -139,7 +139,10 @@ def build(sc, vol, kind):
     if kind == "fp":
         mapper.SetInteractiveSampleDistance(d)  # used instead of d if a render is deemed interactive
     else:
-        mapper.SetUseJittering(0)
+        # --jitter: UseJittering as users turn it on. Its noise is a Perlin texture of the window's
+        # size made once (vtkOpenGLGPUVolumeRayCastMapper.cxx, CreateNoiseTexture), the same in
+        # every render: a deterministic jitter, certified as such (no seeds).
+        mapper.SetUseJittering(1 if jitter else 0)
     volume = vtkVolume(); volume.SetMapper(mapper); volume.SetProperty(prop)
 
     ren = vtkRenderer(); ren.AddVolume(volume); ren.SetBackground(0, 0, 0); ren.SetBackgroundAlpha(0)
@@ -251,7 +254,8 @@ def prepare(args):
     except (OSError, ValueError) as e:
         raise Refusal(f"cannot read the scene: {e}")
     try:
-        lo, hi, cam, W, H, d = check_scene(sc)
+        if args.jitter and args.mapper != "gpu": raise Refusal("--jitter: only the GPU mapper has UseJittering")
+        lo, hi, cam, W, H, d = check_scene(sc, jitters=args.jitter)
         vol = read_nrrd(args.volume)
         tables(sc, vol, d)
         camera_setup(cam, lo, hi, d)
@@ -266,7 +270,7 @@ def render(args, sc, vol):
     from vtkmodules.vtkCommonCore import vtkOutputWindow, vtkStringOutputWindow
     log = vtkStringOutputWindow()  # collect VTK's messages: errors there mean a failed render
     vtkOutputWindow.SetInstance(log)
-    win, ren, mapper, flip, W, H = build(sc, vol, args.mapper)
+    win, ren, mapper, flip, W, H = build(sc, vol, args.mapper, args.jitter)
     fbpass = None
     if args.mapper == "gpu":
         from vtkmodules.vtkRenderingOpenGL2 import vtkFramebufferPass, vtkRenderStepsPass, vtkTextureObject
@@ -307,6 +311,7 @@ def render(args, sc, vol):
 def main():
     p = adapter_parser(__doc__)
     p.add_argument("--mapper", choices=("fp", "gpu"), required=True)
+    p.add_argument("--jitter", action="store_true", help="the GPU mapper's UseJittering on (a scene's jitter_start is then its)")
     # VTK runs in a child process so that a crash inside it (seen with unsupported GL versions:
     # a segfault) still ends in exit 3 and leaves no output behind.
     run_adapter("vtk_render", "VTK", p, prepare, render)
