@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -54,8 +55,14 @@ struct Entrant {
 std::string adapter(const std::string& file) { return shell_quote(fs::absolute(default_adapter(file)).string()); }
 
 std::vector<Entrant> entrants() {
-  const std::string py = "/usr/bin/python3 ", xvfb = "xvfb-run -a -s '-screen 0 2048x2048x24' ";
+  // xvfb-run -a takes the first free display, racily: certify renders two tests at once, and two
+  // servers on one display fail the second ("bad X server connection"). Each render's search starts
+  // from a display of its own shell's pid.
+  const std::string py = "/usr/bin/python3 ", xvfb = "xvfb-run -a -n $(($$ % 30000 + 100)) -s '-screen 0 2048x2048x24' ";
   const std::string vtk_ok = "command -v xvfb-run >/dev/null && /usr/bin/python3 -c 'import vtkmodules.vtkRenderingVolumeOpenGL2, numpy'";
+  // python3-paraview's modules, unpacked beside python3-vtk9 by `.ci/setup paraview` (PARAVIEW_PREFIX there).
+  const char* prefix = std::getenv("PARAVIEW_PREFIX");
+  const std::string paraview_python = std::string(prefix ? prefix : "/opt/vrquad/python3-paraview") + "/usr/lib/python3/dist-packages";
   // Node, Debian's Chromium and the npm package, installed by `.ci/setup web`.
   const auto in_browser = [](const std::string& package) {
     return "command -v node >/dev/null && test -x /usr/lib/chromium/chromium && test -d " +
@@ -107,7 +114,11 @@ std::vector<Entrant> entrants() {
         "the colour table is 8-bit, C rounded to a multiple of 1/255 (VolumeMapper.js, read in vtk.js's source)",
         "a ray stops once A > 0.99 and A is set to 1 (applyBlend, read in vtk.js's source)",
         "every ray's start is jittered by 0.01 + 0.99 u, with no switch to turn it off (applyBlend and getFragmentSeed, read in "
-        "vtk.js's source): certified by its mean and spread over seeds"},
+        "vtk.js's source): certified by its mean and spread over seeds",
+        "a perspective ray comes from a position interpolated over a screen-aligned quad (vtkVolumeVS.glsl.js); rays that leave "
+        "through a side face integrate a length off by an amount independent of d that changes with the image size "
+        "(measured in studies/adapters/README.md, \"What vtk.js does in perspective\"), which a step test at a fixed image sees "
+        "as a floor"},
        false, 4},
       {"niivue", "NiiVue 0.69.0 3-D render view in headless Chromium (WebGL2 on SwiftShader, float32 read-back)",
        py + adapter("niivue_render.py"), " --timed 3", {"riemann"}, {"node", "shading", "perspective"},
@@ -123,11 +134,15 @@ std::vector<Entrant> entrants() {
         "(fragRenderShader, read in NiiVue's source)",
         "its speed counts the samples of the scene's d, like every renderer's, but it takes one per voxel: a quarter of them "
         "on the speed scene (d = 1/4 of a cell), so its rate is that of a four times coarser step"}},
-      {"paraview", "ParaView 5.11 volume representation (pvbatch)", xvfb + "pvbatch " + adapter("paraview_render.py") + " --mode smart",
+      {"paraview", "ParaView 5.11 volume representation (pvbatch), as a user runs it (Smart mode, its jitter on)",
+       "/bin/sh " + adapter("paraview_xvfb.sh") + " --mode smart",
        " --timed 3", {"riemann"}, {"cell", "shading"},
        "VTK image data are node-centred; the lighting is VTK's",
-       "command -v pvbatch >/dev/null && /usr/bin/python3 -c 'import paraview.simple'",
-       "python3-paraview, which Debian 12 cannot install beside python3-vtk9 (both ship the vtkmodules package)", {}},
+       "command -v pvbatch >/dev/null && test -d " + shell_quote(paraview_python + "/paraview"),
+       "pvbatch and a private python3-paraview (`.ci/setup paraview`: Debian 12 cannot install python3-paraview beside "
+       "python3-vtk9, both ship the vtkmodules package)",
+       {"ParaView turns the GPU mapper's jitter on (vtkMultiBlockVolumeMapper's CreateMapper: UseJitteringOn), a noise "
+        "texture made once and the same in every render (as vtk_gpu_jitter's), so it is certified without seeds"}},
   };
 }
 

@@ -172,7 +172,7 @@ if(VRQUAD_BUILD_STUDIES)
   # declare, and the findings and figures are in the report.
   if(NOT VRQUAD_SANITIZE)
     set(_card "report_card.csv=^renderer,test,refine,projection,expected_order,observed_order,margin,pass,failure$")
-    foreach(r vrquad vtk_fp vtk_gpu vtk_gpu_jitter yt vispy vtkjs niivue)
+    foreach(r vrquad vtk_fp vtk_gpu vtk_gpu_jitter yt vispy vtkjs niivue paraview)
       list(APPEND _card "report_card.csv=^${r},traversal par," "speed.csv=^${r},.*,[0-9][0-9.e+-]*,[0-9][0-9.e+-]*$"
                         "certify.md=^### ${r} ")
     endforeach()

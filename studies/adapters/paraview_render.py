@@ -77,8 +77,10 @@ def check(sc):
     if effects_named(sc): raise Refusal(f"effects {effects_named(sc)}: ParaView's volume rendering has none of them")
     if sc.get("exact_rays", False): raise Refusal("exact_rays: ParaView samples")
     if "shading" in sc: raise Refusal("shading: not mapped onto ParaView's Shade/light kit by this adapter")
-    if rules(sc) != ("riemann", "riemann", "exp"):
-        raise Refusal(f"rules {rules(sc)}: both mappers composite one sample per step (Riemann, exp transmittance)")
+    # Riemann for both integrals; the transmittance asked for (exp or product) is vrquad's own
+    # rule's detail: both are first order, and the battery measures against the exact image.
+    if rules(sc)[:2] != ("riemann", "riemann"):
+        raise Refusal(f"rules {rules(sc)}: both mappers composite one sample per step (Riemann)")
     cam, W, H = sc["camera"], sc["W"], sc["H"]
     ulo, uhi, vlo, vhi = map(float, cam["window"])
     if abs((uhi - ulo) / W - (vhi - vlo) / H) > 1e-9 * (vhi - vlo) / H:

@@ -1,0 +1,25 @@
+#!/bin/sh
+# ParaView's adapter as the report card runs it: pvbatch under Xvfb, with the python3-paraview that
+# `.ci/setup paraview` unpacked into PARAVIEW_PREFIX (default /opt/vrquad/python3-paraview) first on
+# its PYTHONPATH (Debian 12 cannot install it beside python3-vtk9).
+#
+#   paraview_xvfb.sh [paraview_render.py's arguments]
+#
+# xvfb-run -a takes the first free display from a start of this shell's pid, so that the two
+# renders certify runs at once do not race for one. pvbatch then sometimes finds no X server
+# ("bad X server connection", about 1 render in 20 while the card runs): that is the display's
+# failure, not ParaView's, so such a run is started again, at most twice; any other failure, or a
+# third one, is the adapter's exit status.
+prefix=${PARAVIEW_PREFIX:-/opt/vrquad/python3-paraview}
+here=$(dirname "$0")
+err=$(mktemp)
+trap 'rm -f "$err"' EXIT
+for attempt in 1 2 3; do
+  PYTHONPATH="$prefix/usr/lib/python3/dist-packages" xvfb-run -a -n $(($$ % 30000 + 100 + 7 * attempt)) -s '-screen 0 2048x2048x24' \
+    pvbatch "$here/paraview_render.py" "$@" 2> "$err"
+  status=$?
+  grep -q "bad X server connection" "$err" || break
+  echo "paraview_xvfb: no X server (attempt $attempt): starting again" >&2
+done
+cat "$err" >&2
+exit $status
