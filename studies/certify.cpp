@@ -402,8 +402,8 @@ std::string run_key(const std::string& defect, const Scene& s, const VerifyOptio
 // The catalogue in-process: each defect (and the two correct casters) on every test it takes.
 // The report card certifies renderers with batteries that share most tests (the same scene and
 // options under another renderer's capabilities), so each run's result is kept for the process's
-// life and a test met again is not run again: in the full card that leaves four of eight
-// catalogues to run.
+// life and a test met again is not run again: the card runs the catalogue on the few distinct
+// batteries (node or cell grids, with or without perspective and seeds), not once per renderer.
 std::vector<Results> run_catalogue(const Battery& b, const std::vector<mu::Defect>& all, bool has_grid) {
   static std::map<std::string, VerifyResult> orders_done;
   static std::map<std::string, TraversalResult> traversals_done;

@@ -165,7 +165,8 @@ if(VRQUAD_BUILD_STUDIES)
                      ${_certify_script})
   endif()
 
-  # The report card, small (needs `.ci/setup vtk renderers`; the sanitizer build leaves it out, as
+  # The report card, small (needs `.ci/setup vtk renderers web paraview`: every renderer's row is
+  # checked; the sanitizer build leaves it out, as
   # it leaves out the VTK study): vrquad and the independent numpy caster certify clean (the exit
   # status; issue 37), at least five renderers
   # are on the card with their speed, no adapter refused or crashed on a test its capabilities
@@ -366,7 +367,8 @@ if(VRQUAD_BUILD_STUDIES)
   endif()
   # VTK's GPU mapper with UseJittering, as the report card certifies it: visible and the same in
   # every render (tests/studies/test_vtk_jitter.py).
-  if(VRQUAD_PYTHON AND NOT VRQUAD_SANITIZE)
+  find_program(VRQUAD_XVFB_RUN xvfb-run)
+  if(VRQUAD_PYTHON AND VRQUAD_XVFB_RUN AND EXISTS /usr/lib/python3/dist-packages/vtkmodules AND NOT VRQUAD_SANITIZE)
     add_test(NAME vtk_gpu_jitter COMMAND ${VRQUAD_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/studies/test_vtk_jitter.py)
   endif()
   # The reports in a real browser (issue 38): the reproduce's report.html and the report card's,

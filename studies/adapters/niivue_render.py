@@ -28,7 +28,8 @@ NiiVue as read in its source (@niivue/niivue 0.69.0; the paths are those of its 
   - The final blend (src/niivue/rendering/VolumeRenderer.ts, drawImage3D: SRC_ALPHA,
     ONE_MINUS_SRC_ALPHA) multiplies the premultiplied colour by the alpha again: over black a pixel
     shows I A', and the framebuffer's alpha, over a transparent background, is A'^2 (A' = A / 0.95);
-    OUT.raw holds that I A' and A' (the root of the alpha read back).
+    OUT.raw holds that I A' and A' (the root of the alpha read back), with A' clamped to 1 as the
+    canvas clamps the blend's source (a ray stopped past 0.95 shows I and A = 1).
   - The volume box is the voxels' outer edges (src/nvimage/RenderingUtils.ts, toNiivueObject3D):
     cell-centred grids. The projection is orthographic only (SceneRenderer.ts, calculateMvpMatrix),
     centred on the volume's centre with half height 0.8 furthestFromPivot / volScaleMultiplier; the
@@ -138,7 +139,14 @@ def prepare(args):
 
 def render(args, job, volume, step, asked):
     img, report = render_in_page("niivue", job, volume, "volume.nii")
-    img[..., 3] = np.sqrt(img[..., 3])  # the framebuffer's alpha is A'^2 (the final blend's SRC_ALPHA)
+    # The framebuffer holds C_acc A' and A'^2 (the final blend's SRC_ALPHA on both), unclamped;
+    # the canvas clamps the blend's source to [0, 1] first, so past early termination (A' up to
+    # 1/0.95) it shows C_acc and an alpha of 1. That is applied here (read-back float; the canvas
+    # read-back has it already).
+    alpha = np.sqrt(img[..., 3])
+    over = alpha > 1
+    img[..., :3][over] /= alpha[over][:, None]
+    img[..., 3] = np.minimum(alpha, 1)
     write_raw(args.out, img)
     print(json.dumps({"renderer": "NiiVue 0.69.0", "step_used": step, "step_asked": asked, **report}))
 

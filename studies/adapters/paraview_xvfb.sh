@@ -18,7 +18,7 @@ for attempt in 1 2 3; do
   PYTHONPATH="$prefix/usr/lib/python3/dist-packages" xvfb-run -a -n $(($$ % 30000 + 100 + 7 * attempt)) -s '-screen 0 2048x2048x24' \
     pvbatch "$here/paraview_render.py" "$@" 2> "$err"
   status=$?
-  grep -q "bad X server connection" "$err" || break
+  [ $status -ne 0 ] && grep -q "bad X server connection" "$err" || break
   echo "paraview_xvfb: no X server (attempt $attempt): starting again" >&2
 done
 cat "$err" >&2

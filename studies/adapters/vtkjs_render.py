@@ -18,7 +18,8 @@ vtk.js as read in its source (@kitware/vtk.js 37.4.3, the files named):
     Math.random (render_page.mjs): a stochastic renderer, certified with --seeds.
   - VolumeMapper.js: the opacity table holds 1 - (1 - alpha)^(d / u) for ScalarOpacityUnitDistance
     u; this adapter sets u = d and alpha = 1 - exp(-tau d), so a whole step's opacity is exact. The
-    tables are MAX_TEXTURE_SIZE texels sampled at evenly spaced nodes over the function's range and
+    tables are 1024 texels (Core/VolumeMapper.js's default opacityTextureWidth and colorTextureWidth,
+    left as a user leaves them) sampled at evenly spaced nodes over the function's range and
     read with linear filtering at (s - lo) / (hi - lo), half a texel off at the ends (as VTK's GPU
     mapper). The opacity table is float where OES_texture_float_linear exists (SwiftShader has it);
     the colour table is 8-bit (Uint8ClampedArray of 255 C): C is rounded to a multiple of 1/255.

@@ -4,9 +4,9 @@ top.
 
 Chromium is shared: the first render starts `render_page.mjs --serve`, which keeps one Chromium
 until two minutes pass without a render, and later renders post their jobs to it (a render that
-starts Chromium and loads vtk.js afresh takes 1.8 s, one posted to a running server about 0.3 s).
+starts Chromium and loads vtk.js afresh takes 1.8 s, one posted to a running server 0.46 s).
 Its address is in CHROMIUM_ENDPOINT (default /tmp/vrquad-chromium-UID-TAG.json, TAG from this
-checkout's path; taken under a lock, so that concurrent adapters start one). VRQUAD_SHARED_BROWSER=0 starts a browser per render instead.
+checkout's path and its pages' versions; taken under a lock, so that concurrent adapters start one). VRQUAD_SHARED_BROWSER=0 starts a browser per render instead.
 """
 import fcntl, hashlib, json, os, subprocess, sys, tempfile, time
 
@@ -26,8 +26,10 @@ def _alive(pid):
 def shared_browser():
     """The address file of a running render server, started here if none runs; None when sharing is off."""
     if os.environ.get("VRQUAD_SHARED_BROWSER", "1") == "0": return None
-    # One server per user and checkout: a server serves its own checkout's pages.
-    tag = hashlib.sha1(os.path.realpath(WEB).encode()).hexdigest()[:12]
+    # One server per user, checkout and version of its pages: a server serves the pages it loaded.
+    pages = sorted(f for f in os.listdir(WEB) if f.endswith(".mjs"))
+    stamp = os.path.realpath(WEB) + "".join(f"{f}:{os.stat(os.path.join(WEB, f)).st_mtime_ns}" for f in pages)
+    tag = hashlib.sha1(stamp.encode()).hexdigest()[:12]
     path = os.environ.get("CHROMIUM_ENDPOINT", os.path.join(tempfile.gettempdir(), f"vrquad-chromium-{os.getuid()}-{tag}.json"))
     with open(path + ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)

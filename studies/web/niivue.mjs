@@ -8,7 +8,9 @@ import { base64, canvasReadback, floatDefaultFramebuffer } from './readback.mjs'
 
 export async function render(job) {
   const { width, height } = job;
-  const readFloat = job.readback === 'float' ? floatDefaultFramebuffer(width, height) : null;
+  // Unclamped: NiiVue's output alpha A / 0.95 exceeds 1 past its early termination, and the canvas
+  // clamps the blend's source, not its result (niivue_render.py does that).
+  const readFloat = job.readback === 'float' ? floatDefaultFramebuffer(width, height, false) : null;
   const container = document.getElementById('view');
   const canvas = document.createElement('canvas');
   canvas.width = width, canvas.height = height;

@@ -10,7 +10,9 @@
 
 // Makes every WebGL2 context created from now on draw into a float32 framebuffer of width x height
 // in place of its default one; returns a function that reads that framebuffer back.
-export function floatDefaultFramebuffer(width, height) {
+// clamp false: the raw float output (NaN still 0), for a renderer whose output exceeds 1 and whose
+// adapter applies the canvas's clamp itself, knowing the blend (niivue_render.py).
+export function floatDefaultFramebuffer(width, height, clamp = true) {
   let gl = null, fbo = null;
   const original = HTMLCanvasElement.prototype.getContext;
   HTMLCanvasElement.prototype.getContext = function (kind, options) {
@@ -39,7 +41,7 @@ export function floatDefaultFramebuffer(width, height) {
     gl.bindFramebuffer(gl.READ_FRAMEBUFFER, null);
     const out = new Float32Array(4 * width * height);
     gl.readPixels(0, 0, width, height, gl.RGBA, gl.FLOAT, out);
-    return out.map((v) => (v > 0 ? Math.min(v, 1) : 0));  // NaN > 0 is false
+    return out.map((v) => (v > 0 ? (clamp ? Math.min(v, 1) : v) : 0));  // NaN > 0 is false
   };
 }
 

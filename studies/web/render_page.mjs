@@ -23,6 +23,7 @@
 // A client prints the module's report as one JSON line and writes OUT.raw (float32 RGBA as read
 // back, rows bottom first); exit 0, 3 when the page failed (an exception, a console error, a
 // failed request), 2 bad usage.
+import { randomBytes } from 'node:crypto';
 import { createServer } from 'node:http';
 import { existsSync, readFileSync, renameSync, rmSync, statSync, writeFileSync } from 'node:fs';
 import { basename, dirname, extname, join, normalize, resolve, sep } from 'node:path';
@@ -66,13 +67,26 @@ function inside(root, path) {
 
 // The server: static files (the packages cacheable: they do not change while it runs), the jobs'
 // files, and, when serving, POST /render.
-async function startServer(jobs, onRender) {
+async function startServer(jobs, onRender, token = null) {
   const server = createServer(async (req, res) => {
-    const url = decodeURIComponent(new URL(req.url, 'http://x').pathname);
+    let url;
+    try {
+      url = decodeURIComponent(new URL(req.url, 'http://x').pathname);
+    } catch {
+      res.writeHead(400); res.end(); return;
+    }
     if (req.method === 'POST' && url === '/render' && onRender) {
-      let text = '';
-      for await (const chunk of req) text += chunk;
-      const reply = await onRender(JSON.parse(text));
+      // Only a client that read the server's file (mode 0600) may post: a job names a file to write.
+      if (req.headers['x-vrquad-token'] !== token) { res.writeHead(403); res.end(); return; }
+      let request;
+      try {
+        let text = '';
+        for await (const chunk of req) text += chunk;
+        request = JSON.parse(text);
+      } catch {
+        res.writeHead(400); res.end(); return;
+      }
+      const reply = await onRender(request);
       res.writeHead(200, { 'Content-Type': 'application/json' });
       res.end(JSON.stringify(reply));
       return;
@@ -121,6 +135,14 @@ async function takePage(context, origin, renderer) {
   const free = idle.get(renderer) ?? [];
   if (free.length) return free.pop();
   const page = await context.newPage();
+  try {
+    return await loadPage(page, origin, renderer);
+  } catch (e) {
+    await page.close().catch(() => {});
+    throw e;
+  }
+}
+async function loadPage(page, origin, renderer) {
   const entry = { page, renderer, problems: [] };
   page.on('console', (m) => { if (m.type() === 'error') entry.problems.push(`console error: ${m.text()}`); });
   page.on('pageerror', (e) => entry.problems.push(`uncaught exception: ${e.message}`));
@@ -146,6 +168,7 @@ function releasePage(entry) {
 
 // One job; { ok, report } or { ok: false, error }. A page whose job failed is closed, not reused.
 let job_count = 0;
+const job_timeout = 300;
 async function renderJob(context, origin, jobs, { renderer, seed, job: jobPath, out: outPath }) {
   const id = String(++job_count);
   jobs.set(id, dirname(jobPath));
@@ -156,13 +179,16 @@ async function renderJob(context, origin, jobs, { renderer, seed, job: jobPath, 
     entry.problems = [];
     await entry.page.setViewportSize({ width: Math.max(job.width, 64), height: Math.max(job.height, 64) });
     // The job (a megabyte of table nodes) is fetched by the page: handing it to evaluate costs 0.5 s.
-    const result = await entry.page.evaluate(async ({ module, file, seed }) => {
+    // A render that hangs fails the job after job_timeout seconds rather than holding the server.
+    let timer;
+    const timeout = new Promise((_, fail) => { timer = setTimeout(() => fail(new Error(`no image after ${job_timeout} s`)), job_timeout * 1000); });
+    const result = await Promise.race([timeout, entry.page.evaluate(async ({ module, file, seed }) => {
       const job = await (await fetch(file)).json();
       job.volume = file.replace(/[^/]*$/, job.volume);
       const m = await import(module);  // before seeding: loading a module may draw from Math.random
       window.vrquadSeed(seed);
       return m.render(job);
-    }, { module: `/${renderer}.mjs`, file: `/job/${id}/${basename(jobPath)}`, seed });
+    }, { module: `/${renderer}.mjs`, file: `/job/${id}/${basename(jobPath)}`, seed })]).finally(() => clearTimeout(timer));
     if (entry.problems.length) throw new Error(entry.problems.join('; '));
     const rgba = Buffer.from(result.rgba, 'base64');
     if (rgba.length !== 16 * job.width * job.height) throw new Error(`read back ${rgba.length} bytes, not ${16 * job.width * job.height}`);
@@ -181,18 +207,20 @@ async function renderJob(context, origin, jobs, { renderer, seed, job: jobPath, 
 
 if (opt.serve) {
   if (!Number.isFinite(opt.idle) || opt.idle <= 0) usage('--idle needs seconds > 0');
-  const { context } = await launch();
+  const { browser, context } = await launch();
   let last = Date.now(), busy = 0;
   const jobs = new Map();
+  const token = randomBytes(16).toString('hex');
   const { server, origin } = await startServer(jobs, async (request) => {
     ++busy;
     try { return await renderJob(context, origin, jobs, request); } finally { --busy; last = Date.now(); }
-  });
-  writeFileSync(`${opt.serve}.tmp`, JSON.stringify({ url: origin, pid: process.pid }));
+  }, token);
+  writeFileSync(`${opt.serve}.tmp`, JSON.stringify({ url: origin, pid: process.pid, token }), { mode: 0o600 });
   renameSync(`${opt.serve}.tmp`, opt.serve);
   const stop = () => { rmSync(opt.serve, { force: true }); process.exit(0); };  // Chromium goes with its parent's pipe
   process.on('SIGTERM', stop);
   process.on('SIGINT', stop);
+  browser.on('disconnected', stop);  // a crashed Chromium: the next client starts a server afresh
   setInterval(() => { if (!busy && Date.now() - last > opt.idle * 1000) stop(); }, 1000);
 } else {
   if (!renderers.includes(opt.renderer)) usage('--renderer must be vtkjs or niivue');
@@ -201,11 +229,19 @@ if (opt.serve) {
   const [job, out] = opt.files;
   if (!existsSync(job)) usage(`no such job: ${job}`);
   const request = { renderer: opt.renderer, seed: opt.seed, job, out };
-  let reply;
+  let reply = null;
   if (opt.server) {
-    const { url } = JSON.parse(readFileSync(opt.server, 'utf8'));
-    reply = await (await fetch(`${url}/render`, { method: 'POST', body: JSON.stringify(request) })).json();
-  } else {
+    // A server that has just closed (idle, or its Chromium gone) leaves this render to a browser of
+    // its own, below, not to a failure.
+    try {
+      const { url, token } = JSON.parse(readFileSync(opt.server, 'utf8'));
+      reply = await (await fetch(`${url}/render`, { method: 'POST', body: JSON.stringify(request),
+                                                    headers: { 'x-vrquad-token': token } })).json();
+    } catch (e) {
+      console.error(`render_page: the server in ${opt.server} did not answer (${e.message}): rendering here`);
+    }
+  }
+  if (!reply) {
     let launched = null;
     try {
       launched = await launch();

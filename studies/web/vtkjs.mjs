@@ -87,7 +87,7 @@ export async function render(job) {
   const report = {
     width, height, rgba: base64(pixels), render_seconds: Math.min(...seconds.slice(1)), timed_render_seconds: seconds.slice(1),
     first_render_seconds: seconds[0], readback: job.readback, sample_distance: mapper.getSampleDistance(),
-    opacity_texture_width: gl.getParameter(gl.MAX_TEXTURE_SIZE),
+    opacity_texture_width: mapper.getOpacityTextureWidth(), color_texture_width: mapper.getColorTextureWidth(),
     gl_renderer: info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER),
   };
   // The page renders the next job too (render_page.mjs): release this one's objects and context.

@@ -17,7 +17,8 @@ from test_web_adapters import scene
 ADAPTER = os.path.join(os.path.dirname(__file__), "..", "..", "studies", "adapters", "vtk_render.py")
 PARAVIEW = os.path.join(os.path.dirname(ADAPTER), "paraview_render.py")
 PARAVIEW_PYTHON = os.path.join(os.environ.get("PARAVIEW_PREFIX", "/opt/vrquad/python3-paraview"), "usr/lib/python3/dist-packages")
-XVFB = ["xvfb-run", "-a", "-s", "-screen 0 2048x2048x24"]
+# A display search of this process's own, as the card's (xvfb-run -a alone races under ctest -j).
+XVFB = ["xvfb-run", "-a", "-n", str(os.getpid() % 30000 + 100), "-s", "-screen 0 2048x2048x24"]
 GPU = [*XVFB, "/usr/bin/python3", ADAPTER, "--mapper", "gpu"]
 
 

@@ -46,6 +46,21 @@ def test_constant_medium_is_exact(tmp_path):
     assert json.loads(run.stdout)["render_seconds"] > 0
 
 
+def test_shared_page_is_a_fresh_page(tmp_path):
+    # A render posted to the shared server, in a page that rendered before, equals one in a browser
+    # of its own (VRQUAD_SHARED_BROWSER=0), byte for byte, for the same seed.
+    sc, vol = scene(tmp_path, tau=1.0)
+    data = json.loads(sc.read_text())
+    data["tau"] = {"type": "ramp", "lo": 1, "hi": 2, "scale": 3}
+    sc.write_text(json.dumps(data))
+    render(sc, vol, tmp_path / "warm.raw", "--seed", "5")
+    _, shared = render(sc, vol, tmp_path / "s.raw", "--seed", "7")
+    run = subprocess.run([sys.executable, ADAPTER, "--seed", "7", str(sc), str(vol), str(tmp_path / "f.raw")], capture_output=True,
+                         text=True, env=dict(os.environ, VRQUAD_SHARED_BROWSER="0"))
+    assert run.returncode == 0, run.stderr
+    assert np.array_equal(shared, np.fromfile(tmp_path / "f.raw", "<f4").reshape(-1, 4))
+
+
 def test_seed_reproduces_and_varies(tmp_path):
     # tau varying along the rays, so that where the jitter puts the samples shows in the image.
     sc, vol = scene(tmp_path, tau=1.0)
@@ -63,10 +78,15 @@ def test_seed_reproduces_and_varies(tmp_path):
 def test_faint_samples_vanish(tmp_path):
     # vtk.js drops a sample whose opacity is below 0.001 (vtkVolumeFS.glsl.js, getColorForValue):
     # tau d = 5e-4 renders nothing, though the exact image has A = 1 - exp(-0.05) = 0.049.
+    # tau d = 2e-3, above the threshold, renders (A = 1 - exp(-0.2)), so the black is the threshold's.
     sc, vol = scene(tmp_path, tau=0.05)
     run, img = render(sc, vol, tmp_path / "f.raw")
     assert run.returncode == 0, run.stderr
     assert np.abs(img).max() == 0
+    sc, vol = scene(tmp_path, tau=0.2)
+    run, img = render(sc, vol, tmp_path / "g.raw")
+    assert run.returncode == 0, run.stderr
+    assert np.abs(img[:, 3] - -np.expm1(-0.2)).max() < 1e-5
 
 
 def test_niivue_constant_medium(tmp_path):
@@ -93,6 +113,20 @@ REFUSALS = [("node-centred", {"centering": "node"}), ("shading", {"shading": {}}
 NIIVUE_REFUSALS = [("perspective", {"camera": {"projection": "perspective"}}),
                    ("oblique", {"camera": {"forward": [0, 0.6, 0.8], "up": [0, 0.8, -0.6]}}),
                    ("off-centre", {"camera": {"window": [0, 0.8, 0, 0.8]}})]
+
+
+def test_niivue_early_termination(tmp_path):
+    # tau h = 0.5: a8 = 100 / 255 per voxel, and A = 1 - (1 - a8)^k passes 0.95 at k = 7 (0.9692),
+    # where the ray stops. A' = A / 0.95 = 1.02 > 1: the canvas clamps the blend's source, so a
+    # pixel shows C A and an alpha of 1 (niivue_render.py applies that to the float read-back).
+    sc, vol = scene(tmp_path, tau=4.0)
+    run, img = render(sc, vol, tmp_path / "t.raw", adapter=NIIVUE)
+    assert run.returncode == 0, run.stderr
+    a8 = np.rint(255 * -np.expm1(-0.5)) / 255
+    a = 1 - (1 - a8) ** 7
+    assert 1 - (1 - a8) ** 6 <= 0.95 < a
+    assert np.abs(img[:, 3] - 1).max() < 1e-6
+    assert np.abs(img[:, :3] - 0.6 * a).max() < 1e-5
 
 
 @pytest.mark.parametrize("adapter,what,change", [(ADAPTER, *r) for r in REFUSALS] + [(NIIVUE, *r) for r in REFUSALS + NIIVUE_REFUSALS])
