@@ -7,9 +7,10 @@
 #
 # xvfb-run -a takes the first free display from a start of this shell's pid, so that the two
 # renders certify runs at once do not race for one. pvbatch then sometimes finds no X server
-# ("bad X server connection", about 1 render in 20 while the card runs): that is the display's
-# failure, not ParaView's, so such a run is started again, at most twice; any other failure, or a
-# third one, is the adapter's exit status.
+# ("bad X server connection": about 1 render in 20 while the card runs alone, and three times in a
+# row for one render while CTest ran the whole suite beside it, cause not found): such a run is
+# started again, at most twice, a second later each time; any other failure, or a third one, is
+# the adapter's exit status.
 prefix=${PARAVIEW_PREFIX:-/opt/vrquad/python3-paraview}
 here=$(dirname "$0")
 err=$(mktemp)
@@ -20,6 +21,7 @@ for attempt in 1 2 3; do
   status=$?
   [ $status -ne 0 ] && grep -q "bad X server connection" "$err" || break
   echo "paraview_xvfb: no X server (attempt $attempt): starting again" >&2
+  sleep $attempt
 done
 cat "$err" >&2
 exit $status
