@@ -6,7 +6,8 @@ Chromium is shared: the first render starts `render_page.mjs --serve`, which kee
 until two minutes pass without a render, and later renders post their jobs to it (a render that
 starts Chromium and loads vtk.js afresh takes 1.8 s, one posted to a running server 0.46 s).
 Its address is in CHROMIUM_ENDPOINT (default /tmp/vrquad-chromium-UID-TAG.json, TAG from this
-checkout's path and its pages' versions; taken under a lock, so that concurrent adapters start one). VRQUAD_SHARED_BROWSER=0 starts a browser per render instead.
+checkout's path and its pages' versions; taken under a lock, so that concurrent adapters start
+one). VRQUAD_SHARED_BROWSER=0 starts a browser per render instead.
 """
 import fcntl, hashlib, json, os, subprocess, sys, tempfile, time
 
