@@ -408,19 +408,26 @@ std::vector<Results> run_catalogue(const Battery& b, const std::vector<mu::Defec
   static std::map<std::string, VerifyResult> orders_done;
   static std::map<std::string, TraversalResult> traversals_done;
   static std::map<std::string, UnitsResult> units_done;
+  // done[key], computed by compute() the first time the key is met.
+  const auto remembered = [](auto& done, const std::string& key, const auto& compute) {
+    if (!done.contains(key)) done[key] = compute();
+    return done[key];
+  };
   std::vector<Results> out(all.size(), Results{b.orders, {}, {}});
   std::vector<Experiment> runs;
   std::vector<std::pair<std::size_t, std::size_t>> at;
+  std::vector<std::string> keys;  // run_key of each of runs
   for (std::size_t i = 0; i < all.size(); ++i) {
     for (std::size_t k = 0; k < b.orders.size(); ++k) {
       Experiment& e = out[i].orders[k];
       e.renderer.clear();  // not run unless below
       if (!mu::renders(all[i], i, e.scene)) continue;
       e.renderer = all[i].id;
-      if (const auto done = orders_done.find(run_key(e.renderer, e.scene, &e.options)); done != orders_done.end())
+      const std::string key = run_key(e.renderer, e.scene, &e.options);
+      if (const auto done = orders_done.find(key); done != orders_done.end())
         e.result = done->second;
       else
-        runs.push_back(e), at.emplace_back(i, k);
+        runs.push_back(e), at.emplace_back(i, k), keys.push_back(key);
     }
   }
   std::ostringstream quiet;  // the catalogue's runs are summarised by the class table, not logged
@@ -429,29 +436,20 @@ std::vector<Results> run_catalogue(const Battery& b, const std::vector<mu::Defec
                     return std::find_if(all.begin(), all.end(), [&](const mu::Defect& d) { return d.id == e.renderer; })->render;
                   });
   for (std::size_t r = 0; r < runs.size(); ++r) {
-    orders_done[run_key(runs[r].renderer, runs[r].scene, &runs[r].options)] = runs[r].result;
+    orders_done[keys[r]] = runs[r].result;
     out[at[r].first].orders[at[r].second] = std::move(runs[r]);
   }
   for (std::size_t i = 0; i < all.size(); ++i) {
-    for (const auto& t : b.traversals) {
-      if (!mu::renders(all[i], i, t)) {
-        out[i].traversals.push_back(TraversalResult{});
-        continue;
-      }
-      const std::string key = run_key(all[i].id, t);
-      if (!traversals_done.contains(key)) traversals_done[key] = traversal(t, all[i].render);
-      out[i].traversals.push_back(traversals_done[key]);
-    }
+    for (const auto& t : b.traversals)
+      out[i].traversals.push_back(!mu::renders(all[i], i, t) ? TraversalResult{}
+                                                              : remembered(traversals_done, run_key(all[i].id, t),
+                                                                           [&] { return traversal(t, all[i].render); }));
     for (const std::size_t k : b.units) {
       const Experiment& step = out[i].orders[k];
-      if (step.renderer.empty()) {
-        out[i].units.push_back(UnitsResult{});
-        continue;
-      }
-      const std::string key = run_key(step.renderer, step.scene, &step.options) + (has_grid ? " grid" : "");
-      if (!units_done.contains(key))
-        units_done[key] = units(step, has_grid, [&](const Scene& s, const std::string&) { return all[i].render(s); });
-      out[i].units.push_back(units_done[key]);
+      const auto run = [&] { return units(step, has_grid, [&](const Scene& s, const std::string&) { return all[i].render(s); }); };
+      out[i].units.push_back(step.renderer.empty() ? UnitsResult{}
+                                                   : remembered(units_done, run_key(step.renderer, step.scene, &step.options) +
+                                                                                (has_grid ? " grid" : ""), run));
     }
   }
   return out;

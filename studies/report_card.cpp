@@ -11,7 +11,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -60,9 +59,6 @@ std::vector<Entrant> entrants() {
   // from a display of its own shell's pid.
   const std::string py = "/usr/bin/python3 ", xvfb = "xvfb-run -a -n $(($$ % 30000 + 100)) -s '-screen 0 2048x2048x24' ";
   const std::string vtk_ok = "command -v xvfb-run >/dev/null && /usr/bin/python3 -c 'import vtkmodules.vtkRenderingVolumeOpenGL2, numpy'";
-  // python3-paraview's modules, unpacked beside python3-vtk9 by `.ci/setup paraview` (PARAVIEW_PREFIX there).
-  const char* prefix = std::getenv("PARAVIEW_PREFIX");
-  const std::string paraview_python = std::string(prefix ? prefix : "/opt/vrquad/python3-paraview") + "/usr/lib/python3/dist-packages";
   // Node, Debian's Chromium and the npm package, installed by `.ci/setup web`.
   const auto in_browser = [](const std::string& package) {
     return "command -v node >/dev/null && test -x /usr/lib/chromium/chromium && test -d " +
@@ -138,7 +134,7 @@ std::vector<Entrant> entrants() {
        "/bin/sh " + adapter("paraview_xvfb.sh") + " --mode smart",
        " --timed 3", {"riemann"}, {"cell", "shading"},
        "VTK image data are node-centred; the lighting is VTK's",
-       "command -v pvbatch >/dev/null && test -d " + shell_quote(paraview_python + "/paraview"),
+       "/bin/sh " + adapter("paraview_xvfb.sh") + " --installed",
        "pvbatch and a private python3-paraview (`.ci/setup paraview`: Debian 12 cannot install python3-paraview beside "
        "python3-vtk9, both ship the vtkmodules package)",
        {"ParaView turns the GPU mapper's jitter on (vtkMultiBlockVolumeMapper's CreateMapper: UseJitteringOn), a noise "

@@ -26,14 +26,19 @@ SCENE_KEYS = {"field", "box", "tau", "color", "camera", "image", "step", "rules"
               "exact_rays", "seed", "threads"}
 
 
+def load_scene(path):
+    """scene.json as written, a Refusal when it cannot be read."""
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError) as e:
+        raise Refusal(f"cannot read the scene: {e}")
+
+
 def read_scene(path):
     """scene.json with the defaults of raycast/README.md filled in: the box's lo and hi as arrays,
     the camera dict complete, W and H, the step d."""
-    try:
-        with open(path) as f:
-            sc = json.load(f)
-    except (OSError, ValueError) as e:
-        raise Refusal(f"cannot read the scene: {e}")
+    sc = load_scene(path)
     if set(sc) - SCENE_KEYS: raise Refusal(f"scene keys this adapter does not know: {sorted(set(sc) - SCENE_KEYS)}")
     box = sc.get("box", {})
     sc["lo"], sc["hi"] = np.array(box.get("lo", [0, 0, 0]), float), np.array(box.get("hi", [1, 1, 1]), float)

@@ -16,7 +16,7 @@ import ctypes, json, math, os, sys, time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from protocol import Refusal, adapter_parser, read_nrrd, run_adapter, tf_eval  # noqa: E402  (the shared protocol, next to this file)
+from protocol import Refusal, adapter_parser, load_scene, read_nrrd, run_adapter, tf_eval  # noqa: E402  (the shared protocol, next to this file)
 
 # Transfer-function nodes over the data range. The GPU mapper sizes its lookup textures from the
 # node spacing (power of two, at most the GL texture limit, 16384 on llvmpipe) and looks them up
@@ -248,11 +248,7 @@ def read_gpu(win, fbpass, W, H):
 
 def prepare(args):
     """Read and check everything that can be refused, before VTK is touched (exit 2)."""
-    try:
-        with open(args.scene) as f:
-            sc = json.load(f)
-    except (OSError, ValueError) as e:
-        raise Refusal(f"cannot read the scene: {e}")
+    sc = load_scene(args.scene)
     try:
         if args.jitter and args.mapper != "gpu": raise Refusal("--jitter: only the GPU mapper has UseJittering")
         lo, hi, cam, W, H, d = check_scene(sc, jitters=args.jitter)

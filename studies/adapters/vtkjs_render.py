@@ -37,17 +37,13 @@ import json, os, sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from protocol import Refusal, adapter_parser, read_nrrd, run_adapter, write_raw  # noqa: E402
+from protocol import Refusal, adapter_parser, load_scene, read_nrrd, run_adapter, write_raw  # noqa: E402
 from web import render_in_page  # noqa: E402
 from vtk_render import camera_setup, check_scene, tables  # noqa: E402  (VTK's scene mapping; VTK itself is not imported)
 
 
 def prepare(args):
-    try:
-        with open(args.scene) as f:
-            sc = json.load(f)
-    except (OSError, ValueError) as e:
-        raise Refusal(f"cannot read the scene: {e}")
+    sc = load_scene(args.scene)
     if sc.get("shading") is not None:
         raise Refusal("shading: this adapter does not map vtk.js's lighting (its volume shading is not the scene's Blinn-Phong)")
     lo, hi, cam, W, H, d = check_scene(sc, jitters=True, centering="cell")

@@ -15,16 +15,14 @@ import pytest
 from test_web_adapters import scene
 
 ADAPTER = os.path.join(os.path.dirname(__file__), "..", "..", "studies", "adapters", "vtk_render.py")
-PARAVIEW = os.path.join(os.path.dirname(ADAPTER), "paraview_render.py")
-PARAVIEW_PYTHON = os.path.join(os.environ.get("PARAVIEW_PREFIX", "/opt/vrquad/python3-paraview"), "usr/lib/python3/dist-packages")
+PARAVIEW = ["/bin/sh", os.path.join(os.path.dirname(ADAPTER), "paraview_xvfb.sh")]  # as the card runs it
 # A display search of this process's own, as the card's (xvfb-run -a alone races under ctest -j).
 XVFB = ["xvfb-run", "-a", "-n", str(os.getpid() % 30000 + 100), "-s", "-screen 0 2048x2048x24"]
 GPU = [*XVFB, "/usr/bin/python3", ADAPTER, "--mapper", "gpu"]
 
 
-def render(sc, vol, out, *flags, command=GPU, env=None):
-    run = subprocess.run([*command, *flags, str(sc), str(vol), str(out)], capture_output=True, text=True,
-                         env=dict(os.environ, **(env or {})))
+def render(sc, vol, out, *flags, command=GPU):
+    run = subprocess.run([*command, *flags, str(sc), str(vol), str(out)], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     return np.fromfile(out, "<f4")
 
@@ -45,10 +43,10 @@ def test_jitter_is_visible_and_fixed(tmp_path):
     assert 1e-3 < np.abs(one - off).max() < 0.1  # O(d) = 0.05 times the tau variation along a step
 
 
-@pytest.mark.skipif(not os.path.isdir(os.path.join(PARAVIEW_PYTHON, "paraview")), reason="no private python3-paraview (.ci/setup paraview)")
+@pytest.mark.skipif(subprocess.run([*PARAVIEW, "--installed"]).returncode != 0, reason="no ParaView (.ci/setup paraview)")
 def test_paraview_jitter_is_visible_and_fixed(tmp_path):
     sc, vol = varying_scene(tmp_path)
-    pv = dict(command=[*XVFB, "pvbatch", PARAVIEW, "--mode", "smart"], env={"PYTHONPATH": PARAVIEW_PYTHON})
+    pv = dict(command=[*PARAVIEW, "--mode", "smart"])
     one, two = render(sc, vol, tmp_path / "1.raw", **pv), render(sc, vol, tmp_path / "2.raw", **pv)
     off = render(sc, vol, tmp_path / "off.raw", "--jitter", "off", **pv)
     assert np.array_equal(one, two)
