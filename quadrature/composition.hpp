@@ -34,6 +34,9 @@ using Summations = std::tuple<SummationPolicy<PlainSum>, SummationPolicy<Pairwis
 struct PolicyFacts {
   std::string_view name;
   double order = -1;
+  // The order of the mean error E[I_d] - I (the bias), which a stochastic rule's own order, that of
+  // its standard deviation, does not give (monte_carlo.hpp); a deterministic rule's error is its bias.
+  double bias_order = -1;
   bool stochastic = false;
   bool exact_for_linear_scalar = false;
   int exact_degree = -1;  // node rules: exact for polynomial integrands up to this degree
@@ -77,6 +80,8 @@ class PolicyChoice {
     return visit([]<class P>(std::type_identity<P>) {
       PolicyFacts f{P::name};
       if constexpr (requires { P::order; }) f.order = P::order;
+      f.bias_order = f.order;
+      if constexpr (requires { P::bias_order; }) f.bias_order = P::bias_order;
       if constexpr (requires { P::stochastic; }) f.stochastic = P::stochastic;
       if constexpr (requires { P::exact_for_linear_scalar; }) f.exact_for_linear_scalar = P::exact_for_linear_scalar;
       if constexpr (requires { P::exact_degree; }) f.exact_degree = P::exact_degree;

@@ -14,6 +14,18 @@
 // As inner rules both estimate the optical depth to an interior node theta by the points of the
 // step that lie before it (an unbiased estimator of the partial integral). A rule instance drawn
 // for one role of one ray uses its own stream: mix_seed(seed, plan.stream).
+//
+// Their bias, the mean error E[I_d] - I over seeds (bias_order; what a mean of many seeds
+// converges with, certify --seeds): each point's weighted value is an unbiased estimate of its
+// integral given T, and each depth estimate X of the optical depth is unbiased, but
+// T = exp(-X) is not: E exp(-X) = exp(-E X) (1 + Var X / 2 + O(E |X - E X|^3)).
+//   * MonteCarlo: Var X = O(1/N) = O(d), so the bias is O(d): bias_order 1.
+//   * Jittered: to a step's end X is the stratified sum, Var X = O(d^3) (above). At the outer
+//     rule's point inside its step the inner rule adds d tau(xi') [xi' < theta] (its own stream's
+//     point xi', role 1; the outer's is role 2, vri.hpp), of variance O(d^2): T there is biased by
+//     O(d^2) relative, and the step's emission d f by O(d^3); over D/d steps O(d^2): bias_order 2.
+//     A rule whose points sit a fixed fraction of the step off its mean (drawn over half the step:
+//     the catalogue's JHS) has a Riemann sum's O(d) bias instead.
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -36,6 +48,7 @@ class MonteCarlo {
  public:
   static constexpr std::string_view name = "monte_carlo";
   static constexpr double order = 0.5;
+  static constexpr double bias_order = 1;
   static constexpr bool stochastic = true;
   static constexpr bool exact_for_linear_scalar = false;
 
@@ -158,6 +171,7 @@ class Jittered {
  public:
   static constexpr std::string_view name = "jittered";
   static constexpr double order = 1.5;
+  static constexpr double bias_order = 2;
   static constexpr bool stochastic = true;
   static constexpr bool exact_for_linear_scalar = false;
 

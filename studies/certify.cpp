@@ -42,10 +42,11 @@
 // |k - k_expected| > 0.15 over the finest four levels.
 //
 // --seeds N, a stochastic renderer: the step tests render each level with N seeds and are judged by
-// the mean image's order and the spread's, each within 0.15 plus its jackknife interval
-// (verify.hpp's mean_of_seeds); riemann and trapezoid with a jittered start, whose skip of u d caps
-// both orders at 1 (render.hpp), jittered with its own 3/2 (monte_carlo.hpp). The units tests are
-// left out there.
+// the mean image's order and the spread's, each within 0.15 plus its jackknife interval, and by the
+// bias with the seeds' noise taken out, whose order must reach the expected one less 0.15 and its
+// interval where it shows above the noise (verify.hpp's mean_of_seeds); riemann and trapezoid with
+// a jittered start, whose skip of u d caps all three at 1 (render.hpp), jittered with its own 3/2
+// and a bias of order 2 (monte_carlo.hpp). The units tests are left out there.
 //
 // Legitimate differences from vrquad do not fail it (the CTest's controls, numpy_render.py): right
 // instead of left sums and samples anywhere inside a step move the error by O(d), steps of exactly
@@ -395,7 +396,7 @@ std::string run_key(const std::string& defect, const Scene& s, const VerifyOptio
   if (o)
     k << to_string(o->refine) << ' ' << o->levels << ' ' << o->known_solution << o->all_channels << ' ' << o->fit_window << ' '
       << std::hexfloat << o->floor << ' ' << o->tolerance << ' ' << o->expected.value_or(NAN) << ' ' << o->seeds << ' '
-      << o->mean_of_seeds << ' ' << o->expected_spread.value_or(NAN);
+      << o->mean_of_seeds << ' ' << o->expected_spread.value_or(NAN) << ' ' << o->expected_bias.value_or(NAN);
   return k.str();
 }
 
@@ -516,6 +517,12 @@ std::vector<Row> test_rows(const Results& r, const std::vector<std::string>& nam
       expected += "; spread " + (std::isfinite(e.result.expected_spread) ? order_text(e.result.expected_spread) : std::string("none"));
       if (sp && std::isfinite(e.result.expected_spread))
         margin = std::min(margin, tolerance + sp->half_width - std::abs(sp->fit.order - e.result.expected_spread));
+      if (std::isfinite(e.result.expected_bias)) {  // one-sided: a bias may vanish faster than expected
+        const auto& b = e.result.bias_fit;
+        observed += b ? "; bias " + num(b->fit.order, 3) + " +-" + num(b->half_width, 2) : "; bias below the noise";
+        expected += "; bias >= " + order_text(e.result.expected_bias);
+        if (b) margin = std::min(margin, b->fit.order - (e.result.expected_bias - tolerance - b->half_width));
+      }
     }
     rows.push_back({e.label, e.refine, e.projection, to_string(e.scene.rules), expected, observed,
                     num(tolerance, 3), observed != "-" && std::isfinite(margin) ? num(margin, 3) : "-",

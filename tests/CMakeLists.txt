@@ -93,18 +93,23 @@ if(VRQUAD_BUILD_STUDIES)
                    "-DLINES=certify.csv=^test,refine,projection,rules,expected_order,observed_order,tolerance,margin,pass,failure$|classes.csv=^12,.*,ruled out,|classes.csv=^SH4,.*,ruled out,|junit.xml=<testsuite name=.vrquad certify|report.html=data:image/png.base64,"
                    "-DABSENT=classes.csv=,unreachable,|classes.csv=,found,|certify.csv=,false," ${_certify_script})
   # A stochastic renderer (issue 38): vrquad with a jittered start and its jittered rule, 8 seeds a
-  # level, certifies clean by the mean image's order and the spread's, and rules out a jitter over a
-  # fixed length (JOF), which the same battery finds through the protocol.
+  # level, certifies clean by the mean image's order, the spread's and the bias's, and rules out a
+  # jitter over a fixed length (JOF) and the jittered rule over half a step (JHS), which the same
+  # battery finds through the protocol, JHS by its bias alone.
   if(NOT VRQUAD_SANITIZE)
     add_test(NAME certify_jitter_vrquad
              COMMAND ${_certify} -DOUT=${PROJECT_BINARY_DIR}/test-results/certify/jitter_vrquad -DSTATUS=0
                      "-DFLAGS=--seeds=8|--rules=riemann,trapezoid,jittered|--without=shading"
-                     "-DLINES=certify.csv=^step par jittered,step,.*mean of 8 seeds|classes.csv=^JOF,.*,ruled out,"
+                     "-DLINES=certify.csv=^step par jittered,step,.*mean of 8 seeds|classes.csv=^JOF,.*,ruled out,|classes.csv=^JHS,.*,ruled out,"
                      "-DABSENT=certify.csv=,false," ${_certify_script})
     add_test(NAME certify_defect_JOF
              COMMAND ${_certify} -DOUT=${PROJECT_BINARY_DIR}/test-results/certify/defect_JOF -DSTATUS=1
                      "-DFLAGS=--seeds=8|--no-catalogue|--image-format=raw|--without=shading|--renderer=$<TARGET_FILE:vrquad> render --defect JOF {scene} -o {image}"
                      "-DLINES=certify.csv=^step par riemann,step,.*,false,$" ${_certify_script})
+    add_test(NAME certify_defect_JHS
+             COMMAND ${_certify} -DOUT=${PROJECT_BINARY_DIR}/test-results/certify/defect_JHS -DSTATUS=1
+                     "-DFLAGS=--seeds=8|--no-catalogue|--image-format=raw|--without=shading,grid,pixel,cell,units|--rules=riemann,jittered|--renderer=$<TARGET_FILE:vrquad> render --defect JHS {scene} -o {image}"
+                     "-DLINES=certify.csv=^step par jittered,step,.* bias 0[.][0-9]* [^,]*,0.15,-[0-9.]*,false,$|certify.csv=^step par riemann,step,.*,true,$" ${_certify_script})
   endif()
   # Each catalogued defect driven through the protocol (`vrquad render --defect`) fails a test by
   # its measured order or traversal (a failure column left empty: not a renderer failure). The

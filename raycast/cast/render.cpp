@@ -1,6 +1,7 @@
 #include "render.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include <vrquad/quadrature/rules.hpp>
@@ -14,7 +15,9 @@ namespace vrquad {
 // render_rule.cpp is compiled once per inner rule; CMake says how many there are.
 static_assert(std::tuple_size_v<StepRules> == VRQUAD_INNER_RULES, "raycast/CMakeLists.txt: one render_rule unit per rule");
 
-double expected_step_order(const Scene& scene, int scalar_degree) {
+namespace {
+// expected_step_order with each rule's order, or its bias order (PolicyFacts::bias_order).
+double step_order(const Scene& scene, int scalar_degree, double PolicyFacts::*order) {
   constexpr double exact = std::numeric_limits<double>::infinity();
   using K = TransferFunction::Kind;
   const bool linear = scalar_degree >= 0 && scalar_degree <= 1;
@@ -22,8 +25,16 @@ double expected_step_order(const Scene& scene, int scalar_degree) {
   const PolicyFacts inner = scene.rules.inner.facts(), outer = scene.rules.outer.facts();
   const bool inner_exact = (inner.exact_for_linear_scalar && linear) || (tau_degree >= 0 && tau_degree <= inner.exact_degree);
   const bool outer_exact = outer.exact_for_linear_scalar && linear;
-  return std::min({inner_exact ? exact : inner.order, outer_exact ? exact : outer.order,
+  return std::min({inner_exact ? exact : inner.*order, outer_exact ? exact : outer.*order,
                    scene.rules.transmittance.facts().order, smoothness_order(scene)});
+}
+}  // namespace
+
+double expected_step_order(const Scene& scene, int scalar_degree) { return step_order(scene, scalar_degree, &PolicyFacts::order); }
+
+double expected_bias_order(const Scene& scene, int scalar_degree) {
+  if (std::isnan(expected_spread_order(scene))) return NAN;
+  return step_order(scene, scalar_degree, &PolicyFacts::bias_order);
 }
 
 double expected_spread_order(const Scene& scene) {

@@ -27,6 +27,11 @@ double expected_step_order(const Scene& scene, int scalar_degree);
 // is its spread, of the rule's order (monte_carlo.hpp: 1/2 for i.i.d. Monte Carlo, 3/2 jittered);
 // the smallest of these where there are several.
 double expected_spread_order(const Scene& scene);
+// The order in d of a stochastic scene's bias, the mean image's error as the seeds grow (NaN for a
+// deterministic one): expected_step_order with each stochastic rule's bias order in place of its
+// order (monte_carlo.hpp: 1 for i.i.d. Monte Carlo, 2 jittered), a jittered start's skip, of mean
+// d / 2, capping it at 1 as it caps the step order.
+double expected_bias_order(const Scene& scene, int scalar_degree);
 
 // The image by the scene's rules and effects, or its exact image when scene.exact_rays. Casts run
 // on the packet caster (packet.hpp) where render_vectorized says so, else on caster.hpp's.

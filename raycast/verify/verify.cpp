@@ -186,7 +186,8 @@ VerifyResult fit_over_seeds(const Scene& scene, const VerifyOptions& o, const Re
 // them reached). Per level the mean image M_i, its error, and the spread: the standard deviation
 // over the seeds per pixel and checked channel (two passes: the mean, then the squares about it),
 // its largest value. The leave-one-out means and spreads give each fit's jackknife interval.
-VerifyResult fit_mean_of_seeds(const Scene& scene, const VerifyOptions& o, const Renderer& renderer, VerifyResult out) {
+VerifyResult fit_mean_of_seeds(const Scene& scene, const VerifyOptions& o, const Renderer& renderer, VerifyResult out,
+                               int scalar_degree) {
   std::vector<std::vector<VerifyLevel>> runs{std::move(out.levels)};
   for (std::size_t seed = 1; seed < o.seeds && out.failure.empty(); ++seed) {
     Scene s = scene;
@@ -199,13 +200,21 @@ VerifyResult fit_mean_of_seeds(const Scene& scene, const VerifyOptions& o, const
   const std::size_t n = runs.size(), values = count ? runs[0][0].image.data.size() : 0;
   out.seeds_rendered = n;
   out.expected_spread = o.expected_spread ? *o.expected_spread : expected_spread_order(scene);
+  // The bias's order is a step refinement's (refined grids hold one function: their bias is constant).
+  out.expected_bias = o.expected_bias ? *o.expected_bias : o.refine == Refine::step ? expected_bias_order(scene, scalar_degree) : NAN;
   const int channels = o.all_channels ? 4 : 1;
   const Image& truth = *o.truth;  // step and grid: one image for every level (verify made it)
-  // The mean image and the spread over the seeds in `use` (a mask over 0 .. n - 1).
+  // The mean image, the spread and the squared bias's estimate over the seeds in `use` (a mask over
+  // 0 .. n - 1). B^2's standard error is over pixels, whose seeds' noise is independent (a pixel's
+  // channels share theirs, so they are summed first).
+  struct Moments {
+    double spread = 0, bias2 = 0, bias2_error = 0;
+  };
   const auto statistics = [&](std::size_t level, const std::vector<bool>& use, Image& mean) {
     mean = runs[0][level].image;
     const double m = double(std::count(use.begin(), use.end(), true));
-    double spread = 0;
+    Moments moments;
+    std::vector<double> per_pixel(values / 4, 0.0);
     for (std::size_t v = 0; v < values; ++v) {
       double sum = 0, squares = 0;
       for (std::size_t s = 0; s < n; ++s)
@@ -213,21 +222,34 @@ VerifyResult fit_mean_of_seeds(const Scene& scene, const VerifyOptions& o, const
       mean.data[v] = sum / m;
       for (std::size_t s = 0; s < n; ++s)
         if (use[s]) squares += (runs[s][level].image.data[v] - mean.data[v]) * (runs[s][level].image.data[v] - mean.data[v]);
-      if (int(v % 4) < channels) spread = std::max(spread, std::sqrt(squares / (m - 1)));
+      if (int(v % 4) >= channels) continue;
+      moments.spread = std::max(moments.spread, std::sqrt(squares / (m - 1)));
+      const double off = mean.data[v] - truth.data[v];
+      per_pixel[v / 4] += off * off - squares / (m - 1) / m;
     }
-    return spread;
+    double sum = 0, squares = 0;
+    for (const double t : per_pixel) sum += t;
+    const double pixels = double(per_pixel.size()), average = sum / pixels;
+    for (const double t : per_pixel) squares += (t - average) * (t - average);
+    moments.bias2 = average / channels;
+    moments.bias2_error = pixels > 1 ? std::sqrt(squares / (pixels - 1) / pixels) / channels : HUGE_VAL;
+    return moments;
   };
-  std::vector<std::vector<double>> error_without(n, std::vector<double>(count)), spread_without = error_without;
+  std::vector<std::vector<double>> error_without(n, std::vector<double>(count)), spread_without = error_without,
+                                   bias2_without = error_without;
   for (std::size_t i = 0; i < count; ++i) {
     VerifyLevel level = runs[0][i];
-    level.spread = statistics(i, std::vector<bool>(n, true), level.image);
+    const Moments all = statistics(i, std::vector<bool>(n, true), level.image);
+    level.spread = all.spread, level.bias2 = all.bias2, level.bias2_error = all.bias2_error;
     level.error = max_difference(level.image, truth, o.all_channels);
     out.levels.push_back(std::move(level));
     for (std::size_t s = 0; s < n && n >= 3; ++s) {
       std::vector<bool> use(n, true);
       use[s] = false;
       Image mean;
-      spread_without[s][i] = statistics(i, use, mean);
+      const Moments without = statistics(i, use, mean);
+      spread_without[s][i] = without.spread;
+      bias2_without[s][i] = without.bias2;
       error_without[s][i] = max_difference(mean, truth, o.all_channels);
     }
   }
@@ -276,6 +298,31 @@ VerifyResult fit_mean_of_seeds(const Scene& scene, const VerifyOptions& o, const
     if (!out.spread_fit) out.verdict += "; no spread above the floor where order " + to_text(out.expected_spread) + " was expected";
     out.pass = out.pass && spread_ok;
   }
+  if (std::isfinite(out.expected_bias)) {
+    // The fitted levels whose bias shows above its noise, in every leave-one-out mean too (3
+    // standard errors: one in 740 of a bias-free level's estimates, from noise alone).
+    constexpr double significance = 3;
+    std::vector<double> rb, b;
+    std::vector<std::vector<double>> b_loo(n);
+    for (std::size_t i = out.fit_first; i < out.fit_first + out.fit_count; ++i) {
+      const VerifyLevel& level = out.levels[i];
+      if (!(level.bias2 > significance * level.bias2_error)) continue;
+      if (!std::ranges::all_of(bias2_without, [&](const auto& w) { return w[i] > 0; })) continue;
+      rb.push_back(level.r);
+      b.push_back(std::sqrt(level.bias2));
+      for (std::size_t s = 0; s < n; ++s) b_loo[s].push_back(std::sqrt(bias2_without[s][i]));
+    }
+    out.bias_levels = b.size();
+    if (b.size() >= 2) {
+      out.bias_fit = fit_order_jackknife(rb, b, b_loo, o.confidence);
+      const bool bias_ok = out.bias_fit->fit.order >= out.expected_bias - o.tolerance - out.bias_fit->half_width;
+      out.verdict += "; bias order " + to_text(out.bias_fit->fit.order) + " +-" + to_text(out.bias_fit->half_width) + " over " +
+                     std::to_string(b.size()) + " levels, at least " + to_text(out.expected_bias) + " expected";
+      out.pass = out.pass && bias_ok;
+    } else {
+      out.verdict += "; no bias above the noise of " + std::to_string(n) + " seeds at two fitted levels";
+    }
+  }
   return out;
 }
 
@@ -305,8 +352,9 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
   require_box_in_view(scene, o);
 
   VerifyResult out;
+  const int scalar_degree = o.refine == Refine::step ? scalar_degree_along_rays(scene) : -1;
   out.expected = o.expected ? *o.expected
-                 : o.refine == Refine::step ? expected_step_order(scene, scalar_degree_along_rays(scene))
+                 : o.refine == Refine::step ? expected_step_order(scene, scalar_degree)
                  : o.refine == Refine::grid ? 0.0
                                             : 1.0;
   if (o.seeds > 1 && o.mean_of_seeds) {
@@ -316,7 +364,7 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
     VerifyOptions with_truth = o;
     if (!with_truth.truth) with_truth.truth = std::make_shared<const Image>(exact_image(scene));
     out.levels = render_levels(scene, with_truth, renderer, &out.failure, &out.refused);
-    VerifyResult result = fit_mean_of_seeds(scene, with_truth, renderer, std::move(out));
+    VerifyResult result = fit_mean_of_seeds(scene, with_truth, renderer, std::move(out), scalar_degree);
     if (!result.failure.empty()) result.pass = false, result.verdict = "the renderer failed; " + result.verdict;
     return result;
   }

@@ -56,8 +56,18 @@ struct VerifyOptions {
   // expected_spread (default expected_spread_order(scene), render.hpp; none for a deterministic
   // scene) within tolerance + its own jackknife interval. A renderer whose jitter does not shrink
   // with d fails the spread; one whose mean is biased, the mean's order.
+  // With them the bias, the mean error with the seeds' noise taken out: per level the mean over
+  // pixels and checked channels of (M - F)^2 - S^2 / N (S^2 the sample variance over the N seeds),
+  // an unbiased estimate of the squared bias b^2 since E (M - F)^2 = b^2 + sigma^2 / N. Where it
+  // lies above three of its standard errors (over pixels) at two or more fitted levels, the order
+  // of sqrt(B^2) must be at least expected_bias (default expected_bias_order, render.hpp) less
+  // tolerance and its jackknife interval: a bias that shrinks more slowly than the rule's (a jitter
+  // over part of a step) fails, one below the noise of N seeds passes, as no evidence of one. The
+  // mean's order alone does not see it: the mean's own noise, O(d^{3/2} / sqrt N) for the jittered
+  // rule, is as large as an O(d) bias over the levels a battery renders, and its sup over pixels
+  // scatters by a jackknife interval of +-0.2 to 0.6.
   bool mean_of_seeds = false;
-  std::optional<double> expected_spread;
+  std::optional<double> expected_spread, expected_bias;
   // The known solution's image for step and grid refinement (the same at every level), when the
   // caller has it already, e.g. a study verifying many renderers on one scene; else exact_image.
   std::shared_ptr<const Image> truth;
@@ -70,6 +80,7 @@ struct VerifyLevel {
   std::array<std::size_t, 3> grid_sizes{0, 0, 0};  // of a gridded field, else 0
   double error = 0;      // E_i (for eq. 46: the difference to the next level; NaN on the last)
   double spread = NAN;   // mean_of_seeds: the largest per-pixel standard deviation over the seeds
+  double bias2 = NAN, bias2_error = NAN;  // mean_of_seeds: the squared bias's estimate B^2 and its standard error
   double seconds = 0;    // render time of this level
   Image image;
 };
@@ -83,6 +94,11 @@ struct VerifyResult {
   // levels, which then hold the mean images; expected_spread NaN where none is expected.
   std::optional<JackknifeOrderFit> mean_fit, spread_fit;
   double expected_spread = NAN;
+  // mean_of_seeds: the bias's order, fitted where B^2 is significant (bias_levels of them), and
+  // what was expected of it; no fit where fewer than two fitted levels show a bias.
+  std::optional<JackknifeOrderFit> bias_fit;
+  std::size_t bias_levels = 0;
+  double expected_bias = NAN;
   std::size_t seeds_rendered = 0;
   double expected = 0;
   bool pass = false;

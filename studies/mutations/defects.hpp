@@ -314,8 +314,10 @@ struct FixedJitterLength : StandardStages {
 // JHS: the jittered rule (monte_carlo.hpp) with its point drawn over the first half of each step
 // only, xi = a + u d / 2: the mean point sits a quarter step in, so the mean image carries a
 // Riemann sum's O(d) bias where the full jitter has none to first order (its bias is O(d^2), from
-// T's curvature): the mean's order falls from the rule's 3/2 to 1. The spread still shrinks at 3/2
-// (d (f(xi) - mean f) with xi over d / 2). One ray at a time, as the generic caster runs it.
+// T's curvature: monte_carlo.hpp). The mean's noise hides it from the mean's order (1.17 +-0.33
+// against 3/2 at 8 seeds); the bias with the noise taken out (verify.hpp) fits 0.96 against 2. The
+// spread still shrinks at 3/2 (d (f(xi) - mean f) with xi over d / 2). One ray at a time, as the
+// generic caster runs it.
 class HalfStepJittered {
  public:
   static constexpr std::string_view name = Jittered::name;

@@ -339,3 +339,43 @@ TEST_CASE("The mean of seeds judges a jittered renderer by its mean and its spre
   pixel.refine = Refine::pixel;
   CHECK_THROWS_AS(verify(s, pixel), std::invalid_argument);
 }
+
+TEST_CASE("The mean of seeds finds a bias that shrinks too slowly with the noise taken out, and passes the jittered rule's", "[raycast][verify][stochastic]") {
+  // The jittered rule's bias is O(d^2) (monte_carlo.hpp's bias_order), below the noise of 8 seeds
+  // here; a jitter whose points sit d / 4 before the step's (a sample offset of -d / 4 along the
+  // rays, z) has a Riemann sum's O(d) bias, which its mean's order alone passes: the mean's noise,
+  // O(d^{3/2} / sqrt 8), is as large over these levels (its order fitted 1.17 +-0.25 against 1.5).
+  Scene rule = xyz_scene("jittered");
+  rule.width = rule.height = 16;
+  rule.tau = TransferFunction::ramp(-1, 1, 2);
+  VerifyOptions o = step_options();
+  o.seeds = 8;
+  o.mean_of_seeds = true;
+  o.all_channels = true;
+  o.tolerance = 0.15;
+  CHECK(std::isnan(expected_bias_order(xyz_scene("riemann"), 3)));
+  CHECK(expected_bias_order(rule, 3) == 2);
+  Scene start = xyz_scene("riemann");
+  start.effects.jitter_start = true;
+  CHECK(expected_bias_order(start, 3) == 1);
+
+  const VerifyResult j = verify(rule, o);
+  INFO(describe(j));
+  CHECK(j.expected_bias == 2);
+  CHECK(j.pass);
+  if (j.bias_fit) CHECK(j.bias_fit->fit.order >= 2 - 0.15 - j.bias_fit->half_width);
+
+  const Renderer early = [](const Scene& level) {
+    Scene s = level;
+    s.effects.sample_offset = Vec3(0, 0, -level.step / 4);
+    return render(s);
+  };
+  const VerifyResult e = verify(rule, o, early);
+  INFO(describe(e));
+  REQUIRE(e.mean_fit);
+  CHECK(std::abs(e.mean_fit->fit.order - 1.5) <= 0.15 + e.mean_fit->half_width);
+  REQUIRE(e.bias_fit);
+  CHECK(e.bias_levels >= 2);
+  CHECK(std::abs(e.bias_fit->fit.order - 1) <= 0.15 + e.bias_fit->half_width);
+  CHECK_FALSE(e.pass);
+}
