@@ -38,6 +38,10 @@
 //               verdict of its own: no evidence either way) when the step test failed. An opacity tied to the box's
 //               extent, the grid's size or the number of samples changes the optical depth by a
 //               factor, O(1) in I, where 2 E(d) is about 1e-3 (EXT: the depth over lambda).
+//               Under --seeds each of the two is the mean of the N seeds' images, beside the step
+//               test's mean at d, and the tolerance grows by the difference of two means' noise:
+//               5 sqrt(2 / N) sigma, sigma the step test's largest per-pixel standard deviation at d
+//               (5 standard deviations: 6e-4 of a chance that one of 1024 values passes it by noise).
 // P is parallel and perspective. Detection rule, the mutation study's: an order test fails when
 // |k - k_expected| > 0.15 over the finest four levels.
 //
@@ -46,7 +50,7 @@
 // bias with the seeds' noise taken out, whose order must reach the expected one less 0.15 and its
 // interval where it shows above the noise (verify.hpp's mean_of_seeds); riemann and trapezoid with
 // a jittered start, whose skip of u d caps all three at 1 (render.hpp), jittered with its own 3/2
-// and a bias of order 2 (monte_carlo.hpp). The units tests are left out there.
+// and a bias of order 2 (monte_carlo.hpp). The units tests compare means over the seeds.
 //
 // Legitimate differences from vrquad do not fail it (the CTest's controls, numpy_render.py): right
 // instead of left sums and samples anywhere inside a step move the error by O(d), steps of exactly
@@ -164,7 +168,7 @@ Battery battery(const Options& o) {
     for (const auto& rule : o.rules) {
       Scene s = battery_scene(p, o);
       s.rules = composition(rule);
-      if (rule == o.rules.front() && !lacks(o, "units") && o.seeds == 1) b.units.push_back(b.orders.size());
+      if (rule == o.rules.front() && !lacks(o, "units")) b.units.push_back(b.orders.size());
       // A stochastic renderer (--seeds): the deterministic rules with a jittered start, each level
       // rendered with every seed, judged by the mean image and the spread (verify.hpp).
       if (o.seeds > 1 && !stochastic(rule)) s.effects.jitter_start = true;
@@ -311,7 +315,7 @@ std::string units_name(const Experiment& step) {
 }
 
 // The units test from `step`, a step test that ran (see the header); render(scene, part) renders
-// the scaled or resampled scene.
+// the scaled or resampled scene (under --seeds once per seed, part naming it).
 template <class Render>
 UnitsResult units(const Experiment& step, bool grid, const Render& render) {
   UnitsResult r;
@@ -332,9 +336,25 @@ UnitsResult units(const Experiment& step, bool grid, const Render& render) {
   const double fitted = fit.beta > 0 ? fit.beta * std::pow(finest.step, fit.order) : 0;
   // Not below units_floor: a renderer nearly exact at d would be held to its rounding.
   r.tolerance = std::max(2 * std::max(std::isfinite(fitted) ? fitted : 0.0, finest.error), units_floor);
+  // Under --seeds: finest.image is the mean over the seeds, and so is each image compared with it.
+  const std::size_t seeds = step.options.mean_of_seeds ? step.result.seeds_rendered : 1;
+  if (seeds > 1) r.tolerance += 5 * std::sqrt(2.0 / double(seeds)) * finest.spread;
+  const auto mean_image = [&](Scene s, const std::string& part) {
+    Image mean;
+    const std::uint64_t first = s.seed;
+    for (std::size_t k = 0; k < seeds; ++k) {
+      s.seed = first + k;
+      const Image one = render(s, seeds > 1 ? part + " seed " + std::to_string(k) : part);
+      if (k == 0) mean = one;
+      else
+        for (std::size_t v = 0; v < mean.data.size(); ++v) mean.data[v] += one.data[v];
+    }
+    for (double& v : mean.data) v /= double(seeds);
+    return mean;
+  };
   try {
-    r.scaled = max_difference(render(scaled(base, units_lambda), "scaled"), finest.image, true);
-    if (grid) r.resampled = max_difference(render(resampled(base), "resampled"), finest.image, true);
+    r.scaled = max_difference(mean_image(scaled(base, units_lambda), "scaled"), finest.image, true);
+    if (grid) r.resampled = max_difference(mean_image(resampled(base), "resampled"), finest.image, true);
   } catch (const RendererFailure& e) {
     r.failure = e.what();
     r.refused = is_refusal(e);
@@ -545,7 +565,9 @@ std::vector<Row> test_rows(const Results& r, const std::vector<std::string>& nam
     const double worst = std::isnan(u.resampled) ? u.scaled : std::max(u.scaled, u.resampled);
     rows.push_back({name, "units", name.ends_with("par") ? "parallel" : "perspective",
                     "x " + num(units_lambda, 3) + ", tau / " + num(units_lambda, 3) + "; the grid refined",
-                    "|I' - I| <= 2 E(d), the step test's error at its finest d",
+                    r.orders.empty() || !r.orders.front().options.mean_of_seeds
+                        ? "|I' - I| <= 2 E(d), the step test's error at its finest d"
+                        : "means over the seeds: |I' - I| <= 2 E(d) + 5 sqrt(2 / N) sigma, the step test's error and spread at its finest d",
                     u.ran ? "max " + num(worst, 3) + " (scaled " + num(u.scaled, 3) + "; resampled " + num(u.resampled, 3) + ")" : "-",
                     num(u.tolerance, 3), u.ran ? num(u.tolerance - worst, 3) : "-", u.pass() ? "true" : "false",
                     u.not_judged.empty() ? u.failure.substr(0, u.failure.find('\n')) : u.not_judged});
