@@ -54,10 +54,7 @@ struct Entrant {
 std::string adapter(const std::string& file) { return shell_quote(fs::absolute(default_adapter(file)).string()); }
 
 std::vector<Entrant> entrants() {
-  // xvfb-run -a takes the first free display, racily: certify renders two tests at once, and two
-  // servers on one display fail the second ("bad X server connection"). Each render's search starts
-  // from a display of its own shell's pid.
-  const std::string py = "/usr/bin/python3 ", xvfb = "xvfb-run -a -n $(($$ % 30000 + 100)) -s '-screen 0 2048x2048x24' ";
+  const std::string py = "/usr/bin/python3 ", xvfb = xvfb_run();
   const std::string vtk_ok = "command -v xvfb-run >/dev/null && /usr/bin/python3 -c 'import vtkmodules.vtkRenderingVolumeOpenGL2, numpy'";
   // Node, Debian's Chromium and the npm package, installed by `.ci/setup web`.
   const auto in_browser = [](const std::string& package) {

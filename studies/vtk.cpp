@@ -81,14 +81,16 @@ fs::path default_adapter(const std::string& file) {
 
 fs::path default_vtk_adapter() { return default_adapter("vtk_render.py"); }
 
+std::string xvfb_run() { return "xvfb-run -a -n $(($$ % 30000 + 100)) -s '-screen 0 2048x2048x24 -noreset' "; }
+
 namespace {
 
 using Options = VtkOptions;
 
-// xvfb-run gives each render its own X server; the screen is larger than any image rendered. The
-// adapter times `timed` renders after its first and reports the fastest.
+// Each render under an X server of its own (xvfb_run). The adapter times `timed` renders after its
+// first and reports the fastest.
 std::string adapter_command(const Options& o, const std::string& mapper, int timed = 1) {
-  return "xvfb-run -a -s '-screen 0 2048x2048x24' " + shell_quote(o.python) + " " + shell_quote(fs::absolute(o.adapter).string()) +
+  return xvfb_run() + shell_quote(o.python) + " " + shell_quote(fs::absolute(o.adapter).string()) +
          " --mapper " + mapper + " --timed " + std::to_string(timed) + " {scene} {volume} {image}";
 }
 
@@ -189,8 +191,7 @@ std::vector<Run> refinement_runs(const Options& o, const std::vector<std::string
 }
 
 // Two runs at a time: a mapper render is a second of Python and VTK start-up on one core, and its X
-// server's start-up another second of waiting (the speed runs stay alone). Two `xvfb-run -a` may
-// pick the same display; Debian 12's then tries the next free one.
+// server's start-up another second of waiting (the speed runs stay alone).
 bool execute(const Options& o, std::vector<Run>& runs) {
   const auto describe = [](const Run& r) { return r.renderer + " " + r.refine + " " + r.projection + " " + r.label; };
   return run_experiments(runs, 2, std::cout, describe, [&](const Run& r) {

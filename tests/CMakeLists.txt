@@ -170,25 +170,19 @@ if(VRQUAD_BUILD_STUDIES)
                      ${_certify_script})
   endif()
 
-  # The report card, small (needs `.ci/setup vtk renderers web`: every renderer's row is checked
-  # but ParaView's; the sanitizer build leaves it out, as
+  # The report card, small (needs `.ci/setup vtk renderers web paraview`: every renderer's row is
+  # checked; the sanitizer build leaves it out, as
   # it leaves out the VTK study): vrquad and the independent numpy caster certify clean (the exit
   # status; issue 37), at least five renderers
   # are on the card with their speed, no adapter refused or crashed on a test its capabilities
   # declare, and the findings and figures are in the report.
   if(NOT VRQUAD_SANITIZE)
     set(_card "report_card.csv=^renderer,test,refine,projection,expected_order,observed_order,margin,pass,failure$")
-    # ParaView is not required (`.ci/setup paraview` is not in the test command: pvbatch under
-    # Xvfb sometimes finds no X server while the suite runs, studies/adapters/README.md); where it
-    # is installed its row is on the card but its crashes are not this test's failures.
-    set(_renderers vrquad vtk_fp vtk_gpu vtk_gpu_jitter yt vispy vtkjs niivue)
-    set(_exited "")
+    set(_renderers vrquad vtk_fp vtk_gpu vtk_gpu_jitter yt vispy vtkjs niivue paraview)
     foreach(r ${_renderers})
       list(APPEND _card "report_card.csv=^${r},traversal par," "speed.csv=^${r},.*,[0-9][0-9.e+-]*,[0-9][0-9.e+-]*$"
                         "certify.md=^### ${r} ")
-      list(APPEND _exited "report_card.csv=^${r},.*the renderer exited")
     endforeach()
-    list(JOIN _exited "|" _exited)
     list(APPEND _card "certify.md=^- Read in the source, not isolated by this run"
                       "certify.md=^Verdict: vrquad's renderer certifies clean, and so does the independent numpy caster"
                       "report_card.csv=^numpy,traversal par,.*,true," "certify.md=^### numpy "
@@ -197,7 +191,7 @@ if(VRQUAD_BUILD_STUDIES)
     add_test(NAME study_certify_all
              COMMAND ${_certify} -DOUT=${PROJECT_BINARY_DIR}/test-results/certify/all -DSTATUS=0 "-DFLAGS=--all"
                      "-DFILES=report_card.csv|speed.csv|certify.md|report.html|vrquad/report.html|yt/traversal.png" "-DLINES=${_card}"
-                     "-DABSENT=report_card.csv=^vrquad,.*,false,|report_card.csv=^numpy,.*,false,|${_exited}|report.html=missing image"
+                     "-DABSENT=report_card.csv=^vrquad,.*,false,|report_card.csv=^numpy,.*,false,|report_card.csv=the renderer exited|report.html=missing image"
                      ${_certify_script})
     set_tests_properties(study_certify_all PROPERTIES COST 900 FIXTURES_SETUP certify_all)
   endif()

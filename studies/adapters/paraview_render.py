@@ -251,11 +251,17 @@ def render(args, sc, vol):
     smarts = members(mem, mb, vt(vtkSmartVolumeMapper()), indirect=True)
     if len(smarts) != 1: raise ParaViewFailure(f"{len(smarts)} smart mappers found, expected 1")
     smart = wrap(vtkSmartVolumeMapper, smarts[0])
-    gpu_probe = vtkGPUVolumeRayCastMapper()  # the factory's OpenGL class, for its vtable
-    gpus = [wrap(vtkGPUVolumeRayCastMapper, a) for a in members(mem, smart, vt(gpu_probe))]
-    fps = [wrap(vtkFixedPointVolumeRayCastMapper, a) for a in members(mem, smart, vt(vtkFixedPointVolumeRayCastMapper()))]
-    if len(gpus) != 2 or len(fps) != 1:
-        raise ParaViewFailure(f"found {len(gpus)} GPU and {len(fps)} FP mappers in the smart mapper, expected 2 and 1")
+    gpu_probe, fp_probe = vtkGPUVolumeRayCastMapper(), vtkFixedPointVolumeRayCastMapper()  # for their vtables
+    # The smart mapper's members come first: the words scanned run on past the object, where a
+    # pointer to another mapper turned up in about 1 render in 16 (3 GPU mappers found). Its members
+    # are GPUMapper, GPULowResMapper and RayCastMapper (vtkSmartVolumeMapper.h), in that order.
+    probes = (address(gpu_probe), address(fp_probe))
+    found_gpus = [a for a in members(mem, smart, vt(gpu_probe)) if a not in probes]
+    found_fps = [a for a in members(mem, smart, vt(fp_probe)) if a not in probes]
+    if len(found_gpus) < 2 or len(found_fps) < 1:
+        raise ParaViewFailure(f"found {len(found_gpus)} GPU and {len(found_fps)} FP mappers in the smart mapper, expected 2 and 1")
+    gpus = [wrap(vtkGPUVolumeRayCastMapper, a) for a in found_gpus[:2]]
+    fps = [wrap(vtkFixedPointVolumeRayCastMapper, found_fps[0])]
     fp = fps[0]
     used = RENDER_MODES.get(smart.GetLastUsedRenderMode())
     if used is None: raise ParaViewFailure(f"smart mapper render mode {smart.GetLastUsedRenderMode()}: nothing rendered")
