@@ -16,8 +16,9 @@ from test_web_adapters import scene
 
 ADAPTER = os.path.join(os.path.dirname(__file__), "..", "..", "studies", "adapters", "vtk_render.py")
 PARAVIEW = ["/bin/sh", os.path.join(os.path.dirname(ADAPTER), "paraview_xvfb.sh")]  # as the card runs it
-# A display search of this process's own, as the card's (xvfb-run -a alone races under ctest -j).
-XVFB = ["xvfb-run", "-a", "-n", str(os.getpid() % 30000 + 100), "-s", "-screen 0 2048x2048x24"]
+# The card's X server (studies/vtk.hpp, xvfb_run): a display search of this process's own, and no
+# reset when a client leaves.
+XVFB = ["xvfb-run", "-a", "-n", str(os.getpid() % 30000 + 100), "-s", "-screen 0 2048x2048x24 -noreset"]
 GPU = [*XVFB, "/usr/bin/python3", ADAPTER, "--mapper", "gpu"]
 
 
