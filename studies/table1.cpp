@@ -70,11 +70,13 @@ class Study {
     // Pre-integration as the outer rule costs some 190 evaluations of tau and C per step in long
     // double (its nested Gauss-Legendre, preintegrated.hpp): with an inner rule of order 1 or 2 the
     // error stays above the floor, and the four such pairs refined to n = 2^20 took 36 s each, 60%
-    // of the order study. They stop at n = 2^18: the fitted orders moved from 1 and 2 (five digits,
-    // fitted up to 2^20) to 0.99998 for riemann x preintegrated and not at all for the other three
-    // (the pre-asymptotic bias shrinks like d), and the order study took 62 s instead of 126.
+    // of the order study. They stopped at n = 2^18: the fitted orders moved from 1 and 2 (five
+    // digits, fitted up to 2^20) to 0.99998 for riemann x preintegrated and not at all for the other
+    // three (the pre-asymptotic bias shrinks like d), and the order study took 62 s instead of 126.
+    // There the local orders over the fit were 1 1 and 2 2 to three digits and each such pair still
+    // took 6.8 to 7.5 s, so they stop at n = 2^17.
     preintegrated_plan_ = plan_;
-    preintegrated_plan_.levels = std::min<std::size_t>(o.levels, 19);
+    preintegrated_plan_.levels = std::min<std::size_t>(o.levels, 18);
     stochastic_plan_ = plan_;
     stochastic_plan_.levels = o.stochastic_levels;
     stochastic_plan_.stochastic_skip = o.stochastic_levels > 10 ? o.stochastic_levels - 10 : 2;
