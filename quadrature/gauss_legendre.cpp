@@ -20,7 +20,7 @@ const GaussHalf& half() {
 template <unsigned... M>
 const GaussHalf& half_of(unsigned m, std::integer_sequence<unsigned, M...>) {
   const GaussHalf* out = nullptr;
-  ((m == M + 1 ? (out = &half<M + 1>(), true) : false) || ...);
+  static_cast<void>(((m == M + 1 ? (out = &half<M + 1>(), true) : false) || ...));  // the fold stops at the match
   if (!out) throw std::invalid_argument("vrquad::gauss_legendre_half: m = " + std::to_string(m) + ", not in 1 .. 20");
   return *out;
 }

@@ -16,7 +16,7 @@
 //               declared rule.
 //   grid P      the grid refined by the two-scale relation at d = 0.3/16: the function does not
 //               change, so the error is constant, k = 0 (eq. 30).
-//   pixel P     h halved from 8^2 pixels at d = 0.3/32, consecutive images (eq. 46): the step
+//   pixel P     h halved from 8^2 to 256^2 pixels at d = 0.3/32, consecutive images (eq. 46): the step
 //               error is smooth in the pixel position and cancels between levels; k = 1 (eq. 35).
 //               In perspective the window is narrowed to +-0.25, where every ray leaves through the
 //               back face: with the step tests' +-0.4, where rays near the edges leave by the sides,
@@ -198,6 +198,9 @@ Battery battery(const Options& o) {
       s.width = s.height = 8;
       s.step = 0.3 / 32;
       if (p == Projection::perspective) s.camera.u_lo = s.camera.v_lo = -0.25, s.camera.u_hi = s.camera.v_hi = 0.25;
+      // Six levels, to 256^2 (five with --quick): at five vtk.js's pixel tests passed (0.94, 0.95)
+      // and failed at six (0.75, 0.76), a floor its finest level shows, though the sixth is three
+      // quarters of the test's renders and the catalogue's pixel tests half of its time.
       b.orders.push_back(order_test("pixel " + view, s, Refine::pixel, o.quick ? 5 : 6));
       b.orders.back().options.known_solution = false;
     }

@@ -2,6 +2,7 @@
 // beside the order study's made table1.cpp the build's slowest unit. Each pair is timed one ray at a
 // time (integrate_vri, every level) and, at the level reaching each target, as render() casts the
 // same rays (the packet kernel at the CPU's instruction set).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -68,7 +69,8 @@ class Cost {
       c.steps.push_back(double(n));
       c.seconds.push_back(seconds / double(calls));
       c.error.push_back(std::sqrt(sq / double(seeds)));
-      if (c.error.back() < 1e-10 || c.seconds.back() > 0.25) break;  // every target reached, or too slow
+      if (c.error.back() < 1e-10 || c.seconds.back() > slowest) break;  // every target reached, or too slow
+      if (out_of_reach<I, O>(n, max_level, c.seconds.back(), c.error.back())) break;
     }
     // The same rays as render() casts them, at the first n reaching each target: the packet kernel
     // on this CPU's instruction set where render_vectorized says so (Curve::kernel names it, render_kernel).
@@ -103,7 +105,9 @@ class Cost {
     os << "\nWhat accuracy costs (double precision, D = " << length_
        << "): seconds per ray at the first n = 2^j whose error (RMS over 8 seeds if stochastic)\n"
        << "is at or below the target, one ray at a time and as render() casts it (kernel: the packet kernel's\n"
-       << "instruction set, " << rays_per_frame << " rays a frame); empty: not reached by n = 2^" << (quick_ ? 16 : 20) << "\n";
+       << "instruction set, " << rays_per_frame << " rays a frame); empty: not reached by n = 2^" << (quick_ ? 16 : 20)
+       << " within " << slowest << " s a ray,\n"
+       << "nor within reach there at the pair's expected order + 1/2 (where a curve stops)\n";
     const Row header{"inner", "outer", "1e-3 [s]", "1e-6 [s]", "1e-9 [s]", "kernel", "render 1e-3 [s]", "render 1e-6 [s]",
                      "render 1e-9 [s]"};
     print_table(os, header, rows);
@@ -111,7 +115,8 @@ class Cost {
           "below the target (RMS over 8 seeds for stochastic rules), one ray at a time (`integrate_vri`) and as `render()` "
           "casts the same rays (`kernel`: the packet kernel's instruction set, or one ray; " + std::to_string(rays_per_frame) +
           " rays a frame, s = z, tau = cos s, C = sin s); empty: not reached by n = 2^" + std::to_string(quick_ ? 16 : 20) +
-          ".\n\n" + markdown_table(header, rows) + "\n![cost](cost.png)\n";
+          " within " + num(slowest, 2) + " s a ray, nor within reach there at the pair's expected order + 1/2 (where a "
+          "curve stops).\n\n" + markdown_table(header, rows) + "\n![cost](cost.png)\n";
     write_csv(out_ / "cost.csv",
               {"inner", "outer", "seconds_to_1e-3", "seconds_to_1e-6", "seconds_to_1e-9", "kernel", "render_seconds_to_1e-3",
                "render_seconds_to_1e-6", "render_seconds_to_1e-9"},
@@ -133,6 +138,22 @@ class Cost {
 
  private:
   static constexpr double targets[] = {1e-3, 1e-6, 1e-9};
+  static constexpr double slowest = 0.25;  // seconds a ray: past it a curve stops
+  // Whether the next target below `error` cannot be reached by n = 2^max_level within `slowest`
+  // seconds a ray, even if the error fell from here at the pair's order k plus 1/2 (its expected
+  // order, the ray's s = z being linear): from n, the target needs n (error / target)^{1/(k + 1/2)}
+  // steps, and the time grows with n. Of the 43 s the curves took to the caps alone, 34 s went
+  // to levels past the last target they reached (2026-12-24), nearly all of it stochastic pairs,
+  // whose errors fall at 1/2 and 3/2.
+  template <class I, class O>
+  static bool out_of_reach(std::size_t n, std::size_t max_level, double seconds, double error) {
+    constexpr double k = expected_order<I, O, ExactExp>(true);
+    if (!std::isfinite(k)) return false;
+    const double* next = std::find_if(std::begin(targets), std::end(targets), [&](double t) { return t < error; });
+    if (next == std::end(targets)) return false;
+    const double growth = std::pow(error / *next, 1 / (k + 0.5));
+    return double(n) * growth > std::ldexp(1.0, int(max_level)) || seconds * growth > slowest;
+  }
   static constexpr std::size_t rays_per_frame = packet::lanes;  // one packet
   struct Curve {
     std::string inner, outer;
