@@ -41,7 +41,8 @@
 //               Under --seeds each of the two is the mean of the N seeds' images, beside the step
 //               test's mean at d, and the tolerance grows by the difference of two means' noise:
 //               5 sqrt(2 / N) sigma, sigma the step test's largest per-pixel standard deviation at d
-//               (5 standard deviations: 6e-4 of a chance that one of 1024 values passes it by noise).
+//               (5 standard deviations: 1.2e-3 of a chance that one of the 2048 values compared,
+//               scaled and resampled, passes it by noise).
 // P is parallel and perspective. Detection rule, the mutation study's: an order test fails when
 // |k - k_expected| > 0.15 over the finest four levels.
 //

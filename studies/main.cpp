@@ -53,7 +53,7 @@ void add_table1(CLI::App& app, int& result) {
   cmd->add_option("--length", o->length, "Ray length D (0 < D <= pi/2 keeps tau = cos s >= 0)")
       ->capture_default_str()
       ->check(CLI::Range(1e-3, 1.5707963267948966));
-  cmd->add_option("--levels", o->levels, "Deterministic rules: steps n = 2^0 .. 2^(levels-1) (at most 2^18 with pre-integration as outer rule)")
+  cmd->add_option("--levels", o->levels, "Deterministic rules: steps n = 2^0 .. 2^(levels-1) (at most 2^17 with pre-integration as outer rule)")
       ->capture_default_str()
       ->check(CLI::Range(4, 24));
   cmd->add_option("--stochastic-levels", o->stochastic_levels, "Stochastic rules: n = 2^0 .. 2^(levels-1)")

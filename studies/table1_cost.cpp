@@ -106,8 +106,8 @@ class Cost {
        << "): seconds per ray at the first n = 2^j whose error (RMS over 8 seeds if stochastic)\n"
        << "is at or below the target, one ray at a time and as render() casts it (kernel: the packet kernel's\n"
        << "instruction set, " << rays_per_frame << " rays a frame); empty: not reached by n = 2^" << (quick_ ? 16 : 20)
-       << " within " << slowest << " s a ray,\n"
-       << "nor within reach there at the pair's expected order + 1/2 (where a curve stops)\n";
+       << " nor by the level where a ray first takes over " << slowest << " s\n"
+       << "(a curve stops there, or where even the pair's expected order + 1/2 would not reach its next target)\n";
     const Row header{"inner", "outer", "1e-3 [s]", "1e-6 [s]", "1e-9 [s]", "kernel", "render 1e-3 [s]", "render 1e-6 [s]",
                      "render 1e-9 [s]"};
     print_table(os, header, rows);
@@ -115,8 +115,8 @@ class Cost {
           "below the target (RMS over 8 seeds for stochastic rules), one ray at a time (`integrate_vri`) and as `render()` "
           "casts the same rays (`kernel`: the packet kernel's instruction set, or one ray; " + std::to_string(rays_per_frame) +
           " rays a frame, s = z, tau = cos s, C = sin s); empty: not reached by n = 2^" + std::to_string(quick_ ? 16 : 20) +
-          " within " + num(slowest, 2) + " s a ray, nor within reach there at the pair's expected order + 1/2 (where a "
-          "curve stops).\n\n" + markdown_table(header, rows) + "\n![cost](cost.png)\n";
+          " nor by the level where a ray first takes over " + num(slowest, 2) + " s (a curve stops there, or where even the "
+          "pair's expected order + 1/2 would not reach its next target).\n\n" + markdown_table(header, rows) + "\n![cost](cost.png)\n";
     write_csv(out_ / "cost.csv",
               {"inner", "outer", "seconds_to_1e-3", "seconds_to_1e-6", "seconds_to_1e-9", "kernel", "render_seconds_to_1e-3",
                "render_seconds_to_1e-6", "render_seconds_to_1e-9"},
@@ -138,21 +138,22 @@ class Cost {
 
  private:
   static constexpr double targets[] = {1e-3, 1e-6, 1e-9};
-  static constexpr double slowest = 0.25;  // seconds a ray: past it a curve stops
-  // Whether the next target below `error` cannot be reached by n = 2^max_level within `slowest`
-  // seconds a ray, even if the error fell from here at the pair's order k plus 1/2 (its expected
-  // order, the ray's s = z being linear): from n, the target needs n (error / target)^{1/(k + 1/2)}
-  // steps, and the time grows with n. Of the 43 s the curves took to the caps alone, 34 s went
-  // to levels past the last target they reached (2026-12-24), nearly all of it stochastic pairs,
-  // whose errors fall at 1/2 and 3/2.
+  static constexpr double slowest = 0.25;  // seconds a ray: the first level past it is a curve's last
+  // Whether the next target below `error` is out of the curve's reach, even if the error fell from
+  // n on at the pair's order k plus 1/2 (its expected order, the ray's s = z being linear): the
+  // target then needs n (error / target)^{1/(k + 1/2)} steps, first met at a power of two m, and
+  // the curve renders m only if m <= 2^max_level and the level before it, m / 2, took at most
+  // `slowest` (its time grows with n). Of the 43 s the curves took to those caps alone, 34 s went
+  // to levels past the last target they reached (2026-12-24), nearly all stochastic pairs, whose
+  // errors fall at 1/2 and 3/2.
   template <class I, class O>
   static bool out_of_reach(std::size_t n, std::size_t max_level, double seconds, double error) {
     constexpr double k = expected_order<I, O, ExactExp>(true);
     if (!std::isfinite(k)) return false;
     const double* next = std::find_if(std::begin(targets), std::end(targets), [&](double t) { return t < error; });
     if (next == std::end(targets)) return false;
-    const double growth = std::pow(error / *next, 1 / (k + 0.5));
-    return double(n) * growth > std::ldexp(1.0, int(max_level)) || seconds * growth > slowest;
+    const double m = std::exp2(std::ceil(std::log2(double(n) * std::pow(error / *next, 1 / (k + 0.5)))));
+    return m > std::ldexp(1.0, int(max_level)) || seconds * (m / 2) / double(n) > slowest;
   }
   static constexpr std::size_t rays_per_frame = packet::lanes;  // one packet
   struct Curve {

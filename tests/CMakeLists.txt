@@ -109,7 +109,7 @@ if(VRQUAD_BUILD_STUDIES)
     add_test(NAME certify_defect_JHS
              COMMAND ${_certify} -DOUT=${PROJECT_BINARY_DIR}/test-results/certify/defect_JHS -DSTATUS=1
                      "-DFLAGS=--seeds=8|--no-catalogue|--image-format=raw|--without=shading,grid,pixel,cell,units|--rules=riemann,jittered|--renderer=$<TARGET_FILE:vrquad> render --defect JHS {scene} -o {image}"
-                     "-DLINES=certify.csv=^step par jittered,step,.* bias 0[.][0-9]* [^,]*,0.15,-[0-9.]*,false,$|certify.csv=^step par riemann,step,.*,true,$" ${_certify_script})
+                     "-DLINES=certify.csv=^step par jittered,step,.* bias [0-9.]* [^,]*,0.15,-[0-9.]*,false,$|certify.csv=^step par riemann,step,.*,true,$" ${_certify_script})
   endif()
   # Each catalogued defect driven through the protocol (`vrquad render --defect`) fails a test by
   # its measured order or traversal (a failure column left empty: not a renderer failure). The

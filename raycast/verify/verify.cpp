@@ -205,8 +205,8 @@ VerifyResult fit_mean_of_seeds(const Scene& scene, const VerifyOptions& o, const
   const int channels = o.all_channels ? 4 : 1;
   const Image& truth = *o.truth;  // step and grid: one image for every level (verify made it)
   // The mean image, the spread and the squared bias's estimate over the seeds in `use` (a mask over
-  // 0 .. n - 1). B^2's standard error is over pixels, whose seeds' noise is independent (a pixel's
-  // channels share theirs, so they are summed first).
+  // 0 .. n - 1), with B^2's standard error over pixels (a pixel's channels share their noise, so
+  // they are summed first).
   struct Moments {
     double spread = 0, bias2 = 0, bias2_error = 0;
   };
@@ -251,6 +251,16 @@ VerifyResult fit_mean_of_seeds(const Scene& scene, const VerifyOptions& o, const
       spread_without[s][i] = without.spread;
       bias2_without[s][i] = without.bias2;
       error_without[s][i] = max_difference(mean, truth, o.all_channels);
+    }
+    // B^2's standard error is the larger of the two estimates: over pixels it has many degrees of
+    // freedom but assumes independent pixels (a renderer may share its jitter between them) and
+    // counts the bias's own variation between pixels as noise; the jackknife over the seeds
+    // assumes neither but has n - 1 degrees of freedom.
+    if (n >= 3) {
+      double mean = 0, squares = 0;
+      for (std::size_t s = 0; s < n; ++s) mean += bias2_without[s][i] / double(n);
+      for (std::size_t s = 0; s < n; ++s) squares += (bias2_without[s][i] - mean) * (bias2_without[s][i] - mean);
+      out.levels.back().bias2_error = std::max(out.levels.back().bias2_error, std::sqrt(double(n - 1) / double(n) * squares));
     }
   }
   VerifyOptions one = o;
@@ -299,8 +309,10 @@ VerifyResult fit_mean_of_seeds(const Scene& scene, const VerifyOptions& o, const
     out.pass = out.pass && spread_ok;
   }
   if (std::isfinite(out.expected_bias)) {
-    // The fitted levels whose bias shows above its noise, in every leave-one-out mean too (3
-    // standard errors: one in 740 of a bias-free level's estimates, from noise alone).
+    // The fitted levels whose bias shows above its noise (3 standard errors: about one in 740 of a
+    // bias-free level's estimates if they were normal; they are skewed, chi-square-like, and more
+    // often above with few pixels) and whose leave-one-out estimates are positive (the jackknife
+    // takes their square roots).
     constexpr double significance = 3;
     std::vector<double> rb, b;
     std::vector<std::vector<double>> b_loo(n);

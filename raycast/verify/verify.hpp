@@ -59,7 +59,8 @@ struct VerifyOptions {
   // With them the bias, the mean error with the seeds' noise taken out: per level the mean over
   // pixels and checked channels of (M - F)^2 - S^2 / N (S^2 the sample variance over the N seeds),
   // an unbiased estimate of the squared bias b^2 since E (M - F)^2 = b^2 + sigma^2 / N. Where it
-  // lies above three of its standard errors (over pixels) at two or more fitted levels, the order
+  // lies above three of its standard errors (the larger of one over pixels and the jackknife's
+  // over the seeds) at two or more fitted levels, the order
   // of sqrt(B^2) must be at least expected_bias (default expected_bias_order, render.hpp) less
   // tolerance and its jackknife interval: a bias that shrinks more slowly than the rule's (a jitter
   // over part of a step) fails, one below the noise of N seeds passes, as no evidence of one. The

@@ -254,7 +254,7 @@ def render(args, sc, vol):
     gpu_probe, fp_probe = vtkGPUVolumeRayCastMapper(), vtkFixedPointVolumeRayCastMapper()  # for their vtables
     # The smart mapper's members come first: the words scanned run on past the object, where a
     # pointer to another mapper turned up in about 1 render in 16 (3 GPU mappers found). Its members
-    # are GPUMapper, GPULowResMapper and RayCastMapper (vtkSmartVolumeMapper.h), in that order.
+    # are GPULowResMapper, GPUMapper and RayCastMapper (vtkSmartVolumeMapper.h), in that order.
     probes = (address(gpu_probe), address(fp_probe))
     found_gpus = [a for a in members(mem, smart, vt(gpu_probe)) if a not in probes]
     found_fps = [a for a in members(mem, smart, vt(fp_probe)) if a not in probes]

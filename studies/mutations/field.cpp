@@ -37,7 +37,7 @@ std::vector<Defect> jitter_defects() {
       {"JHS", "Jittered rule drawing its point over the first half of each step", "jitter", "", "",
        "a deterministic scene has no jittered rule",
        [](const Scene& s) {
-         if (s.rules != jittered) return render(s);  // the defect is in the jittered rule: the rest is vrquad's
+         if (s.rules != jittered) return render(s);  // only jittered/jittered/exp carries it: the rest is vrquad's
          return render_image<HalfStepJittered, HalfStepJittered, ExactExp>(s, HalfStepJittered(s.seed), HalfStepJittered(s.seed));
        },
        true},

@@ -355,7 +355,7 @@ TEST_CASE("The mean of seeds finds a bias that shrinks too slowly with the noise
   o.tolerance = 0.15;
   CHECK(std::isnan(expected_bias_order(xyz_scene("riemann"), 3)));
   CHECK(expected_bias_order(rule, 3) == 2);
-  Scene start = xyz_scene("riemann");
+  Scene start = xyz_scene("trapezoid");  // order 2, capped at 1 by the skip's mean d / 2
   start.effects.jitter_start = true;
   CHECK(expected_bias_order(start, 3) == 1);
 
