@@ -65,7 +65,20 @@ Volume read_nrrd(const fs::path& file, double max_samples) {
   if (!fs::exists(file, ec)) throw io_error("no such file");
   if (!fs::is_regular_file(file, ec)) throw io_error("not a regular file");
   errno = 0;
-  if (!std::ifstream(file, std::ios::binary)) throw io_error(std::string("cannot open: ") + std::strerror(errno));
+  std::ifstream header(file, std::ios::binary);
+  if (!header) throw io_error(std::string("cannot open: ") + std::strerror(errno));
+  // Teem 1.12 formats its error messages into a fixed buffer of about 1 KB without a bound (biff's
+  // _biffMsgAddVL), quoting the header line it rejects: a longer line overflowed the stack (the
+  // NRRD fuzzer's crash, a 1 KB "type:" line). The header's lines, up to the blank line that ends
+  // it, are held to 512 bytes before Teem reads them.
+  {
+    constexpr std::size_t longest = 512;
+    std::string line;
+    while (std::getline(header, line) && !line.empty())
+      if (line.size() > longest)
+        throw bad("a header line of " + std::to_string(line.size()) + " bytes, more than " + std::to_string(longest) +
+                  " (\"" + line.substr(0, 40) + "...\")");
+  }
   // The header alone first: its sizes decide how much Teem allocates for the data, so a hostile
   // header (sizes of 1e6 per axis) is refused before anything is allocated.
   {

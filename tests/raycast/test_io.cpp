@@ -351,6 +351,16 @@ TEST_CASE("Truncated NRRD data is rejected", "[io][nrrd]") {
   CHECK_THROWS_WITH(vrquad::read_nrrd(file), Contains("cut.nrrd"));
 }
 
+TEST_CASE("An NRRD header line too long for Teem's error buffer is refused before Teem reads it", "[io][nrrd]") {
+  // The fuzzer's crash (tests/fuzz/corpus/nrrd/overflow_long_type_line.nrrd): Teem quoted a 1 KB
+  // "type:" line in an error formatted into a fixed buffer, and overflowed the stack.
+  Scratch scratch;
+  const auto file = scratch / "long.nrrd";
+  std::ofstream(file, std::ios::binary) << "NRRD0004\ntype: doubl" << std::string(1000, 'f') << "\ndimension: 3\n\n";
+  CHECK_THROWS_AS(vrquad::read_nrrd(file), std::invalid_argument);
+  CHECK_THROWS_WITH(vrquad::read_nrrd(file), Contains("more than 512"));
+}
+
 TEST_CASE("An NRRD claiming more data than its file can hold is refused before allocating", "[io][nrrd]") {
   // The fuzzer's case: 2 x 2 x 2e8 doubles (6.4 GB) claimed by a file of a hundred bytes, under
   // max_grid_samples; Teem would allocate all of it before reading the data.
