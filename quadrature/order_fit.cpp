@@ -125,6 +125,14 @@ void check_seeds(std::size_t seeds, double confidence, const char* who) {
 }
 }  // namespace
 
+double jackknife_standard_error(std::span<const double> leave_one_out) {
+  const double n = static_cast<double>(leave_one_out.size());
+  double mean = 0, ss = 0;
+  for (const double x : leave_one_out) mean += x / n;
+  for (const double x : leave_one_out) ss += (x - mean) * (x - mean);
+  return std::sqrt((n - 1) / n * ss);
+}
+
 JackknifeOrderFit fit_order_jackknife(std::span<const double> r, std::span<const double> full,
                                       const std::vector<std::vector<double>>& leave_one_out, double confidence) {
   check_seeds(leave_one_out.size(), confidence, "fit_order_jackknife");
@@ -133,14 +141,9 @@ JackknifeOrderFit fit_order_jackknife(std::span<const double> r, std::span<const
   out.seeds = leave_one_out.size();
   out.fit = fit_order(r, full);
   std::vector<double> k;
-  double mean = 0;
-  for (const auto& e : leave_one_out) mean += k.emplace_back(fit_order(r, e).order);
-  const double n = static_cast<double>(out.seeds);
-  mean /= n;
-  double ss = 0;
-  for (const double x : k) ss += (x - mean) * (x - mean);
-  out.standard_error = std::sqrt((n - 1) / n * ss);
-  out.half_width = t_quantile(confidence, n - 1) * out.standard_error;
+  for (const auto& e : leave_one_out) k.push_back(fit_order(r, e).order);
+  out.standard_error = jackknife_standard_error(k);
+  out.half_width = t_quantile(confidence, static_cast<double>(out.seeds) - 1) * out.standard_error;
   return out;
 }
 

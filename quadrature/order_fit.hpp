@@ -63,6 +63,9 @@ StochasticOrderFit fit_order_over_seeds(std::span<const double> r, const std::ve
 // The Efron-Stein bound makes the jackknife variance conservative (biased upward) for any symmetric
 // statistic; a maximum over pixels, as verify's, is not smooth, and its intervals are wide (studies/README,
 // "Stochastic renderers").
+// The jackknife standard error of a statistic from its N leave-one-out values:
+// sqrt((N - 1)/N sum_s (x_(s) - mean x_(.))^2).
+double jackknife_standard_error(std::span<const double> leave_one_out);
 struct JackknifeOrderFit {
   OrderFit fit;
   double standard_error = 0;

@@ -257,10 +257,9 @@ VerifyResult fit_mean_of_seeds(const Scene& scene, const VerifyOptions& o, const
     // counts the bias's own variation between pixels as noise; the jackknife over the seeds
     // assumes neither but has n - 1 degrees of freedom.
     if (n >= 3) {
-      double mean = 0, squares = 0;
-      for (std::size_t s = 0; s < n; ++s) mean += bias2_without[s][i] / double(n);
-      for (std::size_t s = 0; s < n; ++s) squares += (bias2_without[s][i] - mean) * (bias2_without[s][i] - mean);
-      out.levels.back().bias2_error = std::max(out.levels.back().bias2_error, std::sqrt(double(n - 1) / double(n) * squares));
+      std::vector<double> without(n);
+      for (std::size_t s = 0; s < n; ++s) without[s] = bias2_without[s][i];
+      out.levels.back().bias2_error = std::max(out.levels.back().bias2_error, jackknife_standard_error(without));
     }
   }
   VerifyOptions one = o;
