@@ -1,7 +1,8 @@
 #pragma once
 // Lane types: the real type of integrate_vri may be a packet of N independent rays (Lanes<N>), so
 // that every rule, transmittance and summation policy runs on N rays at once through the same code
-// it runs on one ray with. A scalar (double, long double) is the case of one lane.
+// it runs on one ray with. A scalar (double, long double) is the case of one lane. A packet's lanes
+// are doubles, or floats (Lanes<N, Tag, float>: the float32 kernel, twice the lanes per register).
 //
 // Lanes are the compiler's generic vectors (GCC and Clang vector_size) and contain no intrinsics:
 // inlined into a function compiled for an ISA, each operation becomes that ISA's vector
@@ -23,15 +24,15 @@
 
 namespace vrquad {
 
-template <std::size_t N, class Tag = void>
+template <std::size_t N, class Tag = void, class T = double>
 struct Lanes;
 
 template <class T>
 inline constexpr bool is_lanes_v = false;
-template <std::size_t N, class Tag>
-inline constexpr bool is_lanes_v<Lanes<N, Tag>> = true;
+template <std::size_t N, class Tag, class T>
+inline constexpr bool is_lanes_v<Lanes<N, Tag, T>> = true;
 
-// The real types integrate_vri works in: a floating-point scalar or a packet of doubles.
+// The real types integrate_vri works in: a floating-point scalar or a packet of doubles or floats.
 template <class T>
 concept LaneReal = std::floating_point<T> || is_lanes_v<T>;
 
@@ -39,20 +40,23 @@ concept LaneReal = std::floating_point<T> || is_lanes_v<T>;
 inline constexpr std::size_t max_lanes = 16;
 
 namespace detail {
-// GCC's and Clang's generic vectors of W doubles, W the width of one vector register of the ISA the
-// lanes are compiled for (Tag::register_doubles, 2 (SSE2) if Tag does not say): the compiler turns
-// each operation into one instruction of the function it ends up in, so one source serves every
-// ISA without intrinsics. (Wider generic vectors are split again by the compiler, but their
-// comparisons and selects one element at a time.) A comparison gives a vector of 64-bit integers,
-// 0 or -1.
-template <std::size_t W>
+// GCC's and Clang's generic vectors of W elements T (double or float), W the width of one vector
+// register of the ISA the lanes are compiled for (Tag::register_doubles, 2 (SSE2) if Tag does not
+// say, times 2 for floats): the compiler turns each operation into one instruction of the function
+// it ends up in, so one source serves every ISA without intrinsics. (Wider generic vectors are
+// split again by the compiler, but their comparisons and selects one element at a time.) A
+// comparison gives a vector of integers of T's width, 0 or -1.
+template <class T, std::size_t W>
 struct LaneVector {
-  using type __attribute__((vector_size(W * sizeof(double)))) = double;
+  using type __attribute__((vector_size(W * sizeof(T)))) = T;
 };
-template <std::size_t W>
-using lane_vector_t = typename LaneVector<W>::type;
-template <std::size_t W>
-using lane_mask_t = decltype(lane_vector_t<W>{} < lane_vector_t<W>{});
+template <class T, std::size_t W>
+using lane_vector_t = typename LaneVector<T, W>::type;
+template <class T, std::size_t W>
+using lane_mask_t = decltype(lane_vector_t<T, W>{} < lane_vector_t<T, W>{});
+// The integer of T's width that the mask's and the bit tricks' vectors hold.
+template <class T>
+using lane_int_t = std::conditional_t<sizeof(T) == 8, std::int64_t, std::int32_t>;
 // A comparison's mask as an integer vector the compiler may not look through. GCC 12 folds
 // (a < b) | (c < d), and the lane reductions, into one bitwise operation on the comparisons
 // themselves, typed as the baseline ISA's masks (the lane operators are defined outside the per-ISA
@@ -74,6 +78,10 @@ constexpr std::size_t register_doubles() {
   if constexpr (requires { Tag::register_doubles; }) return Tag::register_doubles;
   else return 2;
 }
+template <class Tag, class T>
+constexpr std::size_t register_lanes() {
+  return register_doubles<Tag>() * sizeof(double) / sizeof(T);
+}
 // std::round (half away from zero) and std::ceil for one lane, by truncation, which is exact below
 // 2^52 (every larger double is an integer). The sign of a zero result is not kept.
 inline double round_lane(double x) {
@@ -90,11 +98,11 @@ inline double ceil_lane(double x) {
 }
 }  // namespace detail
 
-template <std::size_t N, class Tag>
+template <std::size_t N, class Tag, class T = double>
 struct LaneMask {
-  static constexpr std::size_t W = detail::register_doubles<Tag>(), C = N / W;
+  static constexpr std::size_t W = detail::register_lanes<Tag, T>(), C = N / W;
   static_assert(N % W == 0);
-  detail::lane_mask_t<W> m[C];
+  detail::lane_mask_t<T, W> m[C];
   friend LaneMask operator!(const LaneMask& a) {
     LaneMask r;
     for (std::size_t c = 0; c < C; ++c) r.m[c] = ~a.m[c];
@@ -136,41 +144,65 @@ struct LaneMask {
   friend bool all(const LaneMask& a) { return !any(!a); }
 
  private:
-  static bool reduce_any(const detail::lane_mask_t<W>& bits) {
+  static bool reduce_any(const detail::lane_mask_t<T, W>& bits) {
     if constexpr (requires { { Tag::any(bits) } -> std::same_as<bool>; }) {
       return Tag::any(bits);
     } else {
-      std::int64_t r = 0;
+      detail::lane_int_t<T> r = 0;
       for (std::size_t k = 0; k < W; ++k) r |= bits[k];
       return r != 0;
     }
   }
 };
 
-// N lanes as N / W registers of W doubles.
-template <std::size_t N, class Tag>
+// N lanes of T (double or float) as N / W registers of W elements.
+template <std::size_t N, class Tag, class T>
 struct Lanes {
   static_assert(N >= 1 && N <= max_lanes);
-  static constexpr std::size_t W = detail::register_doubles<Tag>(), C = N / W;
-  // More than one register, so that a Lanes is passed in memory by value, on every ISA alike.
-  static_assert(C >= 2 && N % W == 0);
-  using Mask = LaneMask<N, Tag>;
-  using Vector = detail::lane_vector_t<W>;
-  using Bits = detail::lane_mask_t<W>;
+  static_assert(std::is_same_v<T, double> || std::is_same_v<T, float>);
+  static constexpr std::size_t W = detail::register_lanes<Tag, T>(), C = N / W;
+  static_assert(N % W == 0);
+  using Mask = LaneMask<N, Tag, T>;
+  using Vector = detail::lane_vector_t<T, W>;
+  using Bits = detail::lane_mask_t<T, W>;
+  using Int = detail::lane_int_t<T>;
   Vector v[C];
 
   Lanes() = default;  // uninitialized, as a double is
+  // A Lanes must be passed in memory by value on every ISA alike: a function left out of line and
+  // compiled for the baseline would otherwise expect in a register what an AVX-512 caller passes
+  // in memory, or the reverse. Two registers or more are so by their size; one register (16 floats
+  // in one AVX-512 register) by a copy constructor of its own, which the ABI passes by reference.
+  // (Inlined, as the kernel's lanes are, it is the plain copy.)
+  Lanes(const Lanes&) requires(C >= 2) = default;
+  Lanes(const Lanes& o) requires(C == 1) : v{o.v[0]} {}
+  Lanes& operator=(const Lanes&) = default;
   Lanes(double x) {   // NOLINT(google-explicit-constructor): a constant in every lane
-    for (std::size_t c = 0; c < C; ++c) v[c] = Vector{} + x;
+    for (std::size_t c = 0; c < C; ++c) v[c] = Vector{} + T(x);
   }
+  // From and to doubles (converted to T and back), and from and to T.
   static Lanes load(const double* p) {
+    Lanes r;
+    if constexpr (std::is_same_v<T, double>) {
+      __builtin_memcpy(r.v, p, sizeof r.v);
+    } else {
+      for (std::size_t k = 0; k < N; ++k) r.v[k / W][k % W] = T(p[k]);
+    }
+    return r;
+  }
+  void store(double* p) const {
+    if constexpr (std::is_same_v<T, double>) __builtin_memcpy(p, v, sizeof v);
+    else
+      for (std::size_t k = 0; k < N; ++k) p[k] = double(v[k / W][k % W]);
+  }
+  static Lanes load(const float* p) requires std::is_same_v<T, float> {
     Lanes r;
     __builtin_memcpy(r.v, p, sizeof r.v);
     return r;
   }
-  void store(double* p) const { __builtin_memcpy(p, v, sizeof v); }
-  double operator[](std::size_t k) const { return v[k / W][k % W]; }
-  void set(std::size_t k, double x) { v[k / W][k % W] = x; }
+  void store(float* p) const requires std::is_same_v<T, float> { __builtin_memcpy(p, v, sizeof v); }
+  T operator[](std::size_t k) const { return v[k / W][k % W]; }
+  void set(std::size_t k, double x) { v[k / W][k % W] = T(x); }
 
 // Every operation is a loop over the registers with the vector expression written out: a function
 // taking or returning a bare vector would have a different ABI out of line on each ISA.
@@ -204,12 +236,18 @@ struct Lanes {
   friend Lanes select(const Mask& m, const Lanes& a, const Lanes& b) { VRQUAD_LANE_EACH(m.m[c] ? a.v[c] : b.v[c]); }
   friend Lanes exp(const Lanes& a) {
     Lanes r;
-    for (std::size_t c = 0; c < C; ++c) exp_lanes(a.v[c], r.v[c]);
+    for (std::size_t c = 0; c < C; ++c) {
+      if constexpr (std::is_same_v<T, float>) expf_lanes(a.v[c], r.v[c]);
+      else exp_lanes(a.v[c], r.v[c]);
+    }
     return r;
   }
   friend Lanes log(const Lanes& a) {
     Lanes r;
-    for (std::size_t c = 0; c < C; ++c) log_lanes(a.v[c], r.v[c]);
+    for (std::size_t c = 0; c < C; ++c) {
+      if constexpr (std::is_same_v<T, float>) logf_lanes(a.v[c], r.v[c]);
+      else log_lanes(a.v[c], r.v[c]);
+    }
     return r;
   }
   // log(1 + x) by Goldberg's correction: with u = 1 + x rounded, x / (u - 1) undoes the rounding of
@@ -220,16 +258,16 @@ struct Lanes {
     const Lanes u = x + Lanes(1.0);
     return select((u == Lanes(1.0)) | (u == Lanes(std::numeric_limits<double>::infinity())), x, log(u) * (x / (u - Lanes(1.0))));
   }
-  friend Lanes abs(const Lanes& a) { VRQUAD_LANE_EACH((Vector)((Bits)a.v[c] & std::numeric_limits<std::int64_t>::max())); }
+  friend Lanes abs(const Lanes& a) { VRQUAD_LANE_EACH((Vector)((Bits)a.v[c] & std::numeric_limits<Int>::max())); }
   // As std::fmin / std::fmax: a NaN operand gives the other one.
   friend Lanes fmin(const Lanes& a, const Lanes& b) { return select((a <= b) | (b != b), a, b); }
   friend Lanes fmax(const Lanes& a, const Lanes& b) { return select((a >= b) | (b != b), a, b); }
 #undef VRQUAD_LANE_EACH
   // Rare (quantization, pre-integration's panel counts): lane by lane.
-  friend Lanes round(const Lanes& a) { return a.each(detail::round_lane); }
+  friend Lanes round(const Lanes& a) { return a.each(detail::round_lane); }  // exact in double for a float too
   friend Lanes ceil(const Lanes& a) { return a.each(detail::ceil_lane); }
-  friend double max_lane(const Lanes& a) {
-    double r = a[0];
+  friend T max_lane(const Lanes& a) {
+    T r = a[0];
     for (std::size_t k = 1; k < N; ++k) r = a[k] > r ? a[k] : r;
     return r;
   }
@@ -297,6 +335,52 @@ struct Lanes {
     out = in == 0.0 ? -inf : out;
     out = in == inf ? inf : out;
   }
+  // The float versions of the two, derived alike for float's 24 bits: |r| <= ln 2 / 2 and the
+  // Taylor polynomial of degree 7 (truncation |r|^8 / 8! < 5.3e-9 < eps_float / 11), n from -151
+  // to 129 as two normal powers of two. Within 2 ulp of std::exp(float) (test_lanes.cpp).
+  static void expf_lanes(const Vector& in, Vector& out) {
+    Vector x = in < -104.0f ? Vector{} - 104.0f : in;
+    x = x > 89.0f ? Vector{} + 89.0f : x;
+    constexpr float shifter = 0x1.8p23f;  // adding it rounds |y| < 2^22 to an integer in the low bits
+    const Vector shifted = x * 0x1.715476p0f + shifter;  // x log2(e) + 1.5 2^23
+    const Vector n = shifted - shifter;
+    const Vector r = (x - n * 0x1.62e4p-1f) - n * 0x1.7f7d1cp-20f;  // ln 2 = hi + lo, hi with 16 bits: n hi exact
+    const Vector r2 = r * r;
+    const Vector a0 = r * (1.0f / 120.0f) + 1.0f / 24.0f, a1 = r * (1.0f / 5040.0f) + 1.0f / 720.0f;
+    const Vector tail = a0 + a1 * r2;  // r^4 / 4! .. r^7 / 7!, over r^4
+    Vector p = tail * r + 1.0f / 6.0f;
+    p = p * r + 0.5f;
+    p = p * r + 1.0f;
+    p = p * r + 1.0f;
+    const Bits k = (Bits)shifted - std::bit_cast<std::int32_t>(shifter);  // n, from the bits
+    const Bits k1 = k >> 1, k2 = k - k1;  // each in [-76, 65]: a normal power of two
+    const Vector s1 = (Vector)((k1 + 127) << 23), s2 = (Vector)((k2 + 127) << 23);
+    out = p * s1 * s2;
+  }
+  // log for floats as log_lanes: R's series to j = 5 (truncation s^12 / 13 < 5e-11 relative, against
+  // s f), a subnormal scaled by 2^25. Within 2 ulp of std::log(float) (test_lanes.cpp).
+  static void logf_lanes(const Vector& in, Vector& out) {
+    const Bits subnormal = in < 0x1p-126f;
+    const Vector x = subnormal ? in * 0x1p25f : in;
+    constexpr std::int32_t root_half = 0x3f3504f3, one = 0x3f800000;  // sqrt(1/2) rounded down, 1
+    const Bits shifted = (Bits)x + (one - root_half);
+    const Bits k = (shifted >> 23) - 127 - (subnormal & 25);
+    const Vector m = (Vector)((shifted & 0x007fffff) + root_half);
+    const Vector f = m - 1.0f;
+    const Vector half_f2 = 0.5f * f * f;
+    const Vector s = f / (2.0f + f);
+    const Vector z = s * s;
+    Vector R = Vector{} + 2.0f / 11.0f;
+    for (int j = 4; j >= 1; --j) R = R * z + 2.0f / float(2 * j + 1);
+    R = R * z;
+    const Vector kd = __builtin_convertvector(k, Vector);  // |k| < 2^8: exact
+    const Vector r = kd * 0x1.62e4p-1f + (f - (half_f2 - (s * (half_f2 + R) + kd * 0x1.7f7d1cp-20f)));
+    const Vector inf = Vector{} + std::numeric_limits<float>::infinity();
+    const Vector nan = Vector{} + std::numeric_limits<float>::quiet_NaN();
+    out = in > 0.0f ? r : nan;
+    out = in == 0.0f ? -inf : out;
+    out = in == inf ? inf : out;
+  }
   template <class F>
   Lanes each(F f) const {
     Lanes r;
@@ -319,17 +403,17 @@ constexpr T max_lane(T x) {
 
 template <class T>
 inline constexpr std::size_t lane_count = 1;
-template <std::size_t N, class Tag>
-inline constexpr std::size_t lane_count<Lanes<N, Tag>> = N;
+template <std::size_t N, class Tag, class T>
+inline constexpr std::size_t lane_count<Lanes<N, Tag, T>> = N;
 
-// The scalar type of one lane: double for packets, the type itself for scalars.
+// The scalar type of one lane: a packet's element type, the type itself for scalars.
 template <class T>
 struct lane_scalar {
   using type = T;
 };
-template <std::size_t N, class Tag>
-struct lane_scalar<Lanes<N, Tag>> {
-  using type = double;
+template <std::size_t N, class Tag, class T>
+struct lane_scalar<Lanes<N, Tag, T>> {
+  using type = T;
 };
 template <class T>
 using lane_scalar_t = typename lane_scalar<T>::type;
@@ -343,8 +427,8 @@ template <std::floating_point T>
 constexpr T lane(const T& x, std::size_t) {
   return x;
 }
-template <std::size_t N, class Tag>
-double lane(const Lanes<N, Tag>& x, std::size_t k) {
+template <std::size_t N, class Tag, class T>
+T lane(const Lanes<N, Tag, T>& x, std::size_t k) {
   return x[k];
 }
 
@@ -361,15 +445,15 @@ void store_lanes(const Real& x, double* p) {
 }
 
 // Per-lane integer counts and random streams of a ray packet: the step counts n are carried as
-// doubles in lanes (exact up to 2^53), a ray's stream id as one 64-bit word per lane.
+// lanes (exact up to 2^53 in doubles, 2^24 in floats), a ray's stream id as one 64-bit word per lane.
 template <class Real>
 using count_t = std::conditional_t<is_lanes_v<Real>, Real, std::size_t>;
 template <class Real>
 struct stream_of {
   using type = std::uint64_t;
 };
-template <std::size_t N, class Tag>
-struct stream_of<Lanes<N, Tag>> {
+template <std::size_t N, class Tag, class T>
+struct stream_of<Lanes<N, Tag, T>> {
   struct type {
     std::uint64_t id[N];
   };
@@ -389,8 +473,8 @@ template <std::floating_point T>
 std::size_t max_count(T n) {
   return static_cast<std::size_t>(n);
 }
-template <std::size_t N, class Tag>
-std::size_t max_count(const Lanes<N, Tag>& n) {
+template <std::size_t N, class Tag, class T>
+std::size_t max_count(const Lanes<N, Tag, T>& n) {
   return static_cast<std::size_t>(max_lane(n));
 }
 

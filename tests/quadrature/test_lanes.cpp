@@ -154,3 +154,66 @@ TEST_CASE("integrate_vri on 16 lanes equals 16 one-ray integrals: outer Riemann 
   using Outers = std::tuple<Riemann, Trapezoid, Simpson, GaussLegendre3>;
   CHECK(test::check_lanes_equal_one_ray<StepRules, Outers, std::tuple<ExactExp>>() == 2 * 7 * 4);
 }
+
+namespace {
+using F = Lanes<16, void, float>;  // four registers of SSE2's four floats
+F from_float(const float (&x)[16]) { return F::load(x); }
+}  // namespace
+
+TEST_CASE("float lanes: exp and log within 2 ulp of std::exp and std::log in float", "[quadrature][lanes]") {
+  // Derived bounds (lanes.hpp, expf_lanes and logf_lanes): truncations below eps_float / 11 and
+  // 5e-11, exact reductions, the last operations rounding once each.
+  Xoshiro256 rng(7);
+  const float eps = std::numeric_limits<float>::epsilon();
+  double worst_exp = 0, worst_log = 0;
+  for (int i = 0; i < 20000; ++i) {
+    float x[16], y[16];
+    for (float& v : x) v = float(-103 + 191 * rng.uniform());  // subnormal to overflow
+    for (float& v : y) v = std::ldexp(float(1 + rng.uniform()), static_cast<int>(-149 + 277 * rng.uniform()));
+    const F e = exp(from_float(x)), l = log(from_float(y));
+    for (std::size_t k = 0; k < 16; ++k) {
+      const float ex = std::exp(x[k]), lx = std::log(y[k]);
+      if (std::isinf(ex)) {
+        REQUIRE(std::isinf(e[k]));
+      } else if (ex < std::numeric_limits<float>::min()) {
+        REQUIRE(std::abs(e[k] - ex) <= 2 * std::numeric_limits<float>::denorm_min() + 2 * eps * ex);
+      } else {
+        worst_exp = std::max(worst_exp, double(std::abs(e[k] - ex)) / (double(ex) * eps));
+      }
+      if (lx != 0) worst_log = std::max(worst_log, double(std::abs(l[k] - lx)) / (std::abs(double(lx)) * eps));
+    }
+  }
+  CHECK(worst_exp <= 2);
+  CHECK(worst_log <= 2);
+  CHECK(exp(F(0.0))[0] == 1);
+  CHECK(exp(F(-HUGE_VAL))[3] == 0);
+  CHECK(std::isinf(exp(F(HUGE_VAL))[7]));
+  CHECK(std::isnan(exp(F(std::nan("")))[1]));
+  CHECK(log(F(1.0))[0] == 0);
+  CHECK(log(F(0.0))[1] == -HUGE_VALF);
+  CHECK(std::isnan(log(F(-1.0))[2]));
+  CHECK(log(F(HUGE_VAL))[4] == HUGE_VALF);
+}
+
+TEST_CASE("float lanes: masks, selects, loads from doubles", "[quadrature][lanes]") {
+  double a[16], b[16];
+  for (int k = 0; k < 16; ++k) a[k] = k + 0.1, b[k] = 15 - k;
+  const F x = F::load(a), y = F::load(b);
+  for (std::size_t k = 0; k < 16; ++k) CHECK(x[k] == float(a[k]));  // converted, rounded to nearest
+  const F m = select(x < y, x, y);
+  for (std::size_t k = 0; k < 16; ++k) CHECK(m[k] == std::min(float(a[k]), float(b[k])));
+  CHECK(any(x > F(15.0)));
+  CHECK(!all(x > F(15.0)));
+  CHECK(abs(F(-2.5))[4] == 2.5f);
+  CHECK(round(F(-2.5))[0] == -3);
+  CHECK(ceil(F(2.25))[0] == 3);
+  double back[16];
+  x.store(back);
+  CHECK(back[3] == double(float(3.1)));
+  static_assert(std::is_same_v<lane_scalar_t<F>, float>);
+}
+
+TEST_CASE("integrate_vri on 16 float lanes equals 16 one-ray integrals in float", "[quadrature][lanes]") {
+  CHECK(test::check_lanes_equal_one_ray<std::tuple<Riemann, Trapezoid, GaussLegendre3, Jittered>, std::tuple<Riemann, Trapezoid>,
+                                        std::tuple<ExactExp>, float>() == 4 * 2 * 2);
+}
