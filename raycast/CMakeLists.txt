@@ -46,8 +46,10 @@ math(EXPR _last "${VRQUAD_INNER_RULES} - 1")
 set(VRQUAD_HWY_DISABLED "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SSE4)")
 set(VRQUAD_HWY_DISABLED ${VRQUAD_HWY_DISABLED} PARENT_SCOPE)  # studies/support/machine.cpp measures the same ISAs
 target_compile_definitions(vrquad_raycast PRIVATE ${VRQUAD_HWY_DISABLED})
-# The rules (indices of StepRules) whose pair with itself has a fused unit: packet::FusedRules.
+# The rules (indices of StepRules) whose pair with itself has a fused unit: packet::FusedRules; and
+# those of them with a float32 unit too: packet::FloatRules.
 set(VRQUAD_FUSED_RULES 0 1 3 5)
+set(VRQUAD_FLOAT_RULES 0 1)
 foreach(rule RANGE ${_last})
   # The one-ray caster's instances with this inner rule (render_rule.hpp), unshaded and shaded, and the packet kernel's
   # with it as outer rule (packet_rule.cpp): with any inner rule through a table (mixed) and, for
@@ -56,17 +58,24 @@ foreach(rule RANGE ${_last})
   if(rule IN_LIST VRQUAD_FUSED_RULES)
     list(APPEND _parts packet packet_shaded)  # the fused unit, and the same shaded
   endif()
+  if(rule IN_LIST VRQUAD_FLOAT_RULES)
+    list(APPEND _parts packet_float)  # the fused unit in floats
+  endif()
   foreach(part ${_parts})
-    string(REGEX REPLACE "_(mixed|shaded)$" "" _source ${part})
+    string(REGEX REPLACE "_(mixed|shaded|float)$" "" _source ${part})
     set(_mixed 0)
     set(_shaded 0)
+    set(_float 0)
     if(part STREQUAL "packet_mixed")
       set(_mixed 1)
     elseif(part MATCHES "_shaded$")
       set(_shaded 1)
+    elseif(part MATCHES "_float$")
+      set(_float 1)
     endif()
     add_library(vrquad_${part}_rule_${rule} OBJECT cast/${_source}_rule.cpp)
     target_compile_definitions(vrquad_${part}_rule_${rule} PRIVATE VRQUAD_INNER_RULE=${rule} VRQUAD_PACKET_MIXED=${_mixed} VRQUAD_SHADED=${_shaded}
+                               VRQUAD_FLOAT=${_float}
                                ${VRQUAD_HWY_DISABLED})
     target_link_libraries(vrquad_${part}_rule_${rule} PRIVATE vrquad::quadrature nlohmann_json::nlohmann_json hwy::hwy vrquad_warnings)
     target_include_directories(vrquad_${part}_rule_${rule} PRIVATE ${VRQUAD_BUILD_INCLUDE})

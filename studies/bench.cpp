@@ -123,6 +123,7 @@ const Row header{"composition", "projection", "isa", "samples_per_s_core", "scal
 struct Measured {
   std::vector<Row> rows;
   std::vector<std::string> findings;
+  std::vector<Row> float_rows;  // the float32 kernel beside the double one
   bool wrong = false;          // a vectorized image left packet.hpp's bound
   double riemann_parallel = 0;  // riemann/riemann/exp's rate in parallel, for the machine's bound
 };
@@ -184,7 +185,33 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
   }
   m.rows.push_back({"plain_loop", to_string(p), "one ray", num(plain_best, 3), num(plain_best, 3), "1", "1"});
   m.rows.insert(m.rows.end(), rows_out.begin(), rows_out.end());
+  // The float32 kernel (Scene::precision), each rule of packet::FloatRules paired with itself,
+  // timed in turns with the same composition in double; its image within packet.hpp's
+  // FloatRoundingBound of the double one (256 cells an axis, rays up to the diagonal, tau = s, C = 1).
+  const FloatRoundingBound bound{256, std::sqrt(3.0), 1, 1, 0, 1};
+  std::get<Grid>(base.field).float_values();  // the grid's float copy, made once, untimed (as the central differences below)
+  for (const std::string rule : {"riemann", "trapezoid"}) {
+    Scene twice = base;
+    twice.rules = parse_composition(rule + "/" + rule + "/exp");
+    Scene once = twice;
+    once.precision = Precision::single_precision;
+    Image double_image, float_image;
+    const std::vector<double> r = rates_in_turns({{&twice, render, &double_image}, {&once, render, &float_image}}, seconds);
+    double worst = 0;
+    for (std::size_t k = 0; k < float_image.data.size(); ++k) worst = std::max(worst, std::abs(float_image.data[k] - double_image.data[k]));
+    if (worst > std::max(bound.intensity(), bound.alpha())) {
+      m.wrong = true;
+      std::cout << "WRONG: " << rule << " float32 " << to_string(p) << ": the float image leaves packet.hpp's FloatRoundingBound\n";
+    }
+    m.float_rows.push_back({to_string(twice.rules), to_string(p), render_kernel(once), num(r[1], 3), num(r[0], 3), num(r[1] / r[0], 3),
+                            num(worst, 3), num(bound.intensity(), 3)});
+    if (rule == "riemann")
+      m.findings.push_back("riemann/riemann/exp " + std::string(to_string(p)) + " in float32: " + num(r[1] / r[0], 3) +
+                           "x the double kernel, the image within " + num(worst, 3) + " of double's");
+  }
 }
+const Row float_header{"composition", "projection", "isa", "float_samples_per_s_core", "double_samples_per_s_core",
+                       "float_over_double", "max_difference", "rounding_bound"};
 
 // What one lane's sample of riemann/riemann/exp costs the packet kernel's AVX-512 code on the bench's
 // parallel scene, counted operation by operation in studies/README ("The machine's bound"; AVX2 and
@@ -249,6 +276,9 @@ int run(const Options& o) {
   for (const Projection p : {Projection::parallel, Projection::perspective}) measure(p, compositions, rows, seconds, m);
   print_table(std::cout, header, m.rows);
   write_csv(o.out / "bench.csv", header, m.rows);
+  std::cout << "\nThe float32 kernel beside the double one (timed in turns):\n";
+  print_table(std::cout, float_header, m.float_rows);
+  write_csv(o.out / "bench_float.csv", float_header, m.float_rows);
   const MachineRates machine = measure_machine();
   const Scene riemann = bench_scene(Projection::parallel, rows);
   std::vector<Row> bound;
@@ -269,6 +299,9 @@ int run(const Options& o) {
                    isa + " (`isa` one ray: render() casts that composition one ray at a time, as the cost tables name it). Scene: 256^3 random node grid, 512 x " +
                    std::to_string(rows) + " rays (the generic caster timed on the middle row), d = 1/1024, tau = s, C = 1.\n\n" +
                    markdown_table(header, m.rows) +
+                   "\nThe float32 kernel (scene key \"precision\": \"float\"), timed in turns with the same composition in double; "
+                   "max_difference is the largest |float - double| over the image, rounding_bound packet.hpp's first-order bound on it.\n\n" +
+                   markdown_table(float_header, m.float_rows) +
                    "\nThe machine's bound on one lane's sample of riemann/riemann/exp in parallel: the kernel's operations per sample "
                    "(counted in studies/README), this core's rates for them (measured now, " + machine.isa + "), and the time each "
                    "takes per sample; the slowest is the bound.\n\n" + (bound.empty() ? std::string("(Not computed here: see the findings.)\n") : markdown_table(bound_header, bound)) +
@@ -279,7 +312,7 @@ int run(const Options& o) {
   std::cout << "\n";
   for (const auto& f : m.findings) std::cout << f << "\n";
   std::cout << (m.wrong ? "FAIL: a vectorized image was wrong" : "every vectorized image within packet.hpp's bound") << " ("
-            << num(run_seconds, 3) << " s); wrote " << (o.out / "bench.csv").string() << ", bound.csv and bench.md\n";
+            << num(run_seconds, 3) << " s); wrote " << (o.out / "bench.csv").string() << ", bench_float.csv, bound.csv and bench.md\n";
   return m.wrong ? 1 : 0;
 }
 

@@ -303,6 +303,15 @@ int run_report_card(const CertifyOptions& o) {
     const auto classes = [&](std::size_t n) { return c.catalogue ? std::to_string(n) : std::string("-"); };
     summary.push_back({e.name, e.what, std::to_string(passed) + " of " + std::to_string(rows.size()), classes(ruled_out),
                        classes(classes_found), classes(unreachable), speed.back()[6], speed.back()[7]});
+    if (e.name == "vrquad" && e.command.empty()) {
+      // vrquad's float32 kernel on the same scene (Scene::precision): what a production renderer's
+      // float buys in speed; what it costs in accuracy is vrquad stability's kernel floor.
+      Scene f = s;
+      f.precision = Precision::single_precision;
+      const double float_seconds = render_seconds(o, e, f, why), float_rate = samples / float_seconds;
+      speed.push_back({"vrquad float32", speed.back()[1], speed.back()[2], speed.back()[3], speed.back()[4], num(float_seconds, 4),
+                       num(float_rate, 3), num(float_rate / vrquad_rate, 3)});
+    }
   }
   const Row card_header = report_card_csv.header();
   write_csv(o.out / "report_card.csv", card_header, card);

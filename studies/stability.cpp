@@ -21,6 +21,15 @@
 //             below), with u the unit roundoff of the precision and c = 16 (a few roundings per step:
 //             the rule, tau, C and T). The 15-bit policy: 2 (n + 1) 2^-16 (T and I rounded once per
 //             step). Levels beyond 2^24 steps have no long double reference and skip this check.
+//
+// The float32 kernel's floor, on an image (stability_kernel.csv): riemann and trapezoid paired with
+// themselves in the packet kernel, double and float (Scene::precision), parallel and perspective,
+// on a node-centred 8^3 grid sampled from s = xyz (its known solution the polynomial's, exact.hpp),
+// tau = 2 s, a ramp colour. Checked at every level: the float image within FloatRoundingBound of
+// the double one (packet.hpp's first-order bound, a worst case). Reported: the float's rounding
+// as measured (the largest |float - double| over the levels), the order before the floor, fitted
+// over the levels where the double image's error exceeds 10 times that (expected_step_order: 1
+// and 2, eq. 29), and the floor: the smallest error and the step where it was reached.
 #include "stability.hpp"
 
 #include <algorithm>
@@ -38,8 +47,13 @@
 #include <vrquad/quadrature/rules.hpp>
 #include <vrquad/quadrature/vri.hpp>
 
+#include <vrquad/raycast/cast/packet.hpp>
+#include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/exact/exact.hpp>
+
 #include "support/output.hpp"
 #include "support/runner.hpp"
+#include "support/scenes.hpp"
 
 namespace vrquad::studies {
 namespace {
@@ -301,6 +315,68 @@ Series check(const Case& c, const Policy& p, const std::vector<Point>& pts, cons
   return s;
 }
 
+// The float32 kernel's floor (the header): a row per projection, rule and precision, and the panels
+// of error against step. `met` turns false where a float image leaves the bound or an order misses.
+std::vector<Row> kernel_floor(const Options& o, std::vector<Panel>& panels, bool& met) {
+  std::vector<Row> rows;
+  for (const Projection projection : {Projection::parallel, Projection::perspective}) {
+    Scene s;
+    s.field = Grid::sample(TrilinearPolynomial{}, Box{}, {9, 9, 9});
+    s.tau = TransferFunction::identity(2);
+    s.color.rgb = {TransferFunction::ramp(0, 1), TransferFunction::constant(0.5), TransferFunction::constant(0.2)};
+    s.camera = paper_camera(projection, 0.4);
+    s.width = s.height = o.quick ? 8 : 16;
+    s.threads = o.threads;
+    const Image exact = exact_image(s);
+    const FloatRoundingBound bound{8, std::sqrt(3.0), 2, 2, 1, 1};
+    const double eps = std::numeric_limits<float>::epsilon();
+    const auto sup = [](const Image& a, const Image& b) {
+      double e = 0;
+      for (std::size_t p = 0; p < a.data.size(); ++p) e = std::max(e, std::abs(a.data[p] - b.data[p]));
+      return e;
+    };
+    Panel& panel = panel_for(panels, std::string("the packet kernel in double and float32: ") + to_string(projection) + ", 8^3 grid of xyz",
+                             "step d", "max |I_d - I|");
+    for (const std::string rule : {"riemann", "trapezoid"}) {
+      s.rules = parse_composition(rule + "/" + rule + "/exp");
+      // Trapezoid reaches the float floor by d = 2^-13; Riemann's O(d) would need some 2^-22.
+      const int finest = rule == "riemann" ? (o.quick ? 14 : 16) : (o.quick ? 13 : 15);
+      std::vector<double> steps, error[2];
+      double rounding = 0;  // the largest |float - double| over the levels
+      bool within = true;
+      for (int j = 3; j <= finest; ++j) {
+        s.step = std::ldexp(1.0, -j);
+        s.precision = Precision::double_precision;
+        const Image twice = render_packet(s);
+        s.precision = Precision::single_precision;
+        const Image once = render_packet(s);
+        rounding = std::max(rounding, sup(once, twice));
+        within = within && sup(once, twice) <= std::max(bound.intensity(), bound.alpha());
+        steps.push_back(s.step);
+        error[0].push_back(sup(twice, exact));
+        error[1].push_back(sup(once, exact));
+      }
+      const double expected = expected_step_order(s, 3);
+      for (int p = 0; p < 2; ++p) {
+        std::vector<double> r, e;
+        for (std::size_t j = 0; j < steps.size(); ++j)
+          if (error[0][j] > 10 * rounding) r.push_back(steps[j]), e.push_back(error[p][j]);
+        const double k = r.size() >= 3 ? fit_order(r, e).order : NAN;
+        const bool order_met = std::abs(k - expected) <= 0.15;
+        const std::size_t at = std::size_t(std::min_element(error[p].begin(), error[p].end()) - error[p].begin());
+        const bool ok = order_met && within;
+        met = met && ok;
+        rows.push_back({std::string(to_string(projection)), rule, p == 0 ? "double" : "float", num(expected, 3), num(k, 3),
+                        num(error[p][at], 3), num(steps[at], 3), num(error[p][at] / eps, 3),
+                        num(error[p].back(), 3), num(rounding, 3), num(bound.intensity(), 3), within ? "yes" : "NO",
+                        ok ? "met" : "MISSED"});
+        panel.series.push_back({rule + " " + (p == 0 ? "double" : "float"), steps, error[p]});
+      }
+    }
+  }
+  return rows;
+}
+
 // The terminal, the report and the CSV show the same rows under the same columns (stability.hpp).
 const Row header = stability_csv.header(), order_header = stability_orders_csv.header();
 
@@ -341,6 +417,15 @@ int run(const Options& o) {
     }
   }
   write_tables(o, order_rows, checked);
+  bool kernel_met = true;
+  std::vector<Panel> kernel_panels;
+  const std::vector<Row> kernel_rows = kernel_floor(o, kernel_panels, kernel_met);
+  const Row kernel_header = stability_kernel_csv.header();
+  std::cout << "\nThe packet kernel in double and float32 on an image (float within the rounding bound of packet.hpp at every level):\n";
+  print_table(std::cout, kernel_header, kernel_rows);
+  write_csv(o.out / "stability_kernel.csv", kernel_header, kernel_rows);
+  plot_png(o.out / "stability_kernel.png", "The float32 kernel's floor against double's (error against step, sup over the image)",
+           kernel_panels, 2, 1400, 600);
   plot_png(o.out / "stability.png", "Error against step per precision and policy (riemann x riemann); the floor is where rounding takes over",
            panels, 3, 1800, 1400);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -349,16 +434,22 @@ int run(const Options& o) {
                    "precision x summation x transmittance. Stable: finite, 0 <= T <= 1, 0 <= I <= C_max (1 + tau_max d), "
                    "and the difference to the same rule without rounding within the policy's derived rounding bound "
                    "(growing like n, log n or not at all). min error / at d: the precision floor.\n\n" +
-                   markdown_table(order_header, order_rows) + "\n" + markdown_table(header, checked.rows) + "\n![stability](stability.png)\n\nVerdict: " +
+                   markdown_table(order_header, order_rows) + "\n" + markdown_table(header, checked.rows) + "\n![stability](stability.png)\n\n" +
+                   "## The float32 kernel's floor\n\nThe packet kernel in double and in float (scene key \"precision\"), on an "
+                   "image with a known solution; min_error_in_float_eps is the smallest error in units of float's epsilon, float_bound "
+                   "the first-order bound on the float image's difference to the double one (raycast/cast/packet.hpp).\n\n" +
+                   markdown_table(kernel_header, kernel_rows) + "\n![kernel](stability_kernel.png)\n\nVerdict: " +
                    (all_stable ? "every policy stable on every case" : "a policy was NOT stable (see the NO cells)") +
                    (all_orders ? ", every expected order met" : ", an expected order MISSED") +
+                   (kernel_met ? ", the float32 kernel within its bound at its orders" : ", the float32 kernel MISSED") +
                    ". Run time " + num(seconds, 3) + " s.\n";
   write_file(o.out / "stability.md", md);
   std::cout << "\n" << (all_stable ? "every policy stable on every case" : "a policy was NOT stable")
-            << (all_orders ? ", every expected order met" : ", an expected order MISSED") << " ("
+            << (all_orders ? ", every expected order met" : ", an expected order MISSED")
+            << (kernel_met ? ", the float32 kernel within its bound at its orders" : ", the float32 kernel MISSED") << " ("
             << num(seconds, 3) << " s); wrote " << (o.out / "stability.csv").string()
-            << ", stability_orders.csv, stability_levels.csv, stability.png and stability.md\n";
-  return all_stable && all_orders ? 0 : 1;
+            << ", stability_orders.csv, stability_levels.csv, stability_kernel.csv, stability.png, stability_kernel.png and stability.md\n";
+  return all_stable && all_orders && kernel_met ? 0 : 1;
 }
 
 }  // namespace

@@ -21,4 +21,10 @@ inline constexpr auto stability_csv =
 // (verdict "-" where none is).
 inline constexpr auto stability_orders_csv =
     csv_schema("case", "what", "expected_order", "from", "observed_order", "verdict");
+// stability_kernel.csv: the packet kernel in double and float32 on an image, a row per projection,
+// rule and precision: its order before the floor, the floor (smallest error, where, in float eps),
+// and whether every float image stayed within the rounding bound of the double one.
+inline constexpr auto stability_kernel_csv =
+    csv_schema("projection", "rule", "precision", "expected_order", "observed_order", "min_error", "step_at_min",
+               "min_error_in_float_eps", "error_at_finest", "float_rounding", "float_bound", "float_within_bound", "verdict");
 }  // namespace vrquad::studies

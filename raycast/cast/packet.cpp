@@ -4,6 +4,7 @@
 #include "packet.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <variant>
@@ -74,6 +75,28 @@ std::string packet_unsupported(const Scene& scene) {
   if (scene.exact_rays) return "exact rays are not a cast";
   if (scene.shading && !(packet::fused(scene.rules.outer) && scene.rules.inner == scene.rules.outer))
     return "shading is cast in packets only by a rule paired with itself among riemann, trapezoid, gauss_legendre3 and jittered";
+  if (scene.precision == Precision::single_precision) return float_unsupported(scene);
+  return "";
+}
+
+std::string float_unsupported(const Scene& scene) {
+  if (scene.compositing != Compositing::front_to_back) return "compositing is not front to back";
+  if (scene.exact_rays) return "exact rays are not a cast";
+  if (scene.shading) return "shading is cast in double only";
+  const bool float_rule = scene.rules.outer.visit([]<class R>(std::type_identity<R>) { return packet::is_float_rule<R>; });
+  if (!float_rule || !(scene.rules.inner == scene.rules.outer))
+    return "the float32 kernel is compiled for riemann and trapezoid, each paired with itself, not " +
+           std::string(scene.rules.inner.name()) + " inside " + std::string(scene.rules.outer.name());
+  constexpr double exact = 0x1p24;  // the integers a float holds exactly: 0 .. 2^24
+  if (const Grid* g = std::get_if<Grid>(&scene.field)) {
+    const auto& n = g->sizes();
+    if (double(n[0]) * double(n[1]) * double(n[2]) > exact)
+      return "a grid of more than 2^24 samples: its sample index would not be exact in float";
+  }
+  // n = ceil(D / d) <= ceil(diagonal / d): a ray never crosses more than the box's diagonal.
+  if (!(std::ceil((scene.box.hi - scene.box.lo).norm() / scene.step) <= exact))
+    return "more than 2^24 steps across the box: a step count would not be exact in float";
+  if (scene.effects.quantize_bits > 23) return "quantize_bits above 23: a float has 23 fraction bits";
   return "";
 }
 
@@ -87,6 +110,10 @@ Image render_packet(const Scene& scene) {
   scene.rules.outer.visit([&]<class Outer>(std::type_identity<Outer>) {
     parallel_for(bands, scene.threads, [&](std::size_t b) {
       const std::size_t j0 = b * packet::band_rows, j1 = std::min(j0 + packet::band_rows, scene.height);
+      if (scene.precision == Precision::single_precision) {  // float_unsupported: a rule of FloatRules with itself
+        if constexpr (packet::is_float_rule<Outer>) packet::shade_rows<Outer, true, false, true>(scene, j0, j1, image);
+        return;
+      }
       if constexpr (packet::is_fused<Outer>) {
         if (scene.shading) packet::shade_rows<Outer, true, true>(scene, j0, j1, image);
         else if (scene.rules.inner == scene.rules.outer) packet::shade_rows<Outer, true, false>(scene, j0, j1, image);

@@ -36,8 +36,37 @@
 namespace vrquad {
 
 // Why the packet caster cannot render `scene`, or "" if it can: it composites front to back and
-// casts rays (a scene of exact rays has no quadrature), and shades with the fused rules only.
+// casts rays (a scene of exact rays has no quadrature), and shades with the fused rules only; in
+// float (scene.precision) see float_unsupported.
 std::string packet_unsupported(const Scene& scene);
+// Why the float32 kernel cannot render `scene` (as if its precision were float), or "" if it can.
+// It is compiled for packet::FloatRules, each paired with itself, unshaded; and it stays exact
+// where the double kernel is by construction: a grid's sample index and a ray's step count are
+// integers carried in float lanes (exact below 2^24), and quantize_bits must fit float's 23
+// fraction bits.
+std::string float_unsupported(const Scene& scene);
+
+// How far the float32 kernel's image may lie from the double kernel's, to first order in
+// eps = 2^-23 (float's epsilon), one-sided errors added: a bound, not an estimate. For s in [0, 1]:
+// per sample the grid coordinate w0 + l slope rounds three times at |w| <= N (N cells an axis), the
+// sample's position i D / n twice at l <= D, which moves s by |ds/dl| <= N per unit of l, and the
+// trilinear arithmetic 8 times at |s| <= 1: |ds| <= (6 N + 2 N D + 8) eps. tau = f(s) of slope
+// L_tau adds L_tau |ds| and one rounding of tau_max, the colour likewise. Compensated sums do not
+// grow with n, so over the ray I = sum C tau T d moves by at most
+// D (C_max |dtau| + tau_max |dC|) + C_max |dt| with |dt| <= D |dtau|, and alpha = 1 - exp(-t) by
+// |dt| + 2 eps (exp's 2 ulp). Used by the tests and by vrquad stability's kernel floor.
+struct FloatRoundingBound {
+  double cells;                   // N, or an analytic field's largest |grad s| (the cells it is worth)
+  double length;                  // D: the longest ray through the box
+  double tau_slope, tau_max;      // L_tau and the largest tau on [0, 1]
+  double color_slope, color_max;  // the steepest colour channel's slope, the largest colour
+  double sample() const { return 6 * cells + 2 * cells * length + 8; }  // |ds| / eps
+  double intensity() const {
+    const double dtau = tau_slope * sample() + tau_max, dc = color_slope * sample() + color_max;
+    return (length * (color_max * dtau + tau_max * dc) + color_max * length * dtau) * 0x1p-23;
+  }
+  double alpha() const { return (length * (tau_slope * sample() + tau_max) + 2) * 0x1p-23; }
+};
 
 // The image by the packet kernel of the best instruction set this CPU has. Throws
 // std::invalid_argument for what packet_unsupported names.
@@ -60,8 +89,9 @@ namespace packet {
 // The packets go column by column: those of one column, on adjacent rows, step through the same
 // cells, so each finds the grid lines the one before it loaded still in cache.
 // Shaded: the scene's shading (the fused unit's rules only, in a unit of its own: shaded units
-// beside the unshaded ones leave those as they were compiled).
-template <class Outer, bool Fused, bool Shaded>
+// beside the unshaded ones leave those as they were compiled). Float: the float32 kernel (the fused
+// unit of a rule of FloatRules, unshaded, in floats).
+template <class Outer, bool Fused, bool Shaded, bool Float = false>
 void shade_rows(const Scene& scene, std::size_t j0, std::size_t j1, Image& image);
 // The rows a thread takes at a time (see shade_rows). On the VTK study's speed scene (256^3 grid,
 // 512^2 parallel rays, d = 1/1024, 2 threads) bands of 4 rendered in 0.62 s, of 8 in 0.64 s, and
@@ -82,6 +112,14 @@ inline constexpr bool is_fused = []<class... R>(std::tuple<R...>*) { return (std
 inline bool fused(const RuleChoice& rule) {
   return rule.visit([]<class R>(std::type_identity<R>) { return is_fused<R>; });
 }
+// The rules whose pair with itself has a float32 unit (raycast/CMakeLists.txt, VRQUAD_FLOAT_RULES):
+// a first- and a second-order rule, so the float kernel's precision floor is measured where an
+// order-1 and an order-2 error curve meet it (vrquad stability). Each unit costs some 15 s of a
+// clean build on 2 cores; Gauss-Legendre and jittered would add 30 s to a build held under 5 min.
+using FloatRules = std::tuple<Riemann, Trapezoid>;
+template <class Rule>
+inline constexpr bool is_float_rule = []<class... R>(std::tuple<R...>*) { return (std::is_same_v<Rule, R> || ...); }(
+    static_cast<FloatRules*>(nullptr));
 }  // namespace packet
 
 }  // namespace vrquad

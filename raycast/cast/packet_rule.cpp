@@ -59,18 +59,26 @@ namespace {
 // whose masks are tested by the ISA's own instruction (AVX-512 kortest, AVX2 vmovmskpd).
 struct Isa {
   static constexpr std::size_t register_doubles = HWY_LANES(double) < 2 ? 2 : HWY_LANES(double);
-  // Bits: a generic vector of register_doubles int64, each 0 or -1 (lanes.hpp). Not on HWY_SCALAR,
-  // whose registers hold one double where Lanes keeps two: lanes.hpp's own reduction serves there.
-  template <class Bits>
-    requires(HWY_LANES(std::int64_t) == register_doubles)
+  // Bits: a generic vector of one register of int64 (double lanes) or int32 (float lanes), each 0
+  // or -1 (lanes.hpp). Not on HWY_SCALAR, whose registers hold one double where Lanes keeps two:
+  // lanes.hpp's own reduction serves there.
+  template <class Bits, class E = std::remove_cvref_t<decltype(std::declval<Bits>()[0])>>
+    requires(HWY_LANES(E) * sizeof(E) == sizeof(Bits))
   static bool any(const Bits& bits) {
-    const hn::ScalableTag<std::int64_t> d;
-    alignas(64) std::int64_t lanes_of[register_doubles];
+    const hn::ScalableTag<E> d;
+    alignas(64) E lanes_of[sizeof(Bits) / sizeof(E)];
     __builtin_memcpy(lanes_of, &bits, sizeof lanes_of);
     return !hn::AllFalse(d, hn::MaskFromVec(hn::Load(d, lanes_of)));
   }
 };
-using Real = Lanes<lanes, Isa>;
+// The lanes' element type: the float32 kernel's units (VRQUAD_FLOAT) march in floats, 16 to an
+// AVX-512 register, and gather the grid's samples rounded to float (Grid::float_values).
+#if VRQUAD_FLOAT
+using Scalar = float;
+#else
+using Scalar = double;
+#endif
+using Real = Lanes<lanes, Isa, Scalar>;
 
 // Grid::operator() at origin + l direction for a packet, with its trilinear arithmetic, except that
 // the grid coordinate along each axis is one multiply-add, w0 + l slope, precomputed from the
@@ -89,8 +97,10 @@ using Real = Lanes<lanes, Isa>;
 // more instructions there (callgrind).
 template <class Real, bool Exact = false>
 class GridLanes {
+  using Scalar = lane_scalar_t<Real>;
+
  public:
-  GridLanes(const Grid& g, const Rays& rays) : base_(g.values().data()), cell_(g.centering() == Centering::cell) {
+  GridLanes(const Grid& g, const Rays& rays) : base_(values_of(g)), cell_(g.centering() == Centering::cell) {
     const auto& n = g.sizes();
     nx_ = std::ptrdiff_t(n[0]);
     nxy_ = nx_ * std::ptrdiff_t(n[1]);
@@ -187,12 +197,13 @@ class GridLanes {
   // Cell (as its offset in the value array) and fraction along one axis at grid coordinate w, per lane.
   void locate(const Axis& a, Real w, Real& f, Real& index) const {
     w = select(w < Real(0), Real(0), select(w > Real(a.top), Real(a.top), w));  // edge values outside
-    // floor(w) for 0 <= w < 2^52: adding and taking away 2^52 rounds to an integer, exactly.
-    const Real nearest = (w + Real(0x1p52)) - Real(0x1p52);
+    // floor(w) for 0 <= w < 2^52 (2^23 in float): adding and taking away 2^52 rounds to an integer, exactly.
+    constexpr double big = std::is_same_v<Scalar, float> ? 0x1p23 : 0x1p52;
+    const Real nearest = (w + Real(big)) - Real(big);
     const Real floor_w = select(nearest > w, nearest - Real(1), nearest);
     const Real cell = select(floor_w >= Real(a.top), Real(a.top - 1), floor_w);  // Grid's rule on [0, top]
     f = w - cell;
-    index = cell * Real(a.stride);  // exact: integers far below 2^53
+    index = cell * Real(a.stride);  // exact: integers below 2^53 (2^24 in float: float_unsupported)
   }
   // The corners of every lane's cell, gathered (a lane still in its cell reloads the same values,
   // so the result is the same as reloading only the others).
@@ -200,6 +211,57 @@ class GridLanes {
     const std::ptrdiff_t at[4] = {0, nx_, nxy_, nxy_ + nx_};
     prefetch_right(index, at);
 #if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3  // AVX-512 and its extensions (lower is better in Highway)
+    if constexpr (std::is_same_v<Scalar, float>) load_float(index, at);
+    else load_double(index, at);
+#else
+    if constexpr (HWY_LANES(Scalar) == Real::W) {
+      const hn::ScalableTag<Scalar> d;
+      const hn::RebindToSigned<decltype(d)> di;
+      alignas(64) Scalar lanes_of[lanes];
+      index.store(lanes_of);
+      for (std::size_t c = 0; c < Real::C; ++c) {
+        const auto cell = hn::ConvertTo(di, hn::Load(d, lanes_of + c * Real::W));
+        for (int e = 0; e < 4; ++e) {
+          const auto lo = hn::GatherIndex(d, base_ + at[e], cell), hi = hn::GatherIndex(d, base_ + at[e] + 1, cell);
+          hn::Store(lo, d, reinterpret_cast<Scalar*>(&v_[2 * e].v[c]));
+          hn::Store(hn::Sub(hi, lo), d, reinterpret_cast<Scalar*>(&v_[2 * e + 1].v[c]));
+        }
+      }
+    } else {  // HWY_SCALAR: lane by lane
+      for (std::size_t k = 0; k < lanes; ++k) {
+        const Scalar* corner = base_ + std::ptrdiff_t(index[k]);
+        for (int e = 0; e < 4; ++e) {
+          const Scalar lo = corner[at[e]], hi = corner[at[e] + 1];
+          v_[2 * e].set(k, lo);
+          v_[2 * e + 1].set(k, hi - lo);
+        }
+      }
+    }
+#endif
+    index_ = index;
+  }
+  // A packet's lanes are pixels side by side in a row, and render_packet marches the packet to their
+  // right once this band's column of packets is done: its rays pass the cells just past this
+  // packet's last lane. So when that lane enters a cell, the next two cache lines along x of the
+  // cell's four x-edges are fetched into L2, a few packets before they are needed. The gather after
+  // a lane changed cells was where the kernel waited (perf, perspective: 40% of the grid lookup's
+  // samples on the instruction after a face's first gather). Measured against the kernel without it,
+  // 256^3 grid, one thread: vrquad bench --quick, riemann/riemann/exp, 3 alternating runs, 1.13x in
+  // perspective and 1.19x parallel on AVX-512; 512 x 128 perspective rays 1.22x on AVX-512 and
+  // 1.10x on AVX2; the VTK speed scene 1.31x and 1.15x. Three lines, or into L1, measured the same.
+  // An address past the grid is harmless: a prefetch does not fault.
+  void prefetch_right(const Real& index, const std::ptrdiff_t (&at)[4]) const {
+    const Scalar last = index[lanes - 1];
+    if (last == index_[lanes - 1]) return;
+    const std::uintptr_t cell = reinterpret_cast<std::uintptr_t>(base_) + std::uintptr_t(last) * sizeof(Scalar);
+    for (const std::ptrdiff_t edge : at) {  // one loop: GCC 12 drops prefetches in a nest of two
+      const std::uintptr_t line = cell + std::uintptr_t(edge) * sizeof(Scalar);
+      __builtin_prefetch(reinterpret_cast<const void*>(line + 64), 0, 2);
+      __builtin_prefetch(reinterpret_cast<const void*>(line + 128), 0, 2);
+    }
+  }
+#if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3
+  void load_double(const Real& index, const std::ptrdiff_t (&at)[4]) {
     // Only the lanes that entered another cell, by AVX-512's merging gather: in perspective the
     // lanes change cells at different steps (a quarter of them per step at d = cell / 4), and the
     // gathers of all of them took a third of the kernel. The others keep their corners. A lane that
@@ -245,54 +307,56 @@ class GridLanes {
         _mm512_store_pd(diff_of[e], diff[e]);
       }
     }
-#else
-    if constexpr (HWY_LANES(double) == Real::W) {
-      const hn::ScalableTag<double> d;
-      const hn::RebindToSigned<decltype(d)> di;
-      alignas(64) double lanes_of[lanes];
-      index.store(lanes_of);
-      for (std::size_t c = 0; c < Real::C; ++c) {
-        const auto cell = hn::ConvertTo(di, hn::Load(d, lanes_of + c * Real::W));
-        for (int e = 0; e < 4; ++e) {
-          const auto lo = hn::GatherIndex(d, base_ + at[e], cell), hi = hn::GatherIndex(d, base_ + at[e] + 1, cell);
-          hn::Store(lo, d, reinterpret_cast<double*>(&v_[2 * e].v[c]));
-          hn::Store(hn::Sub(hi, lo), d, reinterpret_cast<double*>(&v_[2 * e + 1].v[c]));
-        }
+  }
+  // load_double in floats: 16 lanes to a register, the same faces kept and gathered.
+  void load_float(const Real& index, const std::ptrdiff_t (&at)[4]) {
+    alignas(64) float now[lanes], before[lanes];
+    index.store(now);
+    index_.store(before);
+    const __m512 layer = _mm512_set1_ps(float(nxy_));  // exact: nxy_ <= 2^24 (float_unsupported)
+    for (std::size_t c = 0; c < Real::C; ++c) {
+      const __m512 at_now = _mm512_load_ps(now + c * Real::W), at_before = _mm512_load_ps(before + c * Real::W);
+      const __mmask16 moved = _mm512_cmp_ps_mask(at_now, at_before, _CMP_NEQ_UQ);
+      if (moved == 0) continue;
+      const __mmask16 up = _mm512_cmp_ps_mask(at_now, _mm512_add_ps(at_before, layer), _CMP_EQ_OQ);
+      const __mmask16 down = _mm512_cmp_ps_mask(at_now, _mm512_sub_ps(at_before, layer), _CMP_EQ_OQ);
+      const __mmask16 gather_face[2] = {__mmask16(moved & ~up), __mmask16(moved & ~down)};
+      const __m512i cell = _mm512_cvttps_epi32(at_now);
+      float* lo_of[4];
+      float* diff_of[4];
+      __m512 lo[4], diff[4];
+      for (int e = 0; e < 4; ++e) {
+        lo_of[e] = reinterpret_cast<float*>(&v_[2 * e].v[c]);
+        diff_of[e] = reinterpret_cast<float*>(&v_[2 * e + 1].v[c]);
+        lo[e] = _mm512_load_ps(lo_of[e]);
+        diff[e] = _mm512_load_ps(diff_of[e]);
       }
-    } else {  // HWY_SCALAR: lane by lane
-      for (std::size_t k = 0; k < lanes; ++k) {
-        const double* corner = base_ + std::ptrdiff_t(index[k]);
-        for (int e = 0; e < 4; ++e) {
-          const double lo = corner[at[e]], hi = corner[at[e] + 1];
-          v_[2 * e].set(k, lo);
-          v_[2 * e + 1].set(k, hi - lo);
+      for (int e = 0; e < 2; ++e) {
+        const __m512 lo_z = lo[e], diff_z = diff[e];
+        lo[e] = _mm512_mask_mov_ps(lo[e], up, lo[e + 2]);
+        diff[e] = _mm512_mask_mov_ps(diff[e], up, diff[e + 2]);
+        lo[e + 2] = _mm512_mask_mov_ps(lo[e + 2], down, lo_z);
+        diff[e + 2] = _mm512_mask_mov_ps(diff[e + 2], down, diff_z);
+      }
+      for (int e = 0; e < 4; ++e) {
+        const __mmask16 m = gather_face[e / 2];
+        if (m != 0) {
+          const __m512 l = _mm512_mask_i32gather_ps(lo[e], m, cell, base_ + at[e], 4);
+          const __m512 h = _mm512_mask_i32gather_ps(lo[e], m, cell, base_ + at[e] + 1, 4);
+          lo[e] = l;
+          diff[e] = _mm512_mask_sub_ps(diff[e], m, h, l);
         }
+        _mm512_store_ps(lo_of[e], lo[e]);
+        _mm512_store_ps(diff_of[e], diff[e]);
       }
     }
+  }
 #endif
-    index_ = index;
+  static const Scalar* values_of(const Grid& g) {
+    if constexpr (std::is_same_v<Scalar, float>) return g.float_values().data();
+    else return g.values().data();
   }
-  // A packet's lanes are pixels side by side in a row, and render_packet marches the packet to their
-  // right once this band's column of packets is done: its rays pass the cells just past this
-  // packet's last lane. So when that lane enters a cell, the next two cache lines along x of the
-  // cell's four x-edges are fetched into L2, a few packets before they are needed. The gather after
-  // a lane changed cells was where the kernel waited (perf, perspective: 40% of the grid lookup's
-  // samples on the instruction after a face's first gather). Measured against the kernel without it,
-  // 256^3 grid, one thread: vrquad bench --quick, riemann/riemann/exp, 3 alternating runs, 1.13x in
-  // perspective and 1.19x parallel on AVX-512; 512 x 128 perspective rays 1.22x on AVX-512 and
-  // 1.10x on AVX2; the VTK speed scene 1.31x and 1.15x. Three lines, or into L1, measured the same.
-  // An address past the grid is harmless: a prefetch does not fault.
-  void prefetch_right(const Real& index, const std::ptrdiff_t (&at)[4]) const {
-    const double last = index[lanes - 1];
-    if (last == index_[lanes - 1]) return;
-    const std::uintptr_t cell = reinterpret_cast<std::uintptr_t>(base_) + std::uintptr_t(last) * sizeof(double);
-    for (const std::ptrdiff_t edge : at) {  // one loop: GCC 12 drops prefetches in a nest of two
-      const std::uintptr_t line = cell + std::uintptr_t(edge) * sizeof(double);
-      __builtin_prefetch(reinterpret_cast<const void*>(line + 64), 0, 2);
-      __builtin_prefetch(reinterpret_cast<const void*>(line + 128), 0, 2);
-    }
-  }
-  const double* base_;
+  const Scalar* base_;
   bool cell_;
   std::ptrdiff_t nx_ = 0, nxy_ = 0;
   Axis axis_[3];
@@ -774,12 +838,12 @@ HWY_AFTER_NAMESPACE();
 namespace vrquad::packet {
 HWY_EXPORT(ShadeRows);
 
-template <class Outer, bool Fused, bool Shaded>
+template <class Outer, bool Fused, bool Shaded, bool Float>
 void shade_rows(const Scene& scene, std::size_t j0, std::size_t j1, Image& image) {
   HWY_DYNAMIC_DISPATCH(ShadeRows)(scene, j0, j1, image);
 }
-template void shade_rows<std::tuple_element_t<VRQUAD_INNER_RULE, StepRules>, !VRQUAD_PACKET_MIXED, bool(VRQUAD_SHADED)>(
-    const Scene&, std::size_t, std::size_t, Image&);
+template void shade_rows<std::tuple_element_t<VRQUAD_INNER_RULE, StepRules>, !VRQUAD_PACKET_MIXED, bool(VRQUAD_SHADED),
+                         bool(VRQUAD_FLOAT)>(const Scene&, std::size_t, std::size_t, Image&);
 
 }  // namespace vrquad::packet
 #endif  // HWY_ONCE

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 #include <vrquad/quadrature/rules.hpp>
 
@@ -45,6 +47,11 @@ double expected_spread_order(const Scene& scene) {
 }
 
 Image render(const Scene& scene) {
+  if (scene.precision == Precision::single_precision) {  // the float32 kernel's, or none
+    if (const std::string why = float_unsupported(scene); !why.empty())
+      throw std::invalid_argument("vrquad::render: precision \"float\": " + why);
+    return render_packet(scene);
+  }
   if (scene.exact_rays) return exact_image(scene);
   // Casts take the packet caster (16 rays at a time on the CPU's vector width, packet.hpp): the same
   // quadrature as the one-ray caster to a few eps (tests/raycast/test_packet.cpp).
@@ -65,12 +72,16 @@ bool render_vectorized(const Scene& scene) {
 std::string render_kernel(const Scene& scene) { return render_vectorized(scene) ? packet_isa() : "one ray"; }
 
 Image render_generic(const Scene& scene) {
+  if (scene.precision == Precision::single_precision)
+    throw std::invalid_argument("vrquad::render_generic: the one-ray caster works in double, not precision \"float\"");
   return scene.rules.inner.visit([&]<class I>(std::type_identity<I>) {
     return scene.shading ? detail::render_inner<I, ShadedStages>(scene) : detail::render_inner<I, StandardStages>(scene);
   });
 }
 
 Rgba cast(const Scene& scene, const Ray& ray, std::uint64_t stream) {
+  if (scene.precision == Precision::single_precision)
+    throw std::invalid_argument("vrquad::cast: one ray is cast in double, not precision \"float\" (the packet kernel's)");
   if (scene.exact_rays) return exact_ray(scene, ray);
   return scene.rules.inner.visit([&]<class I>(std::type_identity<I>) {
     return scene.shading ? detail::cast_inner<I, ShadedStages>(scene, ray, stream)

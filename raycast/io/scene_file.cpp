@@ -338,6 +338,10 @@ Scene scene_from_json(const json& j, const std::filesystem::path& base_dir, doub
     h.done();
     s.shading = sh;
   }
+  const std::string precision = r.text("precision", "double");
+  if (precision == "double") s.precision = Precision::double_precision;
+  else if (precision == "float") s.precision = Precision::single_precision;
+  else r.fail("precision", "expected \"double\" or \"float\", got \"" + precision + "\"");
   s.exact_rays = r.boolean("exact_rays", false);
   s.seed = r.integer("seed", 0);
   const std::uint64_t threads = r.integer("threads", 0);
@@ -414,6 +418,7 @@ json scene_to_json(const Scene& s) {
           {"effects", {{"early_termination", s.effects.early_termination}, {"quantize_bits", s.effects.quantize_bits},
                        {"jitter_start", s.effects.jitter_start}, {"sample_offset", vec_to_json(s.effects.sample_offset)}}},
           {"exact_rays", s.exact_rays},
+          {"precision", s.precision == Precision::single_precision ? "float" : "double"},
           {"seed", s.seed},
           {"threads", s.threads}};
   if (s.shading) {

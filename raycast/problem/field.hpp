@@ -246,6 +246,12 @@ class Grid {
     std::call_once(samples_->once, [&] { samples_->derived = std::make_unique<const std::array<Grid, 3>>(make(*this)); });
     return *samples_->derived;
   }
+  // The samples rounded to float, made once on first use (thread-safe) and shared by the copies:
+  // what the float32 kernel gathers (raycast/cast/packet_rule.cpp).
+  const std::vector<float>& float_values() const {
+    std::call_once(samples_->float_once, [&] { samples_->floats.assign(samples_->values.begin(), samples_->values.end()); });
+    return samples_->floats;
+  }
 
  private:
   // The samples and what is derived from them, together: a grid stays the size it was without
@@ -258,6 +264,8 @@ class Grid {
     Interval range{HUGE_VAL, -HUGE_VAL};
     mutable std::once_flag once;
     mutable std::unique_ptr<const std::array<Grid, 3>> derived;
+    mutable std::once_flag float_once;
+    mutable std::vector<float> floats;
   };
   Box box_;
   Sizes sizes_;

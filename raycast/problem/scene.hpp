@@ -21,6 +21,11 @@ using Field = std::variant<TrilinearPolynomial, ZCosXY, Grid>;
 
 enum class Compositing { front_to_back, back_to_front };
 
+// The arithmetic of a cast: double, or the float32 kernel's floats (packet.hpp, float_unsupported),
+// what a production renderer's float costs in accuracy on the same kernel. Scene key "precision":
+// "double" or "float".
+enum class Precision { double_precision, single_precision };
+
 // Renderer effects; each is off unless set, and an unset effect is not in the per-sample loop.
 struct Effects {
   double early_termination = 0;  // stop a ray once its opacity 1 - T reaches this (0: off)
@@ -58,6 +63,7 @@ struct Scene {
   // The shaded emission of shading.hpp, off unless set. Last, so that the members the unshaded
   // casters read keep their offsets (their machine code is the same with and without this member).
   std::optional<Shading> shading;
+  Precision precision = Precision::double_precision;  // after shading, for the same reason
 
   void validate() const;    // throws std::invalid_argument naming the bad member
 };

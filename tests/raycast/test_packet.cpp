@@ -361,3 +361,101 @@ TEST_CASE("packet caster pre-integrates stiff steps with a transfer function def
   require_close(render_packet(s), reference);
   CHECK(reference.at(8, 0, 3) > 0.99);
 }
+
+namespace {
+using FloatBound = FloatRoundingBound;  // packet.hpp derives it
+double worst_difference(const Image& a, const Image& b, int channel) {
+  double worst = 0;
+  for (std::size_t p = std::size_t(channel); p < a.data.size(); p += 4) worst = std::max(worst, std::abs(a.data[p] - b.data[p]));
+  return worst;
+}
+}  // namespace
+
+TEST_CASE("the float32 kernel agrees with the double kernel within its rounding bound", "[raycast][packet][float]") {
+  // small_scene: a 4-cell grid of values in [0, 1], tau = 3 s, rays up to the cube's diagonal; a ramp
+  // colour of slope 1 in channel 0, constants in the others.
+  const FloatBound bound{4, std::sqrt(3.0), 3, 3, 1, 1};
+  double seen = 0;
+  for (const std::string camera : {"parallel", "oblique", "backward", "perspective"})
+    for (const Centering centering : {Centering::node, Centering::cell})
+      for (const std::string rules : {"riemann/riemann/exp", "trapezoid/trapezoid/exp", "riemann/riemann/product",
+                                      "trapezoid/trapezoid/product"}) {
+        Scene s = small_scene(camera, centering);
+        s.rules = parse_composition(rules);
+        s.color.rgb = {TransferFunction::ramp(0, 1), TransferFunction::constant(0.5), TransferFunction::constant(0.2)};
+        const Image twice = render_packet(s);
+        s.precision = Precision::single_precision;
+        for (const auto& isa : packet_isas()) {
+          INFO(camera << " " << to_string(centering) << " " << rules << " " << isa);
+          const Image once = render_packet_on(s, isa);
+          for (int c = 0; c < 3; ++c) CHECK(worst_difference(once, twice, c) <= bound.intensity());
+          CHECK(worst_difference(once, twice, 3) <= bound.alpha());
+          seen = std::max(seen, worst_difference(once, twice, 0));
+          // and it is a float computation, not the double one: some pixel differs
+          CHECK(worst_difference(once, twice, 3) > 0);
+        }
+        CHECK(render(s).data == render_packet(s).data);  // render takes the float kernel
+      }
+  INFO("largest difference " << seen << ", bound " << bound.intensity());
+  CHECK(seen > 0);
+}
+
+TEST_CASE("the float32 kernel on analytic fields, colour tables and a long ray", "[raycast][packet][float]") {
+  for (const std::string camera : {"parallel", "perspective"}) {
+    Scene s = small_scene(camera, Centering::node);
+    s.field = ZCosXY{};  // in [0, 1] on the unit cube, |grad| <= 1.5: as a grid of 1.5 cells
+    s.color.rgb = {TransferFunction::sine(1), TransferFunction::piecewise_linear({0, 0.5, 1}, {0.1, 1, 0.3}),
+                   TransferFunction::constant(0.5)};
+    const Image twice = render_packet(s);
+    s.precision = Precision::single_precision;
+    const Image once = render_packet(s);
+    const FloatBound bound{1.5, std::sqrt(3.0), 3, 3, 1.8, 1};  // the table's steepest slope 1.8
+    INFO(camera);
+    for (int c = 0; c < 3; ++c) CHECK(worst_difference(once, twice, c) <= bound.intensity());
+    CHECK(worst_difference(once, twice, 3) <= bound.alpha());
+  }
+  // 1e5 steps: the compensated sums in float keep the bound, which does not grow with n.
+  Scene s = small_scene("perspective", Centering::node);
+  s.height = 1;
+  s.step = 1e-5;
+  const Image twice = render_packet(s);
+  s.precision = Precision::single_precision;
+  const Image once = render_packet(s);
+  const FloatBound bound{4, std::sqrt(3.0), 3, 3, 0, 0.8};
+  CHECK(worst_difference(once, twice, 0) <= bound.intensity());
+  CHECK(worst_difference(once, twice, 3) <= bound.alpha());
+}
+
+TEST_CASE("the float32 kernel refuses what it would not compute exactly or was not compiled for", "[raycast][packet][float]") {
+  Scene s = small_scene("parallel", Centering::node);
+  s.precision = Precision::single_precision;
+  CHECK(float_unsupported(s).empty());
+  const auto refused = [](const Scene& scene, const std::string& why) {
+    CHECK_THAT(float_unsupported(scene), Catch::Contains(why));
+    CHECK_THROWS_WITH(render(scene), Catch::Contains("precision \"float\"") && Catch::Contains(why));
+    CHECK(!render_vectorized(scene));
+  };
+  Scene t = s;
+  t.rules = parse_composition("gauss_legendre3/gauss_legendre3/exp");
+  refused(t, "compiled for riemann and trapezoid");
+  t.rules = parse_composition("riemann/trapezoid/exp");
+  refused(t, "each paired with itself");
+  t = s;
+  t.shading = Shading{};
+  refused(t, "shading is cast in double only");
+  t = s;
+  t.field = Grid(Box{}, {2, 2, (std::size_t(1) << 22) + 1}, std::vector<double>(std::size_t(1) << 24 | 4, 0.5));
+  refused(t, "more than 2^24 samples");
+  t = s;
+  t.step = 1e-8;  // sqrt(3) / 1e-8 steps across the cube
+  refused(t, "more than 2^24 steps");
+  t = s;
+  t.rules.transmittance = TransmittanceChoice::of<ProductTransmittance>();
+  t.effects.quantize_bits = 24;
+  refused(t, "quantize_bits above 23");
+  t = s;
+  t.exact_rays = true;
+  refused(t, "exact rays");
+  CHECK_THROWS_WITH(render_generic(s), Catch::Contains("precision \"float\""));
+  CHECK_THROWS_WITH(cast(s, s.camera.pixel_ray(0, 0, s.width, s.height), 0), Catch::Contains("precision \"float\""));
+}

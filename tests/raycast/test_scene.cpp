@@ -189,7 +189,9 @@ TEST_CASE("scene_to_json reads back into the same main keys", "[raycast][scene]"
   s.effects.early_termination = 0.75;
   s.effects.quantize_bits = 10;
   s.seed = 99;
+  s.precision = Precision::single_precision;
   const Scene r = scene_from_json(scene_to_json(s));
+  CHECK(r.precision == Precision::single_precision);
   CHECK(std::get<TrilinearPolynomial>(r.field).coef == std::get<TrilinearPolynomial>(s.field).coef);
   CHECK(r.box.hi == s.box.hi);
   CHECK(r.camera.projection == s.camera.projection);
@@ -326,6 +328,11 @@ TEST_CASE("Scene errors name the key path", "[raycast][scene]") {
   j = minimal();
   j["seed"] = -1;
   CHECK_THAT(error_of(j), Contains("scene.seed"));
+  j = minimal();
+  j["precision"] = "half";
+  CHECK_THAT(error_of(j), Contains("scene.precision") && Contains("\"double\" or \"float\""));
+  j["precision"] = "float";
+  CHECK(error_of(j).empty());  // what the float32 kernel refuses is render's to say (float_unsupported)
 }
 
 TEST_CASE("A huge grid is refused before it is allocated", "[raycast][scene]") {
