@@ -211,7 +211,7 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
   }
 }
 const Row float_header{"composition", "projection", "isa", "float_samples_per_s_core", "double_samples_per_s_core",
-                       "float_over_double", "max_difference", "rounding_bound"};
+                       "float_speedup", "max_difference", "rounding_bound"};
 
 // What one lane's sample of riemann/riemann/exp costs the packet kernel's AVX-512 code on the bench's
 // parallel scene, counted operation by operation in studies/README ("The machine's bound"; AVX2 and

@@ -250,6 +250,14 @@ void stability_lines(const fs::path& file, Lines& out) {
                   r[c["min_error"]] + " at d = " + r[c["step_at_min"]] + ")");
 }
 
+void stability_kernel_lines(const fs::path& file, Lines& out) {
+  constexpr auto& c = stability_kernel_csv;
+  for (const auto& r : read_csv(file, c))
+    out.push_back(met(r[c["verdict"]] == "met") + ": stability, the packet kernel in " + r[c["precision"]] + ", " + r[c["rule"]] +
+                  " " + r[c["projection"]] + ": expected k " + r[c["expected_order"]] + " before the floor, observed " +
+                  r[c["observed_order"]] + "; float within the rounding bound of double: " + r[c["float_within_bound"]]);
+}
+
 // VTK's mappers are the subjects of the verification: their orders are findings, listed but not
 // counted; vrquad's runs beside them are controls and are expectations like any other.
 void vtk_lines(const fs::path& file, Lines& out) {
@@ -311,7 +319,8 @@ Lines expectations(const fs::path& dir, const std::vector<Stage>& stages) {
     void (*lines)(const fs::path&, Lines&);
   } sources[] = {{"table1", "table1.csv", table1_lines},       {"refinement", "refinement.csv", refinement_lines},
                  {"mutations", "mutations.csv", mutation_lines}, {"stability", "stability_orders.csv", stability_order_lines},
-                 {"stability", "stability.csv", stability_lines}, {"vtk", "vtk.csv", vtk_lines},
+                 {"stability", "stability.csv", stability_lines}, {"stability", "stability_kernel.csv", stability_kernel_lines},
+                 {"vtk", "vtk.csv", vtk_lines},
                  {"shading", "shading.csv", shading_lines}, {"certify", "report_card.csv", certify_lines}};
   Lines out;
   for (const auto& source : sources)

@@ -183,7 +183,8 @@ if(VRQUAD_BUILD_STUDIES)
       list(APPEND _card "report_card.csv=^${r},traversal par," "speed.csv=^${r},.*,[0-9][0-9.e+-]*,[0-9][0-9.e+-]*$"
                         "certify.md=^### ${r} ")
     endforeach()
-    list(APPEND _card "certify.md=^- Read in the source, not isolated by this run"
+    list(APPEND _card "speed.csv=^vrquad float32,.*,[0-9][0-9.e+-]*,[0-9][0-9.e+-]*$"  # vrquad's float32 kernel
+                      "certify.md=^- Read in the source, not isolated by this run"
                       "certify.md=^Verdict: vrquad's renderer certifies clean, and so does the independent numpy caster"
                       "report_card.csv=^numpy,traversal par,.*,true," "certify.md=^### numpy "
                       "report.html=data:image/png.base64,")
@@ -247,11 +248,12 @@ if(VRQUAD_BUILD_STUDIES)
   # The hard cases: every policy within its stated criteria, every expected order met, and the
   # precision floors where the analysis puts them (plain float sums and 15-bit fixed point floor early).
   study_checks(stability
-    FILES stability.csv stability_orders.csv stability_levels.csv stability.png stability.md
+    FILES stability.csv stability_orders.csv stability_levels.csv stability_kernel.csv stability.png stability_kernel.png stability.md
     LINES "stability.csv=^case,precision,summation,transmittance,min_error,step_at_min,.*stable$"
+          "stability_kernel.csv=^parallel,riemann,float,1,.*,yes,met$" "stability_kernel.csv=^perspective,trapezoid,float,2,.*,yes,met$"
           "stability_orders.csv=^jumps,.*,1,.*,met$" "stability_orders.csv=^underflow,.*,met$"
           "stability.csv=^underflow,double,compensated,exp,.*,yes$"
-    ABSENT "stability.csv=,NO," "stability.csv=,NO$" "stability_orders.csv=MISSED")
+    ABSENT "stability.csv=,NO," "stability.csv=,NO$" "stability_orders.csv=MISSED" "stability_kernel.csv=MISSED")
   # VTK 9.1's mappers through the external-renderer protocol (needs `.ci/setup vtk`): vrquad's
   # control runs meet their orders and every mapper render succeeds (the study's exit status);
   # both mappers appear in every table, with no renderer failure recorded. The sanitizer build
@@ -317,7 +319,7 @@ if(VRQUAD_BUILD_STUDIES)
     # (packets above the baseline instruction set: render_vectorized). The study fails only when a
     # vectorized image is wrong.
     study_checks(bench
-      FILES bench.csv bench.md bound.csv
+      FILES bench.csv bench_float.csv bench.md bound.csv
       LINES "bench.csv=^composition,projection,isa,samples_per_s_core,scalar_samples_per_s_core,speedup,vs_plain_loop$"
             "bound.csv=^resource,per_sample,machine_per_s,ns_per_sample$" "bound.csv=^bound .the slowest resource.,,,[0-9]"
             "bench.md=of the machine's bound .[0-9.e+]+ samples/s, set by "
@@ -325,7 +327,9 @@ if(VRQUAD_BUILD_STUDIES)
             "bench.csv=^riemann/riemann/exp,parallel,[A-Z0-9]+,"
             "bench.csv=^preintegrated/preintegrated/product,perspective,[A-Z0-9]+,"
             "bench.csv=^monte_carlo/monte_carlo/exp,parallel,[A-Za-z0-9 ]+,"  # an ISA, or "one ray"
-            "bench.csv=^riemann/riemann/exp shaded central_differences,perspective,[A-Z0-9]+,")  # the packet kernel
+            "bench.csv=^riemann/riemann/exp shaded central_differences,perspective,[A-Z0-9]+,"  # the packet kernel
+            "bench_float.csv=^composition,projection,isa,float_samples_per_s_core,double_samples_per_s_core,float_speedup,max_difference,rounding_bound$"
+            "bench_float.csv=^trapezoid/trapezoid/exp,perspective,[A-Z0-9]+,")
     # (--quick times rules paired with themselves; the mixed pairs' kernel is held to the generic
     # caster by test_packet.cpp.)
     list(APPEND _files bench.log)

@@ -418,9 +418,11 @@ json scene_to_json(const Scene& s) {
           {"effects", {{"early_termination", s.effects.early_termination}, {"quantize_bits", s.effects.quantize_bits},
                        {"jitter_start", s.effects.jitter_start}, {"sample_offset", vec_to_json(s.effects.sample_offset)}}},
           {"exact_rays", s.exact_rays},
-          {"precision", s.precision == Precision::single_precision ? "float" : "double"},
           {"seed", s.seed},
           {"threads", s.threads}};
+  // Only where it is not the default: the external-renderer protocol's adapters refuse keys they do
+  // not know, and a double scene is what every renderer renders.
+  if (s.precision == Precision::single_precision) j["precision"] = "float";
   if (s.shading) {
     const Shading& h = *s.shading;
     j["shading"] = {{"ambient", h.ambient}, {"diffuse", h.diffuse}, {"specular", h.specular}, {"shininess", h.shininess},
