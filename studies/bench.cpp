@@ -171,6 +171,17 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
   Scene ert = base;
   ert.effects.early_termination = 0.999;  // the opacity here stays below 0.75
   add("riemann/riemann/exp early_termination=0.999", ert);
+  // What colour costs (issue 34: at most 1.3x): the report card's three colour functions (identity,
+  // a constant, a ramp: three channels marched at once) against one constant colour (one channel),
+  // riemann/riemann/exp, timed in turns.
+  {
+    Scene one = base, three = base;
+    one.color.rgb = {TransferFunction::constant(0.5), TransferFunction::constant(0.5), TransferFunction::constant(0.5)};
+    three.color.rgb = {TransferFunction::identity(), TransferFunction::constant(0.5), TransferFunction::ramp(0, 1)};
+    const std::vector<double> r = rates_in_turns({{&one, render}, {&three, render}}, seconds);
+    m.findings.push_back("three colour functions (the card's) " + std::string(to_string(p)) + ": " + num(r[0] / r[1], 3) +
+                         "x the time of one constant colour (target: at most 1.3x)");
+  }
   // What shading costs: Blinn-Phong with a specular term (shading.hpp), in the packet kernel's
   // shaded unit, with the grid interpolant's own gradient (from the corners each sample gathers) and
   // with central differences (three more grids, built once per grid, before the timing; looked up
