@@ -78,6 +78,26 @@ constexpr std::size_t register_doubles() {
   if constexpr (requires { Tag::register_doubles; }) return Tag::register_doubles;
   else return 2;
 }
+// What the lanes' exp and log need of T's binary format: its fraction bits and exponent bias, ln 2
+// in two parts (the high part short enough that n ln2_hi is exact for every n exp meets), the
+// clamps beyond which exp is 0 or inf, the least normal number and the power of two that scales a
+// subnormal up, the bits of sqrt(1/2) (rounded to nearest), and the terms of log's series.
+template <class T>
+struct Binary;
+template <>
+struct Binary<double> {
+  static constexpr int mantissa_bits = 52, bias = 1023, subnormal_shift = 54, log_terms = 11;
+  static constexpr double log2e = 0x1.71547652b82fep0, ln2_hi = 0x1.62e42fee00000p-1, ln2_lo = 0x1.a39ef35793c76p-33;
+  static constexpr double exp_min = -746, exp_max = 710, min_normal = 0x1p-1022;
+  static constexpr std::int64_t root_half = 0x3fe6a09e667f3bcdLL;
+};
+template <>
+struct Binary<float> {
+  static constexpr int mantissa_bits = 23, bias = 127, subnormal_shift = 25, log_terms = 5;
+  static constexpr float log2e = 0x1.715476p0f, ln2_hi = 0x1.62e4p-1f, ln2_lo = 0x1.7f7d1cp-20f;  // ln2_hi: 15 bits
+  static constexpr float exp_min = -104, exp_max = 89, min_normal = 0x1p-126f;
+  static constexpr std::int32_t root_half = 0x3f3504f3;
+};
 template <class Tag, class T>
 constexpr std::size_t register_lanes() {
   return register_doubles<Tag>() * sizeof(double) / sizeof(T);
@@ -172,8 +192,10 @@ struct Lanes {
   // A Lanes must be passed in memory by value on every ISA alike: a function left out of line and
   // compiled for the baseline would otherwise expect in a register what an AVX-512 caller passes
   // in memory, or the reverse. Two registers or more are so by their size; one register (16 floats
-  // in one AVX-512 register) by a copy constructor of its own, which the ABI passes by reference.
-  // (Inlined, as the kernel's lanes are, it is the plain copy.)
+  // in one AVX-512 register) by a copy constructor of its own, which makes the ABI pass it by
+  // reference. (Inlined, as the kernel's lanes are, it is the plain copy.) The wider ones keep the
+  // trivial copy where the compiler has conditionally trivial special members (P0848: GCC 11;
+  // Clang 16, and older Clangs make every Lanes non-trivial, which passes them in memory too).
   Lanes(const Lanes&) requires(C >= 2) = default;
   Lanes(const Lanes& o) requires(C == 1) : v{o.v[0]} {}
   Lanes& operator=(const Lanes&) = default;
@@ -236,18 +258,12 @@ struct Lanes {
   friend Lanes select(const Mask& m, const Lanes& a, const Lanes& b) { VRQUAD_LANE_EACH(m.m[c] ? a.v[c] : b.v[c]); }
   friend Lanes exp(const Lanes& a) {
     Lanes r;
-    for (std::size_t c = 0; c < C; ++c) {
-      if constexpr (std::is_same_v<T, float>) expf_lanes(a.v[c], r.v[c]);
-      else exp_lanes(a.v[c], r.v[c]);
-    }
+    for (std::size_t c = 0; c < C; ++c) exp_lanes(a.v[c], r.v[c]);
     return r;
   }
   friend Lanes log(const Lanes& a) {
     Lanes r;
-    for (std::size_t c = 0; c < C; ++c) {
-      if constexpr (std::is_same_v<T, float>) logf_lanes(a.v[c], r.v[c]);
-      else log_lanes(a.v[c], r.v[c]);
-    }
+    for (std::size_t c = 0; c < C; ++c) log_lanes(a.v[c], r.v[c]);
     return r;
   }
   // log(1 + x) by Goldberg's correction: with u = 1 + x rounded, x / (u - 1) undoes the rounding of
@@ -274,111 +290,81 @@ struct Lanes {
 
  private:
   // exp(x) without branches or table lookups: x = n ln 2 + r with |r| <= ln 2 / 2 (Cody-Waite, ln 2
-  // in two parts), exp(r) by its Taylor polynomial of degree 13 (truncation |r|^14 / 14! < 5e-18,
-  // below eps / 40), and 2^n applied as two exact powers of two so that n from -1076 to 1025 covers
-  // the whole range: subnormal results, 0 below, inf above. Within 2 ulp of std::exp
-  // (tests/quadrature/test_lanes.cpp). NaN stays NaN: the clamps are comparisons that a NaN fails,
-  // and no float-to-integer conversion is undefined for it. A member, so its symbol is the ISA's.
+  // in two parts, detail::Binary), exp(r) by its Taylor polynomial of degree 13 in double
+  // (truncation |r|^14 / 14! < 5e-18, below eps / 40) and 7 in float (|r|^8 / 8! < 5.3e-9, below
+  // eps_float / 11), and 2^n applied as two exact powers of two so that every n the clamps leave
+  // (-1076 to 1025 in double, -151 to 129 in float) gives subnormal results, 0 below, inf above.
+  // Within 2 ulp of std::exp (tests/quadrature/test_lanes.cpp). NaN stays NaN: the clamps are
+  // comparisons that a NaN fails, and no float-to-integer conversion is undefined for it. A member,
+  // so its symbol is the ISA's.
   static void exp_lanes(const Vector& in, Vector& out) {  // by reference: a bare vector return has an ISA-dependent ABI
-    Vector x = in < -746.0 ? Vector{} - 746.0 : in;
-    x = x > 710.0 ? Vector{} + 710.0 : x;
-    constexpr double shifter = 0x1.8p52;  // adding it rounds |y| < 2^51 to an integer in the low bits
-    const Vector shifted = x * 0x1.71547652b82fep0 + shifter;  // x log2(e) + 1.5 2^52
+    using B = detail::Binary<T>;
+    Vector x = in < B::exp_min ? Vector{} + B::exp_min : in;
+    x = x > B::exp_max ? Vector{} + B::exp_max : x;
+    constexpr T shifter = T(3) * T(Int(1) << (B::mantissa_bits - 1));  // 1.5 2^m: adding it rounds |y| < 2^(m-1) to an integer in the low bits
+    const Vector shifted = x * B::log2e + shifter;
     const Vector n = shifted - shifter;
-    const Vector r = (x - n * 0x1.62e42fee00000p-1) - n * 0x1.a39ef35793c76p-33;  // ln 2 = hi + lo, n hi exact
+    const Vector r = (x - n * B::ln2_hi) - n * B::ln2_lo;  // n ln2_hi exact
     // The terms r^4 / 4! .. r^13 / 13! by Estrin's scheme (pairs, then pairs of pairs), the first four
     // by Horner's: a chain of 8 dependent multiply-adds instead of Horner's 13 throughout, and the
     // rounding of the tail, scaled by r^4 / 24 < 6e-4, leaves the result as it was to the last bit
     // but rarely. The chain is the latency of every transmittance (Monte Carlo's packet kernel:
     // exp's polynomial was 5% of its time, nearly all of it waiting); the pair ran 1.03 to 1.08
     // times as fast in perspective (vrquad bench --quick, 3 alternating pairs), Riemann's within noise.
-    const Vector r2 = r * r, r4 = r2 * r2;
-    const Vector a0 = r * (1.0 / 120.0) + 1.0 / 24.0, a1 = r * (1.0 / 5040.0) + 1.0 / 720.0,
-                 a2 = r * (1.0 / 362880.0) + 1.0 / 40320.0, a3 = r * (1.0 / 39916800.0) + 1.0 / 3628800.0,
-                 a4 = r * (1.0 / 6227020800.0) + 1.0 / 479001600.0;
-    const Vector tail = (a0 + a1 * r2) + (a2 + a3 * r2) * r4 + a4 * (r4 * r4);
-    Vector p = tail * r + 1.0 / 6.0;
-    p = p * r + 0.5;
-    p = p * r + 1.0;
-    p = p * r + 1.0;
-    const Bits k = (Bits)shifted - std::bit_cast<std::int64_t>(shifter);  // n, from the bits
-    const Bits k1 = k >> 1, k2 = k - k1;  // each in [-538, 513]: a normal power of two
-    const Vector s1 = (Vector)((k1 + 1023) << 52), s2 = (Vector)((k2 + 1023) << 52);
+    // Float stops at r^7 / 7!, the first pair.
+    const Vector r2 = r * r;
+    const Vector a0 = r * T(1.0 / 120.0) + T(1.0 / 24.0), a1 = r * T(1.0 / 5040.0) + T(1.0 / 720.0);
+    Vector tail = a0 + a1 * r2;
+    if constexpr (std::is_same_v<T, double>) {
+      const Vector r4 = r2 * r2;
+      const Vector a2 = r * (1.0 / 362880.0) + 1.0 / 40320.0, a3 = r * (1.0 / 39916800.0) + 1.0 / 3628800.0,
+                   a4 = r * (1.0 / 6227020800.0) + 1.0 / 479001600.0;
+      tail = tail + (a2 + a3 * r2) * r4 + a4 * (r4 * r4);
+    }
+    Vector p = tail * r + T(1.0 / 6.0);
+    p = p * r + T(0.5);
+    p = p * r + T(1);
+    p = p * r + T(1);
+    const Bits k = (Bits)shifted - std::bit_cast<Int>(shifter);  // n, from the bits
+    const Bits k1 = k >> 1, k2 = k - k1;  // each a normal power of two (double: [-538, 513], float: [-76, 65])
+    const Vector s1 = (Vector)((k1 + B::bias) << B::mantissa_bits), s2 = (Vector)((k2 + B::bias) << B::mantissa_bits);
     out = p * s1 * s2;
   }
   // log(x) for x = 2^k m with m in [sqrt(1/2), sqrt(2)): with f = m - 1 (exact) and s = f / (2 + f),
   // log m = 2 atanh s = f - f^2/2 + s (f^2/2 + R), R = sum_j 2 s^2j / (2j + 1), |s| < 0.172. R's
-  // Taylor series to j = 11 (truncation s^24 / 25 < 1e-19 relative), and k ln 2 in two parts, the
-  // high part exact. Within 2 ulp of std::log; 0 gives -inf, inf inf, a negative or NaN x NaN, and a
-  // subnormal x is scaled by 2^54 first. A member, so its symbol is the ISA's.
+  // Taylor series to j = 11 in double (truncation s^24 / 25 < 1e-19 relative) and 5 in float
+  // (s^12 / 13 < 5e-11), and k ln 2 in two parts, the high part exact. Within 2 ulp of std::log;
+  // 0 gives -inf, inf inf, a negative or NaN x NaN, and a subnormal x is scaled by 2^54 (2^25 in
+  // float) first. A member, so its symbol is the ISA's.
   static void log_lanes(const Vector& in, Vector& out) {
-    const Bits subnormal = in < 0x1p-1022;
-    const Vector x = subnormal ? in * 0x1p54 : in;
+    using B = detail::Binary<T>;
+    const Bits subnormal = in < B::min_normal;
+    const Vector x = subnormal ? in * T(Int(1) << B::subnormal_shift) : in;
     // Offsetting the bits by those of sqrt(1/2) moves the exponent's step from m = 2 to m = sqrt(2).
-    constexpr std::int64_t root_half = 0x3fe6a09e667f3bcdLL, one = 0x3ff0000000000000LL;
-    const Bits shifted = (Bits)x + (one - root_half);
-    const Bits k = (shifted >> 52) - 1023 - (subnormal & 54);
-    const Vector m = (Vector)((shifted & 0x000fffffffffffffLL) + root_half);
-    const Vector f = m - 1.0;
-    const Vector half_f2 = 0.5 * f * f;
-    const Vector s = f / (2.0 + f);
+    constexpr Int one = Int(B::bias) << B::mantissa_bits, fraction = (Int(1) << B::mantissa_bits) - 1;
+    const Bits shifted = (Bits)x + (one - B::root_half);
+    const Bits k = (shifted >> B::mantissa_bits) - B::bias - (subnormal & B::subnormal_shift);
+    const Vector m = (Vector)((shifted & fraction) + B::root_half);
+    const Vector f = m - T(1);
+    const Vector half_f2 = T(0.5) * f * f;
+    const Vector s = f / (T(2) + f);
     const Vector z = s * s;
-    Vector R = Vector{} + 2.0 / 23.0;
-    for (int j = 10; j >= 1; --j) R = R * z + 2.0 / (2 * j + 1);
+    Vector R = Vector{} + T(2.0 / (2 * B::log_terms + 1));
+    for (int j = B::log_terms - 1; j >= 1; --j) R = R * z + T(2.0 / (2 * j + 1));
     R = R * z;
-    constexpr std::int64_t bias = 2048;  // k + bias >= 0: as the low bits of 2^52 it is exact
-    const Vector kd = (Vector)((k + bias) + std::bit_cast<std::int64_t>(0x1p52)) - (0x1p52 + bias);
-    const Vector r = kd * 0x1.62e42fee00000p-1 + (f - (half_f2 - (s * (half_f2 + R) + kd * 0x1.a39ef35793c76p-33)));
-    const Vector inf = Vector{} + std::numeric_limits<double>::infinity();
-    const Vector nan = Vector{} + std::numeric_limits<double>::quiet_NaN();
-    out = in > 0.0 ? r : nan;
-    out = in == 0.0 ? -inf : out;
-    out = in == inf ? inf : out;
-  }
-  // The float versions of the two, derived alike for float's 24 bits: |r| <= ln 2 / 2 and the
-  // Taylor polynomial of degree 7 (truncation |r|^8 / 8! < 5.3e-9 < eps_float / 11), n from -151
-  // to 129 as two normal powers of two. Within 2 ulp of std::exp(float) (test_lanes.cpp).
-  static void expf_lanes(const Vector& in, Vector& out) {
-    Vector x = in < -104.0f ? Vector{} - 104.0f : in;
-    x = x > 89.0f ? Vector{} + 89.0f : x;
-    constexpr float shifter = 0x1.8p23f;  // adding it rounds |y| < 2^22 to an integer in the low bits
-    const Vector shifted = x * 0x1.715476p0f + shifter;  // x log2(e) + 1.5 2^23
-    const Vector n = shifted - shifter;
-    const Vector r = (x - n * 0x1.62e4p-1f) - n * 0x1.7f7d1cp-20f;  // ln 2 = hi + lo, hi with 16 bits: n hi exact
-    const Vector r2 = r * r;
-    const Vector a0 = r * (1.0f / 120.0f) + 1.0f / 24.0f, a1 = r * (1.0f / 5040.0f) + 1.0f / 720.0f;
-    const Vector tail = a0 + a1 * r2;  // r^4 / 4! .. r^7 / 7!, over r^4
-    Vector p = tail * r + 1.0f / 6.0f;
-    p = p * r + 0.5f;
-    p = p * r + 1.0f;
-    p = p * r + 1.0f;
-    const Bits k = (Bits)shifted - std::bit_cast<std::int32_t>(shifter);  // n, from the bits
-    const Bits k1 = k >> 1, k2 = k - k1;  // each in [-76, 65]: a normal power of two
-    const Vector s1 = (Vector)((k1 + 127) << 23), s2 = (Vector)((k2 + 127) << 23);
-    out = p * s1 * s2;
-  }
-  // log for floats as log_lanes: R's series to j = 5 (truncation s^12 / 13 < 5e-11 relative, against
-  // s f), a subnormal scaled by 2^25. Within 2 ulp of std::log(float) (test_lanes.cpp).
-  static void logf_lanes(const Vector& in, Vector& out) {
-    const Bits subnormal = in < 0x1p-126f;
-    const Vector x = subnormal ? in * 0x1p25f : in;
-    constexpr std::int32_t root_half = 0x3f3504f3, one = 0x3f800000;  // sqrt(1/2) rounded down, 1
-    const Bits shifted = (Bits)x + (one - root_half);
-    const Bits k = (shifted >> 23) - 127 - (subnormal & 25);
-    const Vector m = (Vector)((shifted & 0x007fffff) + root_half);
-    const Vector f = m - 1.0f;
-    const Vector half_f2 = 0.5f * f * f;
-    const Vector s = f / (2.0f + f);
-    const Vector z = s * s;
-    Vector R = Vector{} + 2.0f / 11.0f;
-    for (int j = 4; j >= 1; --j) R = R * z + 2.0f / float(2 * j + 1);
-    R = R * z;
-    const Vector kd = __builtin_convertvector(k, Vector);  // |k| < 2^8: exact
-    const Vector r = kd * 0x1.62e4p-1f + (f - (half_f2 - (s * (half_f2 + R) + kd * 0x1.7f7d1cp-20f)));
-    const Vector inf = Vector{} + std::numeric_limits<float>::infinity();
-    const Vector nan = Vector{} + std::numeric_limits<float>::quiet_NaN();
-    out = in > 0.0f ? r : nan;
-    out = in == 0.0f ? -inf : out;
+    Vector kd;
+    if constexpr (std::is_same_v<T, double>) {
+      // int64 to double has no vector instruction below AVX-512: k + bias >= 0 as the low bits of 2^52 is exact
+      constexpr std::int64_t bias = 2048;
+      kd = (Vector)((k + bias) + std::bit_cast<std::int64_t>(0x1p52)) - (0x1p52 + bias);
+    } else {
+      kd = __builtin_convertvector(k, Vector);  // |k| < 2^8: exact
+    }
+    const Vector r = kd * B::ln2_hi + (f - (half_f2 - (s * (half_f2 + R) + kd * B::ln2_lo)));
+    const Vector inf = Vector{} + std::numeric_limits<T>::infinity();
+    const Vector nan = Vector{} + std::numeric_limits<T>::quiet_NaN();
+    out = in > T(0) ? r : nan;
+    out = in == T(0) ? -inf : out;
     out = in == inf ? inf : out;
   }
   template <class F>
@@ -388,6 +374,9 @@ struct Lanes {
     return r;
   }
 };
+
+static_assert(!std::is_trivially_copyable_v<Lanes<4, void, float>>,
+              "a Lanes of one register is passed in memory by its own copy constructor");
 
 // The scalar case of the lane functions: one lane.
 template <class T>

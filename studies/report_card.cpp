@@ -308,9 +308,17 @@ int run_report_card(const CertifyOptions& o) {
       // float buys in speed; what it costs in accuracy is vrquad stability's kernel floor.
       Scene f = s;
       f.precision = Precision::single_precision;
-      const double float_seconds = render_seconds(o, e, f, why), float_rate = samples / float_seconds;
-      speed.push_back({"vrquad float32", speed.back()[1], speed.back()[2], speed.back()[3], speed.back()[4], num(float_seconds, 4),
-                       num(float_rate, 3), num(float_rate / vrquad_rate, 3)});
+      std::string refused;
+      double float_seconds = NAN;
+      try {
+        float_seconds = render_seconds(o, e, f, why);
+      } catch (const std::invalid_argument& error) {  // float_unsupported: a row that says why, not a card that stops
+        refused = error.what();
+      }
+      const double float_rate = samples / float_seconds;
+      speed.push_back({"vrquad float32", speed.back()[1], speed.back()[2], speed.back()[3], speed.back()[4],
+                       refused.empty() ? num(float_seconds, 4) : "failed: " + refused, refused.empty() ? num(float_rate, 3) : "-",
+                       refused.empty() ? num(float_rate / vrquad_rate, 3) : "-"});
     }
   }
   const Row card_header = report_card_csv.header();

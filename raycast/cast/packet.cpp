@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <variant>
 
@@ -92,6 +93,9 @@ std::string float_unsupported(const Scene& scene) {
     const auto& n = g->sizes();
     if (double(n[0]) * double(n[1]) * double(n[2]) > exact)
       return "a grid of more than 2^24 samples: its sample index would not be exact in float";
+    const Interval range = g->value_range();
+    if (std::max(std::abs(range.lo), std::abs(range.hi)) > double(std::numeric_limits<float>::max()))
+      return "a grid value beyond float's range (" + to_text(range.lo) + " .. " + to_text(range.hi) + ")";
   }
   // n = ceil(D / d) <= ceil(diagonal / d): a ray never crosses more than the box's diagonal.
   if (!(std::ceil((scene.box.hi - scene.box.lo).norm() / scene.step) <= exact))

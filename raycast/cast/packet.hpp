@@ -47,25 +47,36 @@ std::string packet_unsupported(const Scene& scene);
 std::string float_unsupported(const Scene& scene);
 
 // How far the float32 kernel's image may lie from the double kernel's, to first order in
-// eps = 2^-23 (float's epsilon), one-sided errors added: a bound, not an estimate. For s in [0, 1]:
-// per sample the grid coordinate w0 + l slope rounds three times at |w| <= N (N cells an axis), the
-// sample's position i D / n twice at l <= D, which moves s by |ds/dl| <= N per unit of l, and the
-// trilinear arithmetic 8 times at |s| <= 1: |ds| <= (6 N + 2 N D + 8) eps. tau = f(s) of slope
-// L_tau adds L_tau |ds| and one rounding of tau_max, the colour likewise. Compensated sums do not
-// grow with n, so over the ray I = sum C tau T d moves by at most
-// D (C_max |dtau| + tau_max |dC|) + C_max |dt| with |dt| <= D |dtau|, and alpha = 1 - exp(-t) by
-// |dt| + 2 eps (exp's 2 ulp). Used by the tests and by vrquad stability's kernel floor.
+// eps = 2^-23 (float's epsilon), one-sided errors added: a bound, not an estimate. Assumed: s in
+// [0, 1] and a box of extent at most 1 along each axis, so that a grid of N cells an axis has
+// |ds/dl| <= N (scale `cells` for other scenes). Per sample: the grid coordinate w0 + l slope (w0
+// and slope rounded once from double) rounds three times at |w| <= N, the sample's position
+// i D / n twice at l <= D (the step lengths' roundings telescope within these), which moves s by
+// N per unit of l, and the trilinear arithmetic 8 times at |s| <= 1: |ds| <= (6 N + 2 N D + 8) eps.
+// tau = f(s) of slope L_tau adds L_tau |ds| and one rounding of tau_max, the colour likewise.
+// Compensated sums do not grow with n, so over the ray I = sum C tau T d moves by at most
+// D (C_max |dtau| + tau_max |dC|) + C_max |dt| with |dt| <= D |dtau|, plus what T's own relative
+// error r adds, C_max tau_max D r. The exp transmittance has r = 2 eps (exp's 2 ulp); the running
+// product T (1 - tau d) rounds P + 2 times a step (transmittance.hpp), growing with n:
+// r = n (P + 2) eps, given as `product_roundings` = n (P + 2). alpha = 1 - T moves by |dt| + r.
+// Not bounded, being jumps rather than roundings: early termination (a float T may stop a ray a
+// step earlier or later), quantize_bits (a value may round to the next quantum) and
+// piecewise-constant tables (a sample on a node may take the neighbouring constant). Used by the
+// tests and by vrquad stability's kernel floor, on scenes without them.
 struct FloatRoundingBound {
   double cells;                   // N, or an analytic field's largest |grad s| (the cells it is worth)
   double length;                  // D: the longest ray through the box
   double tau_slope, tau_max;      // L_tau and the largest tau on [0, 1]
   double color_slope, color_max;  // the steepest colour channel's slope, the largest colour
+  double product_roundings = 0;   // n (P + 2) for the running product over n steps; 0 for exp
   double sample() const { return 6 * cells + 2 * cells * length + 8; }  // |ds| / eps
+  double transmittance() const { return product_roundings > 0 ? product_roundings : 2; }  // r / eps
   double intensity() const {
     const double dtau = tau_slope * sample() + tau_max, dc = color_slope * sample() + color_max;
-    return (length * (color_max * dtau + tau_max * dc) + color_max * length * dtau) * 0x1p-23;
+    return (length * (color_max * dtau + tau_max * dc) + color_max * length * dtau +
+            color_max * tau_max * length * transmittance()) * 0x1p-23;
   }
-  double alpha() const { return (length * (tau_slope * sample() + tau_max) + 2) * 0x1p-23; }
+  double alpha() const { return (length * (tau_slope * sample() + tau_max) + transmittance()) * 0x1p-23; }
 };
 
 // The image by the packet kernel of the best instruction set this CPU has. Throws

@@ -62,7 +62,7 @@ struct Isa {
   // Bits: a generic vector of one register of int64 (double lanes) or int32 (float lanes), each 0
   // or -1 (lanes.hpp). Not on HWY_SCALAR, whose registers hold one double where Lanes keeps two:
   // lanes.hpp's own reduction serves there.
-  template <class Bits, class E = std::remove_cvref_t<decltype(std::declval<Bits>()[0])>>
+  template <class Bits, class E = std::conditional_t<sizeof(std::declval<Bits>()[0]) == 8, std::int64_t, std::int32_t>>
     requires(HWY_LANES(E) * sizeof(E) == sizeof(Bits))
   static bool any(const Bits& bits) {
     const hn::ScalableTag<E> d;
@@ -95,6 +95,44 @@ using Real = Lanes<lanes, Isa, Scalar>;
 // Exact: the coordinate as Grid forms it, ((o + l u) - lo) / h (shaded paths: see ShadedPath), not
 // w0 + l slope. A template parameter: a run-time flag in the lookup cost the unshaded kernel 19%
 // more instructions there (callgrind).
+#if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3
+// The AVX-512 operations of GridLanes's merging gather on one register of S: 8 doubles or 16 floats.
+template <class S>
+struct Avx512;
+template <>
+struct Avx512<double> {
+  using V = __m512d;
+  using M = __mmask8;
+  static V load(const double* p) { return _mm512_load_pd(p); }
+  static void store(double* p, V v) { _mm512_store_pd(p, v); }
+  static V set1(double x) { return _mm512_set1_pd(x); }
+  static V add(V a, V b) { return _mm512_add_pd(a, b); }
+  static V sub(V a, V b) { return _mm512_sub_pd(a, b); }
+  static M differ(V a, V b) { return _mm512_cmp_pd_mask(a, b, _CMP_NEQ_UQ); }
+  static M equal(V a, V b) { return _mm512_cmp_pd_mask(a, b, _CMP_EQ_OQ); }
+  static V blend(V a, M m, V b) { return _mm512_mask_mov_pd(a, m, b); }
+  static V masked_sub(V keep, M m, V a, V b) { return _mm512_mask_sub_pd(keep, m, a, b); }
+  static __m512i integers(V v) { return _mm512_cvttpd_epi64(v); }
+  static V gather(V keep, M m, __m512i at, const double* base) { return _mm512_mask_i64gather_pd(keep, m, at, base, 8); }
+};
+template <>
+struct Avx512<float> {
+  using V = __m512;
+  using M = __mmask16;
+  static V load(const float* p) { return _mm512_load_ps(p); }
+  static void store(float* p, V v) { _mm512_store_ps(p, v); }
+  static V set1(float x) { return _mm512_set1_ps(x); }
+  static V add(V a, V b) { return _mm512_add_ps(a, b); }
+  static V sub(V a, V b) { return _mm512_sub_ps(a, b); }
+  static M differ(V a, V b) { return _mm512_cmp_ps_mask(a, b, _CMP_NEQ_UQ); }
+  static M equal(V a, V b) { return _mm512_cmp_ps_mask(a, b, _CMP_EQ_OQ); }
+  static V blend(V a, M m, V b) { return _mm512_mask_mov_ps(a, m, b); }
+  static V masked_sub(V keep, M m, V a, V b) { return _mm512_mask_sub_ps(keep, m, a, b); }
+  static __m512i integers(V v) { return _mm512_cvttps_epi32(v); }
+  static V gather(V keep, M m, __m512i at, const float* base) { return _mm512_mask_i32gather_ps(keep, m, at, base, 4); }
+};
+#endif
+
 template <class Real, bool Exact = false>
 class GridLanes {
   using Scalar = lane_scalar_t<Real>;
@@ -116,9 +154,21 @@ class GridLanes {
       const Real o = Real::load(rays.origin[k]), u = Real::load(rays.direction[k]);
       a.o = o;
       a.u = u;
-      a.w0 = (o - Real(a.lo)) * Real(a.inv);
-      if (cell_) a.w0 -= Real(0.5);
-      a.slope = u * Real(a.inv);
+      if constexpr (std::is_same_v<Scalar, float>) {
+        // In double, each rounded to float once: from o and lo rounded to float first, w would
+        // carry an error of eps |o| / h cells (a box far from the origin), not eps |w|.
+        alignas(64) double w0[lanes], slope[lanes];
+        for (std::size_t l = 0; l < lanes; ++l) {
+          w0[l] = (rays.origin[k][l] - a.lo) * a.inv - (cell_ ? 0.5 : 0.0);
+          slope[l] = rays.direction[k][l] * a.inv;
+        }
+        a.w0 = Real::load(w0);
+        a.slope = Real::load(slope);
+      } else {
+        a.w0 = (o - Real(a.lo)) * Real(a.inv);
+        if (cell_) a.w0 -= Real(0.5);
+        a.slope = u * Real(a.inv);
+      }
       a.held = all(u == Real(0));
       if (a.held) locate(a, a.w0, a.f, a.index);
     }
@@ -211,8 +261,7 @@ class GridLanes {
     const std::ptrdiff_t at[4] = {0, nx_, nxy_, nxy_ + nx_};
     prefetch_right(index, at);
 #if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3  // AVX-512 and its extensions (lower is better in Highway)
-    if constexpr (std::is_same_v<Scalar, float>) load_float(index, at);
-    else load_double(index, at);
+    load_merging(index, at);
 #else
     if constexpr (HWY_LANES(Scalar) == Real::W) {
       const hn::ScalableTag<Scalar> d;
@@ -261,93 +310,52 @@ class GridLanes {
     }
   }
 #if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3
-  void load_double(const Real& index, const std::ptrdiff_t (&at)[4]) {
-    // Only the lanes that entered another cell, by AVX-512's merging gather: in perspective the
-    // lanes change cells at different steps (a quarter of them per step at d = cell / 4), and the
-    // gathers of all of them took a third of the kernel. The others keep their corners. A lane that
-    // stepped one cell along z (most moves: the paper's rays run along z) finds one face of its new
-    // cell in the old cell's other face, so only the other face is gathered for it.
-    alignas(64) double now[lanes], before[lanes];
+  // Only the lanes that entered another cell, by AVX-512's merging gather: in perspective the
+  // lanes change cells at different steps (a quarter of them per step at d = cell / 4), and the
+  // gathers of all of them took a third of the kernel. The others keep their corners. A lane that
+  // stepped one cell along z (most moves: the paper's rays run along z) finds one face of its new
+  // cell in the old cell's other face, so only the other face is gathered for it. In registers of
+  // 8 doubles or 16 floats (Avx512).
+  void load_merging(const Real& index, const std::ptrdiff_t (&at)[4]) {
+    using A = Avx512<Scalar>;
+    using V = typename A::V;
+    using M = typename A::M;
+    alignas(64) Scalar now[lanes], before[lanes];
     index.store(now);
     index_.store(before);
-    const __m512d layer = _mm512_set1_pd(double(nxy_));
+    const V layer = A::set1(Scalar(nxy_));  // exact: nxy_ < 2^53 (2^24 in float: float_unsupported)
     for (std::size_t c = 0; c < Real::C; ++c) {
-      const __m512d at_now = _mm512_load_pd(now + c * Real::W), at_before = _mm512_load_pd(before + c * Real::W);
-      const __mmask8 moved = _mm512_cmp_pd_mask(at_now, at_before, _CMP_NEQ_UQ);
+      const V at_now = A::load(now + c * Real::W), at_before = A::load(before + c * Real::W);
+      const M moved = A::differ(at_now, at_before);
       if (moved == 0) continue;
-      const __mmask8 up = _mm512_cmp_pd_mask(at_now, _mm512_add_pd(at_before, layer), _CMP_EQ_OQ);
-      const __mmask8 down = _mm512_cmp_pd_mask(at_now, _mm512_sub_pd(at_before, layer), _CMP_EQ_OQ);
-      const __mmask8 gather_face[2] = {__mmask8(moved & ~up), __mmask8(moved & ~down)};  // z face, z + 1 face
-      const __m512i cell = _mm512_cvttpd_epi64(at_now);
-      double* lo_of[4];
-      double* diff_of[4];
-      __m512d lo[4], diff[4];
+      const M up = A::equal(at_now, A::add(at_before, layer)), down = A::equal(at_now, A::sub(at_before, layer));
+      const M gather_face[2] = {M(moved & ~up), M(moved & ~down)};  // z face, z + 1 face
+      const __m512i cell = A::integers(at_now);
+      Scalar* lo_of[4];
+      Scalar* diff_of[4];
+      V lo[4], diff[4];
       for (int e = 0; e < 4; ++e) {
-        lo_of[e] = reinterpret_cast<double*>(&v_[2 * e].v[c]);
-        diff_of[e] = reinterpret_cast<double*>(&v_[2 * e + 1].v[c]);
-        lo[e] = _mm512_load_pd(lo_of[e]);
-        diff[e] = _mm512_load_pd(diff_of[e]);
+        lo_of[e] = reinterpret_cast<Scalar*>(&v_[2 * e].v[c]);
+        diff_of[e] = reinterpret_cast<Scalar*>(&v_[2 * e + 1].v[c]);
+        lo[e] = A::load(lo_of[e]);
+        diff[e] = A::load(diff_of[e]);
       }
       for (int e = 0; e < 2; ++e) {  // edge e of the z face is edge e + 2 of the z + 1 face
-        const __m512d lo_z = lo[e], diff_z = diff[e];
-        lo[e] = _mm512_mask_mov_pd(lo[e], up, lo[e + 2]);
-        diff[e] = _mm512_mask_mov_pd(diff[e], up, diff[e + 2]);
-        lo[e + 2] = _mm512_mask_mov_pd(lo[e + 2], down, lo_z);
-        diff[e + 2] = _mm512_mask_mov_pd(diff[e + 2], down, diff_z);
+        const V lo_z = lo[e], diff_z = diff[e];
+        lo[e] = A::blend(lo[e], up, lo[e + 2]);
+        diff[e] = A::blend(diff[e], up, diff[e + 2]);
+        lo[e + 2] = A::blend(lo[e + 2], down, lo_z);
+        diff[e + 2] = A::blend(diff[e + 2], down, diff_z);
       }
       for (int e = 0; e < 4; ++e) {
-        const __mmask8 m = gather_face[e / 2];
+        const M m = gather_face[e / 2];
         if (m != 0) {
-          const __m512d l = _mm512_mask_i64gather_pd(lo[e], m, cell, base_ + at[e], 8);
-          const __m512d h = _mm512_mask_i64gather_pd(lo[e], m, cell, base_ + at[e] + 1, 8);
+          const V l = A::gather(lo[e], m, cell, base_ + at[e]), h = A::gather(lo[e], m, cell, base_ + at[e] + 1);
           lo[e] = l;
-          diff[e] = _mm512_mask_sub_pd(diff[e], m, h, l);
+          diff[e] = A::masked_sub(diff[e], m, h, l);
         }
-        _mm512_store_pd(lo_of[e], lo[e]);
-        _mm512_store_pd(diff_of[e], diff[e]);
-      }
-    }
-  }
-  // load_double in floats: 16 lanes to a register, the same faces kept and gathered.
-  void load_float(const Real& index, const std::ptrdiff_t (&at)[4]) {
-    alignas(64) float now[lanes], before[lanes];
-    index.store(now);
-    index_.store(before);
-    const __m512 layer = _mm512_set1_ps(float(nxy_));  // exact: nxy_ <= 2^24 (float_unsupported)
-    for (std::size_t c = 0; c < Real::C; ++c) {
-      const __m512 at_now = _mm512_load_ps(now + c * Real::W), at_before = _mm512_load_ps(before + c * Real::W);
-      const __mmask16 moved = _mm512_cmp_ps_mask(at_now, at_before, _CMP_NEQ_UQ);
-      if (moved == 0) continue;
-      const __mmask16 up = _mm512_cmp_ps_mask(at_now, _mm512_add_ps(at_before, layer), _CMP_EQ_OQ);
-      const __mmask16 down = _mm512_cmp_ps_mask(at_now, _mm512_sub_ps(at_before, layer), _CMP_EQ_OQ);
-      const __mmask16 gather_face[2] = {__mmask16(moved & ~up), __mmask16(moved & ~down)};
-      const __m512i cell = _mm512_cvttps_epi32(at_now);
-      float* lo_of[4];
-      float* diff_of[4];
-      __m512 lo[4], diff[4];
-      for (int e = 0; e < 4; ++e) {
-        lo_of[e] = reinterpret_cast<float*>(&v_[2 * e].v[c]);
-        diff_of[e] = reinterpret_cast<float*>(&v_[2 * e + 1].v[c]);
-        lo[e] = _mm512_load_ps(lo_of[e]);
-        diff[e] = _mm512_load_ps(diff_of[e]);
-      }
-      for (int e = 0; e < 2; ++e) {
-        const __m512 lo_z = lo[e], diff_z = diff[e];
-        lo[e] = _mm512_mask_mov_ps(lo[e], up, lo[e + 2]);
-        diff[e] = _mm512_mask_mov_ps(diff[e], up, diff[e + 2]);
-        lo[e + 2] = _mm512_mask_mov_ps(lo[e + 2], down, lo_z);
-        diff[e + 2] = _mm512_mask_mov_ps(diff[e + 2], down, diff_z);
-      }
-      for (int e = 0; e < 4; ++e) {
-        const __mmask16 m = gather_face[e / 2];
-        if (m != 0) {
-          const __m512 l = _mm512_mask_i32gather_ps(lo[e], m, cell, base_ + at[e], 4);
-          const __m512 h = _mm512_mask_i32gather_ps(lo[e], m, cell, base_ + at[e] + 1, 4);
-          lo[e] = l;
-          diff[e] = _mm512_mask_sub_ps(diff[e], m, h, l);
-        }
-        _mm512_store_ps(lo_of[e], lo[e]);
-        _mm512_store_ps(diff_of[e], diff[e]);
+        A::store(lo_of[e], lo[e]);
+        A::store(diff_of[e], diff[e]);
       }
     }
   }

@@ -168,7 +168,7 @@ TEST_CASE("float lanes: exp and log within 2 ulp of std::exp and std::log in flo
   double worst_exp = 0, worst_log = 0;
   for (int i = 0; i < 20000; ++i) {
     float x[16], y[16];
-    for (float& v : x) v = float(-103 + 191 * rng.uniform());  // subnormal to overflow
+    for (float& v : x) v = float(-104 + 193 * rng.uniform());  // subnormal (below 87.3 - 126 ln 2 ...) to overflow (above 88.72)
     for (float& v : y) v = std::ldexp(float(1 + rng.uniform()), static_cast<int>(-149 + 277 * rng.uniform()));
     const F e = exp(from_float(x)), l = log(from_float(y));
     for (std::size_t k = 0; k < 16; ++k) {

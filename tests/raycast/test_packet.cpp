@@ -372,9 +372,9 @@ double worst_difference(const Image& a, const Image& b, int channel) {
 }  // namespace
 
 TEST_CASE("the float32 kernel agrees with the double kernel within its rounding bound", "[raycast][packet][float]") {
-  // small_scene: a 4-cell grid of values in [0, 1], tau = 3 s, rays up to the cube's diagonal; a ramp
-  // colour of slope 1 in channel 0, constants in the others.
-  const FloatBound bound{4, std::sqrt(3.0), 3, 3, 1, 1};
+  // small_scene: a grid of 5 samples an axis (4 cells node-centred, 5 cell-centred) of values in
+  // [0, 1], tau = 3 s, rays up to the cube's diagonal; a ramp colour of slope 1 in channel 0,
+  // constants in the others; the product transmittance's n (P + 2) roundings for n <= ceil(D / d).
   double seen = 0;
   for (const std::string camera : {"parallel", "oblique", "backward", "perspective"})
     for (const Centering centering : {Centering::node, Centering::cell})
@@ -383,6 +383,9 @@ TEST_CASE("the float32 kernel agrees with the double kernel within its rounding 
         Scene s = small_scene(camera, centering);
         s.rules = parse_composition(rules);
         s.color.rgb = {TransferFunction::ramp(0, 1), TransferFunction::constant(0.5), TransferFunction::constant(0.2)};
+        FloatBound bound{centering == Centering::cell ? 5.0 : 4.0, std::sqrt(3.0), 3, 3, 1, 1};
+        if (s.rules.transmittance == TransmittanceChoice::of<ProductTransmittance>())
+          bound.product_roundings = ProductTransmittance::rounding_per_step * std::ceil(bound.length / s.step);
         const Image twice = render_packet(s);
         s.precision = Precision::single_precision;
         for (const auto& isa : packet_isas()) {
@@ -396,8 +399,29 @@ TEST_CASE("the float32 kernel agrees with the double kernel within its rounding 
         }
         CHECK(render(s).data == render_packet(s).data);  // render takes the float kernel
       }
-  INFO("largest difference " << seen << ", bound " << bound.intensity());
+  INFO("largest difference " << seen);
   CHECK(seen > 0);
+}
+
+TEST_CASE("the float32 kernel on a box far from the origin", "[raycast][packet][float]") {
+  // [100, 101]^3: the grid coordinate is formed in double and rounded once, so the float kernel's
+  // error stays that of a unit box at the origin (FloatRoundingBound), not eps |o| / h cells.
+  for (const std::string camera : {"parallel", "perspective"}) {
+    Scene s = small_scene(camera, Centering::node);
+    const Vec3 shift(100, 100, 100);
+    s.box = Box{Vec3(100, 100, 100), Vec3(101, 101, 101)};
+    s.field = Grid::random(s.box, {5, 5, 5}, 7, 0, 1);
+    s.camera.center += shift;
+    s.color.rgb = {TransferFunction::ramp(0, 1), TransferFunction::constant(0.5), TransferFunction::constant(0.2)};
+    const Image twice = render_packet(s);
+    s.precision = Precision::single_precision;
+    const Image once = render_packet(s);
+    const FloatBound bound{4, std::sqrt(3.0), 3, 3, 1, 1};
+    INFO(camera);
+    CHECK(worst_difference(once, twice, 3) > 0);  // some ray meets the box
+    for (int c = 0; c < 3; ++c) CHECK(worst_difference(once, twice, c) <= bound.intensity());
+    CHECK(worst_difference(once, twice, 3) <= bound.alpha());
+  }
 }
 
 TEST_CASE("the float32 kernel on analytic fields, colour tables and a long ray", "[raycast][packet][float]") {
@@ -456,6 +480,9 @@ TEST_CASE("the float32 kernel refuses what it would not compute exactly or was n
   t = s;
   t.exact_rays = true;
   refused(t, "exact rays");
+  t = s;
+  t.field = Grid(Box{}, {2, 2, 2}, {0, 1, 0, 1, 0, 1, 0, 1e39});
+  refused(t, "beyond float's range");
   CHECK_THROWS_WITH(render_generic(s), Catch::Contains("precision \"float\""));
   CHECK_THROWS_WITH(cast(s, s.camera.pixel_ray(0, 0, s.width, s.height), 0), Catch::Contains("precision \"float\""));
 }
