@@ -47,12 +47,14 @@ double expected_spread_order(const Scene& scene) {
 }
 
 Image render(const Scene& scene) {
+  // Exact rays are the known solution, not a cast: no precision of a kernel applies (so pixel
+  // refinement, which renders them, verifies a float scene as any other).
+  if (scene.exact_rays) return exact_image(scene);
   if (scene.precision == Precision::single_precision) {  // the float32 kernel's, or none
     if (const std::string why = float_unsupported(scene); !why.empty())
       throw std::invalid_argument("vrquad::render: precision \"float\": " + why);
     return render_packet(scene);
   }
-  if (scene.exact_rays) return exact_image(scene);
   // Casts take the packet caster (16 rays at a time on the CPU's vector width, packet.hpp): the same
   // quadrature as the one-ray caster to a few eps (tests/raycast/test_packet.cpp).
   if (render_vectorized(scene)) return render_packet(scene);
@@ -80,9 +82,9 @@ Image render_generic(const Scene& scene) {
 }
 
 Rgba cast(const Scene& scene, const Ray& ray, std::uint64_t stream) {
+  if (scene.exact_rays) return exact_ray(scene, ray);
   if (scene.precision == Precision::single_precision)
     throw std::invalid_argument("vrquad::cast: one ray is cast in double, not precision \"float\" (the packet kernel's)");
-  if (scene.exact_rays) return exact_ray(scene, ray);
   return scene.rules.inner.visit([&]<class I>(std::type_identity<I>) {
     return scene.shading ? detail::cast_inner<I, ShadedStages>(scene, ray, stream)
                          : detail::cast_inner<I, StandardStages>(scene, ray, stream);

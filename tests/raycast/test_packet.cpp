@@ -478,8 +478,12 @@ TEST_CASE("the float32 kernel refuses what it would not compute exactly or was n
   t.effects.quantize_bits = 24;
   refused(t, "quantize_bits above 23");
   t = s;
-  t.exact_rays = true;
-  refused(t, "exact rays");
+  t.exact_rays = true;  // not the kernel's: render gives the known solution, in any precision
+  CHECK_THAT(float_unsupported(t), Catch::Contains("exact rays"));
+  t.precision = Precision::double_precision;
+  const Image exact = render(t);
+  t.precision = Precision::single_precision;
+  CHECK(render(t).data == exact.data);
   t = s;
   t.field = Grid(Box{}, {2, 2, 2}, {0, 1, 0, 1, 0, 1, 0, 1e39});
   refused(t, "beyond float's range");
