@@ -55,17 +55,18 @@ struct StochasticOrderFit {
 StochasticOrderFit fit_order_over_seeds(std::span<const double> r, const std::vector<std::vector<double>>& errors_per_seed,
                                         double confidence = 0.99);
 
-// The jackknife (Quenouille 1956, Tukey 1958; consistent for smooth statistics of i.i.d. samples,
-// Efron and Stein 1981) of an order fitted to a statistic of N seeds, such as the error of their
-// mean image: `full` is the statistic's error sequence over all seeds, leave_one_out[s] the same
-// without seed s. The estimate is the full fit; its standard error
-// sqrt((N - 1)/N sum_s (k_(s) - mean k_(.))^2), and the Student-t interval on N - 1 degrees of freedom.
-// The Efron-Stein bound makes the jackknife variance conservative (biased upward) for any symmetric
-// statistic; a maximum over pixels, as verify's, is not smooth, and its intervals are wide (studies/README,
-// "Stochastic renderers").
 // The jackknife standard error of a statistic from its N leave-one-out values:
 // sqrt((N - 1)/N sum_s (x_(s) - mean x_(.))^2).
 double jackknife_standard_error(std::span<const double> leave_one_out);
+
+// The jackknife (Quenouille 1956, Tukey 1958; consistent for smooth statistics of i.i.d. samples,
+// Efron and Stein 1981) of an order fitted to a statistic of N seeds, such as the error of their
+// mean image: `full` is the statistic's error sequence over all seeds, leave_one_out[s] the same
+// without seed s. The estimate is the full fit; its standard error jackknife_standard_error of the N
+// leave-one-out orders k_(s), and the Student-t interval on N - 1 degrees of freedom.
+// The Efron-Stein bound makes the jackknife variance conservative (biased upward) for any symmetric
+// statistic; a maximum over pixels, as verify's, is not smooth, and its intervals are wide (studies/README,
+// "Stochastic renderers").
 struct JackknifeOrderFit {
   OrderFit fit;
   double standard_error = 0;

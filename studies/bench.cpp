@@ -25,6 +25,7 @@
 
 #include <vrquad/raycast/cast/packet.hpp>
 #include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/verify/verify.hpp>
 
 #include "support/machine.hpp"
 #include "support/output.hpp"
@@ -208,8 +209,7 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
     once.precision = Precision::single_precision;
     Image double_image, float_image;
     const std::vector<double> r = rates_in_turns({{&twice, render, &double_image}, {&once, render, &float_image}}, seconds);
-    double worst = 0;
-    for (std::size_t k = 0; k < float_image.data.size(); ++k) worst = std::max(worst, std::abs(float_image.data[k] - double_image.data[k]));
+    const double worst = max_difference(float_image, double_image, true);
     if (worst > std::max(bound.intensity(), bound.alpha())) {
       m.wrong = true;
       std::cout << "WRONG: " << rule << " float32 " << to_string(p) << ": the float image leaves packet.hpp's FloatRoundingBound\n";

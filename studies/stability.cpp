@@ -50,6 +50,7 @@
 #include <vrquad/raycast/cast/packet.hpp>
 #include <vrquad/raycast/cast/render.hpp>
 #include <vrquad/raycast/exact/exact.hpp>
+#include <vrquad/raycast/verify/verify.hpp>
 
 #include "support/output.hpp"
 #include "support/runner.hpp"
@@ -330,11 +331,6 @@ std::vector<Row> kernel_floor(const Options& o, std::vector<Panel>& panels, bool
     const Image exact = exact_image(s);
     const FloatRoundingBound bound{8, std::sqrt(3.0), 2, 2, 1, 1};
     const double eps = std::numeric_limits<float>::epsilon();
-    const auto sup = [](const Image& a, const Image& b) {
-      double e = 0;
-      for (std::size_t p = 0; p < a.data.size(); ++p) e = std::max(e, std::abs(a.data[p] - b.data[p]));
-      return e;
-    };
     Panel& panel = panel_for(panels, std::string("the packet kernel in double and float32: ") + to_string(projection) + ", 8^3 grid of xyz",
                              "step d", "max |I_d - I|");
     for (const std::string rule : {"riemann", "trapezoid"}) {
@@ -350,11 +346,12 @@ std::vector<Row> kernel_floor(const Options& o, std::vector<Panel>& panels, bool
         const Image twice = render_packet(s);
         s.precision = Precision::single_precision;
         const Image once = render_packet(s);
-        rounding = std::max(rounding, sup(once, twice));
-        within = within && sup(once, twice) <= std::max(bound.intensity(), bound.alpha());
+        const double difference = max_difference(once, twice, true);  // every channel, alpha too
+        rounding = std::max(rounding, difference);
+        within = within && difference <= std::max(bound.intensity(), bound.alpha());
         steps.push_back(s.step);
-        error[0].push_back(sup(twice, exact));
-        error[1].push_back(sup(once, exact));
+        error[0].push_back(max_difference(twice, exact, true));
+        error[1].push_back(max_difference(once, exact, true));
       }
       const double expected = expected_step_order(s, 3);
       for (int p = 0; p < 2; ++p) {

@@ -71,18 +71,32 @@ void gradient_lanes(const Scene& scene, const Rays& rays, const double* l, doubl
 
 }  // namespace packet
 
-std::string packet_unsupported(const Scene& scene) {
+namespace {
+// What every packet cast needs, in either precision.
+std::string cast_unsupported(const Scene& scene) {
   if (scene.compositing != Compositing::front_to_back) return "compositing is not front to back";
   if (scene.exact_rays) return "exact rays are not a cast";
+  return "";
+}
+// What the float32 kernel needs besides (float_unsupported).
+std::string float_kernel_unsupported(const Scene& scene);
+}  // namespace
+
+std::string packet_unsupported(const Scene& scene) {
+  if (std::string why = cast_unsupported(scene); !why.empty()) return why;
   if (scene.shading && !(packet::fused(scene.rules.outer) && scene.rules.inner == scene.rules.outer))
     return "shading is cast in packets only by a rule paired with itself among riemann, trapezoid, gauss_legendre3 and jittered";
-  if (scene.precision == Precision::single_precision) return float_unsupported(scene);
+  if (scene.precision == Precision::single_precision) return float_kernel_unsupported(scene);
   return "";
 }
 
 std::string float_unsupported(const Scene& scene) {
-  if (scene.compositing != Compositing::front_to_back) return "compositing is not front to back";
-  if (scene.exact_rays) return "exact rays are not a cast";
+  if (std::string why = cast_unsupported(scene); !why.empty()) return why;
+  return float_kernel_unsupported(scene);
+}
+
+namespace {
+std::string float_kernel_unsupported(const Scene& scene) {
   if (scene.shading) return "shading is cast in double only";
   const bool float_rule = scene.rules.outer.visit([]<class R>(std::type_identity<R>) { return packet::is_float_rule<R>; });
   if (!float_rule || !(scene.rules.inner == scene.rules.outer))
@@ -103,6 +117,7 @@ std::string float_unsupported(const Scene& scene) {
   if (scene.effects.quantize_bits > 23) return "quantize_bits above 23: a float has 23 fraction bits";
   return "";
 }
+}  // namespace
 
 Image render_packet(const Scene& scene) {
   scene.validate();

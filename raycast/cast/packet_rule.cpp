@@ -62,7 +62,7 @@ struct Isa {
   // Bits: a generic vector of one register of int64 (double lanes) or int32 (float lanes), each 0
   // or -1 (lanes.hpp). Not on HWY_SCALAR, whose registers hold one double where Lanes keeps two:
   // lanes.hpp's own reduction serves there.
-  template <class Bits, class E = std::conditional_t<sizeof(std::declval<Bits>()[0]) == 8, std::int64_t, std::int32_t>>
+  template <class Bits, class E = vrquad::detail::lane_int_t<std::remove_cvref_t<decltype(std::declval<Bits>()[0])>>>
     requires(HWY_LANES(E) * sizeof(E) == sizeof(Bits))
   static bool any(const Bits& bits) {
     const hn::ScalableTag<E> d;
@@ -154,21 +154,15 @@ class GridLanes {
       const Real o = Real::load(rays.origin[k]), u = Real::load(rays.direction[k]);
       a.o = o;
       a.u = u;
-      if constexpr (std::is_same_v<Scalar, float>) {
-        // In double, each rounded to float once: from o and lo rounded to float first, w would
-        // carry an error of eps |o| / h cells (a box far from the origin), not eps |w|.
-        alignas(64) double w0[lanes], slope[lanes];
-        for (std::size_t l = 0; l < lanes; ++l) {
-          w0[l] = (rays.origin[k][l] - a.lo) * a.inv - (cell_ ? 0.5 : 0.0);
-          slope[l] = rays.direction[k][l] * a.inv;
-        }
-        a.w0 = Real::load(w0);
-        a.slope = Real::load(slope);
-      } else {
-        a.w0 = (o - Real(a.lo)) * Real(a.inv);
-        if (cell_) a.w0 -= Real(0.5);
-        a.slope = u * Real(a.inv);
+      // In double, and rounded to the lanes' type once: in float, from o and lo rounded first, w
+      // would carry an error of eps |o| / h cells (a box far from the origin), not eps |w|.
+      alignas(64) double w0[lanes], slope[lanes];
+      for (std::size_t l = 0; l < lanes; ++l) {
+        w0[l] = (rays.origin[k][l] - a.lo) * a.inv - (cell_ ? 0.5 : 0.0);
+        slope[l] = rays.direction[k][l] * a.inv;
       }
+      a.w0 = Real::load(w0);
+      a.slope = Real::load(slope);
       a.held = all(u == Real(0));
       if (a.held) locate(a, a.w0, a.f, a.index);
     }
