@@ -44,6 +44,16 @@ math(EXPR _last "${VRQUAD_INNER_RULES} - 1")
 # The packet kernel's instruction sets (packet.hpp): AVX-512, AVX2 and the baseline. SSSE3 and SSE4
 # would add two more copies of every kernel for a few percent over SSE2 on the CPUs that lack AVX2.
 set(VRQUAD_HWY_DISABLED "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SSE4)")
+# The sanitizer build compiles the AVX-512 kernel alone where the machine it is built on runs it
+# (CI's): AddressSanitizer does not instrument vector gathers, and the two kernels are one source,
+# so the AVX2 copy under the sanitizers added build time (about a third of every packet unit) and
+# ran the same code again. The release build tests both on every run.
+if(VRQUAD_SANITIZE AND CMAKE_SYSTEM_NAME STREQUAL "Linux" AND EXISTS /proc/cpuinfo)
+  file(STRINGS /proc/cpuinfo _avx512 REGEX "^flags.* avx512f( |$)" LIMIT_COUNT 1)
+  if(_avx512)
+    set(VRQUAD_HWY_DISABLED "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SSE4|HWY_AVX2)")
+  endif()
+endif()
 set(VRQUAD_HWY_DISABLED ${VRQUAD_HWY_DISABLED} PARENT_SCOPE)  # studies/support/machine.cpp measures the same ISAs
 target_compile_definitions(vrquad_raycast PRIVATE ${VRQUAD_HWY_DISABLED})
 # The rules (indices of StepRules) whose pair with itself has a fused unit: packet::FusedRules; and

@@ -76,6 +76,8 @@ namespace {
 std::string cast_unsupported(const Scene& scene) {
   if (scene.compositing != Compositing::front_to_back) return "compositing is not front to back";
   if (scene.exact_rays) return "exact rays are not a cast";
+  if (packet_is_baseline())
+    return "this CPU has neither AVX2 nor AVX-512, and the packet kernel is compiled for those only (packet_rule.cpp)";
   return "";
 }
 // What the float32 kernel needs besides (float_unsupported).
@@ -159,18 +161,23 @@ std::string packet_isa() {
   return chosen == 0 ? "none" : hwy::TargetName(chosen);
 }
 
-bool packet_is_baseline() { return (chosen_target() & (HWY_EMU128 | HWY_SCALAR)) != 0; }  // Highway's portable targets
+namespace {
+constexpr std::int64_t portable_targets = HWY_EMU128 | HWY_SCALAR;  // Highway's; no kernel is compiled for them
+}  // namespace
+
+bool packet_is_baseline() { return (chosen_target() & portable_targets) != 0; }
 
 std::vector<std::string> packet_isas() {
   std::vector<std::string> out;
-  for (const std::int64_t target : hwy::SupportedAndGeneratedTargets()) out.push_back(hwy::TargetName(target));
+  for (const std::int64_t target : hwy::SupportedAndGeneratedTargets())
+    if (!(target & portable_targets)) out.push_back(hwy::TargetName(target));
   return out;
 }
 
 Image render_packet_on(const Scene& scene, const std::string& isa) {
   std::int64_t pick = 0;
   for (const std::int64_t target : hwy::SupportedAndGeneratedTargets())
-    if (isa == hwy::TargetName(target)) pick = target;
+    if (isa == hwy::TargetName(target) && !(target & portable_targets)) pick = target;
   if (pick == 0) throw std::invalid_argument("vrquad::render_packet_on: no kernel for instruction set '" + isa + "' here");
   hwy::SetSupportedTargetsForTest(pick);
   try {

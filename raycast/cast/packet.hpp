@@ -3,10 +3,10 @@
 // (quadrature/lanes.hpp), so every composition of rules, with either transmittance, on every
 // field and transfer function, runs vectorized through the policies' own code. The kernel
 // (packet_rule.cpp, one unit per outer rule, the inner rule inlined when it is the same rule and
-// called through a table of its functions otherwise) is compiled for each instruction set Google Highway targets here
-// (AVX-512, AVX2 and the baseline, Highway's EMU128: SSE2 code on x86-64) and the best one this CPU
-// has is chosen at run time, so
-// the default portable binary runs it at the CPU's own vector width.
+// called through a table of its functions otherwise) is compiled for AVX-512 and AVX2 (Google
+// Highway's targets), and the better one this CPU has is chosen at run time, so the default portable
+// binary runs it at the CPU's own vector width. On a CPU with neither (Highway's portable baseline)
+// render() casts one ray at a time: packet_rule.cpp says what that copy cost to build.
 //
 // It is the quadrature of cast_ray (caster.hpp) on each lane: the same clipped (and jittered)
 // segment, n = step_count(D, d), nodes a_i = i D / n, the same rule calls, Grid::operator()'s
@@ -83,11 +83,12 @@ struct FloatRoundingBound {
 // std::invalid_argument for what packet_unsupported names.
 Image render_packet(const Scene& scene);
 
-// The instruction set render_packet runs on here (Highway's name: AVX3 is AVX-512, then AVX2,
-// EMU128 the portable baseline), and every one compiled in that this CPU can run.
+// The instruction set render_packet runs on here (Highway's name: AVX3 is AVX-512, then AVX2; EMU128
+// or SCALAR, the portable baseline, has no kernel), and every one with a kernel that this CPU runs.
 std::string packet_isa();
 std::vector<std::string> packet_isas();
-// Whether packet_isa() is the portable kernel (Highway's EMU128 or SCALAR: no wider instruction set).
+// Whether packet_isa() is the portable baseline (Highway's EMU128 or SCALAR: no wider instruction
+// set), where render_packet refuses every scene.
 bool packet_is_baseline();
 
 // render_packet on the named instruction set of packet_isas(), for tests that compare them. It

@@ -22,6 +22,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <stdexcept>
 #include <string_view>
 #include <type_traits>
 #include <variant>
@@ -45,6 +46,20 @@ HWY_BEFORE_NAMESPACE();
 namespace vrquad::packet::HWY_NAMESPACE {
 
 namespace hn = hwy::HWY_NAMESPACE;
+
+// No kernel on Highway's portable targets (EMU128, SCALAR: the x86-64 baseline without AVX2, SSE2
+// code): that copy of every unit was the build's most expensive, 11 of a fused unit's 29 s (AVX2 9,
+// AVX-512 6) and about 150 of the release build's 800 CPU-s, for CPUs that lack AVX2. render()
+// casts one ray at a time there (packet_unsupported names the CPU): 2.3 to 4 times slower than
+// that copy ran on grids (Riemann, trapezoid and Gauss-Legendre pairs, both projections), and
+// faster for i.i.d. Monte Carlo, which it already cast one ray at a time there.
+#if HWY_TARGET == HWY_EMU128 || HWY_TARGET == HWY_SCALAR
+namespace {
+void ShadeRows(const Scene&, std::size_t, std::size_t, Image&) {
+  throw std::logic_error("vrquad::packet: no packet kernel is compiled for Highway's portable targets");
+}
+}  // namespace
+#else
 
 // In the mixed units Isa, Real, GridLanes and Path are the same types in every unit (named, not in
 // an unnamed namespace), so one unit's inner rule can step another unit's Path. A fused unit keeps
@@ -833,6 +848,7 @@ void ShadeRows(const Scene& scene, std::size_t j0, std::size_t j1, Image& image)
 }
 
 }  // namespace
+#endif  // portable targets
 }  // namespace vrquad::packet::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 

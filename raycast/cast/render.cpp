@@ -62,13 +62,12 @@ Image render(const Scene& scene) {
 }
 
 bool render_vectorized(const Scene& scene) {
-  // i.i.d. Monte Carlo draws a Poisson(1) number of points per step in each lane, and a packet
-  // evaluates as many as its busiest lane has (about 3.5 of 16). Against the one-ray caster (the
-  // bench's 256^3 grid, 128 x 32 parallel rays, d = 1/1024, monte_carlo inner under monte_carlo,
-  // riemann and trapezoid outer): AVX-512 3.1 to 4.8 times as fast, AVX2 1.5 to 2.4, the portable
-  // baseline 0.87 to 1.39. So it takes packets where the kernel is wider than the baseline.
-  const bool monte_carlo = scene.rules.inner == RuleChoice::of<MonteCarlo>() || scene.rules.outer == RuleChoice::of<MonteCarlo>();
-  return (!monte_carlo || !packet_is_baseline()) && packet_unsupported(scene).empty();  // which refuses exact rays
+  // Every composition is faster in packets on AVX2 and AVX-512; the slowest, the i.i.d. Monte Carlo
+  // pair (a packet evaluates as many points per step as its busiest lane draws), ran 3.1 to 4.8
+  // times as fast as one ray at a time on AVX-512 and 1.5 to 2.4 on AVX2 (the bench's grid, 128 x 32
+  // parallel rays, Monte Carlo inner under Monte Carlo, Riemann and trapezoid outer). There is no
+  // kernel for the portable baseline (packet_rule.cpp): packet_unsupported refuses that CPU.
+  return packet_unsupported(scene).empty();  // which refuses exact rays too
 }
 
 std::string render_kernel(const Scene& scene) { return render_vectorized(scene) ? packet_isa() : "one ray"; }

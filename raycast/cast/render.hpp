@@ -38,7 +38,7 @@ double expected_bias_order(const Scene& scene, int scalar_degree);
 Image render(const Scene& scene);
 
 // Whether render() takes the packet caster: any composition of the casters' rules composited front
-// to back, but i.i.d. Monte Carlo on the portable baseline kernel (where it is slower: render.cpp).
+// to back, on a CPU with AVX2 or AVX-512 (packet_unsupported).
 bool render_vectorized(const Scene& scene);
 // What render() casts this scene's rays on, as the cost tables name it: the packet kernel's
 // instruction set (packet_isa()), or "one ray".

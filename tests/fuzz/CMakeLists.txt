@@ -4,7 +4,9 @@
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "VRQUAD_FUZZ needs clang (libFuzzer): configure with the fuzz preset")
 endif()
-set(VRQUAD_FUZZ_SECONDS 60 CACHE STRING "Seconds each fuzz target runs under CTest")
+# 30 s each, side by side on CI's two cores: a smoke run on every change (the parsers are small;
+# a longer campaign: cmake --preset fuzz -DVRQUAD_FUZZ_SECONDS=600, then cmake --build and ctest --preset fuzz).
+set(VRQUAD_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs under CTest")
 foreach(target scene nrrd)
   add_executable(fuzz_${target} fuzz_${target}.cpp)
   target_link_libraries(fuzz_${target} PRIVATE vrquad_raycast_files)

@@ -311,26 +311,25 @@ TEST_CASE("packet caster refuses what it does not implement", "[raycast][packet]
   CHECK(!packet_unsupported(s).empty());
 }
 
-TEST_CASE("render takes packets for i.i.d. Monte Carlo only above the baseline instruction set", "[raycast][packet]") {
-  // render.cpp: slower than one ray at a time on the portable kernel, faster on AVX2 and AVX-512.
+TEST_CASE("render takes packets on AVX2 and AVX-512, and one ray at a time on the portable baseline", "[raycast][packet]") {
+  // packet_rule.cpp compiles no kernel for Highway's portable targets: packet_unsupported names the
+  // CPU there, and render_packet_on refuses them by name.
   CHECK(packet_is_baseline() == (packet_isa() == "SCALAR" || packet_isa() == "EMU128"));
   Scene s = small_scene("parallel", Centering::node);
-  CHECK(render_vectorized(s));
-  s.rules.outer = RuleChoice::of<MonteCarlo>();
   CHECK(render_vectorized(s) == !packet_is_baseline());
-  s.rules.outer = RuleChoice::of<Riemann>();
-  s.rules.inner = RuleChoice::of<MonteCarlo>();
+  s.rules = parse_composition("monte_carlo/monte_carlo/exp");
   CHECK(render_vectorized(s) == !packet_is_baseline());
+  for (const auto& isa : packet_isas()) CHECK((isa != "SCALAR" && isa != "EMU128"));
+  CHECK_THROWS_WITH(render_packet_on(s, "EMU128"), Catch::Contains("no kernel for instruction set 'EMU128'"));
+  if (packet_is_baseline()) CHECK_THAT(packet_unsupported(s), Catch::Contains("neither AVX2 nor AVX-512"));
 }
 
 TEST_CASE("packet caster gives the same image on every instruction set the machine has", "[raycast][packet]") {
-  // Each instruction set's kernel against the generic caster, with the bound above; the portable
-  // fallback (Highway's SCALAR or EMU128) is always the last of them, and render_packet's choice
-  // the first.
+  // Each instruction set's kernel against the generic caster, with the bound above; render_packet's
+  // choice is the first of them.
   const auto isas = packet_isas();
-  REQUIRE(!isas.empty());
+  REQUIRE(!isas.empty());  // the packet tests need AVX2 or AVX-512
   CHECK(isas.front() == packet_isa());
-  CHECK((isas.back() == "SCALAR" || isas.back() == "EMU128"));
   for (const std::string camera : {"parallel", "perspective", "oblique", "backward"})
     for (const std::string rules : {"riemann/riemann/exp", "trapezoid/trapezoid/product", "simpson/simpson/exp",
                                     "monte_carlo/monte_carlo/product", "jittered/jittered/exp",
