@@ -25,14 +25,16 @@ option(VRQUAD_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; with ASan 
 # mutation study spent a fifth of its time in such calls; -O2 compiled in the same time or less
 # (clang 14: mutations.cpp 55 s against 62). The presets use clang:
 # GCC 12 needs over 15 minutes for render.cpp (every rule pair instantiated) with ASan, clang 80 s.
-# The packet kernel is compiled for the baseline instruction set only there (its one source, with
-# lane-by-lane corner loads where AVX gathers): the release tests hold every instruction set's
-# image to the one-ray caster's, and three copies of its 14 units would add minutes to each
-# sanitized build.
+# The sanitized build compiles the packet kernel for one instruction set, the best its machine
+# runs (raycast/CMakeLists.txt: AVX-512 on CI's), not all of them: the release tests hold every
+# instruction set's image to the one-ray caster's, and more copies of its units would add minutes
+# to each sanitized build. The fuzz build links the file formats alone, no kernel.
 if(VRQUAD_SANITIZE OR VRQUAD_FUZZ)
   set(VRQUAD_SANITIZERS -fsanitize=address,undefined)  # a program linking this build needs them too
   add_compile_options(${VRQUAD_SANITIZERS} -fno-sanitize-recover=undefined -fno-omit-frame-pointer -O2 -g1)
   add_link_options(${VRQUAD_SANITIZERS})
+endif()
+if(VRQUAD_FUZZ)
   add_compile_definitions(HWY_COMPILE_ONLY_STATIC)
 endif()
 if(VRQUAD_FUZZ)

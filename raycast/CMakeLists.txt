@@ -41,15 +41,20 @@ install(FILES vrquadTeem.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vrquad)
 set(VRQUAD_INNER_RULES 7)
 target_compile_definitions(vrquad_raycast PRIVATE VRQUAD_INNER_RULES=${VRQUAD_INNER_RULES})
 math(EXPR _last "${VRQUAD_INNER_RULES} - 1")
-# The packet kernel's instruction sets (packet.hpp): AVX-512, AVX2 and the baseline. SSSE3 and SSE4
-# would add two more copies of every kernel for a few percent over SSE2 on the CPUs that lack AVX2.
+# The packet kernel's instruction sets (packet.hpp): AVX-512 and AVX2 (the baseline's copy is a stub,
+# packet_rule.cpp). SSSE3 and SSE4 would add two more copies for the CPUs that lack AVX2.
 set(VRQUAD_HWY_DISABLED "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SSE4)")
 # The sanitizer build compiles the AVX-512 kernel alone where the machine it is built on runs it
-# (CI's): AddressSanitizer does not instrument vector gathers, and the two kernels are one source,
-# so the AVX2 copy under the sanitizers added build time (about a third of every packet unit) and
-# ran the same code again. The release build tests both on every run.
+# (CI's; Highway's AVX3 needs AVX512F, BW, DQ and VL), else AVX2 alone: the copies are one source,
+# and the release build tests each of them on every run.
 if(VRQUAD_SANITIZE AND CMAKE_SYSTEM_NAME STREQUAL "Linux" AND EXISTS /proc/cpuinfo)
-  file(STRINGS /proc/cpuinfo _avx512 REGEX "^flags.* avx512f( |$)" LIMIT_COUNT 1)
+  file(STRINGS /proc/cpuinfo _flags REGEX "^flags" LIMIT_COUNT 1)
+  set(_avx512 TRUE)
+  foreach(flag avx512f avx512bw avx512dq avx512vl)
+    if(NOT _flags MATCHES " ${flag}( |$)")
+      set(_avx512 FALSE)
+    endif()
+  endforeach()
   if(_avx512)
     set(VRQUAD_HWY_DISABLED "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SSE4|HWY_AVX2)")
   endif()

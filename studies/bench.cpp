@@ -202,7 +202,9 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
   // FloatRoundingBound of the double one (256 cells an axis, rays up to the diagonal, tau = s, C = 1).
   const FloatRoundingBound bound{256, std::sqrt(3.0), 1, 1, 0, 1};
   std::get<Grid>(base.field).float_values();  // the grid's float copy, made once, untimed (as the central differences below)
-  for (const std::string rule : {"riemann", "trapezoid"}) {
+  const std::vector<std::string> float_rules = packet_is_baseline() ? std::vector<std::string>{} : std::vector<std::string>{"riemann", "trapezoid"};
+  if (float_rules.empty()) std::cout << "bench: no float32 rows: this CPU has neither AVX2 nor AVX-512, which the packet kernel needs\n";
+  for (const std::string& rule : float_rules) {
     Scene twice = base;
     twice.rules = parse_composition(rule + "/" + rule + "/exp");
     Scene once = twice;
@@ -225,8 +227,8 @@ const Row float_header{"composition", "projection", "isa", "float_samples_per_s_
                        "float_speedup", "max_difference", "rounding_bound"};
 
 // What one lane's sample of riemann/riemann/exp costs the packet kernel's AVX-512 code on the bench's
-// parallel scene, counted operation by operation in studies/README ("The machine's bound"; AVX2 and
-// the baseline gather all 8 corners, so the counts are not theirs): multiplies and
+// parallel scene, counted operation by operation in studies/README ("The machine's bound"; AVX2
+// gathers all 8 corners, so the counts are not its): multiplies and
 // multiply-adds, the other vector operations (additions, comparisons, selects, integer and bit
 // operations), divisions, doubles gathered, and bytes the frame must read from memory.
 struct SampleWork {

@@ -316,7 +316,7 @@ if(VRQUAD_BUILD_STUDIES)
     # What each composition costs: a row per composition and projection with its instruction set,
     # the plain loop beside them, riemann x riemann on a vectorized kernel (its instruction set in
     # capitals; "baseline" is the generic caster), pre-integration too, i.i.d. Monte Carlo on either
-    # (packets above the baseline instruction set: render_vectorized). The study fails only when a
+    # (packets on AVX2 and AVX-512: render_vectorized). The study fails only when a
     # vectorized image is wrong.
     study_checks(bench
       FILES bench.csv bench_float.csv bench.md bound.csv

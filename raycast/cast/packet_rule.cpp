@@ -49,7 +49,7 @@ namespace hn = hwy::HWY_NAMESPACE;
 
 // No kernel on Highway's portable targets (EMU128, SCALAR: the x86-64 baseline without AVX2, SSE2
 // code): that copy of every unit was the build's most expensive, 11 of a fused unit's 29 s (AVX2 9,
-// AVX-512 6) and about 150 of the release build's 800 CPU-s, for CPUs that lack AVX2. render()
+// AVX-512 6; 87 of the release build's 764 CPU-s), for CPUs that lack AVX2. render()
 // casts one ray at a time there (packet_unsupported names the CPU): 2.3 to 4 times slower than
 // that copy ran on grids (Riemann, trapezoid and Gauss-Legendre pairs, both projections), and
 // faster for i.i.d. Monte Carlo, which it already cast one ray at a time there.

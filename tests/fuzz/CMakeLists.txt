@@ -5,7 +5,8 @@ if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "VRQUAD_FUZZ needs clang (libFuzzer): configure with the fuzz preset")
 endif()
 # 30 s each, side by side on CI's two cores: a smoke run on every change (the parsers are small;
-# a longer campaign: cmake --preset fuzz -DVRQUAD_FUZZ_SECONDS=600, then cmake --build and ctest --preset fuzz).
+# a longer campaign: cmake --preset fuzz -DVRQUAD_FUZZ_SECONDS=500, cmake --build --preset fuzz and
+# ctest --preset fuzz, whose timeout is 600 s a test).
 set(VRQUAD_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs under CTest")
 foreach(target scene nrrd)
   add_executable(fuzz_${target} fuzz_${target}.cpp)
