@@ -25,17 +25,18 @@ option(VRQUAD_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; with ASan 
 # mutation study spent a fifth of its time in such calls; -O2 compiled in the same time or less
 # (clang 14: mutations.cpp 55 s against 62). The presets use clang:
 # GCC 12 needs over 15 minutes for render.cpp (every rule pair instantiated) with ASan, clang 80 s.
-# The sanitized build compiles the packet kernel for one instruction set, the best its machine
-# runs (raycast/CMakeLists.txt: AVX-512 on CI's), not all of them: the release tests hold every
-# instruction set's image to the one-ray caster's, and more copies of its units would add minutes
-# to each sanitized build. The fuzz build links the file formats alone, no kernel.
+# The packet kernel is compiled for the baseline instruction set only there (its one source, with
+# lane-by-lane corner loads where AVX gathers), the one build that has a baseline kernel
+# (VRQUAD_PACKET_BASELINE, raycast/cast/packet_rule.cpp): the release tests hold every instruction
+# set's image to the one-ray caster's, and more copies of its units would add minutes to each
+# sanitized build. The AVX-512 kernel alone in its place measured slower on both counts
+# (2026-12-24, CI's fresh clone): the build 388 s against 335, the sanitized refinement study 379 s
+# against 189 (clang's instrumented 512-bit loads).
 if(VRQUAD_SANITIZE OR VRQUAD_FUZZ)
   set(VRQUAD_SANITIZERS -fsanitize=address,undefined)  # a program linking this build needs them too
   add_compile_options(${VRQUAD_SANITIZERS} -fno-sanitize-recover=undefined -fno-omit-frame-pointer -O2 -g1)
   add_link_options(${VRQUAD_SANITIZERS})
-endif()
-if(VRQUAD_FUZZ)
-  add_compile_definitions(HWY_COMPILE_ONLY_STATIC)
+  add_compile_definitions(HWY_COMPILE_ONLY_STATIC VRQUAD_PACKET_BASELINE=1)
 endif()
 if(VRQUAD_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link)

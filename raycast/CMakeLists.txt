@@ -42,23 +42,8 @@ set(VRQUAD_INNER_RULES 7)
 target_compile_definitions(vrquad_raycast PRIVATE VRQUAD_INNER_RULES=${VRQUAD_INNER_RULES})
 math(EXPR _last "${VRQUAD_INNER_RULES} - 1")
 # The packet kernel's instruction sets (packet.hpp): AVX-512 and AVX2 (the baseline's copy is a stub,
-# packet_rule.cpp). SSSE3 and SSE4 would add two more copies for the CPUs that lack AVX2.
+# packet_rule.cpp, but in the sanitizer build). SSSE3 and SSE4 would add two more copies for the CPUs that lack AVX2.
 set(VRQUAD_HWY_DISABLED "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SSE4)")
-# The sanitizer build compiles the AVX-512 kernel alone where the machine it is built on runs it
-# (CI's; Highway's AVX3 needs AVX512F, BW, DQ and VL), else AVX2 alone: the copies are one source,
-# and the release build tests each of them on every run.
-if(VRQUAD_SANITIZE AND CMAKE_SYSTEM_NAME STREQUAL "Linux" AND EXISTS /proc/cpuinfo)
-  file(STRINGS /proc/cpuinfo _flags REGEX "^flags" LIMIT_COUNT 1)
-  set(_avx512 TRUE)
-  foreach(flag avx512f avx512bw avx512dq avx512vl)
-    if(NOT _flags MATCHES " ${flag}( |$)")
-      set(_avx512 FALSE)
-    endif()
-  endforeach()
-  if(_avx512)
-    set(VRQUAD_HWY_DISABLED "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SSE4|HWY_AVX2)")
-  endif()
-endif()
 set(VRQUAD_HWY_DISABLED ${VRQUAD_HWY_DISABLED} PARENT_SCOPE)  # studies/support/machine.cpp measures the same ISAs
 target_compile_definitions(vrquad_raycast PRIVATE ${VRQUAD_HWY_DISABLED})
 # The rules (indices of StepRules) whose pair with itself has a fused unit: packet::FusedRules; and

@@ -225,7 +225,7 @@ int main(int argc, char** argv) {
                "(Etiene et al., Verifying Volume Rendering Using Discretization Error Analysis)"};
   std::string kernels;
   for (const auto& isa : vrquad::packet_isas()) kernels += (kernels.empty() ? "" : ", ") + isa;
-  const std::string kernel = vrquad::packet_is_baseline() ? "none: neither AVX2 nor AVX-512 here, one ray at a time"
+  const std::string kernel = !vrquad::packet_kernel_here() ? "none: neither AVX2 nor AVX-512 here, one ray at a time"
                                                             : vrquad::packet_isa() + " (this CPU runs: " + kernels + ")";
   app.set_version_flag("--version", "vrquad " VRQUAD_VERSION "\npacket kernel: " + kernel);
   app.require_subcommand(1);

@@ -320,7 +320,7 @@ Series check(const Case& c, const Policy& p, const std::vector<Point>& pts, cons
 // of error against step. `met` turns false where a float image leaves the bound or an order misses.
 std::vector<Row> kernel_floor(const Options& o, std::vector<Panel>& panels, bool& met) {
   std::vector<Row> rows;
-  if (packet_is_baseline()) {  // no float32 kernel to measure: the expectation is missed, and says why
+  if (!packet_kernel_here()) {  // no float32 kernel to measure: the expectation is missed, and says why
     std::cout << "MISSED: the float32 kernel's floor: this CPU has neither AVX2 nor AVX-512, which the packet kernel needs\n";
     met = false;
     return rows;

@@ -358,16 +358,19 @@ if(VRQUAD_BUILD_STUDIES)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
   # The MPI sweep (studies/support/ranks.hpp): over 3 ranks on this machine, the same CSV cells and
   # expectations as the one-process run above, whose output is its reference (a fixture: it runs
-  # after it). Three ranks for the seven studies: every rank runs more than one and rank 0 gathers
-  # from two. Runs over 2 and over 4 ranks were both here, each after the one-process run, and the
-  # three made the release suite's critical path (114 + 92 + 55 of its 261 s on 2026-12-24); one
-  # of them exercises the same schedule and transfers.
+  # after it), for the five studies of vrquad's own: the VTK and shading studies, whose time is
+  # VTK's processes, are left out (compare_runs.py --skipped), and ranks 1 and 2 each send rank 0
+  # two studies. Runs over 2 and over 4 ranks were both here, each after the one-process run, and
+  # the three made the release suite's critical path (114 + 92 + 55 of its 261 s on 2026-12-24);
+  # one of them exercises the same schedule and transfers. With the VTK studies it took 118 to 123 s
+  # of the release suite's 457 to 473 (whose work, 903 to 934 CPU-s, bounds it on 2 cores).
   set_tests_properties(study_reproduce_quick PROPERTIES FIXTURES_SETUP reproduce_quick)
   if(VRQUAD_MPIEXEC AND VRQUAD_PYTHON)
     foreach(ranks 3)
       add_test(NAME study_reproduce_mpi_${ranks}
                COMMAND ${CMAKE_COMMAND} -DMPIEXEC=${VRQUAD_MPIEXEC} -DRANKS=${ranks} -DVRQUAD=$<TARGET_FILE:vrquad>
-                       "-DFLAGS=${_reproduce_flags}" -DOUT=${PROJECT_BINARY_DIR}/test-results/reproduce_mpi_${ranks}
+                       "-DFLAGS=${_reproduce_flags},vtk,shading" -DSKIPPED=vtk,shading
+                       -DOUT=${PROJECT_BINARY_DIR}/test-results/reproduce_mpi_${ranks}
                        -DREFERENCE=${PROJECT_BINARY_DIR}/test-results/reproduce -DPYTHON=${VRQUAD_PYTHON}
                        -DCOMPARE=${CMAKE_CURRENT_SOURCE_DIR}/studies/compare_runs.py
                        -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/reproduce_mpi.cmake)

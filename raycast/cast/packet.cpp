@@ -76,7 +76,7 @@ namespace {
 std::string cast_unsupported(const Scene& scene) {
   if (scene.compositing != Compositing::front_to_back) return "compositing is not front to back";
   if (scene.exact_rays) return "exact rays are not a cast";
-  if (packet_is_baseline())
+  if (!packet_kernel_here())
     return "this CPU has neither AVX2 nor AVX-512, and the packet kernel is compiled for those only (packet_rule.cpp)";
   return "";
 }
@@ -162,10 +162,15 @@ std::string packet_isa() {
 }
 
 namespace {
-constexpr std::int64_t portable_targets = HWY_EMU128 | HWY_SCALAR;  // Highway's; no kernel is compiled for them
+#ifndef VRQUAD_PACKET_BASELINE
+#define VRQUAD_PACKET_BASELINE 0
+#endif
+// Highway's portable targets, which have no kernel (packet_rule.cpp) but in the sanitizer build.
+constexpr std::int64_t portable_targets = VRQUAD_PACKET_BASELINE ? 0 : HWY_EMU128 | HWY_SCALAR;
 }  // namespace
 
-bool packet_is_baseline() { return (chosen_target() & portable_targets) != 0; }
+bool packet_is_baseline() { return (chosen_target() & (HWY_EMU128 | HWY_SCALAR)) != 0; }
+bool packet_kernel_here() { return chosen_target() != 0 && (chosen_target() & portable_targets) == 0; }
 
 std::vector<std::string> packet_isas() {
   std::vector<std::string> out;

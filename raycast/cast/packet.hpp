@@ -88,8 +88,10 @@ Image render_packet(const Scene& scene);
 std::string packet_isa();
 std::vector<std::string> packet_isas();
 // Whether packet_isa() is the portable baseline (Highway's EMU128 or SCALAR: no wider instruction
-// set), where render_packet refuses every scene.
+// set), and whether there is a kernel for packet_isa(): for the baseline there is none, so
+// render_packet refuses every scene there, but in the sanitizer build, which has that one alone.
 bool packet_is_baseline();
+bool packet_kernel_here();
 
 // render_packet on the named instruction set of packet_isas(), for tests that compare them. It
 // changes which kernel the process dispatches to while it runs: not for use beside other renders.

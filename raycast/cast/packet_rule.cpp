@@ -53,7 +53,8 @@ namespace hn = hwy::HWY_NAMESPACE;
 // casts one ray at a time there (packet_unsupported names the CPU): 2.3 to 4 times slower than
 // that copy ran on grids (Riemann, trapezoid and Gauss-Legendre pairs, both projections), and
 // faster for i.i.d. Monte Carlo, which it already cast one ray at a time there.
-#if HWY_TARGET == HWY_EMU128 || HWY_TARGET == HWY_SCALAR
+// The sanitizer build (VRQUAD_PACKET_BASELINE, the top CMakeLists.txt) compiles this copy alone.
+#if (HWY_TARGET == HWY_EMU128 || HWY_TARGET == HWY_SCALAR) && !VRQUAD_PACKET_BASELINE
 namespace {
 void ShadeRows(const Scene&, std::size_t, std::size_t, Image&) {
   throw std::logic_error("vrquad::packet: no packet kernel is compiled for Highway's portable targets");

@@ -312,16 +312,22 @@ TEST_CASE("packet caster refuses what it does not implement", "[raycast][packet]
 }
 
 TEST_CASE("render takes packets on AVX2 and AVX-512, and one ray at a time on the portable baseline", "[raycast][packet]") {
-  // packet_rule.cpp compiles no kernel for Highway's portable targets: packet_unsupported names the
+  // packet_rule.cpp compiles no kernel for Highway's portable targets but in the sanitizer build
+  // (VRQUAD_PACKET_BASELINE, which has that kernel alone): elsewhere packet_unsupported names the
   // CPU there, and render_packet_on refuses them by name.
   CHECK(packet_is_baseline() == (packet_isa() == "SCALAR" || packet_isa() == "EMU128"));
-  Scene s = small_scene("parallel", Centering::node);
-  CHECK(render_vectorized(s) == !packet_is_baseline());
-  s.rules = parse_composition("monte_carlo/monte_carlo/exp");
-  CHECK(render_vectorized(s) == !packet_is_baseline());
+#if VRQUAD_PACKET_BASELINE
+  CHECK(packet_kernel_here());
+#else
+  CHECK(packet_kernel_here() == !packet_is_baseline());
   for (const auto& isa : packet_isas()) CHECK((isa != "SCALAR" && isa != "EMU128"));
-  CHECK_THROWS_WITH(render_packet_on(s, "EMU128"), Catch::Contains("no kernel for instruction set 'EMU128'"));
-  if (packet_is_baseline()) CHECK_THAT(packet_unsupported(s), Catch::Contains("neither AVX2 nor AVX-512"));
+#endif
+  Scene s = small_scene("parallel", Centering::node);
+  CHECK(render_vectorized(s) == packet_kernel_here());
+  s.rules = parse_composition("monte_carlo/monte_carlo/exp");
+  CHECK(render_vectorized(s) == packet_kernel_here());
+  if (!packet_kernel_here()) CHECK_THAT(packet_unsupported(s), Catch::Contains("neither AVX2 nor AVX-512"));
+  if (!packet_is_baseline()) CHECK_THROWS_WITH(render_packet_on(s, "EMU128"), Catch::Contains("no kernel for instruction set 'EMU128'"));
 }
 
 TEST_CASE("packet caster gives the same image on every instruction set the machine has", "[raycast][packet]") {

@@ -1,9 +1,14 @@
 #!/usr/bin/env python3
 """Compares two `vrquad reproduce` runs into ONE and OTHER (e.g. one process and MPI ranks).
 
+  compare_runs.py [--skipped STUDY,...] ONE OTHER
+
 Every CSV file one run wrote the other wrote too, with the same header and the same cells, the
 columns of times and rates left out (they are the machine's, not the computation's); and the
-report's list of every expectation is the same, line for line. Exits 1 naming each difference.
+report's list of every expectation is the same, line for line. With --skipped, OTHER ran without
+those studies: ONE's files under their folders are not looked for, and OTHER's expectations must
+be ONE's in the same order with some left out (each line is read back from a study's CSV, which
+is compared cell by cell). Exits 1 naming each difference.
 """
 import csv
 import re
@@ -25,9 +30,14 @@ def expectations(report):
     return text[text.index("## Every expectation"):].splitlines()
 
 
-def main(one, other):
+def subsequence(short, long):
+    it = iter(long)
+    return all(any(line == x for x in it) for line in short)
+
+
+def main(one, other, skipped=()):
     differences = []
-    files = sorted(p.relative_to(one) for p in one.rglob("*.csv"))
+    files = sorted(p.relative_to(one) for p in one.rglob("*.csv") if p.relative_to(one).parts[0] not in skipped)
     if not files:
         differences.append(f"{one} holds no CSV file")
     for rel in files:
@@ -45,7 +55,8 @@ def main(one, other):
                     differences.append(f"{rel}, row {n}: {x} against {y}")
     extra = sorted(p.relative_to(other) for p in other.rglob("*.csv") if not (one / p.relative_to(other)).exists())
     differences += [f"{rel}: only in {other}" for rel in extra]
-    if expectations(one / "report.md") != expectations(other / "report.md"):
+    mine, theirs = expectations(one / "report.md"), expectations(other / "report.md")
+    if not (subsequence(theirs, mine) if skipped else mine == theirs):
         differences.append("report.md: the lists of expectations differ")
     for d in differences:
         print("DIFFERENT:", d)
@@ -55,6 +66,10 @@ def main(one, other):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3:
-        sys.exit("usage: compare_runs.py ONE OTHER")
-    sys.exit(main(Path(sys.argv[1]), Path(sys.argv[2])))
+    args = sys.argv[1:]
+    skipped = ()
+    if len(args) == 4 and args[0] == "--skipped":
+        skipped, args = tuple(args[1].split(",")), args[2:]
+    if len(args) != 2:
+        sys.exit("usage: compare_runs.py [--skipped STUDY,...] ONE OTHER")
+    sys.exit(main(Path(args[0]), Path(args[1]), skipped))

@@ -1,5 +1,6 @@
 # mpirun -n RANKS vrquad reproduce --quick FLAGS --out OUT, then compare_runs.py: the same CSV cells
-# (times and rates aside) and the same expectations as the one-process run in REFERENCE.
+# (times and rates aside) and the same expectations as the one-process run in REFERENCE, but for the
+# studies SKIPPED names.
 # --oversubscribe: more ranks than this machine's cores; --bind-to none: Open MPI would otherwise
 # pin each rank, and every thread of its studies, to one core.
 file(REMOVE_RECURSE "${OUT}")
@@ -9,7 +10,12 @@ execute_process(COMMAND ${MPIEXEC} --oversubscribe --bind-to none -n ${RANKS} ${
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "mpirun -n ${RANKS} vrquad reproduce exited with ${rc}")
 endif()
-execute_process(COMMAND ${PYTHON} ${COMPARE} ${REFERENCE} ${OUT} RESULT_VARIABLE rc)
+# SKIPPED: studies the reference ran and this run leaves out (compare_runs.py --skipped).
+set(skipped "")
+if(SKIPPED)
+  set(skipped --skipped ${SKIPPED})
+endif()
+execute_process(COMMAND ${PYTHON} ${COMPARE} ${skipped} ${REFERENCE} ${OUT} RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "the run over ${RANKS} ranks differs from the one-process run")
 endif()
