@@ -66,8 +66,12 @@ bool render_vectorized(const Scene& scene) {
   // pair (a packet evaluates as many points per step as its busiest lane draws), ran 3.1 to 4.8
   // times as fast as one ray at a time on AVX-512 and 1.5 to 2.4 on AVX2 (the bench's grid, 128 x 32
   // parallel rays, Monte Carlo inner under Monte Carlo, Riemann and trapezoid outer). There is no
-  // kernel for the portable baseline (packet_rule.cpp): packet_unsupported refuses that CPU.
-  return packet_unsupported(scene).empty();  // which refuses exact rays too
+  // kernel for the portable baseline (packet_rule.cpp): packet_unsupported refuses that CPU. The
+  // sanitizer build has that kernel alone, on which Monte Carlo ran 0.87 to 1.39 times the one-ray
+  // caster's rate (0.83 to 0.91 on a 64^3 grid), and one ray at a time the sanitized refinement
+  // study took 189 s against 373 s (CI, 2026-12-24): Monte Carlo takes one ray there.
+  const bool monte_carlo = scene.rules.inner == RuleChoice::of<MonteCarlo>() || scene.rules.outer == RuleChoice::of<MonteCarlo>();
+  return packet_unsupported(scene).empty() && !(monte_carlo && packet_is_baseline());  // which refuses exact rays too
 }
 
 std::string render_kernel(const Scene& scene) { return render_vectorized(scene) ? packet_isa() : "one ray"; }

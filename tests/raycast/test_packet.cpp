@@ -325,7 +325,7 @@ TEST_CASE("render takes packets on AVX2 and AVX-512, and one ray at a time on th
   Scene s = small_scene("parallel", Centering::node);
   CHECK(render_vectorized(s) == packet_kernel_here());
   s.rules = parse_composition("monte_carlo/monte_carlo/exp");
-  CHECK(render_vectorized(s) == packet_kernel_here());
+  CHECK(render_vectorized(s) == (packet_kernel_here() && !packet_is_baseline()));  // one ray on the baseline's (render.cpp)
   if (!packet_kernel_here()) CHECK_THAT(packet_unsupported(s), Catch::Contains("neither AVX2 nor AVX-512"));
   if (!packet_is_baseline()) CHECK_THROWS_WITH(render_packet_on(s, "EMU128"), Catch::Contains("no kernel for instruction set 'EMU128'"));
 }
