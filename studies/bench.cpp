@@ -200,11 +200,13 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
   // The float32 kernel (Scene::precision), each rule of packet::FloatRules paired with itself,
   // timed in turns with the same composition in double; its image within packet.hpp's
   // FloatRoundingBound of the double one (256 cells an axis, rays up to the diagonal, tau = s, C = 1).
+  if (!packet_kernel_here()) {
+    std::cout << "bench: no float32 rows: this CPU has neither AVX2 nor AVX-512, which the packet kernel needs\n";
+    return;
+  }
   const FloatRoundingBound bound{256, std::sqrt(3.0), 1, 1, 0, 1};
   std::get<Grid>(base.field).float_values();  // the grid's float copy, made once, untimed (as the central differences below)
-  const std::vector<std::string> float_rules = !packet_kernel_here() ? std::vector<std::string>{} : std::vector<std::string>{"riemann", "trapezoid"};
-  if (float_rules.empty()) std::cout << "bench: no float32 rows: this CPU has neither AVX2 nor AVX-512, which the packet kernel needs\n";
-  for (const std::string& rule : float_rules) {
+  for (const std::string rule : {"riemann", "trapezoid"}) {
     Scene twice = base;
     twice.rules = parse_composition(rule + "/" + rule + "/exp");
     Scene once = twice;

@@ -165,24 +165,25 @@ namespace {
 #ifndef VRQUAD_PACKET_BASELINE
 #define VRQUAD_PACKET_BASELINE 0
 #endif
-// Highway's portable targets, which have no kernel (packet_rule.cpp) but in the sanitizer build.
-constexpr std::int64_t portable_targets = VRQUAD_PACKET_BASELINE ? 0 : HWY_EMU128 | HWY_SCALAR;
+constexpr std::int64_t portable_targets = HWY_EMU128 | HWY_SCALAR;  // Highway's
+// The targets compiled without a kernel (packet_rule.cpp): the portable ones, but in the sanitizer build.
+constexpr std::int64_t kernelless_targets = VRQUAD_PACKET_BASELINE ? 0 : portable_targets;
 }  // namespace
 
-bool packet_is_baseline() { return (chosen_target() & (HWY_EMU128 | HWY_SCALAR)) != 0; }
-bool packet_kernel_here() { return chosen_target() != 0 && (chosen_target() & portable_targets) == 0; }
+bool packet_is_baseline() { return (chosen_target() & portable_targets) != 0; }
+bool packet_kernel_here() { return chosen_target() != 0 && (chosen_target() & kernelless_targets) == 0; }
 
 std::vector<std::string> packet_isas() {
   std::vector<std::string> out;
   for (const std::int64_t target : hwy::SupportedAndGeneratedTargets())
-    if (!(target & portable_targets)) out.push_back(hwy::TargetName(target));
+    if (!(target & kernelless_targets)) out.push_back(hwy::TargetName(target));
   return out;
 }
 
 Image render_packet_on(const Scene& scene, const std::string& isa) {
   std::int64_t pick = 0;
   for (const std::int64_t target : hwy::SupportedAndGeneratedTargets())
-    if (isa == hwy::TargetName(target) && !(target & portable_targets)) pick = target;
+    if (isa == hwy::TargetName(target) && !(target & kernelless_targets)) pick = target;
   if (pick == 0) throw std::invalid_argument("vrquad::render_packet_on: no kernel for instruction set '" + isa + "' here");
   hwy::SetSupportedTargetsForTest(pick);
   try {
