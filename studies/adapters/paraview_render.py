@@ -53,12 +53,11 @@ import argparse, ctypes, json, math, os, struct, sys, time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from protocol import Refusal, colors, effects_named, read_nrrd, read_scene, rules, tf_eval  # noqa: E402
+from protocol import Refusal, colors, effects_named, fill_vtk_tables, read_nrrd, read_scene, rules, tf_eval  # noqa: E402
 
 # Transfer-function nodes (--nodes). The GPU mapper sizes its tables from the node spacing (a power
 # of two) and reads them half a texel off, stretching the TFs by 1/(N-1) about the range centre
-# (vtk_render.py); ParaView's proxies add nodes one at a time (AddRGBPoint, AddPoint, each
-# re-sorting), so 16384 nodes cost 36 s of setup per image: 4097 is the default.
+# (vtk_render.py): 4097 is the default.
 MODES = {"smart": "Smart", "fp": "Ray Cast Only", "gpu": "GPU Based"}
 RENDER_MODES = {1: "vtkFixedPointVolumeRayCastMapper", 2: "vtkOpenGLGPUVolumeRayCastMapper"}  # vtkSmartVolumeMapper enum
 
@@ -222,8 +221,10 @@ def render(args, sc, vol):
     lut.AutomaticRescaleRangeMode = "Never"  # else ParaView rescales the nodes to the data range
     lut.ColorSpace = "RGB"
     lut.Discretize = 0
-    lut.RGBPoints = np.column_stack([s] + rgb).ravel().tolist()
-    otf.Points = np.column_stack([s, alpha, np.full_like(s, 0.5), np.zeros_like(s)]).ravel().tolist()
+    # The nodes go to the VTK objects behind the proxies (fill_vtk_tables): the proxies' RGBPoints
+    # and Points add them one at a time, 2 s of a 4 s render. The proxies keep their own points, and
+    # nothing pushes those again: no rescaling (above), no property of theirs set later.
+    fill_vtk_tables(otf.GetClientSideObject(), lut.GetClientSideObject(), s, alpha, rgb)
     rep.ScalarOpacityUnitDistance = d
     vv = view.GetClientSideObject()
     win, ren = vv.GetRenderWindow(), vv.GetRenderer()

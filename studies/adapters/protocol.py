@@ -107,6 +107,23 @@ def tf_nodes(tf):
     return []
 
 
+def fill_vtk_tables(otf, ctf, s, alpha, rgb):
+    """Set a vtkPiecewiseFunction (opacity alpha) and a vtkColorTransferFunction (rgb) to the nodes s,
+    midpoint 0.5 and sharpness 0 each (AddPoint's and AddRGBPoint's). Node by node, VTK re-sorts
+    every node at each one it adds: 1 to 2 s of a render at 4097 to 16384 nodes. FillFromDataPointer
+    (opacity) and BuildFunctionFromTable (colour) sort once; the latter places its evenly spaced
+    nodes itself, at positions that can differ from np.linspace's in the last bit (the last node
+    does), and those are set to s."""
+    otf.FillFromDataPointer(len(s), np.ascontiguousarray(np.column_stack([s, alpha]).ravel()))
+    ctf.BuildFunctionFromTable(s[0], s[-1], len(s), np.ascontiguousarray(np.column_stack(rgb).ravel()))
+    node = [0.0] * 6
+    for i in range(len(s)):
+        ctf.GetNodeValue(i, node)
+        want = [s[i], rgb[0][i], rgb[1][i], rgb[2][i], 0.5, 0.0]
+        if node != want and ctf.SetNodeValue(i, want) != 1:
+            raise RuntimeError(f"colour node {i} cannot be set to {want}")
+
+
 def read_nrrd(path):
     """A 3-D raw float/double NRRD (the header vrquad/Teem writes) as an array [k, j, i]."""
     with open(path, "rb") as f:

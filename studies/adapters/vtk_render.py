@@ -16,7 +16,7 @@ import ctypes, json, math, os, sys, time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from protocol import Refusal, adapter_parser, load_scene, read_nrrd, run_adapter, tf_eval  # noqa: E402  (the shared protocol, next to this file)
+from protocol import Refusal, adapter_parser, fill_vtk_tables, load_scene, read_nrrd, run_adapter, tf_eval  # noqa: E402  (the shared protocol, next to this file)
 
 # Transfer-function nodes over the data range. The GPU mapper sizes its lookup textures from the
 # node spacing (power of two, at most the GL texture limit, 16384 on llvmpipe) and looks them up
@@ -107,17 +107,7 @@ def build(sc, vol, kind, jitter=False):
     img.SetSpacing(*((hi - lo) / (np.array([nx, ny, nz]) - 1)))
     img.GetPointData().SetScalars(numpy_to_vtk(vol.ravel(), deep=1))  # x fastest, as in the NRRD
     otf, ctf = vtkPiecewiseFunction(), vtkColorTransferFunction()
-    otf.FillFromDataPointer(TF_POINTS, np.column_stack([s, alpha]).ravel())
-    # FillFromDataPointer would add the colour nodes one by one, re-sorting every time (2 s of each
-    # render at 16384 nodes). A table of evenly spaced nodes is built at once; its positions can
-    # differ from np.linspace's in the last bit (the last node does), and those are set to s.
-    ctf.BuildFunctionFromTable(s[0], s[-1], TF_POINTS, np.column_stack(rgb).ravel())
-    node = [0.0] * 6
-    for i in range(TF_POINTS):
-        ctf.GetNodeValue(i, node)
-        want = [s[i], rgb[0][i], rgb[1][i], rgb[2][i], 0.5, 0.0]  # midpoint, sharpness: AddRGBPoint's
-        if node != want and ctf.SetNodeValue(i, want) != 1:
-            raise VtkFailure(f"colour node {i} cannot be set to {want}")
+    fill_vtk_tables(otf, ctf, s, alpha, rgb)
     prop = vtkVolumeProperty()
     prop.SetScalarOpacity(otf); prop.SetColor(ctf); prop.SetScalarOpacityUnitDistance(d)
     prop.SetInterpolationTypeToLinear(); prop.ShadeOff()
