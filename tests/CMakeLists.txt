@@ -8,9 +8,10 @@ target_link_libraries(vrquad_test_main PUBLIC Catch2::Catch2)
 # their 16 units took 165 CPU-s of a 5-minute build on 2 cores, a third of it instantiating
 # integrate_vri for every rule pair on one lane and on sixteen; the binary runs for 13 s either way.
 # Catch2's runner (test_main.cpp, all of Catch2's compiled code) was the largest: 21 s alone at -O3,
-# 18 s at -O1; it is compiled at -O0.
+# 18 s at -O1; it is compiled at -O0 in every build (the sanitizer build's -O2 made it 40 s of
+# clang's time, against 14 s at -O0, still instrumented).
 set(VRQUAD_TEST_OPTIMIZATION $<$<CONFIG:Release>:-O1>)
-target_compile_options(vrquad_test_main PRIVATE $<$<CONFIG:Release>:-O0>)
+target_compile_options(vrquad_test_main PRIVATE -O0)
 
 add_executable(vrquad_tests
   quadrature/test_rules.cpp
@@ -356,20 +357,20 @@ if(VRQUAD_BUILD_STUDIES)
            COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad> -DSTUDY=reproduce -DOUT=${PROJECT_BINARY_DIR}/test-results/reproduce
                    "-DFILES=${_files}" "-DLINES=${_lines}" "-DABSENT=${_absent}" "-DFLAGS=${_reproduce_flags}"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/study_quick.cmake)
-  # The MPI sweep (studies/support/ranks.hpp): over 3 ranks on this machine, the same CSV cells and
-  # expectations as the one-process run above, whose output is its reference (a fixture: it runs
-  # after it), for the five studies of vrquad's own: the VTK and shading studies, whose time is
-  # VTK's processes, are left out (compare_runs.py --skipped), and ranks 1 and 2 each send rank 0
-  # two studies. Runs over 2 and over 4 ranks were both here, each after the one-process run, and
-  # the three made the release suite's critical path (114 + 92 + 55 of its 261 s on 2026-12-24);
-  # one of them exercises the same schedule and transfers. With the VTK studies it took 118 to 123 s
-  # of the release suite's 457 to 473 (whose work, 903 to 934 CPU-s, bounds it on 2 cores).
+  # The MPI sweep (studies/support/ranks.hpp): the same CSV cells and expectations as the
+  # one-process run above, whose output is its reference (a fixture: it runs after it), over 2 ranks
+  # for three of vrquad's own studies (compare_runs.py --skipped names the rest): mutations on rank
+  # 0, stability and bench on rank 1, which sends rank 0 both (schedule(): each study runs whole on
+  # one rank, so which studies ride the sweep does not change what it exercises). Runs over 2, 3 and
+  # 4 ranks were here, then one over 3 for five studies: 74 s of the release suite's 492 (1313e84),
+  # whose work bounds it on 2 cores; the three cheapest studies over 2 ranks take the same schedule
+  # and transfers in a third of that.
   set_tests_properties(study_reproduce_quick PROPERTIES FIXTURES_SETUP reproduce_quick)
   if(VRQUAD_MPIEXEC AND VRQUAD_PYTHON)
-    foreach(ranks 3)
+    foreach(ranks 2)
       add_test(NAME study_reproduce_mpi_${ranks}
                COMMAND ${CMAKE_COMMAND} -DMPIEXEC=${VRQUAD_MPIEXEC} -DRANKS=${ranks} -DVRQUAD=$<TARGET_FILE:vrquad>
-                       "-DFLAGS=${_reproduce_flags},vtk,shading" -DSKIPPED=vtk,shading
+                       "-DFLAGS=${_reproduce_flags},table1,refinement,vtk,shading" -DSKIPPED=table1,refinement,vtk,shading
                        -DOUT=${PROJECT_BINARY_DIR}/test-results/reproduce_mpi_${ranks}
                        -DREFERENCE=${PROJECT_BINARY_DIR}/test-results/reproduce -DPYTHON=${VRQUAD_PYTHON}
                        -DCOMPARE=${CMAKE_CURRENT_SOURCE_DIR}/studies/compare_runs.py
