@@ -28,10 +28,17 @@ endif()
 # are compiled at -O1 in a release build: their work is in the library, and -O3 spent some 30 CPU-s
 # of a 5-minute build on 2 cores on them. Those with loops of their own stay at -O3: the Table 1 and
 # stability rays, the cost tables and the bench's plain loop (what every speedup is measured
-# against), the mutated casters.
+# against), the mutated casters. The sanitizer build compiles the flags, the runs of other
+# programs and the reports at -O0 (still instrumented): at its -O2 they took 74 of its 840 CPU-s,
+# 31 at -O0. The refinement study's own units stay at -O2 there: at -O0 its sanitized run (the
+# sanitizer suite's longest test) took 142 s against 124.
 set_source_files_properties(main.cpp render_verify.cpp refinement.cpp mutations.cpp vtk.cpp shading.cpp reproduce.cpp
                             support/output.cpp support/report.cpp
                             PROPERTIES COMPILE_OPTIONS $<$<CONFIG:Release>:-O1>)
+if(VRQUAD_SANITIZE)
+  set_source_files_properties(main.cpp mutations.cpp vtk.cpp shading.cpp reproduce.cpp support/output.cpp support/report.cpp
+                              PROPERTIES COMPILE_OPTIONS -O0)
+endif()
 set_target_properties(vrquad PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 install(TARGETS vrquad)
 
