@@ -264,7 +264,7 @@ if(VRQUAD_BUILD_STUDIES)
   # every vectorized image against the generic caster's, is test_packet.cpp's on every composition
   # (47 of the sanitized suite's 352 s, the suite's critical path).
   # The report card (certify --all) is not a stage of the quick reproduce here: it runs once, as
-  # study_certify_all below, rather than three times more (this run and the two MPI runs).
+  # study_certify_all below, rather than twice more (this run and the MPI run).
   set(_reproduce_flags "--skip=certify")
   if(VRQUAD_SANITIZE)
     # Sanitized, the refinement study took 111 of the quick reproduce's 161 s, and the reproduce was
@@ -361,12 +361,12 @@ if(VRQUAD_BUILD_STUDIES)
   # one-process run above, whose output is its reference (a fixture: it runs after it), over 2 ranks
   # for three of vrquad's own studies (compare_runs.py --skipped names the rest): mutations on rank
   # 0, stability and bench on rank 1, which sends rank 0 both (schedule(): each study runs whole on
-  # one rank, so which studies ride the sweep does not change what it exercises). Runs over 2, 3 and
-  # 4 ranks were here, then one over 3 for five studies: 74 s of the release suite's 492 (1313e84),
-  # whose work bounds it on 2 cores; the three cheapest studies over 2 ranks take the same schedule
-  # and transfers in a third of that.
+  # one rank, so which studies ride the sweep does not change what a transfer carries). Runs over
+  # 2, 3 and 4 ranks were here, then one over 3 for five studies: 74 s of the release suite's 492
+  # (1313e84), whose work bounds it on 2 cores; the three cheapest over 2 ranks take 40 s. What
+  # that leaves out: rank 0 gathering from more than one rank (the loop over senders runs once).
   set_tests_properties(study_reproduce_quick PROPERTIES FIXTURES_SETUP reproduce_quick)
-  if(VRQUAD_MPIEXEC AND VRQUAD_PYTHON)
+  if(VRQUAD_MPIEXEC AND VRQUAD_PYTHON AND NOT VRQUAD_SANITIZE)  # its --skip list is the release build's
     foreach(ranks 2)
       add_test(NAME study_reproduce_mpi_${ranks}
                COMMAND ${CMAKE_COMMAND} -DMPIEXEC=${VRQUAD_MPIEXEC} -DRANKS=${ranks} -DVRQUAD=$<TARGET_FILE:vrquad>

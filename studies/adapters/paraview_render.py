@@ -21,6 +21,10 @@ vtkFixedPointVolumeRayCastMapper or vtkOpenGLGPUVolumeRayCastMapper (vtkSmartVol
 ComputeRenderMode: Default = GPU if IsRenderSupported, else FP).
 
 What ParaView does not let a user set, and what this adapter does about it:
+  - the nodes' cost. The proxies' RGBPoints and Points add the transfer functions' nodes one at a
+    time, re-sorting them all each time (2 s of a 4 s render at 4097 nodes); the adapter sets the
+    same nodes on the VTK objects behind the proxies (fill_vtk_tables) and sets no LUT property
+    after them, so the proxies' own points are never pushed again.
   - the step. vtkSmartVolumeMapper locks both mappers' sample distance to the input spacing
     (LockSampleDistanceToInputSpacingOn in its constructor): vtkVolumeMapper::
     SpacingAdjustedSampleDistance gives d_pv = mean(spacing)/2 * (0.01 + 0.99 n/100) for
@@ -57,7 +61,8 @@ from protocol import Refusal, colors, effects_named, fill_vtk_tables, read_nrrd,
 
 # Transfer-function nodes (--nodes). The GPU mapper sizes its tables from the node spacing (a power
 # of two) and reads them half a texel off, stretching the TFs by 1/(N-1) about the range centre
-# (vtk_render.py): 4097 is the default.
+# (vtk_render.py). 4097 is the default: chosen while the proxies set the nodes one at a time (36 s
+# of setup at 16384), and kept, so that the card's ParaView rows stay comparable with earlier runs.
 MODES = {"smart": "Smart", "fp": "Ray Cast Only", "gpu": "GPU Based"}
 RENDER_MODES = {1: "vtkFixedPointVolumeRayCastMapper", 2: "vtkOpenGLGPUVolumeRayCastMapper"}  # vtkSmartVolumeMapper enum
 

@@ -110,7 +110,8 @@ def tf_nodes(tf):
 def fill_vtk_tables(otf, ctf, s, alpha, rgb):
     """Set a vtkPiecewiseFunction (opacity alpha) and a vtkColorTransferFunction (rgb) to the nodes s,
     midpoint 0.5 and sharpness 0 each (AddPoint's and AddRGBPoint's). Node by node, VTK re-sorts
-    every node at each one it adds: 1 to 2 s of a render at 4097 to 16384 nodes. FillFromDataPointer
+    every node at each one it adds: through ParaView's proxies, 1 s for each table at 4097 nodes;
+    VTK's colour table alone, 2 s at 16384 (FillFromDataPointer adds them so). FillFromDataPointer
     (opacity) and BuildFunctionFromTable (colour) sort once; the latter places its evenly spaced
     nodes itself, at positions that can differ from np.linspace's in the last bit (the last node
     does), and those are set to s."""

@@ -1,7 +1,7 @@
 # mpirun -n RANKS vrquad reproduce --quick FLAGS --out OUT, then compare_runs.py: the same CSV cells
 # (times and rates aside) and the same expectations as the one-process run in REFERENCE, but for the
 # studies SKIPPED names.
-# --oversubscribe: more ranks than this machine's cores; --bind-to none: Open MPI would otherwise
+# --oversubscribe: for more ranks than this machine has cores; --bind-to none: Open MPI would otherwise
 # pin each rank, and every thread of its studies, to one core.
 file(REMOVE_RECURSE "${OUT}")
 separate_arguments(FLAGS)
