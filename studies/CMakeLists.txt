@@ -29,10 +29,10 @@ endif()
 # of a 5-minute build on 2 cores on them. Those with loops of their own stay at -O3: the Table 1 and
 # stability rays, the cost tables and the bench's plain loop (what every speedup is measured
 # against), the mutated casters. The sanitizer build compiles the flags, the runs of other
-# programs, the reports and the mutation study's driver at -O0 (still instrumented): at its -O2 they took 74 of its 840 CPU-s,
-# 31 at -O0, and the sanitized studies ran as long (the refinement study 153 s against 152 at -O2;
-# perf's top functions are the library's either way). The refinement study's own units, which run
-# the suite's longest test, stay at -O2.
+# programs, the reports and the mutation study's driver at -O0 (still instrumented): at its -O2
+# they took 74 of its 840 CPU-s, 31 at -O0, and the sanitized studies ran as long (the refinement
+# study 153 s against 152 at -O2; perf's top functions are the library's either way). The
+# refinement study's own units, which run the suite's longest test, stay at -O2.
 set_source_files_properties(main.cpp render_verify.cpp refinement.cpp mutations.cpp vtk.cpp shading.cpp reproduce.cpp
                             support/output.cpp support/report.cpp
                             PROPERTIES COMPILE_OPTIONS $<$<CONFIG:Release>:-O1>)
