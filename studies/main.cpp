@@ -115,6 +115,8 @@ void add_refinement(CLI::App& app, int& result) {
   cmd->add_option("--out", o->out, "Directory for refinement.csv, the plots, images and refinement.md")->capture_default_str();
   cmd->add_flag("--quick", o->quick, "Smaller images, fewer levels (under a minute)");
   cmd->add_flag("!--no-rules", o->rules, "Skip the rule-pair runs");
+  cmd->add_option("--pairs", o->pairs, "Of the rule-pair runs, only these pairs inner/outer (comma-separated; default: all 49)")
+      ->delimiter(',');
   cmd->add_option("--threads", o->threads, "Render threads (0: all)");
 }
 

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -141,10 +142,25 @@ void add_fig7(Study& fig7, const Options& o) {
 // floor: with tau = 4 s Gauss-Legendre meets the floor while its local orders are still 5.1, 5.5,
 // 5.7). Stochastic pairs need finer steps to leave the pre-asymptotic range, where a deterministic
 // O(d) term or the O(d) bias of the other rule still dominates their noise.
-void add_rule_pairs(Study& rules, const Options& o) {
+// --pairs as a mask over inner * size + outer: throws std::invalid_argument (exit 2) on a pair that
+// is not two rules' names.
+std::vector<bool> chosen_pairs(const Options& o) {
+  std::vector<bool> chosen(RuleChoice::size * RuleChoice::size, o.pairs.empty());
+  for (const std::string& pair : o.pairs) {
+    const std::size_t slash = pair.find('/');
+    if (slash == std::string::npos || pair.find('/', slash + 1) != std::string::npos)
+      throw std::invalid_argument("refinement --pairs: '" + pair + "' is not inner/outer");
+    chosen[RuleChoice::parse(pair.substr(0, slash), "inner rule").index() * RuleChoice::size +
+           RuleChoice::parse(pair.substr(slash + 1), "outer rule").index()] = true;
+  }
+  return chosen;
+}
+
+void add_rule_pairs(Study& rules, const Options& o, const std::vector<bool>& chosen) {
   for (Projection p : {Projection::parallel, Projection::perspective})
     for (std::size_t i = 0; i < RuleChoice::size; ++i)
       for (std::size_t k = 0; k < RuleChoice::size; ++k) {
+        if (!chosen[i * RuleChoice::size + k]) continue;
         const RuleChoice in = RuleChoice::at(i), out = RuleChoice::at(k);
         const bool stochastic = in.facts().stochastic || out.facts().stochastic;
         const std::size_t levels = stochastic ? (o.quick ? 12 : 14) : (o.quick ? 9 : 12);
@@ -188,7 +204,8 @@ void write_tables(const Options& o, const Study& fig7, const Study& rules) {
                           num(l.seconds, 6)});
       }
     }
-  std::cout << "\nRefinement studies (Fig. 7 for vrquad, then every rule pair of Table 1 through the renderer)\n";
+  std::cout << "\nRefinement studies (Fig. 7 for vrquad, then " << (o.pairs.empty() ? "every rule pair" : "the chosen rule pairs")
+            << " of Table 1 through the renderer)\n";
   print_table(std::cout, summary_header, summary);
   write_csv(o.out / "refinement.csv", summary_header, summary);
   write_csv(o.out / "refinement_levels.csv",
@@ -263,6 +280,7 @@ std::string cost_section(const Options& o, const Study& rules) {
 }
 
 int run(const Options& o) {
+  const std::vector<bool> chosen = chosen_pairs(o);
   fs::create_directories(o.out);
   const auto t_start = std::chrono::steady_clock::now();
   Study fig7(o), rules(o);
@@ -270,7 +288,7 @@ int run(const Options& o) {
   std::cerr << "Fig. 7 for vrquad (" << fig7.runs().size() << " refinement runs)\n";
   bool pass = fig7.run_all(std::cerr);
   if (o.rules) {
-    add_rule_pairs(rules, o);
+    add_rule_pairs(rules, o, chosen);
     std::cerr << "Rule pairs through the renderer (" << rules.runs().size() << " runs)\n";
     pass = rules.run_all(std::cerr) && pass;
     std::cerr << "Timing every level on one thread\n";
@@ -285,7 +303,8 @@ int run(const Options& o) {
   for (const auto& r : rules.runs()) rule_rows.push_back(summary_row(r));
   md += markdown_table(summary_header, fig_rows) + "\n![refinement](refinement.png)\n";
   if (o.rules)
-    md += "\n## Every rule pair through the renderer (step refinement, s = xyz)\n\n" + markdown_table(summary_header, rule_rows) +
+    md += std::string("\n## ") + (o.pairs.empty() ? "Every rule pair" : "The chosen rule pairs (--pairs)") +
+          " through the renderer (step refinement, s = xyz)\n\n" + markdown_table(summary_header, rule_rows) +
           cost_section(o, rules);
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   const std::string verdict = pass ? "every expected order met" : "an expected order was MISSED";

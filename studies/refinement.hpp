@@ -1,5 +1,7 @@
 #pragma once
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "support/output.hpp"
 
@@ -9,6 +11,7 @@ struct RefinementOptions {
   std::filesystem::path out = "results/refinement";
   bool quick = false;   // smaller images, fewer levels
   bool rules = true;    // the rule-pair runs
+  std::vector<std::string> pairs;  // of those, the pairs "inner/outer" (rule names) to run; empty: all 49
   unsigned threads = 0;  // render threads (0: all)
 };
 // The study's exit status: 0 when every expected order is met, 1 otherwise.
