@@ -13,7 +13,7 @@ Conventions (the same as vrquad's, raycast/problem/*.hpp):
 Exit statuses an adapter uses: 0 written, 2 refused (the scene asks for what the renderer cannot
 express: raise Refusal), 3 the renderer failed.
 """
-import argparse, json, os, sys
+import argparse, fcntl, hashlib, importlib, json, os, signal, socket, struct, subprocess, sys, tempfile, time, traceback
 
 import numpy as np
 
@@ -267,3 +267,118 @@ def run_adapter(name, what, parser, prepare, render, isolate=True):
     code = _attempt(name, what, work)
     if code and os.path.exists(args.out + ".tmp"): os.remove(args.out + ".tmp")
     sys.exit(code)
+
+
+# A render is a process: vrquad runs the adapter's command once per level. Most of what such a
+# process took was Python importing the renderer (yt 1.04 s of a 1.3 s render, vispy 0.46 s, VTK
+# 0.37 s, 2026-12-25). served() keeps one process per adapter that has imported the renderer's
+# modules, and forks it for each render: the child takes the render's argv, working directory,
+# environment and standard streams, runs main() as a process of its own would, and its exit status
+# is the command's. A child is a fresh copy of a process that has only imported modules (no window,
+# context or renderer made), so each render starts from the same state as before.
+def served(main, warm):
+    """The adapter's entry point: main() in a child of this adapter's server (started here if none
+    runs; it exits after two minutes without a render). VRQUAD_SHARED_ADAPTER=0 runs main() here."""
+    if len(sys.argv) == 3 and sys.argv[1] == "--serve-adapter": return _serve(sys.argv[2], main, warm)
+    if os.environ.get("VRQUAD_SHARED_ADAPTER", "1") == "0": return main()
+    path = _adapter_server()
+    request = json.dumps({"argv": sys.argv, "cwd": os.getcwd(), "env": dict(os.environ)}).encode()
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
+        try:
+            s.connect(path)
+            socket.send_fds(s, [struct.pack("<I", len(request)) + request], [0, 1, 2])
+            status = _receive(s, 4)
+        except OSError:
+            status = None
+    if status is None: return main()  # the server went away before it took the render
+    sys.exit(struct.unpack("<i", status)[0])
+
+
+def _receive(conn, n):
+    data = b""
+    while len(data) < n:
+        part = conn.recv(n - len(data))
+        if not part: return None
+        data += part
+    return data
+
+
+def _adapter_server():
+    """The socket of this adapter's running server, started if none runs (under a lock, so that
+    adapters started together start one). One server per user, adapter and version of its files
+    and Python path: a server serves the code it imported."""
+    script = os.path.realpath(sys.argv[0])
+    stamp = json.dumps([script, os.stat(script).st_mtime_ns, os.stat(__file__).st_mtime_ns, sys.executable, sys.path])
+    path = os.path.join(tempfile.gettempdir(), f"vrquad-adapter-{os.getuid()}-{hashlib.sha1(stamp.encode()).hexdigest()[:12]}.sock")
+    with open(path + ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if _accepts(path): return path
+        if os.path.exists(path): os.remove(path)
+        with open(path + ".log", "w") as log:
+            subprocess.Popen([sys.executable, script, "--serve-adapter", path], stdin=subprocess.DEVNULL, stdout=log, stderr=log,
+                             start_new_session=True)  # outlives this render: the next one connects to it
+        for _ in range(600):
+            if _accepts(path): return path
+            time.sleep(0.05)
+    raise RuntimeError(f"{script} --serve-adapter did not start within 30 s (see {path}.log)")
+
+
+def _accepts(path):
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
+        try:
+            s.connect(path)
+            return True  # the server's child for this connection sees no request and exits
+        except OSError:
+            return False
+
+
+def _serve(path, main, warm, idle=120):
+    for module in warm: importlib.import_module(module)
+    signal.signal(signal.SIGCHLD, signal.SIG_IGN)  # the children are reaped as they end
+    server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    server.bind(path)
+    server.listen(16)
+    server.settimeout(idle)
+    try:
+        while True:
+            try:
+                conn, _ = server.accept()
+            except socket.timeout:
+                break
+            sys.stdout.flush(); sys.stderr.flush()
+            if os.fork() == 0:
+                server.close()
+                signal.signal(signal.SIGCHLD, signal.SIG_DFL)  # run_isolated waits for its own child
+                _render_child(conn, main)
+            conn.close()
+    finally:
+        if os.path.exists(path): os.remove(path)
+
+
+def _render_child(conn, main):
+    code = 3
+    try:
+        head, fds, _, _ = socket.recv_fds(conn, 4, 3)
+        if len(head) < 4: os._exit(0)  # a probe (_accepts), not a render
+        request = json.loads(_receive(conn, struct.unpack("<I", head)[0]))
+        for fd, to in zip(fds, (0, 1, 2)):
+            os.dup2(fd, to)
+            os.close(fd)
+        os.chdir(request["cwd"])
+        os.environ.clear()
+        os.environ.update(request["env"])
+        sys.argv = request["argv"]
+        try:
+            main()
+            code = 0
+        except SystemExit as e:
+            if e.code is None or isinstance(e.code, int): code = e.code or 0
+            else: print(e.code, file=sys.stderr); code = 1
+    except BaseException:
+        traceback.print_exc()
+    finally:
+        sys.stdout.flush(); sys.stderr.flush()
+        try:
+            conn.sendall(struct.pack("<i", code))
+        finally:
+            os._exit(code)

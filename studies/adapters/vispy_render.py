@@ -51,7 +51,7 @@ import json, math, os, sys, time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from protocol import (Refusal, colors, effects_named, read_nrrd, read_scene, refuse_unless, rules,  # noqa: E402
+from protocol import (served, Refusal, colors, effects_named, read_nrrd, read_scene, refuse_unless, rules,  # noqa: E402
                       adapter_parser, run_adapter, tf_eval)
 
 LUT_LEN = 1024  # vispy.color.colormap.LUT_len: the colormap texture has this many texels
@@ -370,4 +370,4 @@ def main():
     run_adapter("vispy_render", "vispy", p, prepare, render)
 
 if __name__ == "__main__":
-    main()
+    served(main, warm=["vispy", "vispy.color", "vispy.visuals", "vispy.visuals.transforms"])  # protocol.served: one process that imported these, forked per render

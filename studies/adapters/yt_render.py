@@ -70,7 +70,7 @@ import json, os, sys, time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from protocol import (Refusal, centering, colors, effects_named, read_nrrd, read_scene, refuse_unless,  # noqa: E402
+from protocol import (served, Refusal, centering, colors, effects_named, read_nrrd, read_scene, refuse_unless,  # noqa: E402
                       adapter_parser, rules, run_adapter, tf_eval, trilinear, write_raw)
 
 TF_BINS = 16385  # yt's table nodes: linear interpolation between them (FIT_get_value)
@@ -305,4 +305,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    served(main, warm=["yt"])  # protocol.served: one process that imported these, forked per render
