@@ -204,8 +204,9 @@ void write_tables(const Options& o, const Study& fig7, const Study& rules) {
                           num(l.seconds, 6)});
       }
     }
-  std::cout << "\nRefinement studies (Fig. 7 for vrquad, then " << (o.pairs.empty() ? "every rule pair" : "the chosen rule pairs")
-            << " of Table 1 through the renderer)\n";
+  std::cout << "\nRefinement studies (Fig. 7 for vrquad"
+            << (!o.rules ? "" : o.pairs.empty() ? ", then every rule pair of Table 1 through the renderer" : ", then the chosen rule pairs of Table 1 through the renderer")
+            << ")\n";
   print_table(std::cout, summary_header, summary);
   write_csv(o.out / "refinement.csv", summary_header, summary);
   write_csv(o.out / "refinement_levels.csv",

@@ -283,8 +283,8 @@ if(VRQUAD_BUILD_STUDIES)
     list(JOIN _refinement_files "|" _refinement_files)
     list(JOIN _refinement_lines "|" _refinement_lines)
     # Five of the 49 rule pairs: the four cost.csv's lines name and jittered's own; with both
-    # projections, Fig. 7's runs and every kind of rule (order 1 to 6, stochastic with seeds) on
-    # rays of up to 2^11 steps. The 49 pairs took 167 of the study's 169 s sanitized (Fig. 7's runs
+    # projections and Fig. 7's runs: orders 1, 2 and 6, pre-integration, both stochastic rules with
+    # seeds, each on its finest steps. The 49 pairs took 167 of the study's 169 s sanitized (Fig. 7's runs
     # alone 1.5 s; 2026-12-25), the sanitized suite's critical path; every pair is rendered under
     # the sanitizers by both casters in test_packet.cpp, and all 49 pairs' orders are checked in the
     # release build.

@@ -13,7 +13,7 @@ Conventions (the same as vrquad's, raycast/problem/*.hpp):
 Exit statuses an adapter uses: 0 written, 2 refused (the scene asks for what the renderer cannot
 express: raise Refusal), 3 the renderer failed.
 """
-import argparse, fcntl, hashlib, importlib, json, os, signal, socket, struct, subprocess, sys, tempfile, time, traceback
+import argparse, fcntl, hashlib, importlib, json, os, signal, socket, struct, subprocess, sys, tempfile, threading, time, traceback
 
 import numpy as np
 
@@ -273,24 +273,43 @@ def run_adapter(name, what, parser, prepare, render, isolate=True):
 # process took was Python importing the renderer (yt 1.04 s of a 1.3 s render, vispy 0.46 s, VTK
 # 0.37 s, 2026-12-25). served() keeps one process per adapter that has imported the renderer's
 # modules, and forks it for each render: the child takes the render's argv, working directory,
-# environment and standard streams, runs main() as a process of its own would, and its exit status
-# is the command's. A child is a fresh copy of a process that has only imported modules (no window,
-# context or renderer made), so each render starts from the same state as before.
+# environment and standard streams, runs main(), and its exit status is the command's (3 if it
+# died without one). The child is a copy of a process that has only imported modules (no window,
+# context or renderer made). It dies with the render's command: when that process ends or is
+# killed (vrquad's --timeout kills its process group), the child kills its own group, which
+# run_isolated's grandchild is in. What a process reads only when it starts (the interpreter's
+# flags, PYTHON*, LD_*, locale and thread-count variables) is part of the server's key, so a render
+# that differs there gets a server of its own.
+_KEYED_ENV = ("PYTHON", "LD_", "LANG", "LC_", "OMP_", "OPENBLAS", "MKL_")
+
+
 def served(main, warm):
     """The adapter's entry point: main() in a child of this adapter's server (started here if none
-    runs; it exits after two minutes without a render). VRQUAD_SHARED_ADAPTER=0 runs main() here."""
+    runs; it exits after two minutes without a render), or here when the sharing cannot be set up
+    or VRQUAD_SHARED_ADAPTER=0."""
     if len(sys.argv) == 3 and sys.argv[1] == "--serve-adapter": return _serve(sys.argv[2], main, warm)
     if os.environ.get("VRQUAD_SHARED_ADAPTER", "1") == "0": return main()
-    path = _adapter_server()
+    try:
+        path = _adapter_server()
+    except Exception as e:  # noqa: BLE001 (no temp directory, a renderer that does not import: render here)
+        print(f"{os.path.basename(sys.argv[0])}: no shared process ({e}); rendering in this one", file=sys.stderr)
+        return main()
     request = json.dumps({"argv": sys.argv, "cwd": os.getcwd(), "env": dict(os.environ)}).encode()
     with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
         try:
             s.connect(path)
             socket.send_fds(s, [struct.pack("<I", len(request)) + request], [0, 1, 2])
+            taken = _receive(s, 1)  # the child has the request, before it touches a stream
+        except OSError:
+            taken = None
+        if taken is None: return main()  # the server went away before it took the render: render here
+        try:
             status = _receive(s, 4)
         except OSError:
             status = None
-    if status is None: return main()  # the server went away before it took the render
+    if status is None:
+        print(f"{os.path.basename(sys.argv[0])}: the render's process ended without an exit status (crashed?)", file=sys.stderr)
+        sys.exit(3)
     sys.exit(struct.unpack("<i", status)[0])
 
 
@@ -305,22 +324,32 @@ def _receive(conn, n):
 
 def _adapter_server():
     """The socket of this adapter's running server, started if none runs (under a lock, so that
-    adapters started together start one). One server per user, adapter and version of its files
-    and Python path: a server serves the code it imported."""
+    adapters started together start one). One server per user, adapter, version of its files,
+    interpreter, Python path, flags and keyed environment: a server serves the code it imported."""
+    directory = os.path.join(tempfile.gettempdir(), f"vrquad-{os.getuid()}")
+    os.makedirs(directory, mode=0o700, exist_ok=True)
+    info = os.lstat(directory)
+    if info.st_uid != os.getuid() or (info.st_mode & 0o077) or not os.path.isdir(directory):
+        raise RuntimeError(f"{directory} is not a directory of this user's alone")
     script = os.path.realpath(sys.argv[0])
-    stamp = json.dumps([script, os.stat(script).st_mtime_ns, os.stat(__file__).st_mtime_ns, sys.executable, sys.path])
-    path = os.path.join(tempfile.gettempdir(), f"vrquad-adapter-{os.getuid()}-{hashlib.sha1(stamp.encode()).hexdigest()[:12]}.sock")
+    env = sorted((k, v) for k, v in os.environ.items() if k.startswith(_KEYED_ENV))
+    stamp = json.dumps([script, os.stat(script).st_mtime_ns, os.stat(__file__).st_mtime_ns, sys.executable, sys.path,
+                        str(sys.flags), env])
+    path = os.path.join(directory, f"adapter-{hashlib.sha1(stamp.encode()).hexdigest()[:12]}.sock")
+    if len(os.fsencode(path)) > 100: raise RuntimeError(f"socket path too long: {path}")
     with open(path + ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if _accepts(path): return path
         if os.path.exists(path): os.remove(path)
         with open(path + ".log", "w") as log:
-            subprocess.Popen([sys.executable, script, "--serve-adapter", path], stdin=subprocess.DEVNULL, stdout=log, stderr=log,
-                             start_new_session=True)  # outlives this render: the next one connects to it
+            server = subprocess.Popen([sys.executable, *subprocess._args_from_interpreter_flags(), script, "--serve-adapter", path],
+                                      stdin=subprocess.DEVNULL, stdout=log, stderr=log,
+                                      start_new_session=True)  # outlives this render: the next one connects to it
         for _ in range(600):
             if _accepts(path): return path
+            if server.poll() is not None: break
             time.sleep(0.05)
-    raise RuntimeError(f"{script} --serve-adapter did not start within 30 s (see {path}.log)")
+    raise RuntimeError(f"the server did not start (see {path}.log)")
 
 
 def _accepts(path):
@@ -337,6 +366,7 @@ def _serve(path, main, warm, idle=120):
     signal.signal(signal.SIGCHLD, signal.SIG_IGN)  # the children are reaped as they end
     server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     server.bind(path)
+    bound = os.stat(path).st_ino
     server.listen(16)
     server.settimeout(idle)
     try:
@@ -347,20 +377,38 @@ def _serve(path, main, warm, idle=120):
                 break
             sys.stdout.flush(); sys.stderr.flush()
             if os.fork() == 0:
-                server.close()
-                signal.signal(signal.SIGCHLD, signal.SIG_DFL)  # run_isolated waits for its own child
-                _render_child(conn, main)
+                try:
+                    server.close()
+                    signal.signal(signal.SIGCHLD, signal.SIG_DFL)  # run_isolated waits for its own child
+                    _render_child(conn, main)
+                finally:
+                    os._exit(3)
             conn.close()
     finally:
-        if os.path.exists(path): os.remove(path)
+        # A client that connected as the wait ran out is reset before a child took its render
+        # (no "t"), and renders in its own process.
+        try:
+            if os.stat(path).st_ino == bound: os.remove(path)
+        except OSError:
+            pass
+        server.close()
 
 
 def _render_child(conn, main):
+    os.setpgid(0, 0)  # the render's group: killed whole when its command goes
+    head, fds, _, _ = socket.recv_fds(conn, 4, 3)
+    if len(head) < 4: os._exit(0)  # a probe (_accepts), not a render
+    request = json.loads(_receive(conn, struct.unpack("<I", head)[0]))
+    conn.sendall(b"t")
+
+    def watch():  # the command's end (EOF: it exited or was killed) kills this render
+        try:
+            conn.recv(1)
+        finally:
+            os.killpg(0, signal.SIGKILL)
+    threading.Thread(target=watch, daemon=True).start()
     code = 3
     try:
-        head, fds, _, _ = socket.recv_fds(conn, 4, 3)
-        if len(head) < 4: os._exit(0)  # a probe (_accepts), not a render
-        request = json.loads(_receive(conn, struct.unpack("<I", head)[0]))
         for fd, to in zip(fds, (0, 1, 2)):
             os.dup2(fd, to)
             os.close(fd)
@@ -375,10 +423,16 @@ def _render_child(conn, main):
             if e.code is None or isinstance(e.code, int): code = e.code or 0
             else: print(e.code, file=sys.stderr); code = 1
     except BaseException:
-        traceback.print_exc()
-    finally:
-        sys.stdout.flush(); sys.stderr.flush()
         try:
-            conn.sendall(struct.pack("<i", code))
-        finally:
-            os._exit(code)
+            traceback.print_exc()
+        except BaseException:
+            pass
+    try:
+        sys.stdout.flush(); sys.stderr.flush()
+    except BaseException:
+        pass
+    try:
+        conn.sendall(struct.pack("<i", code))
+    except OSError:
+        pass
+    os._exit(code)
