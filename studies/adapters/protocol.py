@@ -290,14 +290,19 @@ def served(main, warm):
     if len(sys.argv) == 3 and sys.argv[1] == "--serve-adapter": return _serve(sys.argv[2], main, warm)
     if os.environ.get("VRQUAD_SHARED_ADAPTER", "1") == "0": return main()
     try:
-        path = _adapter_server()
+        path = _adapter_socket()
+        try:
+            s = _connected(path)  # the server runs: no lock, no probe
+        except OSError:
+            shared_server(path, [sys.executable, *subprocess._args_from_interpreter_flags(), os.path.realpath(sys.argv[0]),
+                                 "--serve-adapter", path], lambda: _accepts(path), 30)
+            s = _connected(path)
     except Exception as e:  # noqa: BLE001 (no temp directory, a renderer that does not import: render here)
         print(f"{os.path.basename(sys.argv[0])}: no shared process ({e}); rendering in this one", file=sys.stderr)
         return main()
     request = json.dumps({"argv": sys.argv, "cwd": os.getcwd(), "env": dict(os.environ)}).encode()
-    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
+    with s:
         try:
-            s.connect(path)
             socket.send_fds(s, [struct.pack("<I", len(request)) + request], [0, 1, 2])
             taken = _receive(s, 1)  # the child has the request, before it touches a stream
         except OSError:
@@ -322,9 +327,8 @@ def _receive(conn, n):
     return data
 
 
-def _adapter_server():
-    """The socket of this adapter's running server, started if none runs (under a lock, so that
-    adapters started together start one). One server per user, adapter, version of its files,
+def _adapter_socket():
+    """Where this adapter's server listens. One server per user, adapter, version of its files,
     interpreter, Python path, flags and keyed environment: a server serves the code it imported."""
     directory = os.path.join(tempfile.gettempdir(), f"vrquad-{os.getuid()}")
     os.makedirs(directory, mode=0o700, exist_ok=True)
@@ -337,28 +341,43 @@ def _adapter_server():
                         str(sys.flags), env])
     path = os.path.join(directory, f"adapter-{hashlib.sha1(stamp.encode()).hexdigest()[:12]}.sock")
     if len(os.fsencode(path)) > 100: raise RuntimeError(f"socket path too long: {path}")
+    return path
+
+
+def shared_server(path, command, running, wait):
+    """path, once a server that outlives this process runs there: if running() says none does, it
+    is started as `command` (a new session, its output in path.log) and waited for up to `wait`
+    seconds. Under path.lock, so that processes started together start one. The browser's server
+    (web.py) and the adapters' (served) are started so."""
     with open(path + ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        if _accepts(path): return path
+        if running(): return path
         if os.path.exists(path): os.remove(path)
         with open(path + ".log", "w") as log:
-            server = subprocess.Popen([sys.executable, *subprocess._args_from_interpreter_flags(), script, "--serve-adapter", path],
-                                      stdin=subprocess.DEVNULL, stdout=log, stderr=log,
-                                      start_new_session=True)  # outlives this render: the next one connects to it
-        for _ in range(600):
-            if _accepts(path): return path
+            server = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=log, stderr=log, start_new_session=True)
+        for _ in range(int(wait / 0.05)):
+            if running(): return path
             if server.poll() is not None: break
             time.sleep(0.05)
-    raise RuntimeError(f"the server did not start (see {path}.log)")
+    raise RuntimeError(f"{' '.join(command)} did not start within {wait} s (see {path}.log)")
+
+
+def _connected(path):
+    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    try:
+        s.connect(path)
+    except OSError:
+        s.close()
+        raise
+    return s
 
 
 def _accepts(path):
-    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
-        try:
-            s.connect(path)
-            return True  # the server's child for this connection sees no request and exits
-        except OSError:
-            return False
+    try:
+        _connected(path).close()  # the server's child for this connection sees no request and exits
+        return True
+    except OSError:
+        return False
 
 
 def _serve(path, main, warm, idle=120):

@@ -9,9 +9,12 @@ Its address is in CHROMIUM_ENDPOINT (default /tmp/vrquad-chromium-UID-TAG.json, 
 checkout's path and its pages' versions; taken under a lock, so that concurrent adapters start
 one). VRQUAD_SHARED_BROWSER=0 starts a browser per render instead.
 """
-import fcntl, hashlib, json, os, subprocess, sys, tempfile, time
+import hashlib, json, os, subprocess, sys, tempfile
 
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from protocol import shared_server  # noqa: E402
 
 WEB = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "web")
 
@@ -32,21 +35,15 @@ def shared_browser():
     stamp = os.path.realpath(WEB) + "".join(f"{f}:{os.stat(os.path.join(WEB, f)).st_mtime_ns}" for f in pages)
     tag = hashlib.sha1(stamp.encode()).hexdigest()[:12]
     path = os.environ.get("CHROMIUM_ENDPOINT", os.path.join(tempfile.gettempdir(), f"vrquad-chromium-{os.getuid()}-{tag}.json"))
-    with open(path + ".lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
+
+    def running():  # its address file, written once it serves, names a live process
         try:
             with open(path) as f:
-                if _alive(json.load(f)["pid"]): return path
+                return _alive(json.load(f)["pid"])
         except (OSError, ValueError, KeyError):
-            pass
-        if os.path.exists(path): os.remove(path)
-        log = open(path + ".log", "w")
-        subprocess.Popen(["node", os.path.join(WEB, "render_page.mjs"), "--serve", path], stdin=subprocess.DEVNULL, stdout=log, stderr=log,
-                         start_new_session=True)  # outlives this adapter: the next render connects to it
-        for _ in range(300):
-            if os.path.exists(path): return path
-            time.sleep(0.05)
-        raise RuntimeError(f"render_page.mjs --serve did not start within 15 s (see {path}.log)")
+            return False
+    # outlives this adapter: the next render connects to it
+    return shared_server(path, ["node", os.path.join(WEB, "render_page.mjs"), "--serve", path], running, 15)
 
 
 def render_in_page(renderer, job, volume, name, seed=0):
