@@ -54,8 +54,8 @@ struct Entrant {
 std::string adapter(const std::string& file) { return shell_quote(fs::absolute(default_adapter(file)).string()); }
 
 std::vector<Entrant> entrants() {
-  const std::string py = "/usr/bin/python3 ", xvfb = xvfb_run();
-  const std::string vtk_ok = "command -v xvfb-run >/dev/null && /usr/bin/python3 -c 'import vtkmodules.vtkRenderingVolumeOpenGL2, numpy'";
+  const std::string py = "/usr/bin/python3 ";
+  const std::string vtk_ok = "command -v Xvfb >/dev/null && /usr/bin/python3 -c 'import vtkmodules.vtkRenderingVolumeOpenGL2, numpy'";
   // Node, Debian's Chromium and the npm package, installed by `.ci/setup web`.
   const auto in_browser = [](const std::string& package) {
     return "command -v node >/dev/null && test -x /usr/lib/chromium/chromium && test -d " +
@@ -68,16 +68,16 @@ std::vector<Entrant> entrants() {
       {"numpy", "numpy_render.py, a Riemann caster written from scratch in numpy (the independent control)",
        py + adapter("numpy_render.py"), "", {"riemann"}, {"shading"}, "numpy_render.py does not shade",
        "/usr/bin/python3 -c 'import numpy'", "python3-numpy (`.ci/setup`)", {}, true},
-      {"vtk_fp", "VTK 9.1 vtkFixedPointVolumeRayCastMapper", xvfb + py + adapter("vtk_render.py") + " --mapper fp", " --timed 3",
+      {"vtk_fp", "VTK 9.1 vtkFixedPointVolumeRayCastMapper", py + adapter("vtk_render.py") + " --mapper fp", " --timed 3",
        {"riemann"}, {"cell", "shading"}, vtk_why, vtk_ok, "python3-vtk9 xvfb (`.ci/setup vtk`)",
        {"rays within a pixel of the volume's silhouette are dropped and 0.01 voxel is trimmed off every face "
         "(vtkFixedPointVolumeRayCastMapper.cxx, read in VTK's source)",
         "compositing in 15-bit fixed point (read in VTK's source)"}},
-      {"vtk_gpu", "VTK 9.1 vtkGPUVolumeRayCastMapper (OpenGL, Mesa llvmpipe)", xvfb + py + adapter("vtk_render.py") + " --mapper gpu",
+      {"vtk_gpu", "VTK 9.1 vtkGPUVolumeRayCastMapper (OpenGL, Mesa llvmpipe)", py + adapter("vtk_render.py") + " --mapper gpu",
        " --timed 3", {"riemann"}, {"cell", "shading"}, vtk_why, vtk_ok, "python3-vtk9 xvfb (`.ci/setup vtk`)",
        {"the first sample is at entry + d, and the lookup tables are stretched by half a texel (raycasterfs.glsl and "
         "vtkOpenGLGPUVolumeRayCastMapper.cxx, read in VTK's source)"}},
-      {"vtk_gpu_jitter", "VTK 9.1 vtkGPUVolumeRayCastMapper with UseJittering on", xvfb + py + adapter("vtk_render.py") + " --mapper gpu --jitter",
+      {"vtk_gpu_jitter", "VTK 9.1 vtkGPUVolumeRayCastMapper with UseJittering on", py + adapter("vtk_render.py") + " --mapper gpu --jitter",
        " --timed 3", {"riemann"}, {"cell", "shading"}, vtk_why, vtk_ok, "python3-vtk9 xvfb (`.ci/setup vtk`)",
        {"the jitter is a noise texture of the window's size made once (CreateNoiseTexture, a Perlin noise, read in VTK's "
         "source), the same in every render (CTest vtk_gpu_jitter: two renders are byte-identical): a fixed per-pixel offset, so it is "

@@ -2,7 +2,7 @@
 // this for VTK 5.6), beside vrquad's own renderer on the same scenes.
 //
 // Each mapper runs through the external-renderer protocol (raycast/external/external.hpp) with the adapter
-// studies/adapters/vtk_render.py under xvfb-run: vtkFixedPointVolumeRayCastMapper ("fp") and
+// studies/adapters/vtk_render.py on an Xvfb of its own: vtkFixedPointVolumeRayCastMapper ("fp") and
 // vtkGPUVolumeRayCastMapper ("gpu", OpenGL on Mesa's software rasterizer here).
 //
 // Expected orders, the same for every renderer that takes equal steps of d and composites
@@ -81,16 +81,14 @@ fs::path default_adapter(const std::string& file) {
 
 fs::path default_vtk_adapter() { return default_adapter("vtk_render.py"); }
 
-std::string xvfb_run() { return "xvfb-run -a -n $(($$ % 30000 + 100)) -s '-screen 0 2048x2048x24 -noreset' "; }
-
 namespace {
 
 using Options = VtkOptions;
 
-// Each render under an X server of its own (xvfb_run). The adapter times `timed` renders after its
-// first and reports the fastest.
+// The adapter renders on an X server of its own (Xvfb, one for all the renders its shared process
+// serves: protocol.own_x_server). It times `timed` renders after its first and reports the fastest.
 std::string adapter_command(const Options& o, const std::string& mapper, int timed = 1) {
-  return xvfb_run() + shell_quote(o.python) + " " + shell_quote(fs::absolute(o.adapter).string()) +
+  return shell_quote(o.python) + " " + shell_quote(fs::absolute(o.adapter).string()) +
          " --mapper " + mapper + " --timed " + std::to_string(timed) + " {scene} {volume} {image}";
 }
 
@@ -102,12 +100,12 @@ void check_vtk_prerequisites(const VtkOptions& o) {
   fs::create_directories(dir);
   if (!fs::exists(o.adapter)) throw std::invalid_argument("vtk: no adapter at " + o.adapter.string() + " (--adapter)");
   // A missing tool, like a missing gnuplot, is exit status 3 (runtime_error), not bad input.
-  const auto r = run_process({"/bin/sh", "-c", "command -v xvfb-run >/dev/null && " + shell_quote(o.python) +
+  const auto r = run_process({"/bin/sh", "-c", "command -v Xvfb >/dev/null && " + shell_quote(o.python) +
                                                    " -c 'import vtkmodules.vtkRenderingVolumeOpenGL2, numpy'"},
                              dir / "check.out", dir / "check.err", 120);
   if (r.status != 0)
-    throw std::runtime_error("vtk: needs xvfb-run and " + o.python + " with VTK and numpy (Debian: python3-vtk9 "
-                                "python3-numpy xvfb xauth libgl1-mesa-dri; `bash .ci/setup vtk` installs them):\n" +
+    throw std::runtime_error("vtk: needs Xvfb and " + o.python + " with VTK and numpy (Debian: python3-vtk9 "
+                                "python3-numpy xvfb libgl1-mesa-dri; `bash .ci/setup vtk` installs them):\n" +
                                 file_tail(dir / "check.err"));
 }
 

@@ -24,14 +24,6 @@ struct VtkOptions {
 // 0 when vrquad's own expectations (the controls) are met, 1 otherwise; VTK's orders are findings.
 int run_vtk(const VtkOptions& o);
 
-// The prefix that runs an OpenGL adapter under an X server of its own (Xvfb by xvfb-run), the
-// screen larger than any image rendered. -noreset: by default an X server resets when its last
-// client disconnects and drops a connection made meanwhile, and a client that opens and closes a
-// probe connection before its real one (pvbatch does) then finds no server ("bad X server
-// connection"): 5 to 16% of pvbatch's renders two at a time, and plain xcb_connect loops two at a
-// time on a loaded machine 25% (none of 4000 with -noreset, none of 88 renders). -n: the search for
-// a free display starts from the shell's pid, so that two renders at once rarely meet.
-std::string xvfb_run();
 // Throws, saying how to install them, when xvfb-run or o.python with VTK and numpy are missing.
 void check_vtk_prerequisites(const VtkOptions& o);
 // A mapper ("fp" or "gpu") through the adapter as verify's Renderer, its level folders under

@@ -388,9 +388,14 @@ if(VRQUAD_BUILD_STUDIES)
   endif()
   # VTK's GPU mapper with UseJittering, as the report card certifies it: visible and the same in
   # every render (tests/studies/test_vtk_jitter.py).
-  find_program(VRQUAD_XVFB_RUN xvfb-run)
-  if(VRQUAD_PYTHON AND VRQUAD_XVFB_RUN AND EXISTS /usr/lib/python3/dist-packages/vtkmodules AND NOT VRQUAD_SANITIZE)
+  find_program(VRQUAD_XVFB Xvfb)
+  if(VRQUAD_PYTHON AND VRQUAD_XVFB AND EXISTS /usr/lib/python3/dist-packages/vtkmodules AND NOT VRQUAD_SANITIZE)
     add_test(NAME vtk_gpu_jitter COMMAND ${VRQUAD_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/studies/test_vtk_jitter.py)
+  endif()
+  # The X server VTK's adapter renders on: a cookie of its own, and gone with its process
+  # (tests/studies/test_x_server.py).
+  if(VRQUAD_PYTHON AND VRQUAD_XVFB AND NOT VRQUAD_SANITIZE)
+    add_test(NAME x_server COMMAND ${VRQUAD_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/studies/test_x_server.py)
   endif()
   # The reports in a real browser (issue 38): the reproduce's report.html and the report card's,
   # opened in Debian's Chromium by studies/web/check_pages.mjs (playwright-core; `.ci/setup web`),

@@ -13,7 +13,7 @@ Conventions (the same as vrquad's, raycast/problem/*.hpp):
 Exit statuses an adapter uses: 0 written, 2 refused (the scene asks for what the renderer cannot
 express: raise Refusal), 3 the renderer failed.
 """
-import argparse, fcntl, hashlib, importlib, json, os, signal, socket, struct, subprocess, sys, tempfile, threading, time, traceback
+import argparse, contextlib, ctypes, fcntl, hashlib, importlib, json, os, select, signal, socket, struct, subprocess, sys, tempfile, threading, time, traceback, types
 
 import numpy as np
 
@@ -283,12 +283,14 @@ def run_adapter(name, what, parser, prepare, render, isolate=True):
 _KEYED_ENV = ("PYTHON", "LD_", "LANG", "LC_", "OMP_", "OPENBLAS", "MKL_")
 
 
-def served(main, warm):
+def served(main, warm, x_server=False):
     """The adapter's entry point: main() in a child of this adapter's server (started here if none
     runs; it exits after two minutes without a render), or here when the sharing cannot be set up
-    or VRQUAD_SHARED_ADAPTER=0."""
-    if len(sys.argv) == 3 and sys.argv[1] == "--serve-adapter": return _serve(sys.argv[2], main, warm)
-    if os.environ.get("VRQUAD_SHARED_ADAPTER", "1") == "0": return main()
+    or VRQUAD_SHARED_ADAPTER=0. x_server: main() renders on an X server of the adapter's own
+    (own_x_server): the server's, or one for this render alone when it renders here."""
+    if len(sys.argv) == 3 and sys.argv[1] == "--serve-adapter": return _serve(sys.argv[2], main, warm, x_server)
+    here = lambda: _on_own_x_server(main) if x_server else main()  # noqa: E731
+    if os.environ.get("VRQUAD_SHARED_ADAPTER", "1") == "0": return here()
     try:
         path = _adapter_socket()
         try:
@@ -299,7 +301,7 @@ def served(main, warm):
             s = _connected(path)
     except Exception as e:  # noqa: BLE001 (no temp directory, a renderer that does not import: render here)
         print(f"{os.path.basename(sys.argv[0])}: no shared process ({e}); rendering in this one", file=sys.stderr)
-        return main()
+        return here()
     request = json.dumps({"argv": sys.argv, "cwd": os.getcwd(), "env": dict(os.environ)}).encode()
     with s:
         try:
@@ -307,7 +309,7 @@ def served(main, warm):
             taken = _receive(s, 1)  # the child has the request, before it touches a stream
         except OSError:
             taken = None
-        if taken is None: return main()  # the server went away before it took the render: render here
+        if taken is None: return here()  # the server went away before it took the render: render here
         try:
             status = _receive(s, 4)
         except OSError:
@@ -327,14 +329,20 @@ def _receive(conn, n):
     return data
 
 
-def _adapter_socket():
-    """Where this adapter's server listens. One server per user, adapter, version of its files,
-    interpreter, Python path, flags and keyed environment: a server serves the code it imported."""
+def _private_directory():
+    """$TMPDIR/vrquad-UID, this user's alone (0700): the servers' sockets and the X cookies."""
     directory = os.path.join(tempfile.gettempdir(), f"vrquad-{os.getuid()}")
     os.makedirs(directory, mode=0o700, exist_ok=True)
     info = os.lstat(directory)
     if info.st_uid != os.getuid() or (info.st_mode & 0o077) or not os.path.isdir(directory):
         raise RuntimeError(f"{directory} is not a directory of this user's alone")
+    return directory
+
+
+def _adapter_socket():
+    """Where this adapter's server listens. One server per user, adapter, version of its files,
+    interpreter, Python path, flags and keyed environment: a server serves the code it imported."""
+    directory = _private_directory()
     script = os.path.realpath(sys.argv[0])
     env = sorted((k, v) for k, v in os.environ.items() if k.startswith(_KEYED_ENV))
     stamp = json.dumps([script, os.stat(script).st_mtime_ns, os.stat(__file__).st_mtime_ns, sys.executable, sys.path,
@@ -380,8 +388,72 @@ def _accepts(path):
         return False
 
 
-def _serve(path, main, warm, idle=120):
+# The X server VTK renders on (Mesa's llvmpipe through GLX, no screen): one per adapter server,
+# not one per render, since xvfb-run's shell, xauth and X server took 0.20 of a render's 0.64
+# CPU-s (a VTK level render alone, 2026-12-25). -noreset: a server that resets when its last
+# client leaves drops a connection made meanwhile (README.md). -displayfd: Xvfb picks a free
+# display and writes its number once it accepts connections, so two servers starting together do
+# not race for one. A cookie of its own (MIT-MAGIC-COOKIE-1, any display, in the private
+# directory): other users' processes cannot connect.
+@contextlib.contextmanager
+def own_x_server(wait=30):
+    """Xvfb for the duration: yields it as .process and {DISPLAY, XAUTHORITY} for it as .env, also
+    set in os.environ. Xvfb is killed when this process leaves the block or dies."""
+    directory = _private_directory()
+    auth = os.path.join(directory, f"xauth-{os.getpid()}")
+    field = lambda b: struct.pack(">H", len(b)) + b  # noqa: E731 (Xauthority: a family, then length-prefixed fields)
+    with open(os.open(auth, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600), "wb") as f:
+        f.write(struct.pack(">H", 0xFFFF) + field(b"") + field(b"") + field(b"MIT-MAGIC-COOKIE-1") + field(os.urandom(16)))
+    read, write = os.pipe()
+    prctl = ctypes.CDLL(None).prctl
+    try:
+        with open(auth + ".log", "w") as log:
+            x = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-auth", auth, "-nolisten", "tcp", "-noreset",
+                                  "-screen", "0", "2048x2048x24"], pass_fds=[write], stdin=subprocess.DEVNULL, stdout=log,
+                                 stderr=log, preexec_fn=lambda: prctl(1, signal.SIGKILL))  # PR_SET_PDEATHSIG
+        os.close(write)
+        number = b""
+        while not number.endswith(b"\n") and select.select([read], [], [], wait)[0]:
+            part = os.read(read, 16)
+            if not part: break
+            number += part
+        os.close(read)
+        if not number.strip().isdigit():
+            x.kill()
+            with open(auth + ".log") as log:
+                raise RuntimeError(f"Xvfb did not start within {wait} s:\n{log.read()[-2000:]}")
+        env = {"DISPLAY": f":{int(number)}", "XAUTHORITY": auth}
+        os.environ.update(env)
+        try:
+            yield types.SimpleNamespace(process=x, env=env)
+        finally:
+            x.kill()
+            x.wait()
+    finally:
+        for name in (auth, auth + ".log"):
+            try:
+                os.remove(name)
+            except OSError:
+                pass
+
+
+def _on_own_x_server(main):
+    with contextlib.ExitStack() as stack:
+        try:
+            stack.enter_context(own_x_server())
+        except (OSError, RuntimeError) as e:  # exit 3: the renderer cannot run here
+            print(f"{os.path.basename(sys.argv[0])}: no X server to render on (Debian: xvfb): {e}", file=sys.stderr)
+            sys.exit(3)
+        return main()
+
+
+def _serve(path, main, warm, x_server=False, idle=120):
     for module in warm: importlib.import_module(module)
+    with own_x_server() if x_server else contextlib.nullcontext() as x:
+        _accept_renders(path, main, x, idle)
+
+
+def _accept_renders(path, main, x, idle):
     signal.signal(signal.SIGCHLD, signal.SIG_IGN)  # the children are reaped as they end
     server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     server.bind(path)
@@ -394,12 +466,16 @@ def _serve(path, main, warm, idle=120):
                 conn, _ = server.accept()
             except socket.timeout:
                 break
+            if x and x.process.poll() is not None:  # no X server to render on: the client renders in its own process
+                print(f"Xvfb exited ({x.process.returncode}); the server stops", file=sys.stderr)
+                conn.close()
+                break
             sys.stdout.flush(); sys.stderr.flush()
             if os.fork() == 0:
                 try:
                     server.close()
                     signal.signal(signal.SIGCHLD, signal.SIG_DFL)  # run_isolated waits for its own child
-                    _render_child(conn, main)
+                    _render_child(conn, main, x.env if x else {})
                 finally:
                     os._exit(3)
             conn.close()
@@ -413,7 +489,7 @@ def _serve(path, main, warm, idle=120):
         server.close()
 
 
-def _render_child(conn, main):
+def _render_child(conn, main, x_env):
     os.setpgid(0, 0)  # the render's group: killed whole when its command goes
     head, fds, _, _ = socket.recv_fds(conn, 4, 3)
     if len(head) < 4: os._exit(0)  # a probe (_accepts), not a render
@@ -434,6 +510,7 @@ def _render_child(conn, main):
         os.chdir(request["cwd"])
         os.environ.clear()
         os.environ.update(request["env"])
+        os.environ.update(x_env)  # the server's X display, not the command's
         sys.argv = request["argv"]
         try:
             main()

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Render a vrquad scene with VTK 9.1's volume mappers (external renderer protocol).
 
-  xvfb-run -a /usr/bin/python3 vtk_render.py --mapper fp|gpu SCENE.json VOLUME.nrrd OUT.raw
+  /usr/bin/python3 vtk_render.py --mapper fp|gpu SCENE.json VOLUME.nrrd OUT.raw
 
 OUT.raw: float32 little-endian RGBA, row 0 = top (v_hi), column 0 = left (u_lo); RGB premultiplied
 emission, A = 1 - T. One JSON line on stdout. Exit 2: the scene asks for something VTK cannot do;
@@ -303,4 +303,4 @@ def main():
     run_adapter("vtk_render", "VTK", p, prepare, render)
 
 if __name__ == "__main__":
-    served(main, warm=["vtkmodules.vtkCommonDataModel", "vtkmodules.vtkRenderingCore", "vtkmodules.vtkRenderingVolume", "vtkmodules.vtkRenderingOpenGL2", "vtkmodules.vtkRenderingVolumeOpenGL2", "vtkmodules.util.numpy_support"])  # protocol.served: one process that imported these, forked per render
+    served(main, x_server=True, warm=["vtkmodules.vtkCommonDataModel", "vtkmodules.vtkRenderingCore", "vtkmodules.vtkRenderingVolume", "vtkmodules.vtkRenderingOpenGL2", "vtkmodules.vtkRenderingVolumeOpenGL2", "vtkmodules.util.numpy_support"])  # protocol.served: one process that imported these, forked per render

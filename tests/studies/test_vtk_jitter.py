@@ -1,7 +1,7 @@
 """VTK's GPU mapper with UseJittering on (studies/adapters/vtk_render.py --mapper gpu --jitter), and
 ParaView, which turns it on (paraview_render.py --jitter paraview, its default), as the report card
 certifies them: deterministic renderers, since the noise texture is made once and is the same in
-every render. Run by CTest `vtk_gpu_jitter` (pytest, under xvfb-run as the card).
+every render. Run by CTest `vtk_gpu_jitter` (pytest; the adapter starts its X server, as in the card).
 
 The jitter is visible (it moves each sample by a fraction of d = 0.05: the image changes by O(d)
 against UseJittering off) and repeatable (two renders are byte-identical), which is what lets the
@@ -16,10 +16,7 @@ from test_web_adapters import scene
 
 ADAPTER = os.path.join(os.path.dirname(__file__), "..", "..", "studies", "adapters", "vtk_render.py")
 PARAVIEW = ["/bin/sh", os.path.join(os.path.dirname(ADAPTER), "paraview_xvfb.sh")]  # as the card runs it
-# The card's X server (studies/vtk.hpp, xvfb_run): a display search of this process's own, and no
-# reset when a client leaves.
-XVFB = ["xvfb-run", "-a", "-n", str(os.getpid() % 30000 + 100), "-s", "-screen 0 2048x2048x24 -noreset"]
-GPU = [*XVFB, "/usr/bin/python3", ADAPTER, "--mapper", "gpu"]
+GPU = ["/usr/bin/python3", ADAPTER, "--mapper", "gpu"]
 
 
 def render(sc, vol, out, *flags, command=GPU):

@@ -1,0 +1,53 @@
+"""protocol.own_x_server, the X server VTK's adapter renders on (one per shared adapter process):
+it accepts this user's connections with its cookie and no other, and it goes with its process,
+whether that leaves the block or is killed. Run by CTest `x_server` (pytest, where Xvfb is)."""
+import ctypes, os, signal, subprocess, sys, time
+
+ADAPTERS = os.path.join(os.path.dirname(__file__), "..", "..", "studies", "adapters")
+sys.path.insert(0, ADAPTERS)
+import protocol  # noqa: E402
+
+X11 = ctypes.CDLL("libX11.so.6")
+X11.XOpenDisplay.restype = ctypes.c_void_p
+X11.XOpenDisplay.argtypes = [ctypes.c_char_p]
+X11.XCloseDisplay.argtypes = [ctypes.c_void_p]
+
+
+def connects(display, auth):
+    os.environ["XAUTHORITY"] = auth
+    d = X11.XOpenDisplay(display.encode())
+    if d: X11.XCloseDisplay(d)
+    return bool(d)
+
+
+def alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    with open(f"/proc/{pid}/stat") as f:
+        return f.read().split(") ")[1][0] != "Z"  # a zombie has gone
+
+
+def test_cookie_and_end(tmp_path):
+    with protocol.own_x_server() as x:
+        assert os.environ["DISPLAY"] == x.env["DISPLAY"]
+        assert oct(os.stat(x.env["XAUTHORITY"]).st_mode & 0o777) == "0o600"
+        assert connects(x.env["DISPLAY"], x.env["XAUTHORITY"])
+        assert not connects(x.env["DISPLAY"], str(tmp_path / "no-cookie"))  # another user's process has no cookie
+        pid, auth = x.process.pid, x.env["XAUTHORITY"]
+    assert not alive(pid) and not os.path.exists(auth)
+
+
+def test_dies_with_its_process():
+    code = ("import sys, time; sys.path.insert(0, sys.argv[1]); import protocol\n"
+            "with protocol.own_x_server() as x:\n    print(x.process.pid, flush=True); time.sleep(60)")
+    holder = subprocess.Popen([sys.executable, "-c", code, ADAPTERS], stdout=subprocess.PIPE, text=True)
+    pid = int(holder.stdout.readline())
+    assert alive(pid)
+    holder.send_signal(signal.SIGKILL)  # no finally runs: the kernel's parent-death signal ends Xvfb
+    holder.wait()
+    for _ in range(100):
+        if not alive(pid): break
+        time.sleep(0.05)
+    assert not alive(pid)
