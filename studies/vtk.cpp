@@ -86,7 +86,7 @@ namespace {
 using Options = VtkOptions;
 
 // The adapter renders on an X server of its own (Xvfb, one for all the renders its shared process
-// serves: protocol.own_x_server). It times `timed` renders after its first and reports the fastest.
+// serves: shared_process.own_x_server). It times `timed` renders after its first and reports the fastest.
 std::string adapter_command(const Options& o, const std::string& mapper, int timed = 1) {
   return shell_quote(o.python) + " " + shell_quote(fs::absolute(o.adapter).string()) +
          " --mapper " + mapper + " --timed " + std::to_string(timed) + " {scene} {volume} {image}";

@@ -43,9 +43,13 @@ Read-back (--readback): "float" (the default) an RGBA32F framebuffer in place of
 """
 import json, os, struct, sys
 
-import numpy as np
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+if __name__ == "__main__":  # a render the adapter's shared process takes ends here, before numpy is imported
+    from shared_process import render_in_shared_process
+    render_in_shared_process()
+
+import numpy as np  # noqa: E402
+from shared_process import served  # noqa: E402
 from protocol import Refusal, adapter_parser, colors, read_nrrd, read_scene, run_adapter, tf_eval, write_raw  # noqa: E402
 from web import render_in_page  # noqa: E402
 
@@ -158,4 +162,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    served(main, warm=[])  # shared_process.served: numpy and the protocol imported once, forked per render

@@ -20,9 +20,13 @@ Refuses (exit 2) rules other than Riemann, shading and effects.
 """
 import argparse, json, os, sys, time
 
-import numpy as np
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+if __name__ == "__main__":  # a render the adapter's shared process takes ends here, before numpy is imported
+    from shared_process import render_in_shared_process
+    render_in_shared_process()
+
+import numpy as np  # noqa: E402
+from shared_process import served  # noqa: E402
 from protocol import (Refusal, centering, clip, colors, effects_named, pixel_rays, read_nrrd, read_scene,  # noqa: E402
                       refuse_unless, rules, tf_eval, trilinear, write_raw)
 
@@ -103,4 +107,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    served(main, warm=[])  # shared_process.served: numpy and the protocol imported once, forked per render

@@ -48,10 +48,14 @@ the framebuffer's A is the shader's A (the preset's own alpha factor would store
 """
 import json, math, os, sys, time
 
-import numpy as np
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from protocol import (served, Refusal, colors, effects_named, read_nrrd, read_scene, refuse_unless, rules,  # noqa: E402
+if __name__ == "__main__":  # a render the adapter's shared process takes ends here, before numpy is imported
+    from shared_process import render_in_shared_process
+    render_in_shared_process()
+
+import numpy as np  # noqa: E402
+from shared_process import served  # noqa: E402
+from protocol import (Refusal, colors, effects_named, read_nrrd, read_scene, refuse_unless, rules,  # noqa: E402
                       adapter_parser, run_adapter, tf_eval)
 
 LUT_LEN = 1024  # vispy.color.colormap.LUT_len: the colormap texture has this many texels
@@ -370,4 +374,4 @@ def main():
     run_adapter("vispy_render", "vispy", p, prepare, render)
 
 if __name__ == "__main__":
-    served(main, warm=["vispy", "vispy.color", "vispy.visuals", "vispy.visuals.transforms"])  # protocol.served: one process that imported these, forked per render
+    served(main, warm=["vispy", "vispy.color", "vispy.visuals", "vispy.visuals.transforms"])  # shared_process.served: one process that imported these, forked per render

@@ -13,10 +13,14 @@ GPU mapper's first sample is entry + d, its lookup tables are stretched by half 
 """
 import ctypes, json, math, os, sys, time
 
-import numpy as np
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from protocol import served, Refusal, adapter_parser, fill_vtk_tables, load_scene, read_nrrd, run_adapter, tf_eval  # noqa: E402  (the shared protocol, next to this file)
+if __name__ == "__main__":  # a render the adapter's shared process takes ends here, before numpy is imported
+    from shared_process import render_in_shared_process
+    render_in_shared_process()
+
+import numpy as np  # noqa: E402
+from shared_process import served  # noqa: E402
+from protocol import Refusal, adapter_parser, fill_vtk_tables, load_scene, read_nrrd, run_adapter, tf_eval  # noqa: E402  (the shared protocol, next to this file)
 
 # Transfer-function nodes over the data range. The GPU mapper sizes its lookup textures from the
 # node spacing (power of two, at most the GL texture limit, 16384 on llvmpipe) and looks them up
@@ -303,4 +307,4 @@ def main():
     run_adapter("vtk_render", "VTK", p, prepare, render)
 
 if __name__ == "__main__":
-    served(main, x_server=True, warm=["vtkmodules.vtkCommonDataModel", "vtkmodules.vtkRenderingCore", "vtkmodules.vtkRenderingVolume", "vtkmodules.vtkRenderingOpenGL2", "vtkmodules.vtkRenderingVolumeOpenGL2", "vtkmodules.util.numpy_support"])  # protocol.served: one process that imported these, forked per render
+    served(main, x_server=True, warm=["vtkmodules.vtkCommonDataModel", "vtkmodules.vtkRenderingCore", "vtkmodules.vtkRenderingVolume", "vtkmodules.vtkRenderingOpenGL2", "vtkmodules.vtkRenderingVolumeOpenGL2", "vtkmodules.util.numpy_support"])  # shared_process.served: one process that imported these, forked per render

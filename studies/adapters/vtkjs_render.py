@@ -34,9 +34,13 @@ the canvas's (vtkjs.mjs), so the image is the shader's float32 output; "canvas" 
 """
 import json, os, sys
 
-import numpy as np
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+if __name__ == "__main__":  # a render the adapter's shared process takes ends here, before numpy is imported
+    from shared_process import render_in_shared_process
+    render_in_shared_process()
+
+import numpy as np  # noqa: E402
+from shared_process import served  # noqa: E402
 from protocol import Refusal, adapter_parser, load_scene, read_nrrd, run_adapter, write_raw  # noqa: E402
 from web import render_in_page  # noqa: E402
 from vtk_render import camera_setup, check_scene, tables  # noqa: E402  (VTK's scene mapping; VTK itself is not imported)
@@ -75,4 +79,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    served(main, warm=[])  # shared_process.served: numpy and the protocol imported once, forked per render

@@ -7,14 +7,17 @@ until two minutes pass without a render, and later renders post their jobs to it
 starts Chromium and loads vtk.js afresh takes 1.8 s, one posted to a running server 0.46 s).
 Its address is in CHROMIUM_ENDPOINT (default /tmp/vrquad-chromium-UID-TAG.json, TAG from this
 checkout's path and its pages' versions; taken under a lock, so that concurrent adapters start
-one). VRQUAD_SHARED_BROWSER=0 starts a browser per render instead.
+one). A render posts its job there itself (HTTP, with the server's token); only a render with no
+server to post to runs `render_page.mjs` as a client, which starts a browser of its own (a node
+process per render was 0.19 CPU-s of a vtk.js render's 1, 2026-12-25). VRQUAD_SHARED_BROWSER=0
+starts a browser per render instead.
 """
-import hashlib, json, os, subprocess, sys, tempfile
+import hashlib, json, os, subprocess, sys, tempfile, urllib.request
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from protocol import shared_server  # noqa: E402
+from shared_process import shared_server  # noqa: E402
 
 WEB = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "web")
 
@@ -56,13 +59,34 @@ def render_in_page(renderer, job, volume, name, seed=0):
             f.write(volume)
         with open(os.path.join(tmp, "job.json"), "w") as f:
             json.dump(job, f)
-        raw = os.path.join(tmp, "image.raw")
+        raw, job_file = os.path.join(tmp, "image.raw"), os.path.join(tmp, "job.json")
         browser = shared_browser()
-        command = ["node", os.path.join(WEB, "render_page.mjs"), "--renderer", renderer, "--seed", str(seed)]
-        if browser: command += ["--server", browser]
-        run = subprocess.run(command + [os.path.join(tmp, "job.json"), raw], capture_output=True, text=True)
-        sys.stderr.write(run.stderr)
-        if run.returncode == 2: raise RuntimeError(f"render_page.mjs usage: {run.stderr.strip()}")
-        if run.returncode != 0: raise RuntimeError(f"the page failed (exit {run.returncode})")
+        reply = _post(browser, {"renderer": renderer, "seed": seed, "job": job_file, "out": raw}) if browser else None
+        if reply is None:  # a browser of its own (the server has just closed, or sharing is off)
+            command = ["node", os.path.join(WEB, "render_page.mjs"), "--renderer", renderer, "--seed", str(seed), job_file, raw]
+            run = subprocess.run(command, capture_output=True, text=True)
+            sys.stderr.write(run.stderr)
+            if run.returncode == 2: raise RuntimeError(f"render_page.mjs usage: {run.stderr.strip()}")
+            if run.returncode != 0: raise RuntimeError(f"the page failed (exit {run.returncode})")
+            reply = {"ok": True, "report": json.loads(run.stdout.strip().splitlines()[-1])}
+        if not reply.get("ok"): raise RuntimeError(f"the page failed: {reply.get('error')}")
         img = np.fromfile(raw, "<f4").reshape(job["height"], job["width"], 4)[::-1]  # GL row 0 is the bottom
-    return img, json.loads(run.stdout.strip().splitlines()[-1])
+    return img, reply["report"]
+
+
+_direct = urllib.request.build_opener(urllib.request.ProxyHandler({}))  # 127.0.0.1, whatever http_proxy says
+
+
+def _post(server, request):
+    """render_page.mjs's reply to the job posted to the server whose address file is `server`
+    ({ok, report} or {ok: false, error}); None when no server answers there."""
+    try:
+        with open(server) as f:
+            address = json.load(f)
+        post = urllib.request.Request(address["url"] + "/render", data=json.dumps(request).encode(), method="POST",
+                                      headers={"x-vrquad-token": address["token"], "Content-Type": "application/json"})
+        with _direct.open(post) as answer:
+            return json.load(answer)
+    except (OSError, ValueError, KeyError) as e:
+        print(f"web.py: the browser's server in {server} did not answer ({e}): rendering in a browser of its own", file=sys.stderr)
+        return None

@@ -67,10 +67,14 @@ How yt renders (sources read: /usr/lib/python3/dist-packages/yt/...):
 """
 import json, os, sys, time
 
-import numpy as np
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from protocol import (served, Refusal, centering, colors, effects_named, read_nrrd, read_scene, refuse_unless,  # noqa: E402
+if __name__ == "__main__":  # a render the adapter's shared process takes ends here, before numpy is imported
+    from shared_process import render_in_shared_process
+    render_in_shared_process()
+
+import numpy as np  # noqa: E402
+from shared_process import served  # noqa: E402
+from protocol import (Refusal, centering, colors, effects_named, read_nrrd, read_scene, refuse_unless,  # noqa: E402
                       adapter_parser, rules, run_adapter, tf_eval, trilinear, write_raw)
 
 TF_BINS = 16385  # yt's table nodes: linear interpolation between them (FIT_get_value)
@@ -305,4 +309,4 @@ def main():
 
 
 if __name__ == "__main__":
-    served(main, warm=["yt"])  # protocol.served: one process that imported these, forked per render
+    served(main, warm=["yt"])  # shared_process.served: one process that imported these, forked per render

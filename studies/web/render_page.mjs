@@ -3,7 +3,7 @@
 // the packages of package-lock.json are served on 127.0.0.1 (an ephemeral port) by this script, so
 // ES modules load as they would from any web server; a job's files are served under /job/N/.
 //
-//   node render_page.mjs --renderer vtkjs|niivue [--seed S] [--server FILE] JOB.json OUT.raw
+//   node render_page.mjs --renderer vtkjs|niivue [--seed S] JOB.json OUT.raw
 //   node render_page.mjs --serve FILE [--idle SECONDS]
 //
 // JOB.json is what the Python adapter (studies/adapters/vtkjs_render.py) derived from the scene:
@@ -15,10 +15,12 @@
 //
 // --serve keeps one Chromium and this server running for successive renders (a battery renders a
 // hundred images; starting Chromium and loading vtk.js's 140 modules is most of a render that
-// starts afresh): it writes {"url", "pid"} to FILE, renders what clients post to /render, and
-// exits after --idle seconds (default 120) without one, or on SIGTERM, removing FILE. A client
-// given --server FILE posts its job there instead of starting a browser. The renderer's page and
-// modules stay loaded between jobs; the render itself is measured inside the page, never the load.
+// starts afresh): it writes {"url", "pid", "token"} to FILE (mode 0600), renders what clients post
+// to /render with that token ({renderer, seed, job, out}: the paths of JOB.json and OUT.raw; the
+// reply {ok, report} or {ok: false, error}), and exits after --idle seconds (default 120) without
+// one, or on SIGTERM, removing FILE. The adapters post to it themselves (studies/adapters/web.py).
+// The renderer's page and modules stay loaded between jobs; the render itself is measured inside
+// the page, never the load.
 //
 // A client prints the module's report as one JSON line and writes OUT.raw (float32 RGBA as read
 // back, rows bottom first); exit 0, 3 when the page failed (an exception, a console error, a
@@ -32,17 +34,16 @@ import { fileURLToPath } from 'node:url';
 const here = dirname(fileURLToPath(import.meta.url));
 const renderers = ['vtkjs', 'niivue'];
 function usage(why) {
-  console.error(`render_page: ${why}\nusage: node render_page.mjs --renderer vtkjs|niivue [--seed S] [--server FILE] JOB.json OUT.raw\n` +
+  console.error(`render_page: ${why}\nusage: node render_page.mjs --renderer vtkjs|niivue [--seed S] JOB.json OUT.raw\n` +
                 '       node render_page.mjs --serve FILE [--idle SECONDS]');
   process.exit(2);
 }
-const opt = { renderer: null, seed: 1, server: null, serve: null, idle: 120, files: [] };
+const opt = { renderer: null, seed: 1, serve: null, idle: 120, files: [] };
 const args = process.argv.slice(2);
 for (let i = 0; i < args.length; ++i) {
   const flag = args[i], value = () => args[++i] ?? usage(`${flag} needs a value`);
   if (flag === '--renderer') opt.renderer = value();
   else if (flag === '--seed') opt.seed = Number(value());
-  else if (flag === '--server') opt.server = value();
   else if (flag === '--serve') opt.serve = value();
   else if (flag === '--idle') opt.idle = Number(value());
   else if (flag.startsWith('--')) usage(`unknown flag ${flag}`);
@@ -229,31 +230,17 @@ if (opt.serve) {
   const [job, out] = opt.files;
   if (!existsSync(job)) usage(`no such job: ${job}`);
   const request = { renderer: opt.renderer, seed: opt.seed, job, out };
-  let reply = null;
-  if (opt.server) {
-    // A server that has just closed (idle, or its Chromium gone) leaves this render to a browser of
-    // its own, below, not to a failure.
-    try {
-      const { url, token } = JSON.parse(readFileSync(opt.server, 'utf8'));
-      reply = await (await fetch(`${url}/render`, { method: 'POST', body: JSON.stringify(request),
-                                                    headers: { 'x-vrquad-token': token } })).json();
-    } catch (e) {
-      console.error(`render_page: the server in ${opt.server} did not answer (${e.message}): rendering here`);
-    }
+  let reply = null, launched = null;
+  try {
+    launched = await launch();
+    const jobs = new Map();
+    const { server, origin } = await startServer(jobs, null);
+    reply = await renderJob(launched.context, origin, jobs, request);
+    server.close();
+  } catch (e) {
+    reply = { ok: false, error: e.message.split('\n')[0] };
   }
-  if (!reply) {
-    let launched = null;
-    try {
-      launched = await launch();
-      const jobs = new Map();
-      const { server, origin } = await startServer(jobs, null);
-      reply = await renderJob(launched.context, origin, jobs, request);
-      server.close();
-    } catch (e) {
-      reply = { ok: false, error: e.message.split('\n')[0] };
-    }
-    if (launched) await launched.browser.close();
-  }
+  if (launched) await launched.browser.close();
   if (reply.ok) console.log(JSON.stringify(reply.report));
   else console.error(`render_page: ${reply.error}`);
   process.exit(reply.ok ? 0 : 3);

@@ -1,11 +1,11 @@
-"""protocol.own_x_server, the X server VTK's adapter renders on (one per shared adapter process):
+"""shared_process.own_x_server, the X server VTK's adapter renders on (one per shared adapter process):
 it accepts this user's connections with its cookie and no other, and it goes with its process,
 whether that leaves the block or is killed. Run by CTest `x_server` (pytest, where Xvfb is)."""
 import ctypes, os, signal, subprocess, sys, time
 
 ADAPTERS = os.path.join(os.path.dirname(__file__), "..", "..", "studies", "adapters")
 sys.path.insert(0, ADAPTERS)
-import protocol  # noqa: E402
+import shared_process  # noqa: E402
 
 X11 = ctypes.CDLL("libX11.so.6")
 X11.XOpenDisplay.restype = ctypes.c_void_p
@@ -30,7 +30,7 @@ def alive(pid):
 
 
 def test_cookie_and_end(tmp_path):
-    with protocol.own_x_server() as x:
+    with shared_process.own_x_server() as x:
         assert os.environ["DISPLAY"] == x.env["DISPLAY"]
         assert oct(os.stat(x.env["XAUTHORITY"]).st_mode & 0o777) == "0o600"
         assert connects(x.env["DISPLAY"], x.env["XAUTHORITY"])
@@ -40,8 +40,8 @@ def test_cookie_and_end(tmp_path):
 
 
 def test_dies_with_its_process():
-    code = ("import sys, time; sys.path.insert(0, sys.argv[1]); import protocol\n"
-            "with protocol.own_x_server() as x:\n    print(x.process.pid, flush=True); time.sleep(60)")
+    code = ("import sys, time; sys.path.insert(0, sys.argv[1]); import shared_process\n"
+            "with shared_process.own_x_server() as x:\n    print(x.process.pid, flush=True); time.sleep(60)")
     holder = subprocess.Popen([sys.executable, "-c", code, ADAPTERS], stdout=subprocess.PIPE, text=True)
     pid = int(holder.stdout.readline())
     assert alive(pid)
