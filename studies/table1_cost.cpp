@@ -4,6 +4,7 @@
 // same rays (the packet kernel at the CPU's instruction set).
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <cmath>
 #include <filesystem>
 #include <ostream>
@@ -43,8 +44,15 @@ class Cost {
     scene_.threads = 1;
   }
 
+  struct Curve {
+    std::string inner, outer;
+    std::vector<double> steps, seconds, error;
+    std::string kernel;                  // what render() ran
+    std::vector<double> render_seconds;  // per target: seconds per ray by render(), NaN if not reached
+  };
+
   template <class I, class O>
-  void pair() {
+  Curve pair() const {
     Curve c{std::string(I::name), std::string(O::name), {}, {}, {}, {}, {}};
     const std::size_t seeds = (I::stochastic || O::stochastic) ? 8 : 1;
     const std::size_t max_level = quick_ ? 16 : 20;
@@ -87,8 +95,9 @@ class Cost {
       scene.step = length_ / c.steps[i];
       c.render_seconds.push_back(seconds_per_image(scene, 2e-3) / double(rays_per_frame));  // as the one-ray timing
     }
-    curves_.push_back(std::move(c));
+    return c;
   }
+  void add(Curve c) { curves_.push_back(std::move(c)); }
 
   void report(std::ostream& os, std::string& md) const {
     std::vector<Row> rows;
@@ -156,12 +165,6 @@ class Cost {
     return m > std::ldexp(1.0, int(max_level)) || seconds * (m / 2) / double(n) > slowest;
   }
   static constexpr std::size_t rays_per_frame = packet::lanes;  // one packet
-  struct Curve {
-    std::string inner, outer;
-    std::vector<double> steps, seconds, error;
-    std::string kernel;                  // what render() ran
-    std::vector<double> render_seconds;  // per target: seconds per ray by render(), NaN if not reached
-  };
   bool quick_;
   fs::path out_;
   double length_;
@@ -173,11 +176,19 @@ class Cost {
 
 }  // namespace
 
+// The pairs are timed two at a time, each on one thread (a core each on this 2-core machine), since
+// one at a time left a core idle for 24 s. Against one at a time (226 cells of cost.csv, one full
+// run each, 2026-12-25): the times were a median 1.017 times as long, the 90th percentile 1.048,
+// one cell 1.42; two runs one at a time differed by a median 0.98, from 0.84 to 1.04.
 void table1_cost(double length, bool quick, const fs::path& out, std::ostream& os, std::string& md) {
   Cost cost(length, quick, out);
+  std::vector<std::function<Cost::Curve()>> pairs;
   for_each_type<StepRules>([&]<class I>(std::type_identity<I>) {
-    for_each_type<StepRules>([&]<class O>(std::type_identity<O>) { cost.template pair<I, O>(); });
+    for_each_type<StepRules>([&]<class O>(std::type_identity<O>) { pairs.push_back([&] { return cost.template pair<I, O>(); }); });
   });
+  std::vector<Cost::Curve> curves(pairs.size());
+  parallel_for(pairs.size(), 2, [&](std::size_t k) { curves[k] = pairs[k](); });
+  for (auto& c : curves) cost.add(std::move(c));
   cost.report(os, md);
   cost.plot();
 }
