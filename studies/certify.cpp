@@ -772,10 +772,10 @@ int run_certify(const CertifyOptions& given) {
     auto all = mu::all_defects();
     if (o.seeds > 1)
       for (auto& d : mu::jitter_defects()) all.push_back(std::move(d));
+    std::cout << "the defect catalogue (" << all.size() - mu::controls << " defects) on the same battery, in-process" << std::flush;
     const auto c0 = std::chrono::steady_clock::now();
     classes = classify(all, run_catalogue(b, all, !lacks(o, "grid")), subject, names, sound);
-    std::cout << "the defect catalogue (" << all.size() - mu::controls << " defects) on the same battery, in-process ("
-              << num(std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count(), 3) << " s)\n";
+    std::cout << " (" << num(std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count(), 3) << " s)\n";
   }
   std::cout << "\n";
   print_table(std::cout, certify_csv.header(), rows);

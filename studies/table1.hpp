@@ -17,7 +17,7 @@ struct Table1Options {
   std::string precision = "long_double";  // of the deterministic order study: double or long_double
   bool quick = false;                    // at most 15 levels and 24 seeds, timing up to n = 2^16
   bool cost = true;                      // the timing (work-precision) part
-  unsigned threads = 0;  // for the order refinements (0: every hardware thread); the timing runs alone
+  unsigned threads = 0;  // for the order refinements (0: every hardware thread); the timing, two pairs at a time
 };
 // The study's exit status: 0 when every expected order is met, 1 otherwise.
 int run_table1(const Table1Options& o);

@@ -24,7 +24,7 @@ struct VtkOptions {
 // 0 when vrquad's own expectations (the controls) are met, 1 otherwise; VTK's orders are findings.
 int run_vtk(const VtkOptions& o);
 
-// Throws, saying how to install them, when xvfb-run or o.python with VTK and numpy are missing.
+// Throws, saying how to install them, when Xvfb or o.python with VTK and numpy are missing.
 void check_vtk_prerequisites(const VtkOptions& o);
 // A mapper ("fp" or "gpu") through the adapter as verify's Renderer, its level folders under
 // `work`, `timed` renders timed after a first; "vrquad" is vrquad's own (an empty Renderer).

@@ -6,10 +6,10 @@
 #   paraview_xvfb.sh [paraview_render.py's arguments]
 #   paraview_xvfb.sh --installed     exit 0 when pvbatch and that python3-paraview are there
 #
-# The X server as studies/vtk.hpp's xvfb_run() starts it, -noreset above all: pvbatch opens and
-# closes a probe connection before its real one, and a server that reset when the probe left
-# dropped the real one ("bad X server connection", 1 render in 6 two at a time, three in a row
-# under CTest's load). --no-mpi: one process renders, and without MPI's start-up it starts sooner.
+# The X server as the VTK adapter starts its own (shared_process.own_x_server), -noreset above
+# all: pvbatch opens and closes a probe connection before its real one, and a server that reset
+# when the probe left dropped the real one ("bad X server connection", 1 render in 6 two at a
+# time, three in a row under CTest's load). --no-mpi: one process renders, and without MPI's start-up it starts sooner.
 python="${PARAVIEW_PREFIX:-/opt/vrquad/python3-paraview}/usr/lib/python3/dist-packages"
 if [ "${1:-}" = --installed ]; then
   command -v pvbatch > /dev/null && test -d "$python/paraview"

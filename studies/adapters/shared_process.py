@@ -16,9 +16,10 @@ import contextlib, ctypes, fcntl, hashlib, importlib, json, os, select, signal, 
 # context or renderer made). It dies with the render's command: when that process ends or is
 # killed (vrquad's --timeout kills its process group), the child kills its own group, which
 # run_isolated's grandchild is in. What a process reads only when it starts (the interpreter's
-# flags, PYTHON*, LD_*, locale and thread-count variables) is part of the server's key, so a render
-# that differs there gets a server of its own.
-_KEYED_ENV = ("PYTHON", "LD_", "LANG", "LC_", "OMP_", "OPENBLAS", "MKL_")
+# flags, PYTHON*, LD_*, locale and thread-count variables, PATH, whose Xvfb it runs, and HOME,
+# XDG_*, YT_* and VISPY_*, which yt and vispy read as they import) is part of the server's key, so
+# a render that differs there gets a server of its own.
+_KEYED_ENV = ("PYTHON", "LD_", "LANG", "LC_", "OMP_", "OPENBLAS", "MKL_", "PATH", "HOME", "XDG_", "YT_", "VISPY_")
 
 
 def render_in_shared_process():
@@ -86,7 +87,7 @@ def _receive(conn, n):
     return data
 
 
-def _private_directory():
+def private_directory():
     """$TMPDIR/vrquad-UID, this user's alone (0700): the servers' sockets and the X cookies."""
     directory = os.path.join(tempfile.gettempdir(), f"vrquad-{os.getuid()}")
     os.makedirs(directory, mode=0o700, exist_ok=True)
@@ -100,7 +101,7 @@ def _adapter_socket():
     """Where this adapter's server listens. One server per user, adapter, version of the adapters'
     files (this directory's), interpreter, Python path, flags and keyed environment: a server
     serves the code it imported."""
-    directory = _private_directory()
+    directory = private_directory()
     script = os.path.realpath(sys.argv[0])
     env = sorted((k, v) for k, v in os.environ.items() if k.startswith(_KEYED_ENV))
     here = os.path.dirname(os.path.realpath(__file__))
@@ -157,38 +158,54 @@ def _accepts(path):
 @contextlib.contextmanager
 def own_x_server(wait=30):
     """Xvfb for the duration: yields it as .process and {DISPLAY, XAUTHORITY} for it as .env, also
-    set in os.environ. Xvfb is killed when this process leaves the block or dies."""
-    directory = _private_directory()
+    set in os.environ (restored after). Xvfb ends when this process leaves the block or dies."""
+    directory = private_directory()
     auth = os.path.join(directory, f"xauth-{os.getpid()}")
     field = lambda b: struct.pack(">H", len(b)) + b  # noqa: E731 (Xauthority: a family, then length-prefixed fields)
-    with open(os.open(auth, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600), "wb") as f:
-        f.write(struct.pack(">H", 0xFFFF) + field(b"") + field(b"") + field(b"MIT-MAGIC-COOKIE-1") + field(os.urandom(16)))
-    read, write = os.pipe()
-    prctl = ctypes.CDLL(None).prctl
+    saved = {k: os.environ.get(k) for k in ("DISPLAY", "XAUTHORITY")}
+    parent, prctl = os.getpid(), ctypes.CDLL(None).prctl
+
+    def end_with_parent():  # PR_SET_PDEATHSIG, SIGTERM: Xvfb then removes its lock and socket
+        prctl(ctypes.c_int(1), ctypes.c_ulong(signal.SIGTERM))
+        if os.getppid() != parent: os.kill(os.getpid(), signal.SIGTERM)  # the parent died before prctl
+
+    x = None
     try:
-        with open(auth + ".log", "w") as log:
-            x = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-auth", auth, "-nolisten", "tcp", "-noreset",
-                                  "-screen", "0", "2048x2048x24"], pass_fds=[write], stdin=subprocess.DEVNULL, stdout=log,
-                                 stderr=log, preexec_fn=lambda: prctl(1, signal.SIGKILL))  # PR_SET_PDEATHSIG
-        os.close(write)
-        number = b""
-        while not number.endswith(b"\n") and select.select([read], [], [], wait)[0]:
-            part = os.read(read, 16)
-            if not part: break
-            number += part
-        os.close(read)
+        with open(os.open(auth, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600), "wb") as f:
+            f.write(struct.pack(">H", 0xFFFF) + field(b"") + field(b"") + field(b"MIT-MAGIC-COOKIE-1") + field(os.urandom(16)))
+        read, write = os.pipe()
+        try:
+            with open(auth + ".log", "w") as log:
+                x = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-auth", auth, "-nolisten", "tcp", "-noreset",
+                                      "-screen", "0", "2048x2048x24"], pass_fds=[write], stdin=subprocess.DEVNULL,
+                                     stdout=log, stderr=log, preexec_fn=end_with_parent)
+            os.close(write)
+            write = None
+            number = b""
+            while not number.endswith(b"\n") and select.select([read], [], [], wait)[0]:
+                part = os.read(read, 16)
+                if not part: break
+                number += part
+        finally:
+            os.close(read)
+            if write is not None: os.close(write)
         if not number.strip().isdigit():
-            x.kill()
             with open(auth + ".log") as log:
                 raise RuntimeError(f"Xvfb did not start within {wait} s:\n{log.read()[-2000:]}")
         env = {"DISPLAY": f":{int(number)}", "XAUTHORITY": auth}
         os.environ.update(env)
-        try:
-            yield types.SimpleNamespace(process=x, env=env)
-        finally:
-            x.kill()
-            x.wait()
+        yield types.SimpleNamespace(process=x, env=env)
     finally:
+        if x is not None:
+            x.terminate()
+            try:
+                x.wait(5)
+            except subprocess.TimeoutExpired:
+                x.kill()
+                x.wait()
+        for k, v in saved.items():
+            if v is None: os.environ.pop(k, None)
+            else: os.environ[k] = v
         for name in (auth, auth + ".log"):
             try:
                 os.remove(name)
@@ -207,36 +224,50 @@ def _on_own_x_server(main):
 
 
 def _serve(path, main, warm, x_server=False, idle=120):
-    for module in warm: importlib.import_module(module)
+    # SIGTERM (pkill, a session's end) leaves through the finally blocks: the socket, the X server
+    # and its cookie go. The X server first: where it cannot start, the server exits before the
+    # imports, and the renders waiting for it render in their own processes (which say why).
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
     with own_x_server() if x_server else contextlib.nullcontext() as x:
+        for module in warm: importlib.import_module(module)
         _accept_renders(path, main, x, idle)
 
 
 def _accept_renders(path, main, x, idle):
-    signal.signal(signal.SIGCHLD, signal.SIG_IGN)  # the children are reaped as they end
+    """Forks a child per render until `idle` seconds pass with no render running or arriving, or
+    the X server ends; then stops accepting and waits for the renders still running, which the
+    X server outlives."""
     server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     server.bind(path)
     bound = os.stat(path).st_ino
     server.listen(16)
-    server.settimeout(idle)
+    server.settimeout(1)
+    running, last = set(), time.monotonic()
     try:
         while True:
+            for pid in list(running):  # the renders that ended
+                if os.waitpid(pid, os.WNOHANG)[0]: running.discard(pid)
+            if running: last = time.monotonic()
             try:
                 conn, _ = server.accept()
             except socket.timeout:
-                break
+                if time.monotonic() - last > idle: break
+                continue
+            last = time.monotonic()
             if x and x.process.poll() is not None:  # no X server to render on: the client renders in its own process
                 print(f"Xvfb exited ({x.process.returncode}); the server stops", file=sys.stderr)
                 conn.close()
                 break
             sys.stdout.flush(); sys.stderr.flush()
-            if os.fork() == 0:
+            pid = os.fork()
+            if pid == 0:
                 try:
+                    signal.signal(signal.SIGTERM, signal.SIG_DFL)
                     server.close()
-                    signal.signal(signal.SIGCHLD, signal.SIG_DFL)  # run_isolated waits for its own child
                     _render_child(conn, main, x.env if x else {})
                 finally:
                     os._exit(3)
+            running.add(pid)
             conn.close()
     finally:
         # A client that connected as the wait ran out is reset before a child took its render
@@ -246,6 +277,11 @@ def _accept_renders(path, main, x, idle):
         except OSError:
             pass
         server.close()
+        for pid in running:
+            try:
+                os.waitpid(pid, 0)
+            except ChildProcessError:
+                pass
 
 
 def _render_child(conn, main, x_env):

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Render a vrquad scene with vispy 0.6's Volume visual, method='translucent' (external renderer protocol).
 
-  xvfb-run -a /usr/bin/python3 vispy_render.py [--timed N] [--volume-format default|rgba32f] SCENE.json VOLUME.nrrd OUT.raw
+  /usr/bin/python3 vispy_render.py [--timed N] [--volume-format default|rgba32f] SCENE.json VOLUME.nrrd OUT.raw
 
 OUT.raw: float32 little-endian RGBA, row 0 = top (v_hi), column 0 = left (u_lo); R, G, B = the
 emission over black (premultiplied), A = 1 - T. One JSON line on stdout. Exit 2: the scene asks for

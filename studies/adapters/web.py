@@ -5,7 +5,7 @@ top.
 Chromium is shared: the first render starts `render_page.mjs --serve`, which keeps one Chromium
 until two minutes pass without a render, and later renders post their jobs to it (a render that
 starts Chromium and loads vtk.js afresh takes 1.8 s, one posted to a running server 0.46 s).
-Its address is in CHROMIUM_ENDPOINT (default /tmp/vrquad-chromium-UID-TAG.json, TAG from this
+Its address is in CHROMIUM_ENDPOINT (default $TMPDIR/vrquad-UID/chromium-TAG.json, TAG from this
 checkout's path and its pages' versions; taken under a lock, so that concurrent adapters start
 one). A render posts its job there itself (HTTP, with the server's token); only a render with no
 server to post to runs `render_page.mjs` as a client, which starts a browser of its own (a node
@@ -17,7 +17,7 @@ import hashlib, json, os, subprocess, sys, tempfile, urllib.request
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from shared_process import shared_server  # noqa: E402
+from shared_process import private_directory, shared_server  # noqa: E402
 
 WEB = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "web")
 
@@ -37,7 +37,7 @@ def shared_browser():
     pages = sorted(f for f in os.listdir(WEB) if f.endswith(".mjs"))
     stamp = os.path.realpath(WEB) + "".join(f"{f}:{os.stat(os.path.join(WEB, f)).st_mtime_ns}" for f in pages)
     tag = hashlib.sha1(stamp.encode()).hexdigest()[:12]
-    path = os.environ.get("CHROMIUM_ENDPOINT", os.path.join(tempfile.gettempdir(), f"vrquad-chromium-{os.getuid()}-{tag}.json"))
+    path = os.environ.get("CHROMIUM_ENDPOINT", os.path.join(private_directory(), f"chromium-{tag}.json"))
 
     def running():  # its address file, written once it serves, names a live process
         try:

@@ -54,7 +54,8 @@ def test_shared_page_is_a_fresh_page(tmp_path):
     data["tau"] = {"type": "ramp", "lo": 1, "hi": 2, "scale": 3}
     sc.write_text(json.dumps(data))
     render(sc, vol, tmp_path / "warm.raw", "--seed", "5")
-    _, shared = render(sc, vol, tmp_path / "s.raw", "--seed", "7")
+    posted, shared = render(sc, vol, tmp_path / "s.raw", "--seed", "7")
+    assert posted.returncode == 0 and "did not answer" not in posted.stderr, posted.stderr  # posted, not a browser of its own
     run = subprocess.run([sys.executable, ADAPTER, "--seed", "7", str(sc), str(vol), str(tmp_path / "f.raw")], capture_output=True,
                          text=True, env=dict(os.environ, VRQUAD_SHARED_BROWSER="0"))
     assert run.returncode == 0, run.stderr

@@ -1,13 +1,18 @@
 """shared_process.own_x_server, the X server VTK's adapter renders on (one per shared adapter process):
 it accepts this user's connections with its cookie and no other, and it goes with its process,
 whether that leaves the block or is killed. Run by CTest `x_server` (pytest, where Xvfb is)."""
-import ctypes, os, signal, subprocess, sys, time
+import ctypes, glob, os, signal, subprocess, sys, time
+
+import pytest
 
 ADAPTERS = os.path.join(os.path.dirname(__file__), "..", "..", "studies", "adapters")
 sys.path.insert(0, ADAPTERS)
 import shared_process  # noqa: E402
 
-X11 = ctypes.CDLL("libX11.so.6")
+try:
+    X11 = ctypes.CDLL("libX11.so.6")
+except OSError:
+    pytest.skip("no libX11 to connect with", allow_module_level=True)
 X11.XOpenDisplay.restype = ctypes.c_void_p
 X11.XOpenDisplay.argtypes = [ctypes.c_char_p]
 X11.XCloseDisplay.argtypes = [ctypes.c_void_p]
@@ -25,8 +30,11 @@ def alive(pid):
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
-    with open(f"/proc/{pid}/stat") as f:
-        return f.read().split(") ")[1][0] != "Z"  # a zombie has gone
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ")[1][0] != "Z"  # a zombie has gone
+    except FileNotFoundError:  # reaped meanwhile
+        return False
 
 
 def test_cookie_and_end(tmp_path):
@@ -35,8 +43,10 @@ def test_cookie_and_end(tmp_path):
         assert oct(os.stat(x.env["XAUTHORITY"]).st_mode & 0o777) == "0o600"
         assert connects(x.env["DISPLAY"], x.env["XAUTHORITY"])
         assert not connects(x.env["DISPLAY"], str(tmp_path / "no-cookie"))  # another user's process has no cookie
-        pid, auth = x.process.pid, x.env["XAUTHORITY"]
+        pid, auth, display = x.process.pid, x.env["XAUTHORITY"], x.env["DISPLAY"]
     assert not alive(pid) and not os.path.exists(auth)
+    assert not os.path.exists(f"/tmp/.X11-unix/X{display[1:]}")  # SIGTERM: Xvfb removed its socket
+    assert os.environ.get("XAUTHORITY") != auth  # the environment restored
 
 
 def test_dies_with_its_process():
@@ -51,3 +61,5 @@ def test_dies_with_its_process():
         if not alive(pid): break
         time.sleep(0.05)
     assert not alive(pid)
+    for left in glob.glob(os.path.join(shared_process.private_directory(), f"xauth-{holder.pid}*")):
+        os.remove(left)  # the cookie a killed process could not remove
