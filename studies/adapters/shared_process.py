@@ -25,10 +25,10 @@ _KEYED_ENV = ("PYTHON", "LD_", "LANG", "LC_", "OMP_", "OPENBLAS", "MKL_", "PATH"
 def render_in_shared_process():
     """The client half, which an adapter calls first, before it imports numpy or its renderer (a
     tenth of a CPU-second per render for numpy alone): when the adapter's shared process (started
-    here if none runs; it exits after two minutes without a render) takes this render, this process
-    exits here with the render's exit status. It returns when the render is this process's to do:
-    the sharing is off (VRQUAD_SHARED_ADAPTER=0) or cannot be set up, the server went away before
-    it took the render, or this process is the server."""
+    here if none runs; it exits after two minutes with no render running or arriving) takes this
+    render, this process exits here with the render's exit status. It returns when the render is
+    this process's to do: the sharing is off (VRQUAD_SHARED_ADAPTER=0) or cannot be set up, the
+    server went away before it took the render, or this process is the server."""
     global _asked
     _asked = True
     if _serving() or os.environ.get("VRQUAD_SHARED_ADAPTER", "1") == "0": return
