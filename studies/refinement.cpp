@@ -74,10 +74,10 @@ class Study {
     r.options.known_solution = known;
   }
 
-  // Two runs at a time (one with --threads 1), each rendering on every thread: a grid run's refinement and a reference's
-  // set-up are one thread's work (Fig. 7 took 44.5 s one run at a time, 34.7 s two at a time). The
-  // levels' seconds of Fig. 7's runs are their renders' wall time so (refinement_levels.csv); the
-  // rule pairs' are time_levels', on one thread.
+  // Two runs at a time (one with --threads 1), each rendering on every thread: a grid run's
+  // refinement and a reference's set-up are one thread's work (Fig. 7 took 44.5 s one run at a
+  // time, 34.7 s two at a time). The levels' seconds of Fig. 7's runs are their renders' wall time
+  // so (refinement_levels.csv); the rule pairs' are time_levels', on one thread.
   bool run_all(std::ostream& os) {
     const auto describe = [](const Run& r) { return r.refine + " " + r.projection + " " + r.label + " " + rules_of(r) + " (" + r.reference + ")"; };
     return run_experiments(runs_, o_.threads == 1 ? 1 : 2, os, describe, [](const Run&) { return Renderer{}; });
@@ -186,9 +186,10 @@ void add_rule_pairs(Study& rules, const Options& o, const std::vector<bool>& cho
 // Work-precision: one render of a small image is a few ms, where the clock and the start of the
 // threads dominate; so each level is re-rendered on one thread until 20 ms have passed (5 ms with
 // --quick), and the time per image is the mean. Two levels are timed at a time, a thread each (a
-// core each here; one at a time, as with --threads 1, left a core idle for 30 s). Against one at a time (210 cells of
-// cost.csv, one full run each, 2026-12-25): a median 1.016 times as long, the 90th percentile
-// 1.064, from 0.73 to 1.28; two runs one at a time differed by a median 0.994, from 0.72 to 1.38.
+// core each here; one at a time, as with --threads 1, left a core idle for 30 s). Against one at
+// a time (210 cells of cost.csv, one full run each, 2026-12-25): a median 1.016 times as long,
+// the 90th percentile 1.064, from 0.73 to 1.28; two runs one at a time differed by a median
+// 0.994, from 0.72 to 1.38.
 void time_levels(Study& rules, const Options& o) {
   std::vector<std::pair<const Run*, decltype(&rules.runs()[0].result.levels[0])>> levels;
   for (auto& r : rules.runs())

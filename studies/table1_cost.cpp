@@ -4,9 +4,9 @@
 // same rays (the packet kernel at the CPU's instruction set).
 #include <algorithm>
 #include <chrono>
-#include <functional>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <ostream>
 #include <string>
 #include <utility>
