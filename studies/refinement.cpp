@@ -191,7 +191,7 @@ void add_rule_pairs(Study& rules, const Options& o, const std::vector<bool>& cho
 // the 90th percentile 1.064, from 0.73 to 1.28; two runs one at a time differed by a median
 // 0.994, from 0.72 to 1.38.
 void time_levels(Study& rules, const Options& o) {
-  std::vector<std::pair<const Run*, decltype(&rules.runs()[0].result.levels[0])>> levels;
+  std::vector<std::pair<const Run*, VerifyLevel*>> levels;
   for (auto& r : rules.runs())
     for (auto& l : r.result.levels) levels.emplace_back(&r, &l);
   parallel_for(levels.size(), o.threads == 1 ? 1 : 2, [&](std::size_t k) {

@@ -63,7 +63,7 @@ def render_in_shared_process():
 
 def served(main, warm, x_server=False):
     """The adapter's entry point, last: the server's loop when this process is the adapter's shared
-    process, which imports `warm` first; else main() here, render_in_shared_process() having left
+    process, which starts its X server (x_server) and imports `warm` first; else main() here, render_in_shared_process() having left
     the render to this process (called here if the adapter did not). x_server: main() renders on
     an X server of the adapter's own (own_x_server), the server's or one for this render alone."""
     if _serving(): return _serve(sys.argv[2], main, warm, x_server)

@@ -57,9 +57,9 @@ def render_in_page(renderer, job, volume, name, seed=0):
         job = dict(job, volume=name)
         with open(os.path.join(tmp, name), "wb") as f:
             f.write(volume)
-        with open(os.path.join(tmp, "job.json"), "w") as f:
-            json.dump(job, f)
         raw, job_file = os.path.join(tmp, "image.raw"), os.path.join(tmp, "job.json")
+        with open(job_file, "w") as f:
+            json.dump(job, f)
         browser = shared_browser()
         reply = _post(browser, {"renderer": renderer, "seed": seed, "job": job_file, "out": raw}) if browser else None
         if reply is None:  # a browser of its own (the server has just closed, or sharing is off)
