@@ -2,13 +2,13 @@
 // (the packet kernel at the CPU's own instruction set where render_vectorized says so, else the
 // generic caster)
 // beside the same composition cast one ray at a time without vector lanes (the generic caster),
-// and a plain scalar loop, all timed in one run on one thread.
+// and a plain scalar loop, all timed in one run on one thread per projection.
 //
 // The scene is the caster benchmark's: a random 256^3 node grid on the unit cube, 512 pixels wide,
 // d = 1/1024, tau = s, C = 1; parallel rays along +z, and perspective from 1 before the z = 0 face,
 // which the image covers. Only the middle rows are rendered (the same rays, so the same memory
 // traffic per sample), and on the generic caster only the middle one. Rates are samples per CPU
-// second of the process, of the fastest frame in 0.1 s of each, a composition timed in turns with
+// second of the timing thread, of the fastest frame in 0.1 s of each, a composition timed in turns with
 // the generic caster and the plain loop (rates_in_turns()): other load on the machine does not
 // dilute them, but they vary by ~15% between runs on a shared machine. The issue's
 // targets are printed as findings; the study fails (exit 1) only when a vectorized image differs
@@ -25,6 +25,7 @@
 
 #include <vrquad/raycast/cast/packet.hpp>
 #include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/parallel.hpp>
 #include <vrquad/raycast/verify/verify.hpp>
 
 #include "support/machine.hpp"
@@ -81,9 +82,9 @@ std::vector<double> rates_in_turns(const std::vector<Timed>& renders, double sec
     more = false;
     for (std::size_t r = 0; r < renders.size(); ++r) {
       if (spent[r] >= seconds) continue;
-      const double t0 = cpu_seconds();
-      Image image = renders[r].render(*renders[r].scene);
-      const double t = cpu_seconds() - t0;
+      const double t0 = cpu_seconds(CLOCK_THREAD_CPUTIME_ID);
+      Image image = renders[r].render(*renders[r].scene);  // the scene's threads = 1: on this thread
+      const double t = cpu_seconds(CLOCK_THREAD_CPUTIME_ID) - t0;
       fastest[r] = std::min(fastest[r], t);
       spent[r] += t;
       more = more || spent[r] < seconds;
@@ -284,11 +285,23 @@ int run(const Options& o) {
   const std::size_t rows = o.quick ? 2 : 4;
   const double seconds = o.quick ? 0.02 : 0.1;
   const std::string isa = packet_isa();
-  std::cout << "vrquad bench: samples per CPU second on one thread (the fastest frame of " << seconds << " s); packet kernel " << isa << "; 512 x " << rows
-            << " rays of the 256^3 scene at d = 1/1024\n";
+  std::cout << "vrquad bench: samples per CPU second on one thread (the fastest frame of " << seconds << " s; "
+            << (o.threads == 2 ? "the two projections at once" : "one projection after the other") << "); packet kernel " << isa
+            << "; 512 x " << rows << " rays of the 256^3 scene at d = 1/1024\n";
   const std::vector<Composition> compositions = bench_compositions(o.quick);
-  Measured m;
-  for (const Projection p : {Projection::parallel, Projection::perspective}) measure(p, compositions, rows, seconds, m);
+  // The two projections at once, a thread each (--threads 2), or one after the other: the rows
+  // are one-thread rates either way, and a row's ratios are of renders timed in turns on its
+  // thread. One after the other left a core idle for the whole study (84 s; at once 43 s), and
+  // measured against it the rows' rates and ratios moved no more than between two runs of either
+  // (studies/README, "Two projections at once").
+  const Projection projections[] = {Projection::parallel, Projection::perspective};
+  Measured by[2];
+  parallel_for(2, o.threads, [&](std::size_t k) { measure(projections[k], compositions, rows, seconds, by[k]); });
+  Measured m = std::move(by[0]);
+  m.rows.insert(m.rows.end(), by[1].rows.begin(), by[1].rows.end());
+  m.float_rows.insert(m.float_rows.end(), by[1].float_rows.begin(), by[1].float_rows.end());
+  m.findings.insert(m.findings.end(), by[1].findings.begin(), by[1].findings.end());
+  m.wrong = m.wrong || by[1].wrong;
   print_table(std::cout, header, m.rows);
   write_csv(o.out / "bench.csv", header, m.rows);
   std::cout << "\nThe float32 kernel beside the double one (timed in turns):\n";
@@ -308,7 +321,8 @@ int run(const Options& o) {
   write_csv(o.out / "bound.csv", bound_header, bound);
 
   const double run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::string md = "# vrquad bench\n\nSamples per CPU second on one thread, of the fastest frame rendered in " + num(seconds, 2) + " s of CPU time (`samples_per_s_core`), of each composition "
+  std::string md = "# vrquad bench\n\nSamples per CPU second on one thread, of the fastest frame rendered in " + num(seconds, 2) +
+                   " s of CPU time (`samples_per_s_core`; " + (o.threads == 2 ? "the two projections timed at once, a thread each" : "one projection after the other") + "), of each composition "
                    "as `render()` runs it, beside the same composition on the generic caster, one ray at a time without "
                    "vector lanes (`scalar_samples_per_s_core`), and the plain scalar loop (`plain_loop`). Packet kernel: " +
                    isa + " (`isa` one ray: render() casts that composition one ray at a time, as the cost tables name it). Scene: 256^3 random node grid, 512 x " +

@@ -205,6 +205,9 @@ void add_bench(CLI::App& app, int& result) {
   auto [cmd, o] = command<BenchOptions>(app, "bench", "What each composition costs per sample, vectorized and one ray at a time",
                                         result, run_bench);
   cmd->add_option("--out", o->out, "Directory for bench.csv and bench.md")->capture_default_str();
+  cmd->add_option("--threads", o->threads, "1: time the two projections one after the other; 2: at once, a thread each")
+      ->check(CLI::Range(1u, 2u))
+      ->capture_default_str();
   cmd->add_flag("--quick", o->quick, "Two rows, equal inner and outer rules only (seconds)");
 }
 

@@ -336,17 +336,18 @@ Lines expectations(const fs::path& dir, const std::vector<Stage>& stages) {
 // The studies in the paper's order, less those --skip names.
 std::vector<Stage> stages_to_run(const Options& o) {
   // The run times only share the studies out over MPI ranks (schedule): those of one run, full and
-  // --quick (471 s and 106 s in all; shading's from the first full run with it, 572 s; certify's, the
-  // report card, from a run alone with the browser renderers, 180 s, and its quick version's, 110 s),
-  // on a 2-core AVX-512 machine. Wrong ones make a run over ranks slower, no result different.
-  std::vector<Stage> stages{{"table1", "Table 1: inner x outer rules, cost of accuracy on one ray", 111, 15},
-                            {"refinement", "Fig. 7: step, grid and pixel refinement; rule pairs; cost per image", 115, 15},
-                            {"mutations", "Table 3: defects injected and detected", 17, 10},
-                            {"stability", "Hard cases: precision floors, stability per precision and policy", 61, 5},
-                            {"vtk", "Section 6.3 for VTK 9.1: its volume mappers verified, traversal, speed", 88, 55},
-                            {"shading", "The shaded VRI: gradient estimators, lighting, VTK's ShadeOn", 60, 36},
-                            {"certify", "The report card: vrquad, VTK, yt, vispy, vtk.js, NiiVue certified by one battery, and their speed", 180, 110, {"--all"}},
-                            {"bench", "What each composition costs per sample, vectorized and one ray at a time", 79, 6}};
+  // --quick, on a 2-core AVX-512 machine: the full ones from a run of 2026-12-25 (622 s in all; the
+  // bench's since it times the two projections at once), the quick ones from earlier runs (106 s in
+  // all; shading's from the first run with it; certify's from a run alone with the browser
+  // renderers, 110 s). Wrong ones make a run over ranks slower, no result different.
+  std::vector<Stage> stages{{"table1", "Table 1: inner x outer rules, cost of accuracy on one ray", 60, 15},
+                            {"refinement", "Fig. 7: step, grid and pixel refinement; rule pairs; cost per image", 98, 15},
+                            {"mutations", "Table 3: defects injected and detected", 18, 10},
+                            {"stability", "Hard cases: precision floors, stability per precision and policy", 63, 5},
+                            {"vtk", "Section 6.3 for VTK 9.1: its volume mappers verified, traversal, speed", 53, 55},
+                            {"shading", "The shaded VRI: gradient estimators, lighting, VTK's ShadeOn", 28, 36},
+                            {"certify", "The report card: vrquad, VTK, yt, vispy, vtk.js, NiiVue certified by one battery, and their speed", 207, 110, {"--all"}},
+                            {"bench", "What each composition costs per sample, vectorized and one ray at a time", 43, 6}};
   for (const auto& name : o.skip) {
     const auto at = std::find_if(stages.begin(), stages.end(), [&](const Stage& s) { return s.study == name; });
     if (at == stages.end()) throw std::invalid_argument("--skip: no study '" + name + "'");

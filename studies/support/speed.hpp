@@ -78,11 +78,12 @@ std::size_t first_reaching(const Levels& levels, double target, Error error = {}
   return i;
 }
 
-// CPU seconds of the whole process, all its threads: a per-core rate over it is not diluted by
-// other load on the machine.
-inline double cpu_seconds() {
+// CPU seconds of the whole process, all its threads (the default), or of the calling thread alone
+// (CLOCK_THREAD_CPUTIME_ID: a one-thread rate timed while another thread of the process times its
+// own): a per-core rate over either is not diluted by other load on the machine.
+inline double cpu_seconds(clockid_t clock = CLOCK_PROCESS_CPUTIME_ID) {
   timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  clock_gettime(clock, &t);
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
