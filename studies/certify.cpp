@@ -153,6 +153,25 @@ Experiment order_test(const std::string& name, Scene scene, Refine refine, std::
   return e;
 }
 
+// What a catalogue run's outcome depends on: the defect, the scene (with its grid's values:
+// scene_to_json summarizes a grid by its size) and the options that judge it. Runs are
+// deterministic, seeds being part of the scene, so a run with the same key gives the same result.
+std::string run_key(const std::string& defect, const Scene& s, const VerifyOptions* o = nullptr) {
+  std::ostringstream k;
+  k << defect << '\n' << scene_to_json(s).dump() << '\n';
+  if (const Grid* g = std::get_if<Grid>(&s.field)) {
+    std::uint64_t h = 14695981039346656037ull;  // FNV-1a over the samples' bytes
+    for (const double v : g->values())
+      for (const unsigned char c : std::bit_cast<std::array<unsigned char, sizeof v>>(v)) h = (h ^ c) * 1099511628211ull;
+    k << h << '\n';
+  }
+  if (o)
+    k << to_string(o->refine) << ' ' << o->levels << ' ' << o->known_solution << o->all_channels << ' ' << o->fit_window << ' '
+      << std::hexfloat << o->floor << ' ' << o->tolerance << ' ' << o->expected.value_or(NAN) << ' ' << o->seeds << ' '
+      << o->mean_of_seeds << ' ' << o->expected_spread.value_or(NAN) << ' ' << o->expected_bias.value_or(NAN);
+  return k.str();
+}
+
 struct Battery {
   std::vector<Experiment> orders;
   std::vector<Scene> traversals;    // parallel, then perspective
@@ -236,9 +255,24 @@ Battery battery(const Options& o) {
     t.step = 0.3 / 8;
     b.traversals.push_back(t);
   }
-  for (auto& e : b.orders)
-    if (e.options.known_solution && e.options.refine != Refine::pixel)
-      e.options.truth = std::make_shared<const Image>(exact_image(e.scene));
+  // What every renderer of the battery and every defect of the catalogue share, made once: the
+  // known solutions, kept for the process's life (the report card builds a battery per renderer,
+  // most of them with the same scenes), and the grid tests' refined grids. Each defect refining the
+  // cell grid to 216^3 itself was a fifth of the catalogue: `vrquad certify --without node,shading`
+  // took 36.1 s and 70 CPU-s before, 28.3 s and 54 CPU-s after, its CSVs the same.
+  static std::map<std::string, std::shared_ptr<const Image>> truths;
+  for (auto& e : b.orders) {
+    if (e.options.known_solution && e.options.refine != Refine::pixel) {
+      auto& truth = truths[run_key("", e.scene)];
+      if (!truth) truth = std::make_shared<const Image>(exact_image(e.scene));
+      e.options.truth = truth;
+    }
+    if (e.options.refine == Refine::grid) {
+      std::vector<Grid> grids{std::get<Grid>(e.scene.field)};
+      while (grids.size() < e.options.levels) grids.push_back(grids.back().refined());
+      e.options.grids = std::make_shared<const std::vector<Grid>>(std::move(grids));
+    }
+  }
   return b;
 }
 
@@ -403,25 +437,6 @@ Results run_subject(const Options& o, const Battery& b, const std::string& comma
     if (!u.failure.empty()) std::cout << "  the renderer " << (u.refused ? "refused it" : "FAILED") << ":\n" << u.failure << "\n";
   }
   return r;
-}
-
-// What a catalogue run's outcome depends on: the defect, the scene (with its grid's values:
-// scene_to_json summarizes a grid by its size) and the options that judge it. Runs are
-// deterministic, seeds being part of the scene, so a run with the same key gives the same result.
-std::string run_key(const std::string& defect, const Scene& s, const VerifyOptions* o = nullptr) {
-  std::ostringstream k;
-  k << defect << '\n' << scene_to_json(s).dump() << '\n';
-  if (const Grid* g = std::get_if<Grid>(&s.field)) {
-    std::uint64_t h = 14695981039346656037ull;  // FNV-1a over the samples' bytes
-    for (const double v : g->values())
-      for (const unsigned char c : std::bit_cast<std::array<unsigned char, sizeof v>>(v)) h = (h ^ c) * 1099511628211ull;
-    k << h << '\n';
-  }
-  if (o)
-    k << to_string(o->refine) << ' ' << o->levels << ' ' << o->known_solution << o->all_channels << ' ' << o->fit_window << ' '
-      << std::hexfloat << o->floor << ' ' << o->tolerance << ' ' << o->expected.value_or(NAN) << ' ' << o->seeds << ' '
-      << o->mean_of_seeds << ' ' << o->expected_spread.value_or(NAN) << ' ' << o->expected_bias.value_or(NAN);
-  return k.str();
 }
 
 // The catalogue in-process: each defect (and the two correct casters) on every test it takes.

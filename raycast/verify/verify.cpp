@@ -110,7 +110,7 @@ std::vector<VerifyLevel> render_levels(const Scene& scene, const VerifyOptions& 
   for (std::size_t i = 0; i < o.levels; ++i) {
     if (i > 0) {
       if (o.refine == Refine::step) s.step /= 2;
-      if (o.refine == Refine::grid) s.field = std::get<Grid>(s.field).refined();
+      if (o.refine == Refine::grid) s.field = o.grids ? (*o.grids)[i] : std::get<Grid>(s.field).refined();
       if (o.refine == Refine::pixel) s.width *= 2, s.height *= 2;
     }
     VerifyLevel level;
@@ -358,6 +358,19 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
     if (nodes > max_grid_samples)
       throw std::invalid_argument("vrquad::verify: the finest grid would have " + sample_count_text(nodes) +
                                   " samples (more than 12 GB); use fewer levels");
+  }
+  if (o.grids) {
+    bool refined = o.refine == Refine::grid && o.grids->size() >= o.levels;  // levels >= 3: not empty
+    if (refined) {
+      const Grid &g = std::get<Grid>(scene.field), &first = o.grids->front();
+      refined = first.box().lo == g.box().lo && first.box().hi == g.box().hi && first.centering() == g.centering() &&
+                first.sizes() == g.sizes() && first.values() == g.values();
+      for (std::size_t i = 1; refined && i < o.levels; ++i)
+        refined = (*o.grids)[i].sizes() == Grid::refined_sizes((*o.grids)[i - 1].sizes(), g.centering());
+    }
+    if (!refined)
+      throw std::invalid_argument("vrquad::verify: VerifyOptions::grids must hold the scene's grid refined 0 .. levels - 1 "
+                                  "times, for grid refinement");
   }
 
   require_box_in_view(scene, o);

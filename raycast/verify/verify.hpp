@@ -72,6 +72,11 @@ struct VerifyOptions {
   // The known solution's image for step and grid refinement (the same at every level), when the
   // caller has it already, e.g. a study verifying many renderers on one scene; else exact_image.
   std::shared_ptr<const Image> truth;
+  // Grid refinement: the levels' grids, (*grids)[i] the scene's grid refined i times (Grid::refined)
+  // for i < levels, when the caller has them already (a study verifying many renderers on one
+  // scene: the refinement of a 216^3 grid is a render's worth of work); else each level refines the
+  // one before. verify checks their sizes and the first one's values against the scene's grid.
+  std::shared_ptr<const std::vector<Grid>> grids;
 };
 
 struct VerifyLevel {

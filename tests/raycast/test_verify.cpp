@@ -157,6 +157,31 @@ TEST_CASE("Grid refinement of a random 2^3 grid leaves the error constant", "[ra
   INFO(describe(u));
   CHECK(u.pass);
   for (std::size_t i = 0; i + 1 < u.levels.size(); ++i) CHECK(u.levels[i].error <= 1e-12);
+
+  // The levels' grids given by the caller (VerifyOptions::grids) are the ones rendered: the same
+  // errors to the bit. A chain that is not the scene's grid refined level by level is refused.
+  o.known_solution = true;
+  std::vector<Grid> chain{std::get<Grid>(s.field)};
+  while (chain.size() < o.levels) chain.push_back(chain.back().refined());
+  o.grids = std::make_shared<const std::vector<Grid>>(chain);
+  const VerifyResult given = verify(s, o);
+  REQUIRE(given.levels.size() == r.levels.size());
+  for (std::size_t i = 0; i < r.levels.size(); ++i) CHECK(given.levels[i].error == r.levels[i].error);
+  const auto refused = [&](std::vector<Grid> grids) {
+    VerifyOptions bad = o;
+    bad.grids = std::make_shared<const std::vector<Grid>>(std::move(grids));
+    CHECK_THROWS_WITH(verify(s, bad), Catch::Contains("VerifyOptions::grids"));
+  };
+  refused({chain.begin(), chain.end() - 1});  // one level short
+  std::vector<Grid> other = chain;
+  other[0] = Grid::random(Box{}, {2, 2, 2}, 18);  // another grid of the same size
+  refused(other);
+  other = chain;
+  other[2] = other[3];  // a refinement skipped
+  refused(other);
+  VerifyOptions stepped = step_options(5);
+  stepped.grids = o.grids;
+  CHECK_THROWS_WITH(verify(s, stepped), Catch::Contains("VerifyOptions::grids"));
 }
 
 TEST_CASE("Step refinement without a known solution on a random grid has order 1", "[raycast][verify]") {
