@@ -55,7 +55,7 @@ std::string adapter(const std::string& file) { return shell_quote(fs::absolute(d
 
 std::vector<Entrant> entrants() {
   const std::string py = "/usr/bin/python3 ";
-  const std::string vtk_ok = "command -v Xvfb >/dev/null && /usr/bin/python3 -c 'import vtkmodules.vtkRenderingVolumeOpenGL2, numpy'";
+  const std::string vtk_ok = vtk_installed_command(VtkOptions{}.python);
   // Node, Debian's Chromium and the npm package, installed by `.ci/setup web`.
   const auto in_browser = [](const std::string& package) {
     return "command -v node >/dev/null && test -x /usr/lib/chromium/chromium && test -d " +

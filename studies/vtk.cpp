@@ -95,14 +95,16 @@ std::string adapter_command(const Options& o, const std::string& mapper, int tim
 }  // namespace
 
 // Says what is missing and how to install it, before any level runs.
+std::string vtk_installed_command(const std::string& python) {
+  return "command -v Xvfb >/dev/null && " + shell_quote(python) + " -c 'import vtkmodules.vtkRenderingVolumeOpenGL2, numpy'";
+}
+
 void check_vtk_prerequisites(const VtkOptions& o) {
   const fs::path dir = o.out / "levels";
   fs::create_directories(dir);
   if (!fs::exists(o.adapter)) throw std::invalid_argument("vtk: no adapter at " + o.adapter.string() + " (--adapter)");
   // A missing tool, like a missing gnuplot, is exit status 3 (runtime_error), not bad input.
-  const auto r = run_process({"/bin/sh", "-c", "command -v Xvfb >/dev/null && " + shell_quote(o.python) +
-                                                   " -c 'import vtkmodules.vtkRenderingVolumeOpenGL2, numpy'"},
-                             dir / "check.out", dir / "check.err", 120);
+  const auto r = run_process({"/bin/sh", "-c", vtk_installed_command(o.python)}, dir / "check.out", dir / "check.err", 120);
   if (r.status != 0)
     throw std::runtime_error("vtk: needs Xvfb and " + o.python + " with VTK and numpy (Debian: python3-vtk9 "
                                 "python3-numpy xvfb libgl1-mesa-dri; `bash .ci/setup vtk` installs them):\n" +

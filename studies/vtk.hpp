@@ -24,6 +24,8 @@ struct VtkOptions {
 // 0 when vrquad's own expectations (the controls) are met, 1 otherwise; VTK's orders are findings.
 int run_vtk(const VtkOptions& o);
 
+// The shell command that exits 0 when Xvfb and `python` with VTK and numpy are installed.
+std::string vtk_installed_command(const std::string& python);
 // Throws, saying how to install them, when Xvfb or o.python with VTK and numpy are missing.
 void check_vtk_prerequisites(const VtkOptions& o);
 // A mapper ("fp" or "gpu") through the adapter as verify's Renderer, its level folders under
