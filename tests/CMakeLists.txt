@@ -2,7 +2,8 @@ find_package(Catch2 2 REQUIRED)
 include(Catch)
 
 add_library(vrquad_test_main OBJECT test_main.cpp)
-target_link_libraries(vrquad_test_main PUBLIC Catch2::Catch2)
+find_package(hwy 1.0 REQUIRED CONFIG)  # its test mock of the CPU's instruction sets (test_main.cpp)
+target_link_libraries(vrquad_test_main PUBLIC Catch2::Catch2 PRIVATE hwy::hwy)
 # The tests check values, not speed: in a release build they are compiled at -O1 (the library they
 # link stays at -O3, and without -ffast-math every level computes the same IEEE results). At -O3
 # their 16 units took 165 CPU-s of a 5-minute build on 2 cores, a third of it instantiating
@@ -40,6 +41,12 @@ target_precompile_headers(vrquad_tests PRIVATE <catch2/catch.hpp> <vrquad/quadra
                           <vrquad/raycast/cast/caster.hpp> <vrquad/raycast/cast/render.hpp> <cmath> <filesystem> <limits>
                           <string> <vector>)
 catch_discover_tests(vrquad_tests)
+# The whole suite as on a CPU without AVX2 or AVX-512, where render() casts one ray at a time
+# (13 s). Not in the sanitizer build: it compiles the portable kernel alone, which it then runs.
+if(NOT VRQUAD_SANITIZERS)
+  add_test(NAME unit_tests_without_avx2 COMMAND vrquad_tests)
+  set_tests_properties(unit_tests_without_avx2 PROPERTIES ENVIRONMENT VRQUAD_TEST_CPU=baseline)
+endif()
 
 # The parts include one another in one direction only (layout.cmake).
 add_test(NAME layout COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layout.cmake)

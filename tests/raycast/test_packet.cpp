@@ -59,6 +59,15 @@ void require_close(const Image& packet, const Image& reference, int first_channe
 
 }  // namespace
 
+// The tests of the packet kernel itself need one: on a CPU without AVX2 or AVX-512 (CTest
+// unit_tests_without_avx2 mocks one) they say so and stop, and render() casts one ray at a time
+// (the instruction-set test below checks that).
+#define REQUIRE_PACKET_KERNEL()                                                                  \
+  if (!packet_kernel_here()) {                                                                   \
+    WARN("no packet kernel on this CPU (" << packet_isa() << "): the packet kernel is not tested"); \
+    return;                                                                                      \
+  }
+
 // Every rule the casters compile.
 const std::vector<std::string>& rules() {
   static const std::vector<std::string> names = [] {
@@ -70,6 +79,7 @@ const std::vector<std::string>& rules() {
 }
 
 TEST_CASE("packet caster equals the generic caster on small grids", "[raycast][packet]") {
+  REQUIRE_PACKET_KERNEL();
   int hits = 0, misses = 0;
   for (const std::string camera : {"parallel", "oblique", "backward", "perspective"})
     for (const Centering centering : {Centering::node, Centering::cell})
@@ -91,6 +101,7 @@ TEST_CASE("packet caster equals the generic caster on small grids", "[raycast][p
 }
 
 TEST_CASE("packet caster equals the generic caster for every mixed pair of rules", "[raycast][packet]") {
+  REQUIRE_PACKET_KERNEL();
   // The inner rule is called through its table (packet_rule.cpp), on a colour that varies with s
   // so that the outer rule's transmittance at interior nodes (the inner rule's partial depths)
   // matters; on every instruction set the machine has, cell-centred grids in perspective.
@@ -113,6 +124,7 @@ TEST_CASE("packet caster equals the generic caster for every mixed pair of rules
 }
 
 TEST_CASE("packet caster equals the generic caster on analytic fields and with quantization", "[raycast][packet]") {
+  REQUIRE_PACKET_KERNEL();
   // Analytic fields are evaluated lane by lane, the quadrature still on lanes; fixed-point
   // accumulation (the FP mapper's) rounds T and I per lane.
   for (const std::string camera : {"parallel", "perspective"})
@@ -132,6 +144,7 @@ TEST_CASE("packet caster equals the generic caster on analytic fields and with q
 }
 
 TEST_CASE("packet caster agreement does not grow with the number of steps", "[raycast][packet]") {
+  REQUIRE_PACKET_KERNEL();
   // 1e5 steps per ray: plain sums would drift by ~n eps; the compensated ones stay at a few eps.
   Scene s = small_scene("perspective", Centering::node);
   s.height = 1;  // the middle row
@@ -142,6 +155,7 @@ TEST_CASE("packet caster agreement does not grow with the number of steps", "[ra
 }
 
 TEST_CASE("packet caster evaluates other transfer functions lane by lane", "[raycast][packet]") {
+  REQUIRE_PACKET_KERNEL();
   for (const std::string camera : {"parallel", "perspective"}) {
     Scene s = small_scene(camera, Centering::node);
     s.tau = TransferFunction::ramp(0.2, 0.9, 4);
@@ -156,6 +170,7 @@ TEST_CASE("packet caster evaluates other transfer functions lane by lane", "[ray
 }
 
 TEST_CASE("packet caster marches every colour channel at once, tables searched on lanes", "[raycast][packet]") {
+  REQUIRE_PACKET_KERNEL();
   // Three colour channels in one march (quadrature/channels.hpp) and the tables' vector segment
   // search (packet_rule.cpp, TransferLanes): two tables on the same nodes (one search), a table of
   // 40 nodes (past the 16 that are counted: the binary search), a step table, a ramp; tau a table of
@@ -203,6 +218,7 @@ TEST_CASE("packet caster marches every colour channel at once, tables searched o
 }
 
 TEST_CASE("packet caster absorption only gives the generic alpha", "[raycast][packet]") {
+  REQUIRE_PACKET_KERNEL();
   for (const std::string camera : {"parallel", "perspective"}) {
     INFO(camera);
     Scene s = small_scene(camera, Centering::cell);
@@ -219,6 +235,7 @@ TEST_CASE("packet caster absorption only gives the generic alpha", "[raycast][pa
 }
 
 TEST_CASE("packet caster gives the same image on any number of threads", "[raycast][packet]") {
+  REQUIRE_PACKET_KERNEL();
   Scene s = small_scene("perspective", Centering::node);
   const Image one = render_packet(s);
   s.threads = 3;
@@ -226,6 +243,7 @@ TEST_CASE("packet caster gives the same image on any number of threads", "[rayca
 }
 
 TEST_CASE("packet caster shades as the one-ray caster does, every estimator, both projections", "[raycast][packet]") {
+  REQUIRE_PACKET_KERNEL();
   // The shaded unit (packet_rule.cpp, ShadedPath): on a grid with the analytic estimator the
   // interpolant's gradient from the corners the sample gathered, central differences from their
   // grids on lanes, interpolant differences lane by lane; the lighting on lanes. Variants: 0 the
@@ -290,6 +308,7 @@ TEST_CASE("packet caster shades as the one-ray caster does, every estimator, bot
 }
 
 TEST_CASE("packet caster refuses what it does not implement", "[raycast][packet]") {
+  REQUIRE_PACKET_KERNEL();
   Scene s = small_scene("parallel", Centering::node);
   CHECK(packet_unsupported(s).empty());
   s.rules.outer = RuleChoice::of<Trapezoid>();  // a mixed pair is a composition like any other
@@ -326,11 +345,18 @@ TEST_CASE("render takes packets on AVX2 and AVX-512, and one ray at a time on th
   CHECK(render_vectorized(s) == packet_kernel_here());
   s.rules = parse_composition("monte_carlo/monte_carlo/exp");
   CHECK(render_vectorized(s) == (packet_kernel_here() && !packet_is_baseline()));  // one ray on the baseline's (render.cpp)
-  if (!packet_kernel_here()) CHECK_THAT(packet_unsupported(s), Catch::Contains("neither AVX2 nor AVX-512"));
+  if (!packet_kernel_here()) {  // one ray at a time, and no float32 kernel to fall back from
+    CHECK_THAT(packet_unsupported(s), Catch::Contains("neither AVX2 nor AVX-512"));
+    CHECK(render(s).data == render_generic(s).data);
+    s.rules = parse_composition("riemann/riemann/exp");
+    s.precision = Precision::single_precision;
+    CHECK_THROWS_WITH(render(s), Catch::Contains("precision \"float\"") && Catch::Contains("neither AVX2 nor AVX-512"));
+  }
   if (!packet_is_baseline()) CHECK_THROWS_WITH(render_packet_on(s, "EMU128"), Catch::Contains("no kernel for instruction set 'EMU128'"));
 }
 
 TEST_CASE("packet caster gives the same image on every instruction set the machine has", "[raycast][packet]") {
+  REQUIRE_PACKET_KERNEL();
   // Each instruction set's kernel against the generic caster, with the bound above; render_packet's
   // choice is the first of them.
   const auto isas = packet_isas();
@@ -354,6 +380,7 @@ TEST_CASE("packet caster gives the same image on every instruction set the machi
 }
 
 TEST_CASE("packet caster pre-integrates stiff steps with a transfer function defined only on the data", "[raycast][packet]") {
+  REQUIRE_PACKET_KERNEL();
   // Stiff steps split into as many panels as their optical depth (preintegrated.hpp), so the lanes
   // of a packet need different counts. A lane past its own panels must not read the transfer
   // function beyond its step: an opacity table over [0, 1.01] throws outside it.
@@ -377,6 +404,7 @@ double worst_difference(const Image& a, const Image& b, int channel) {
 }  // namespace
 
 TEST_CASE("the float32 kernel agrees with the double kernel within its rounding bound", "[raycast][packet][float]") {
+  REQUIRE_PACKET_KERNEL();
   // small_scene: a grid of 5 samples an axis (4 cells node-centred, 5 cell-centred) of values in
   // [0, 1], tau = 3 s, rays up to the cube's diagonal; a ramp colour of slope 1 in channel 0,
   // constants in the others; the product transmittance's n (P + 2) roundings for n <= ceil(D / d).
@@ -409,6 +437,7 @@ TEST_CASE("the float32 kernel agrees with the double kernel within its rounding 
 }
 
 TEST_CASE("the float32 kernel on a box far from the origin", "[raycast][packet][float]") {
+  REQUIRE_PACKET_KERNEL();
   // [100, 101]^3: the grid coordinate is formed in double and rounded once, so the float kernel's
   // error stays that of a unit box at the origin (FloatRoundingBound), not eps |o| / h cells.
   for (const std::string camera : {"parallel", "perspective"}) {
@@ -430,6 +459,7 @@ TEST_CASE("the float32 kernel on a box far from the origin", "[raycast][packet][
 }
 
 TEST_CASE("the float32 kernel on analytic fields, colour tables and a long ray", "[raycast][packet][float]") {
+  REQUIRE_PACKET_KERNEL();
   for (const std::string camera : {"parallel", "perspective"}) {
     Scene s = small_scene(camera, Centering::node);
     s.field = ZCosXY{};  // in [0, 1] on the unit cube, |grad| <= 1.5: as a grid of 1.5 cells
@@ -456,6 +486,7 @@ TEST_CASE("the float32 kernel on analytic fields, colour tables and a long ray",
 }
 
 TEST_CASE("the float32 kernel refuses what it would not compute exactly or was not compiled for", "[raycast][packet][float]") {
+  REQUIRE_PACKET_KERNEL();
   Scene s = small_scene("parallel", Centering::node);
   s.precision = Precision::single_precision;
   CHECK(float_unsupported(s).empty());
