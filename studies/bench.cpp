@@ -127,6 +127,7 @@ struct Measured {
   std::vector<std::string> findings;
   std::vector<Row> float_rows;  // the float32 kernel beside the double one
   bool wrong = false;          // a vectorized image left packet.hpp's bound
+  std::vector<std::string> wrong_images;  // which, printed once the threads are done
   double riemann_parallel = 0;  // riemann/riemann/exp's rate in parallel, for the machine's bound
 };
 
@@ -155,7 +156,7 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
     plain_best = std::max(plain_best, plain);
     if (packet && excess(render(row), generic_image) > 1) {
       m.wrong = true;
-      std::cout << "WRONG: " << name << " " << to_string(p) << ": the vectorized image leaves packet.hpp's bound\n";
+      m.wrong_images.push_back("WRONG: " + name + " " + to_string(p) + ": the vectorized image leaves packet.hpp's bound");
     }
     rows_out.push_back({name, to_string(p), render_kernel(s), num(fast, 3), num(scalar, 3), num(fast / scalar, 3), num(fast / plain, 3)});
     last_rate = fast;
@@ -193,7 +194,6 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
     Shading sh;
     sh.ambient = 0.2, sh.diffuse = 0.7, sh.specular = 0.1, sh.shininess = 8, sh.light = Vec3(1, 1, -1).normalized(), sh.gradient = e;
     shaded.shading = sh;
-    CentralDifferences{}(std::get<Grid>(shaded.field), Vec3(0.5, 0.5, 0.5));  // builds them now, untimed
     add("riemann/riemann/exp shaded " + std::string(to_string(e)), shaded);
   }
   m.rows.push_back({"plain_loop", to_string(p), "one ray", num(plain_best, 3), num(plain_best, 3), "1", "1"});
@@ -201,12 +201,8 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
   // The float32 kernel (Scene::precision), each rule of packet::FloatRules paired with itself,
   // timed in turns with the same composition in double; its image within packet.hpp's
   // FloatRoundingBound of the double one (256 cells an axis, rays up to the diagonal, tau = s, C = 1).
-  if (!packet_kernel_here()) {
-    std::cout << "bench: no float32 rows: this CPU has neither AVX2 nor AVX-512, which the packet kernel needs\n";
-    return;
-  }
+  if (!packet_kernel_here()) return;  // run() says so
   const FloatRoundingBound bound{256, std::sqrt(3.0), 1, 1, 0, 1};
-  std::get<Grid>(base.field).float_values();  // the grid's float copy, made once, untimed (as the central differences below)
   for (const std::string rule : {"riemann", "trapezoid"}) {
     Scene twice = base;
     twice.rules = parse_composition(rule + "/" + rule + "/exp");
@@ -217,7 +213,7 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
     const double worst = max_difference(float_image, double_image, true);
     if (worst > std::max(bound.intensity(), bound.alpha())) {
       m.wrong = true;
-      std::cout << "WRONG: " << rule << " float32 " << to_string(p) << ": the float image leaves packet.hpp's FloatRoundingBound\n";
+      m.wrong_images.push_back("WRONG: " + rule + " float32 " + to_string(p) + ": the float image leaves packet.hpp's FloatRoundingBound");
     }
     m.float_rows.push_back({to_string(twice.rules), to_string(p), render_kernel(once), num(r[1], 3), num(r[0], 3), num(r[1] / r[0], 3),
                             num(worst, 3), num(bound.intensity(), 3)});
@@ -286,7 +282,7 @@ int run(const Options& o) {
   const double seconds = o.quick ? 0.02 : 0.1;
   const std::string isa = packet_isa();
   std::cout << "vrquad bench: samples per CPU second on one thread (the fastest frame of " << seconds << " s; "
-            << (o.threads == 2 ? "the two projections at once" : "one projection after the other") << "); packet kernel " << isa
+            << (o.threads != 1 ? "the two projections at once" : "one projection after the other") << "); packet kernel " << isa
             << "; 512 x " << rows << " rays of the 256^3 scene at d = 1/1024\n";
   const std::vector<Composition> compositions = bench_compositions(o.quick);
   // The two projections at once, a thread each (--threads 2), or one after the other: the rows
@@ -294,6 +290,12 @@ int run(const Options& o) {
   // thread. One after the other left a core idle for the whole study (84 s; at once 43 s), and
   // measured against it the rows' rates and ratios moved no more than between two runs of either
   // (studies/README, "Two projections at once").
+  // What the shaded and float32 rows read besides the grid, made once from the grid both threads
+  // share, untimed: the central differences' three grids and the grid's float copy.
+  const Scene shared = bench_scene(Projection::parallel, rows);  // its grid shares the static one's samples
+  const Grid& grid = std::get<Grid>(shared.field);
+  CentralDifferences{}(grid, Vec3(0.5, 0.5, 0.5));
+  if (packet_kernel_here()) grid.float_values();
   const Projection projections[] = {Projection::parallel, Projection::perspective};
   Measured by[2];
   parallel_for(2, o.threads, [&](std::size_t k) { measure(projections[k], compositions, rows, seconds, by[k]); });
@@ -302,6 +304,9 @@ int run(const Options& o) {
   m.float_rows.insert(m.float_rows.end(), by[1].float_rows.begin(), by[1].float_rows.end());
   m.findings.insert(m.findings.end(), by[1].findings.begin(), by[1].findings.end());
   m.wrong = m.wrong || by[1].wrong;
+  m.wrong_images.insert(m.wrong_images.end(), by[1].wrong_images.begin(), by[1].wrong_images.end());
+  for (const auto& w : m.wrong_images) std::cout << w << "\n";
+  if (!packet_kernel_here()) std::cout << "bench: no float32 rows: this CPU has neither AVX2 nor AVX-512, which the packet kernel needs\n";
   print_table(std::cout, header, m.rows);
   write_csv(o.out / "bench.csv", header, m.rows);
   std::cout << "\nThe float32 kernel beside the double one (timed in turns):\n";
@@ -322,7 +327,7 @@ int run(const Options& o) {
 
   const double run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::string md = "# vrquad bench\n\nSamples per CPU second on one thread, of the fastest frame rendered in " + num(seconds, 2) +
-                   " s of CPU time (`samples_per_s_core`; " + (o.threads == 2 ? "the two projections timed at once, a thread each" : "one projection after the other") + "), of each composition "
+                   " s of CPU time (`samples_per_s_core`; " + (o.threads != 1 ? "the two projections timed at once, a thread each" : "one projection after the other") + "), of each composition "
                    "as `render()` runs it, beside the same composition on the generic caster, one ray at a time without "
                    "vector lanes (`scalar_samples_per_s_core`), and the plain scalar loop (`plain_loop`). Packet kernel: " +
                    isa + " (`isa` one ray: render() casts that composition one ray at a time, as the cost tables name it). Scene: 256^3 random node grid, 512 x " +

@@ -163,7 +163,11 @@ std::string run_key(const std::string& defect, const Scene& s, const VerifyOptio
     std::uint64_t h = 14695981039346656037ull;  // FNV-1a over the samples' bytes
     for (const double v : g->values())
       for (const unsigned char c : std::bit_cast<std::array<unsigned char, sizeof v>>(v)) h = (h ^ c) * 1099511628211ull;
-    k << h << '\n';
+    // The grid's own box, and the polynomial it samples exactly (the known solution integrates that).
+    k << h << std::hexfloat << ' ' << g->box().lo.transpose() << ' ' << g->box().hi.transpose();
+    if (const auto& p = g->sampled_polynomial())
+      for (const double c : p->coef) k << ' ' << c;
+    k << std::defaultfloat << '\n';
   }
   if (o)
     k << to_string(o->refine) << ' ' << o->levels << ' ' << o->known_solution << o->all_channels << ' ' << o->fit_window << ' '
@@ -255,12 +259,14 @@ Battery battery(const Options& o) {
     t.step = 0.3 / 8;
     b.traversals.push_back(t);
   }
-  // What every renderer of the battery and every defect of the catalogue share, made once: the
-  // known solutions, kept for the process's life (the report card builds a battery per renderer,
-  // most of them with the same scenes), and the grid tests' refined grids. Each defect refining the
-  // cell grid to 216^3 itself was a fifth of the catalogue: `vrquad certify --without node,shading`
-  // took 36.1 s and 70 CPU-s before, 28.3 s and 54 CPU-s after, its CSVs the same.
+  // What every renderer of the battery and every defect of the catalogue share, made once and kept
+  // for the process's life (the report card builds a battery per renderer, most of them with the
+  // same scenes): the known solutions, and the grid tests' refined grids (about 100 MB for the
+  // node and cell grids' chains). Each defect refining the cell grid to 216^3 itself was a fifth
+  // of the catalogue: `vrquad certify --without node,shading` took 36.1 s and 70 CPU-s before,
+  // 28.3 s and 54 CPU-s after, its CSVs the same.
   static std::map<std::string, std::shared_ptr<const Image>> truths;
+  static std::map<std::string, std::shared_ptr<const std::vector<Grid>>> chains;  // by the grid (and levels) alone
   for (auto& e : b.orders) {
     if (e.options.known_solution && e.options.refine != Refine::pixel) {
       auto& truth = truths[run_key("", e.scene)];
@@ -268,9 +274,15 @@ Battery battery(const Options& o) {
       e.options.truth = truth;
     }
     if (e.options.refine == Refine::grid) {
-      std::vector<Grid> grids{std::get<Grid>(e.scene.field)};
-      while (grids.size() < e.options.levels) grids.push_back(grids.back().refined());
-      e.options.grids = std::make_shared<const std::vector<Grid>>(std::move(grids));
+      Scene grid_only;
+      grid_only.field = e.scene.field;
+      auto& chain = chains[run_key(std::to_string(e.options.levels), grid_only)];
+      if (!chain) {
+        std::vector<Grid> grids{std::get<Grid>(e.scene.field)};
+        while (grids.size() < e.options.levels) grids.push_back(grids.back().refined());
+        chain = std::make_shared<const std::vector<Grid>>(std::move(grids));
+      }
+      e.options.grids = chain;
     }
   }
   return b;

@@ -336,10 +336,11 @@ Lines expectations(const fs::path& dir, const std::vector<Stage>& stages) {
 // The studies in the paper's order, less those --skip names.
 std::vector<Stage> stages_to_run(const Options& o) {
   // The run times only share the studies out over MPI ranks (schedule): those of one run, full and
-  // --quick, on a 2-core AVX-512 machine: the full ones from a run of 2026-12-25 (622 s in all; the
-  // bench's since it times the two projections at once), the quick ones from earlier runs (106 s in
-  // all; shading's from the first run with it; certify's from a run alone with the browser
-  // renderers, 110 s). Wrong ones make a run over ranks slower, no result different.
+  // --quick, on a 2-core AVX-512 machine: the full ones from a run of 2026-12-25 (622 s in all),
+  // but the bench's, from its runs since it times the two projections at once; the quick ones from
+  // earlier runs (106 s in all; shading's from the first run with it; certify's from a run alone
+  // with the browser renderers, 110 s; the bench's from before it timed the projections at once).
+  // Wrong ones make a run over ranks slower, no result different.
   std::vector<Stage> stages{{"table1", "Table 1: inner x outer rules, cost of accuracy on one ray", 60, 15},
                             {"refinement", "Fig. 7: step, grid and pixel refinement; rule pairs; cost per image", 98, 15},
                             {"mutations", "Table 3: defects injected and detected", 18, 10},

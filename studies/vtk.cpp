@@ -94,11 +94,11 @@ std::string adapter_command(const Options& o, const std::string& mapper, int tim
 
 }  // namespace
 
-// Says what is missing and how to install it, before any level runs.
 std::string vtk_installed_command(const std::string& python) {
   return "command -v Xvfb >/dev/null && " + shell_quote(python) + " -c 'import vtkmodules.vtkRenderingVolumeOpenGL2, numpy'";
 }
 
+// Says what is missing and how to install it, before any level runs.
 void check_vtk_prerequisites(const VtkOptions& o) {
   const fs::path dir = o.out / "levels";
   fs::create_directories(dir);

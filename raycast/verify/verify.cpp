@@ -363,10 +363,12 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& o, const Renderer& 
     bool refined = o.refine == Refine::grid && o.grids->size() >= o.levels;  // levels >= 3: not empty
     if (refined) {
       const Grid &g = std::get<Grid>(scene.field), &first = o.grids->front();
-      refined = first.box().lo == g.box().lo && first.box().hi == g.box().hi && first.centering() == g.centering() &&
-                first.sizes() == g.sizes() && first.values() == g.values();
-      for (std::size_t i = 1; refined && i < o.levels; ++i)
-        refined = (*o.grids)[i].sizes() == Grid::refined_sizes((*o.grids)[i - 1].sizes(), g.centering());
+      refined = first.sizes() == g.sizes() && (&first.values() == &g.values() || first.values() == g.values());
+      for (std::size_t i = 0; refined && i < o.levels; ++i) {
+        const Grid& level = (*o.grids)[i];
+        refined = level.box().lo == g.box().lo && level.box().hi == g.box().hi && level.centering() == g.centering() &&
+                  (i == 0 || level.sizes() == Grid::refined_sizes((*o.grids)[i - 1].sizes(), g.centering()));
+      }
     }
     if (!refined)
       throw std::invalid_argument("vrquad::verify: VerifyOptions::grids must hold the scene's grid refined 0 .. levels - 1 "

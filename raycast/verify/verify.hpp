@@ -75,7 +75,8 @@ struct VerifyOptions {
   // Grid refinement: the levels' grids, (*grids)[i] the scene's grid refined i times (Grid::refined)
   // for i < levels, when the caller has them already (a study verifying many renderers on one
   // scene: the refinement of a 216^3 grid is a render's worth of work); else each level refines the
-  // one before. verify checks their sizes and the first one's values against the scene's grid.
+  // one before. verify checks their boxes, centering and sizes, and the first one's values, against
+  // the scene's grid; that the finer ones hold the same function is the caller's promise.
   std::shared_ptr<const std::vector<Grid>> grids;
 };
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <string>
 #include <vector>
 #include <vrquad/raycast/cast/caster.hpp>
@@ -61,11 +62,22 @@ void require_close(const Image& packet, const Image& reference, int first_channe
 
 // The tests of the packet kernel itself need one: on a CPU without AVX2 or AVX-512 (CTest
 // unit_tests_without_avx2 mocks one) they say so and stop, and render() casts one ray at a time
-// (the instruction-set test below checks that).
-#define REQUIRE_PACKET_KERNEL()                                                                  \
-  if (!packet_kernel_here()) {                                                                   \
-    WARN("no packet kernel on this CPU (" << packet_isa() << "): the packet kernel is not tested"); \
-    return;                                                                                      \
+// (the instruction-set test below checks that). On a CPU that has AVX2, unmocked, a missing kernel
+// is a failure, not a reason to skip.
+namespace {
+bool cpu_has_avx2() {
+#if defined(__x86_64__) || defined(__i386__)
+  return __builtin_cpu_supports("avx2") && std::getenv("VRQUAD_TEST_CPU") == nullptr;
+#else
+  return false;
+#endif
+}
+}  // namespace
+#define REQUIRE_PACKET_KERNEL()                                                                      \
+  if (!packet_kernel_here()) {                                                                       \
+    if (cpu_has_avx2()) FAIL("this CPU has AVX2, but packet_kernel_here() is false (" << packet_isa() << ")"); \
+    WARN("no packet kernel on this CPU (" << packet_isa() << "): the packet kernel is not tested");     \
+    return;                                                                                          \
   }
 
 // Every rule the casters compile.

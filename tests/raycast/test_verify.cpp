@@ -179,6 +179,16 @@ TEST_CASE("Grid refinement of a random 2^3 grid leaves the error constant", "[ra
   other = chain;
   other[2] = other[3];  // a refinement skipped
   refused(other);
+  other = chain;
+  other[1] = Grid::random(Box{Vec3(0, 0, 0), Vec3(1, 1, 2)}, chain[1].sizes(), 17);  // another box
+  refused(other);
+  // A level of the right size but other values is what that level renders: its error is another.
+  other = chain;
+  other[2] = Grid::random(Box{}, chain[2].sizes(), 19);
+  o.grids = std::make_shared<const std::vector<Grid>>(other);
+  const VerifyResult swapped = verify(s, o);
+  CHECK(swapped.levels[1].error == r.levels[1].error);
+  CHECK(std::abs(swapped.levels[2].error - r.levels[2].error) > 1e-6);
   VerifyOptions stepped = step_options(5);
   stepped.grids = o.grids;
   CHECK_THROWS_WITH(verify(s, stepped), Catch::Contains("VerifyOptions::grids"));
