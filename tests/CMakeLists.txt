@@ -23,6 +23,7 @@ add_executable(vrquad_tests
   quadrature/test_stability.cpp
   raycast/test_io.cpp
   raycast/test_fields.cpp
+  raycast/test_tetrahedra.cpp
   raycast/test_gradient.cpp
   raycast/test_shading.cpp
   raycast/test_camera.cpp
