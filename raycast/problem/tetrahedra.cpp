@@ -39,12 +39,14 @@ Tetrahedra::Tetrahedra(std::vector<Vec3> points, std::vector<Tet> tets, std::vec
     if (!points_[p].allFinite()) throw std::invalid_argument(who + "point " + text(p) + " is not finite");
     if (!std::isfinite(values_[p])) throw std::invalid_argument(who + "the value at point " + text(p) + " is not finite");
   }
+  for (std::size_t t = 0; t < tets_.size(); ++t)
+    for (int i = 0; i < 4; ++i)
+      if (tets_[t][i] >= points_.size())
+        throw std::invalid_argument(who + "tetrahedron " + text(t) + " names point " + text(tets_[t][i]) + " of " +
+                                    text(points_.size()));
   bounds_ = Box{points_[tets_[0][0]], points_[tets_[0][0]]};
   for (std::size_t t = 0; t < tets_.size(); ++t) {
     const Tet& k = tets_[t];
-    for (int i = 0; i < 4; ++i)
-      if (k[i] >= points_.size())
-        throw std::invalid_argument(who + "tetrahedron " + text(t) + " names point " + text(k[i]) + " of " + text(points_.size()));
     double longest = 0;
     for (int i = 0; i < 4; ++i) {
       bounds_.lo = bounds_.lo.cwiseMin(points_[k[i]]);
@@ -86,7 +88,7 @@ Tetrahedra::Tetrahedra(std::vector<Vec3> points, std::vector<Tet> tets, std::vec
       const Vec3 &q0 = points_[key[0]], &q1 = points_[key[1]], &q2 = points_[key[2]];
       const double sa = orientation(q0, q1, q2, points_[tets_[a.tet][a.face]]);
       const double sb = orientation(q0, q1, q2, points_[tets_[b.tet][b.face]]);
-      if (!(sa * sb < 0))
+      if (!((sa < 0 && sb > 0) || (sa > 0 && sb < 0)))
         throw std::invalid_argument(who + "tetrahedra " + text(a.tet) + " and " + text(b.tet) + " share " + named +
                                     " and lie on the same side of it: they overlap");
       neighbours_[a.tet][a.face] = b.tet;
@@ -145,7 +147,9 @@ std::vector<TetSegment> Tetrahedra::segments(const Ray& ray) const {
   const auto product = [&](std::uint32_t a, std::uint32_t b, int& sign) {
     const bool forward = a < b;
     const std::uint32_t lo = forward ? a : b, hi = forward ? b : a;
-    const double p = d.dot((points_[lo] - o).cross(points_[hi] - o));
+    // (lo - o) x (hi - lo), the same vector as (lo - o) x (hi - o) with terms of the size
+    // distance x edge rather than distance^2 (less cancellation far from the mesh).
+    const double p = d.dot((points_[lo] - o).cross(points_[hi] - points_[lo]));
     int canonical = p > 0 ? 1 : p < 0 ? -1 : 0;
     if (canonical == 0) {
       const Vec3 w = d.cross(points_[hi] - points_[lo]);
@@ -171,7 +175,12 @@ std::vector<TetSegment> Tetrahedra::segments(const Ray& ray) const {
     const std::uint32_t a = k[outward[f][0]], b = k[outward[f][1]], c = k[outward[f][2]];
     const double sum = x.product[0] + x.product[1] + x.product[2];
     if (sum == 0 || !std::isfinite(sum)) return std::pair{l, s};
-    const double wa = x.product[1] / sum, wb = x.product[2] / sum, wc = x.product[0] / sum;
+    // Within the face: when rounding made the signs of a tetrahedron fit no line, the face it is
+    // left by can have products of both signs, and the point is clamped onto the face.
+    double wa = std::max(0.0, x.product[1] / sum), wb = std::max(0.0, x.product[2] / sum), wc = std::max(0.0, x.product[0] / sum);
+    const double w = wa + wb + wc;
+    if (!(w > 0)) return std::pair{l, s};
+    wa /= w, wb /= w, wc /= w;
     const Vec3 p = wa * points_[a] + wb * points_[b] + wc * points_[c];
     return std::pair{(p - o).dot(d), wa * values_[a] + wb * values_[b] + wc * values_[c]};
   };
@@ -180,11 +189,20 @@ std::vector<TetSegment> Tetrahedra::segments(const Ray& ray) const {
   std::uint32_t tet = no_neighbour;
   int entry = -1;  // the face the ray came in by (-1: it starts inside the tetrahedron)
   double l = 0, s = 0;
-  if ((o.array() >= bounds_.lo.array()).all() && (o.array() <= bounds_.hi.array()).all())
-    for (std::uint32_t t = 0; t < tets_.size() && tet == no_neighbour; ++t) {
+  // An origin inside the mesh: the tetrahedron that holds it (to rounding), and of several (the
+  // origin on a face, an edge or a point) the one the ray heads into, by the weights a little
+  // way along it. A linear search.
+  const double extent = (bounds_.hi - bounds_.lo).norm();
+  if (((o.array() >= bounds_.lo.array()).all() && (o.array() <= bounds_.hi.array()).all())) {
+    double best = -HUGE_VAL;
+    for (std::uint32_t t = 0; t < tets_.size(); ++t) {
       const auto w = barycentric(t, o);
-      if (w[0] >= 0 && w[1] >= 0 && w[2] >= 0 && w[3] >= 0) tet = t, s = value(t, o);
+      if (std::min({w[0], w[1], w[2], w[3]}) < -1e-12) continue;
+      const auto ahead = barycentric(t, ray.at(1e-7 * extent));
+      const double inside = std::min({ahead[0], ahead[1], ahead[2], ahead[3]});
+      if (inside > best) best = inside, tet = t, s = value(t, o);
     }
+  }
   std::vector<bool> entered(boundary_.size(), false);
   // A walk crosses each face once at most, and enters by each boundary face once at most.
   for (std::size_t steps = 0; steps <= 4 * tets_.size() + boundary_.size(); ++steps) {
@@ -196,13 +214,14 @@ std::vector<TetSegment> Tetrahedra::segments(const Ray& ray) const {
         const FaceCrossing x = at_face(boundary_[b][0], int(boundary_[b][1]));
         // Not a face whose plane holds the ray (products adding up to 0): it is met nowhere.
         if (x.sign != -1 || !(x.product[0] + x.product[1] + x.product[2] < 0)) continue;
+        // Ahead, or behind by rounding: two faces meeting at an edge or a point compute it apart.
         const auto m = meet(boundary_[b][0], int(boundary_[b][1]), x, l, s);
-        if (m.first >= l && m.first < where.first) first = b, where = m;
+        if (m.first >= l - 1e-12 * (l + extent) && m.first < where.first) first = b, where = m;
       }
       if (first == boundary_.size()) return out;
       entered[first] = true;
       tet = boundary_[first][0], entry = int(boundary_[first][1]);
-      l = where.first, s = where.second;
+      l = std::max(l, where.first), s = where.second;
     }
     // Inside: the face it leaves by. Rounding may leave no face with all three signs + (or more
     // than one): then the face whose smallest product is the largest.
@@ -256,7 +275,7 @@ Tetrahedra Tetrahedra::box_mesh(Box box, std::array<std::size_t, 3> cells, int p
       }
   t.values_.assign(t.points_.size(), 0);
   // A cell's corners by bits (x 1, y 2, z 4); each pattern's tetrahedra ordered positively on the
-  // unit cube (orientation there decides it: the jitter is too small to flip a sign).
+  // unit cube (a jitter that flips one there is refused by the constructor).
   const auto corner = [](int c) { return Vec3(double(c & 1), double((c >> 1) & 1), double((c >> 2) & 1)); };
   const auto positive = [&](std::array<int, 4> q) {
     if (orientation(corner(q[0]), corner(q[1]), corner(q[2]), corner(q[3])) < 0) std::swap(q[1], q[2]);

@@ -1,7 +1,7 @@
 #pragma once
 // A tetrahedral mesh carrying a piecewise-linear (P1) scalar: points, tetrahedra (four point
 // indices each) and a value per point; in each tetrahedron the field is the linear interpolant of
-// its four values (barycentric weights). Issue 33's field; the ray walk through it comes next.
+// its four values (barycentric weights). Issue 33's field, and the walk of a ray through it.
 //
 // Conventions (VTK's VTK_TETRA, so that a .vtu reads as it is):
 //   * orientation: p0, p1, p2 counter-clockwise seen from p3, i.e. the signed volume
@@ -76,12 +76,15 @@ class Tetrahedra {
   // meets the edge's line) takes the sign it has for the ray moved by an infinitesimal (simulation
   // of simplicity, Edelsbrunner and Muecke 1990), so that two tetrahedra never disagree on which
   // side of an edge the ray passes and a ray through a vertex, along an edge or inside a face
-  // passes from piece to piece without a gap. (Where rounding decides a sign, the signs of one
-  // tetrahedron may fit no line: it is left by the face closest to fitting.)
+  // passes from piece to piece without a gap, in exact arithmetic. (Where rounding decides a sign
+  // the signs of one tetrahedron may fit no line: it is left by the face closest to fitting, at a
+  // point clamped onto that face; a walk that then goes round in circles throws
+  // std::logic_error.)
   // A crossing point is the face's barycentric combination of the products (and s there the
   // face's values combined alike), so the piece that ends there and the one that starts there
   // share l and s to the bit. Pieces of zero length (a ray along a face switching sides) are left
-  // out. The entries into the mesh are searched over all its boundary faces (linear in their number).
+  // out. The entries into the mesh are searched over all its boundary faces, and the tetrahedron
+  // holding an origin inside the mesh over all tetrahedra: linear in their numbers.
   std::vector<TetSegment> segments(const Ray& ray) const;
 
  private:

@@ -86,7 +86,7 @@ TEST_CASE("The P1 field is the linear interpolant: exact for a linear function, 
 }
 
 TEST_CASE("A bad mesh is refused, naming what is wrong", "[raycast][tetrahedra]") {
-  // The unit cube's corner tetrahedron (0, 1, 2, 3) and its mirror across the face x + y + z = 1.
+  // The unit cube's corner tetrahedron (0, 1, 2, 3) and the one beyond its face x + y + z = 1.
   const std::vector<Vec3> points{Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1), Vec3(1, 1, 1), Vec3(0.2, 0.2, 0.2)};
   const std::vector<double> values(points.size(), 1.0);
   using Tet = Tetrahedra::Tet;
@@ -192,6 +192,25 @@ TEST_CASE("The walk is exact on rays through vertices, along edges and inside fa
     // In perspective through the middle point, a vertex of all the cells: from z = 0 to z = 1
     // along (0.3, -0.4, 1.5), two thirds of it.
     check_walk(m, ray_from(Vec3(0.2, 0.9, -1), Vec3(0.5, 0.5, 0.5)), 2.0 / 3 * std::sqrt(2.5), linear);
+    // Starting on that point: up z, along the diagonal, and on a face between the cells.
+    for (const auto& [ray, chord] : {std::pair{Ray{Vec3(0.5, 0.5, 0.5), Vec3(0, 0, 1)}, 0.5},
+                                     std::pair{Ray{Vec3(0.5, 0.5, 0.5), Vec3(1, 1, 1).normalized()}, std::sqrt(3.0) / 2},
+                                     std::pair{Ray{Vec3(0.5, 0.3, 0.2), Vec3(1, 0, 0)}, 0.5}}) {
+      check_walk(m, ray, chord, linear);
+      CHECK(m.segments(ray).front().l0 == 0);
+    }
+    // From an eye to every point of the jittered mesh in the middle of the front view: through
+    // points where rounding, not a 0, decides the signs.
+    const Tetrahedra jittered = Tetrahedra::box(linear, Box{}, {4, 4, 4}, per_cell, 0.1, 4);
+    const Vec3 eye(0.5, 0.5, -1);
+    std::size_t aimed = 0;
+    for (const Vec3& p : jittered.points()) {
+      if (std::abs(p.x() - 0.5) > 0.3 || std::abs(p.y() - 0.5) > 0.3 || p.z() == 0) continue;  // i, j = 1 .. 3, k = 1 .. 4
+      const Ray ray = ray_from(eye, p);
+      check_walk(jittered, ray, 1 / ray.direction.z(), linear);
+      ++aimed;
+    }
+    CHECK(aimed == 3 * 3 * 4);
   }
 }
 
@@ -212,5 +231,8 @@ TEST_CASE("The walk leaves a concave mesh and enters it again, starts inside it,
     CHECK(gap.segments(Ray{Vec3(-1, 2, 0.5), Vec3(1, 0, 0)}).empty());     // beside it
     CHECK(gap.segments(Ray{Vec3(4, 0.5, 0.5), Vec3(1, 0, 0)}).empty());    // beyond it, looking away
     CHECK(gap.segments(Ray{Vec3(1.5, 0.5, 0.5), Vec3(0, 1, 0)}).empty());  // in the gap, across it
+    // From the gap into the second block, which it enters at x = 2.
+    check_walk(gap, Ray{Vec3(1.5, 0.3, 0.6), Vec3(1, 0, 0)}, 1.0, linear);
+    CHECK(gap.segments(Ray{Vec3(1.5, 0.3, 0.6), Vec3(1, 0, 0)}).front().l0 == 0.5);
   }
 }
