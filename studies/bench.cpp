@@ -285,17 +285,17 @@ int run(const Options& o) {
             << (o.threads != 1 ? "the two projections at once" : "one projection after the other") << "); packet kernel " << isa
             << "; 512 x " << rows << " rays of the 256^3 scene at d = 1/1024\n";
   const std::vector<Composition> compositions = bench_compositions(o.quick);
-  // The two projections at once, a thread each (--threads 2), or one after the other: the rows
-  // are one-thread rates either way, and a row's ratios are of renders timed in turns on its
-  // thread. One after the other left a core idle for the whole study (84 s; at once 43 s), and
-  // measured against it the rows' rates and ratios moved no more than between two runs of either
-  // (studies/README, "Two projections at once").
   // What the shaded and float32 rows read besides the grid, made once from the grid both threads
   // share, untimed: the central differences' three grids and the grid's float copy.
   const Scene shared = bench_scene(Projection::parallel, rows);  // its grid shares the static one's samples
   const Grid& grid = std::get<Grid>(shared.field);
   CentralDifferences{}(grid, Vec3(0.5, 0.5, 0.5));
   if (packet_kernel_here()) grid.float_values();
+  // The two projections at once, a thread each (--threads 2), or one after the other: the rows
+  // are one-thread rates either way, and a row's ratios are of renders timed in turns on its
+  // thread. One after the other left a core idle for the whole study (84 s; at once 43 s), and
+  // measured against it the rows' rates and ratios moved no more than between two runs of either
+  // (studies/README, "Two projections at once").
   const Projection projections[] = {Projection::parallel, Projection::perspective};
   Measured by[2];
   parallel_for(2, o.threads, [&](std::size_t k) { measure(projections[k], compositions, rows, seconds, by[k]); });
