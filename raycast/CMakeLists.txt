@@ -18,7 +18,7 @@ target_link_libraries(vrquad_raycast_files
   PUBLIC vrquad::quadrature nlohmann_json::nlohmann_json
   PRIVATE OpenEXR::OpenEXR PNG::PNG teem vrquad_warnings)
 
-add_library(vrquad_raycast STATIC $<TARGET_OBJECTS:vrquad_raycast_files> cast/render.cpp cast/packet.cpp exact/exact.cpp exact/reference_functions.cpp
+add_library(vrquad_raycast STATIC $<TARGET_OBJECTS:vrquad_raycast_files> cast/render.cpp cast/packet.cpp exact/exact.cpp exact/reference_functions.cpp exact/tetrahedra_exact.cpp
             verify/verify.cpp external/external.cpp external/process.cpp)
 add_library(vrquad::raycast ALIAS vrquad_raycast)
 set_target_properties(vrquad_raycast PROPERTIES EXPORT_NAME raycast)

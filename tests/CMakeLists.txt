@@ -21,9 +21,11 @@ add_executable(vrquad_tests
   quadrature/test_order_fit.cpp
   quadrature/test_table1.cpp
   quadrature/test_stability.cpp
+  quadrature/test_segment.cpp
   raycast/test_io.cpp
   raycast/test_fields.cpp
   raycast/test_tetrahedra.cpp
+  raycast/test_mesh_integrators.cpp
   raycast/test_gradient.cpp
   raycast/test_shading.cpp
   raycast/test_camera.cpp

@@ -308,4 +308,63 @@ Tetrahedra Tetrahedra::box_mesh(Box box, std::array<std::size_t, 3> cells, int p
   return t;
 }
 
+Tetrahedra Tetrahedra::refined() const {
+  if (double(tets_.size()) * 8 >= double(no_neighbour)) throw std::invalid_argument("vrquad::Tetrahedra::refined: more than 2^32 - 2 tetrahedra");
+  Tetrahedra r;
+  r.points_ = points_;
+  r.values_ = values_;
+  // Edges by their sorted point pair, numbered as first met: midpoint e is point points_.size() + e.
+  std::vector<std::array<std::uint32_t, 3>> edges;  // (low point, high point, tetrahedron-local slot)
+  edges.reserve(6 * tets_.size());
+  constexpr int pair[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+  for (std::size_t t = 0; t < tets_.size(); ++t)
+    for (int e = 0; e < 6; ++e) {
+      const std::uint32_t a = tets_[t][pair[e][0]], b = tets_[t][pair[e][1]];
+      edges.push_back({std::min(a, b), std::max(a, b), std::uint32_t(6 * t + e)});
+    }
+  std::sort(edges.begin(), edges.end());
+  std::vector<std::uint32_t> midpoint(6 * tets_.size());
+  for (std::size_t i = 0; i < edges.size();) {
+    const std::uint32_t a = edges[i][0], b = edges[i][1];
+    const auto m = std::uint32_t(r.points_.size());
+    r.points_.push_back((points_[a] + points_[b]) / 2);
+    r.values_.push_back((values_[a] + values_[b]) / 2);
+    for (; i < edges.size() && edges[i][0] == a && edges[i][1] == b; ++i) midpoint[edges[i][2]] = m;
+  }
+  if (r.points_.size() >= no_neighbour) throw std::invalid_argument("vrquad::Tetrahedra::refined: more than 2^32 - 2 points");
+  const auto add = [&](Tet k) {
+    const auto& q = r.points_;
+    if (orientation(q[k[0]], q[k[1]], q[k[2]], q[k[3]]) < 0) std::swap(k[1], k[2]);
+    r.tets_.push_back(k);
+  };
+  r.tets_.reserve(8 * tets_.size());
+  for (std::size_t t = 0; t < tets_.size(); ++t) {
+    const Tet& k = tets_[t];
+    const auto m = [&](int e) { return midpoint[6 * t + e]; };  // e indexes `pair`
+    // The corners: point i with the midpoints of its three edges.
+    add({k[0], m(0), m(1), m(2)});
+    add({m(0), k[1], m(3), m(4)});
+    add({m(1), m(3), k[2], m(5)});
+    add({m(2), m(4), m(5), k[3]});
+    // The octahedron's opposite midpoints are those of opposite edges: (01, 23), (02, 13), (03, 12).
+    // Around a diagonal (a, b) the other four, p r q s with (p, q) and (r, s) opposite, form a
+    // cycle of edges; the octahedron is cut into (a, b, p, r), (a, b, r, q), (a, b, q, s), (a, b, s, p).
+    constexpr int opposite[3][2] = {{0, 5}, {1, 4}, {2, 3}};
+    int shortest = 0;
+    double best = HUGE_VAL;
+    for (int c = 0; c < 3; ++c) {
+      const double length = (r.points_[m(opposite[c][0])] - r.points_[m(opposite[c][1])]).squaredNorm();
+      if (length < best) best = length, shortest = c;
+    }
+    const std::uint32_t a = m(opposite[shortest][0]), b = m(opposite[shortest][1]);
+    const std::uint32_t p = m(opposite[(shortest + 1) % 3][0]), q = m(opposite[(shortest + 1) % 3][1]);
+    const std::uint32_t rr = m(opposite[(shortest + 2) % 3][0]), s = m(opposite[(shortest + 2) % 3][1]);
+    add({a, b, p, rr});
+    add({a, b, rr, q});
+    add({a, b, q, s});
+    add({a, b, s, p});
+  }
+  return Tetrahedra(std::move(r.points_), std::move(r.tets_), std::move(r.values_));
+}
+
 }  // namespace vrquad

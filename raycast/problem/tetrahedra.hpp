@@ -54,6 +54,14 @@ class Tetrahedra {
     return Tetrahedra(std::move(t.points_), std::move(t.tets_), std::move(t.values_));
   }
 
+  // Red refinement (Bey 1995): each tetrahedron cut into 8 at its edges' midpoints, four at its
+  // corners and four around the shortest diagonal of the octahedron left inside, and the value at a
+  // midpoint the mean of its edge's two. The P1 field is kept exactly (but for the mean's rounding,
+  // half an ulp): the analogue of the paper's grid refinement (section 5.2), where a trilinear
+  // field is sampled again at its own interpolant. Edges and faces halve; a face two tetrahedra
+  // share is cut alike from both sides (its midpoints are its edges'), so the result is a mesh again.
+  Tetrahedra refined() const;
+
   const std::vector<Vec3>& points() const { return points_; }
   const std::vector<Tet>& tets() const { return tets_; }
   const std::vector<double>& values() const { return values_; }

@@ -1,0 +1,41 @@
+#pragma once
+// One ray through a tetrahedral mesh (issue 33): the walk's pieces (problem/tetrahedra.hpp), on
+// each of which the P1 field is linear in l, integrated by a segment rule (quadrature/segment.hpp:
+// Homogeneous, Exact, Marched<Inner, Outer, Trans>) and composited front to back. Lengths are
+// arc lengths: the direction is scaled to unit length first.
+#include <algorithm>
+#include <vector>
+
+#include <vrquad/quadrature/segment.hpp>
+#include <vrquad/raycast/problem/geometry.hpp>
+#include <vrquad/raycast/problem/tetrahedra.hpp>
+#include <vrquad/raycast/problem/transfer.hpp>
+
+namespace vrquad {
+
+// One channel's transfer functions as a segment rule sees them, with the kinks of both.
+class MeshTransfer {
+ public:
+  MeshTransfer(const TransferFunction& tau, const TransferFunction& color) : tau_(tau), color_(color) {
+    breakpoints_ = tau.breakpoints();
+    for (const double x : color.breakpoints()) breakpoints_.push_back(x);
+    std::sort(breakpoints_.begin(), breakpoints_.end());
+    breakpoints_.erase(std::unique(breakpoints_.begin(), breakpoints_.end()), breakpoints_.end());
+  }
+  double tau(double s) const { return tau_(s); }
+  double color(double s) const { return color_(s); }
+  const std::vector<double>& breakpoints() const { return breakpoints_; }
+
+ private:
+  const TransferFunction& tau_;
+  const TransferFunction& color_;
+  std::vector<double> breakpoints_;
+};
+
+template <SegmentRule Rule>
+PiecesResult<double> cast_mesh_ray(const Tetrahedra& mesh, const MeshTransfer& transfer, Ray ray, const Rule& rule = {}) {
+  ray.direction.normalize();
+  return integrate_pieces(rule, transfer, mesh.segments(ray));
+}
+
+}  // namespace vrquad
