@@ -26,6 +26,7 @@
 #include "render_verify.hpp"
 #include "reproduce.hpp"
 #include "stability.hpp"
+#include "tets.hpp"
 #include "table1.hpp"
 #include "shading.hpp"
 #include "vtk.hpp"
@@ -136,6 +137,16 @@ void add_stability(CLI::App& app, int& result) {
   cmd->add_option("--threads", o->threads, "Threads for the sweeps (0: all)")->capture_default_str();
 }
 
+void add_tets(CLI::App& app, int& result) {
+  auto [cmd, o] = command<TetsOptions>(app, "tets",
+                                       "Tetrahedral meshes: step, mesh and pixel refinement of vrquad's segment rules (homogeneous, "
+                                       "exact, marched step rules), parallel and perspective",
+                                       result, run_tets);
+  cmd->add_option("--out", o->out, "Directory for tets.csv, tets_levels.csv, tets.png and tets.md")->capture_default_str();
+  cmd->add_flag("--quick", o->quick, "Fewer levels, 8^2 pixels (seconds)");
+  cmd->add_option("--threads", o->threads, "Threads (0: all)")->capture_default_str();
+}
+
 // The flags of the studies that run VTK's mappers through the adapter.
 void vtk_flags(CLI::App* cmd, VtkOptions& o, const std::string& what, const std::vector<std::string>& mappers) {
   cmd->add_option("--out", o.out, "Directory for " + what)->capture_default_str();
@@ -241,6 +252,7 @@ int main(int argc, char** argv) {
   vrquad::studies::add_mutations(app, result);
   vrquad::studies::add_stability(app, result);
   vrquad::studies::add_vtk(app, result);
+  vrquad::studies::add_tets(app, result);
   vrquad::studies::add_shading(app, result);
   vrquad::studies::add_certify(app, result);
   vrquad::studies::add_bench(app, result);

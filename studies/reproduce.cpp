@@ -40,6 +40,7 @@
 #include "support/report.hpp"
 #include "table1.hpp"
 #include "shading.hpp"
+#include "tets.hpp"
 #include "certify.hpp"
 #include "vtk.hpp"
 
@@ -296,6 +297,21 @@ void shading_lines(const fs::path& file, Lines& out) {
   }
 }
 
+// The tetrahedral study's controls (vrquad's segment rules) are expectations; another renderer's
+// rows, findings.
+void tets_lines(const fs::path& file, Lines& out) {
+  constexpr auto& c = tets_csv;
+  for (const Row& r : read_csv(file, c)) {
+    const std::string what = r[c["refine"]] + " refinement, " + r[c["projection"]] + ", " + r[c["mesh"]] + ", " + r[c["integrator"]] +
+                             ": expected " + r[c["expected_order"]] + ", observed " + r[c["observed_order"]] +
+                             (r[c["failure"]].empty() ? "" : " (" + r[c["failure"]] + ")");
+    if (r[c["role"]] == "control") out.push_back(met(r[c["pass"]] == "true") + ": tets, vrquad " + what);
+    else
+      out.push_back("finding (" + std::string(r[c["pass"]] == "true" ? "as expected" : "not as expected") + "): tets, " +
+                    r[c["renderer"]] + " " + what);
+  }
+}
+
 // The report card: the controls' tests are expectations (vrquad's and the independent numpy
 // caster's: each must certify clean); the other renderers' are findings.
 void certify_lines(const fs::path& file, Lines& out) {
@@ -321,7 +337,8 @@ Lines expectations(const fs::path& dir, const std::vector<Stage>& stages) {
                  {"mutations", "mutations.csv", mutation_lines}, {"stability", "stability_orders.csv", stability_order_lines},
                  {"stability", "stability.csv", stability_lines}, {"stability", "stability_kernel.csv", stability_kernel_lines},
                  {"vtk", "vtk.csv", vtk_lines},
-                 {"shading", "shading.csv", shading_lines}, {"certify", "report_card.csv", certify_lines}};
+                 {"shading", "shading.csv", shading_lines}, {"tets", "tets.csv", tets_lines},
+                 {"certify", "report_card.csv", certify_lines}};
   Lines out;
   for (const auto& source : sources)
     for (const auto& s : stages)
@@ -347,6 +364,7 @@ std::vector<Stage> stages_to_run(const Options& o) {
                             {"stability", "Hard cases: precision floors, stability per precision and policy", 63, 5},
                             {"vtk", "Section 6.3 for VTK 9.1: its volume mappers verified, traversal, speed", 53, 55},
                             {"shading", "The shaded VRI: gradient estimators, lighting, VTK's ShadeOn", 28, 36},
+                            {"tets", "Tetrahedral meshes: vrquad's segment rules under step, mesh and pixel refinement", 10, 2},
                             {"certify", "The report card: vrquad, VTK, yt, vispy, vtk.js, NiiVue certified by one battery, and their speed", 207, 110, {"--all"}},
                             {"bench", "What each composition costs per sample, vectorized and one ray at a time", 43, 6}};
   for (const auto& name : o.skip) {
@@ -433,7 +451,8 @@ int run(const Options& o) {
         "outer rules), Fig. 7 (section 6, refinement of step, grid and pixel size, here for vrquad's renderer), Table 3 "
         "(section 7.1, the mutation study), then vrquad's own stability study of the hard cases, and section 6.3's "
         "verification of VTK, here VTK 9.1 through the external-renderer protocol; then the shaded VRI, which the paper "
-        "left to future work (section 9), verified for vrquad's gradient estimators and for VTK's ShadeOn; then the report "
+        "left to future work (section 9), verified for vrquad's gradient estimators and for VTK's ShadeOn; then unstructured "
+        "tetrahedral meshes, the paper's other future work, for vrquad's segment rules; then the report "
         "card, where one battery certifies vrquad, VTK's mappers, yt and vispy alike; last, what each "
         "composition costs per sample on the kernel render() runs.\n";
   for (const auto& s : stages) md += "\n" + section_of(s.study, o.out);

@@ -265,6 +265,20 @@ if(VRQUAD_BUILD_STUDIES)
           "stability_orders.csv=^jumps,.*,1,.*,met$" "stability_orders.csv=^underflow,.*,met$"
           "stability.csv=^underflow,double,compensated,exp,.*,yes$"
     ABSENT "stability.csv=,NO," "stability.csv=,NO$" "stability_orders.csv=MISSED" "stability_kernel.csv=MISSED")
+  # Tetrahedral meshes (issue 33): every control met (the exit status) in both projections and on
+  # both meshes, each refinement there, the exact rule at rounding under red refinement.
+  study_checks(tets
+    FILES tets.csv tets_levels.csv tets.png tets.md
+    LINES "tets.csv=^renderer,integrator,refine,projection,mesh,expected_order,observed_order,fit_levels,pass,role,failure$"
+          "tets.csv=^vrquad,marched riemann/riemann,step,parallel,kuhn6,1,.*,true,control,"
+          "tets.csv=^vrquad,marched trapezoid/trapezoid,step,perspective,five5,2,.*,true,control,"
+          "tets.csv=^vrquad,homogeneous,mesh,perspective,kuhn6,1,.*,true,control,"
+          "tets.csv=^vrquad,exact,mesh,parallel,five5,exact,exact,3,true,control,"
+          "tets.csv=^vrquad,exact,mesh_sampled,perspective,kuhn6,>= 2,.*,true,control,"
+          "tets.csv=^vrquad,exact,pixel,parallel,kuhn6,1,.*,true,control,"
+          "tets.md=^## What we found"
+    ABSENT "tets.csv=,false,control,")
+  list(APPEND _lines "report.md=^## vrquad tets" "report.md=^- met: tets, vrquad pixel refinement, perspective")
   # VTK 9.1's mappers through the external-renderer protocol (needs `.ci/setup vtk`): vrquad's
   # control runs meet their orders and every mapper render succeeds (the study's exit status);
   # both mappers appear in every table, with no renderer failure recorded. The sanitizer build

@@ -7,7 +7,10 @@
 #include <vector>
 
 #include <vrquad/quadrature/segment.hpp>
+#include <vrquad/raycast/parallel.hpp>
+#include <vrquad/raycast/problem/camera.hpp>
 #include <vrquad/raycast/problem/geometry.hpp>
+#include <vrquad/raycast/problem/image.hpp>
 #include <vrquad/raycast/problem/tetrahedra.hpp>
 #include <vrquad/raycast/problem/transfer.hpp>
 
@@ -36,6 +39,18 @@ template <SegmentRule Rule>
 PiecesResult<double> cast_mesh_ray(const Tetrahedra& mesh, const MeshTransfer& transfer, Ray ray, const Rule& rule = {}) {
   ray.direction.normalize();
   return integrate_pieces(rule, transfer, mesh.segments(ray));
+}
+
+// The mesh through a camera, each pixel's ray (Camera::pixel_ray) cast by `rule`: R = G = B = I of
+// the one channel, A = 1 - T.
+template <SegmentRule Rule>
+Image render_mesh(const Tetrahedra& mesh, const MeshTransfer& transfer, const Camera& camera, std::size_t width,
+                  std::size_t height, const Rule& rule = {}, unsigned threads = 0) {
+  camera.validate();
+  return for_each_pixel(width, height, threads, [&](std::size_t i, std::size_t j) {
+    const auto r = cast_mesh_ray(mesh, transfer, camera.pixel_ray(i, j, width, height), rule);
+    return Rgba{r.intensity, r.intensity, r.intensity, 1 - r.transmittance};
+  });
 }
 
 }  // namespace vrquad

@@ -8,6 +8,9 @@
 #include <vrquad/quadrature/integrand.hpp>
 #include <vrquad/quadrature/reference.hpp>
 
+#include <vrquad/raycast/parallel.hpp>
+
+#include "exact.hpp"
 #include "reference_functions.hpp"
 
 namespace vrquad {
@@ -138,6 +141,28 @@ MeshRayValue exact_mesh_ray(const Tetrahedra& mesh, const TransferFunction& tau,
     }
   }
   return {I, t};
+}
+
+Image exact_mesh_image(const Tetrahedra& mesh, const TransferFunction& tau, const TransferFunction& color, const Camera& camera,
+                       std::size_t width, std::size_t height, unsigned threads) {
+  camera.validate();
+  return for_each_pixel(width, height, threads, [&](std::size_t i, std::size_t j) {
+    const MeshRayValue v = exact_mesh_ray(mesh, tau, color, detail::reference_pixel_ray(camera, i, j, width, height));
+    return Rgba{v.intensity, v.intensity, v.intensity, -std::expm1(-v.optical_depth)};
+  });
+}
+
+std::vector<double> exact_mesh_corners(const Tetrahedra& mesh, const TransferFunction& tau, const TransferFunction& color,
+                                       const Camera& camera, std::size_t width, std::size_t height, unsigned threads) {
+  camera.validate();
+  std::vector<double> out((width + 1) * (height + 1));
+  const detail::Long du = (detail::Long(camera.u_hi) - camera.u_lo) / width, dv = (detail::Long(camera.v_hi) - camera.v_lo) / height;
+  parallel_for(height + 1, threads, [&](std::size_t j) {
+    for (std::size_t i = 0; i <= width; ++i)
+      out[j * (width + 1) + i] =
+          exact_mesh_ray(mesh, tau, color, detail::reference_ray(camera, camera.u_lo + i * du, camera.v_hi - j * dv)).intensity;
+  });
+  return out;
 }
 
 }  // namespace vrquad

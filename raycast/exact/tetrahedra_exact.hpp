@@ -22,7 +22,9 @@
 #include <cstdint>
 #include <vector>
 
+#include <vrquad/raycast/problem/camera.hpp>
 #include <vrquad/raycast/problem/geometry.hpp>
+#include <vrquad/raycast/problem/image.hpp>
 #include <vrquad/raycast/problem/tetrahedra.hpp>
 #include <vrquad/raycast/problem/transfer.hpp>
 
@@ -45,5 +47,15 @@ std::vector<ReferencePiece> reference_mesh_pieces(const Tetrahedra& mesh, Ray ra
 }  // namespace detail
 
 MeshRayValue exact_mesh_ray(const Tetrahedra& mesh, const TransferFunction& tau, const TransferFunction& color, const Ray& ray);
+
+// The exact image, pixel-centre values through rays derived again from the camera's definition
+// (exact.hpp, reference_pixel_ray): R = G = B = I, A = 1 - e^{-t}.
+Image exact_mesh_image(const Tetrahedra& mesh, const TransferFunction& tau, const TransferFunction& color, const Camera& camera,
+                       std::size_t width, std::size_t height, unsigned threads = 0);
+
+// The exact I at the pixels' corners, (width + 1) x (height + 1) values, corner (i, j) at
+// k = j (width + 1) + i, at u = u_lo + i du, v = v_hi - j dv: pixel refinement's truth (verify.hpp).
+std::vector<double> exact_mesh_corners(const Tetrahedra& mesh, const TransferFunction& tau, const TransferFunction& color,
+                                       const Camera& camera, std::size_t width, std::size_t height, unsigned threads = 0);
 
 }  // namespace vrquad

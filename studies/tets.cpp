@@ -1,0 +1,306 @@
+// vrquad tets: volume rendering of a tetrahedral mesh verified by its order of accuracy (issue 33),
+// here for vrquad's own segment rules (quadrature/segment.hpp), the controls.
+//
+// The scenes: the unit box cut into cells of 6 tetrahedra (Kuhn's, "kuhn6") or 5 ("five5"), the
+// points off the box's faces jittered by 0.15 of a cell (seeded), carrying the P1 interpolant of
+// s = 0.2 + 0.5 x + 0.3 y z + 0.2 x y z (s in [0.2, 1.2]); tau piecewise linear with nodes at
+// s = 0.3, 0.6, 0.9 (kinks inside the range), C a ramp from 0.3 to 1.1; a parallel camera slanted
+// off z, and a perspective one from (0.5, 0.5, -1.5) whose image stays inside the box's front face.
+// The box is convex, so either image is Lipschitz (a chord's length is). The known solutions:
+// exact/tetrahedra_exact.hpp (every tetrahedron clipped, no walk, closed forms per piece), and for
+// the analytic field exact.hpp's.
+//
+// Expected orders (the errors are the max over pixels of |I - I_exact| unless said):
+//   step   Marched<R, R> and Marched<T, T>, d = 1/32 .. 1/256 on a 2^3-cell mesh: k = 1 and 2,
+//          table 1's orders, which a piece keeps because its ends are step ends (segment.hpp);
+//          tau's kinks inside pieces cost one step O(d^2) each, no lower than trapezoid's k. A
+//          piece shorter than d is one step of its own length and errs by O(L^(k+1)), not d^k L,
+//          so E ~ d^k (sum of L over pieces >= d + sum of L (L/d)^k over the shorter): the order
+//          shows once nearly all of a ray's length lies in pieces longer than d (on 4^3 cells,
+//          d = 1/8 .. 1/32 gave 0.85 for Riemann).
+//   mesh, red refinement (the P1 field kept, tetrahedra.hpp): Homogeneous k = 1 (segment.hpp:
+//          O(L^2) a piece, O(1/h) pieces). Measured in the mean over pixels: a ray's error is
+//          beta h only on average over where it cuts the tetrahedra, and the pixel of the largest
+//          error changes between levels (tests/raycast/test_mesh_integrators.cpp found local
+//          orders 1.05, 1.46, 1.08 for the largest, 0.92 to 1.0 for the mean). h = 1/4 .. 1/32
+//          (1/16 with --quick), 196608 tetrahedra at the finest. Exact: the error
+//          stays at rounding at every level ("exact": at most 1e-11), the analogue of the paper's
+//          grid refinement (section 5.2), where the error of a renderer that integrates the
+//          field's own interpolant is constant.
+//   mesh, sampled: meshes of 2^3 .. 16^3 cells, each sampled from the smooth field (its own
+//          jitter), the Exact rule against the smooth field's VRI: the P1 interpolant errs by
+//          O(h^2) |D^2 s| (h the longest edge, bounded shape), tau and C are Lipschitz, so t and
+//          I err by O(h^2). That is a bound, so k >= 2 is expected: along a ray the interpolation
+//          error is integrated, and where mirrored cells err with opposite signs (five5 mirrors
+//          its pattern cell by cell) the integral cancels to a higher order (five5 was seen at
+//          2.7 to 2.9 over 2^3 .. 8^3 cells, kuhn6, the same pattern in every cell, at 2.0).
+//   pixel  the Exact rule (no step error) at 16^2 .. 128^2 pixels (64^2 with --quick) against the known solution at the
+//          pixels' corners (verify.hpp, eqs. 31-35): k = 1 for a Lipschitz image.
+// A row passes when its fitted order (eq. 39, least squares over every level) is within 0.1 of
+// the expected one, or, for "exact", when every level's error is at most 1e-11.
+#include "tets.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include <vrquad/quadrature/order_fit.hpp>
+#include <vrquad/quadrature/rules.hpp>
+#include <vrquad/raycast/cast/tetrahedra_ray.hpp>
+#include <vrquad/raycast/exact/exact.hpp>
+#include <vrquad/raycast/exact/tetrahedra_exact.hpp>
+
+#include "support/output.hpp"
+
+namespace vrquad::studies {
+namespace {
+
+constexpr double exact_order = std::numeric_limits<double>::infinity();
+constexpr double tolerance = 0.1, rounding = 1e-11;
+
+const Box unit{Vec3(0, 0, 0), Vec3(1, 1, 1)};
+const TrilinearPolynomial field{{0.2, 0.5, 0, 0, 0, 0, 0.3, 0.2}};
+const TransferFunction tau = TransferFunction::piecewise_linear({0.3, 0.6, 0.9}, {0.5, 3.0, 1.0});
+const TransferFunction color = TransferFunction::ramp(0.3, 1.1);
+
+struct MeshKind {
+  const char* name;
+  int per_cell;
+};
+constexpr MeshKind mesh_kinds[] = {{"kuhn6", 6}, {"five5", 5}};
+
+Tetrahedra mesh_of(const MeshKind& kind, std::size_t cells, std::uint64_t seed) {
+  return Tetrahedra::box(field, unit, {cells, cells, cells}, kind.per_cell, 0.15, seed);
+}
+
+Camera camera_for(Projection p) {
+  Camera c;
+  c.projection = p;
+  if (p == Projection::parallel) {
+    // Oblique, so that the pixels' rays do not line up with the cells' rows (along z they did, and
+    // a ray's pieces then repeat with the pixel spacing).
+    c.forward = Vec3(0.13, -0.21, 1).normalized();
+    c.right = (Vec3(1, 0, 0) - c.forward.x() * c.forward).normalized();
+    c.up = c.forward.cross(c.right);
+    c.center = Vec3(0.5, 0.5, 0.5) - c.forward;
+    c.u_lo = c.v_lo = -0.3, c.u_hi = c.v_hi = 0.3;  // every ray enters by the front face, leaves by the back
+  } else {
+    // Eye at (0.5, 0.5, -1.5), the plane at z = -0.5: the front face spans |u| <= 1/3 there.
+    c.center = Vec3(0.5, 0.5, -0.5);
+    c.u_lo = c.v_lo = -0.3, c.u_hi = c.v_hi = 0.3;
+  }
+  return c;
+}
+
+struct Run {
+  Run(std::string integrator_, std::string refine_, std::string projection_, std::string mesh_, double expected_,
+      std::string norm_ = "max")
+      : integrator(std::move(integrator_)), refine(std::move(refine_)), projection(std::move(projection_)), mesh(std::move(mesh_)),
+        norm(std::move(norm_)), expected(expected_) {}
+  std::string integrator, refine, projection, mesh, norm;
+  double expected;
+  bool at_least = false;  // the analysis bounds the error, so expected is the least order
+  std::vector<double> r, error;
+  std::vector<std::size_t> tets, width;
+  double observed = NAN;
+  bool pass = false;
+};
+
+double max_error(const Image& a, const Image& b) {
+  double e = 0;
+  for (std::size_t j = 0; j < a.height; ++j)
+    for (std::size_t i = 0; i < a.width; ++i) e = std::max(e, std::abs(a.at(i, j, 0) - b.at(i, j, 0)));
+  return e;
+}
+double mean_error(const Image& a, const Image& b) {
+  double e = 0;
+  for (std::size_t j = 0; j < a.height; ++j)
+    for (std::size_t i = 0; i < a.width; ++i) e += std::abs(a.at(i, j, 0) - b.at(i, j, 0));
+  return e / double(a.width * a.height);
+}
+// Pixel refinement's error: each pixel's value against the truth at its four corners.
+double corner_error(const Image& image, const std::vector<double>& corners) {
+  double e = 0;
+  const std::size_t w = image.width;
+  for (std::size_t j = 0; j < image.height; ++j)
+    for (std::size_t i = 0; i < w; ++i)
+      for (const std::size_t k : {j * (w + 1) + i, j * (w + 1) + i + 1, (j + 1) * (w + 1) + i, (j + 1) * (w + 1) + i + 1})
+        e = std::max(e, std::abs(image.at(i, j, 0) - corners[k]));
+  return e;
+}
+
+void judge(Run& row) {
+  if (row.expected == exact_order) {
+    row.pass = *std::max_element(row.error.begin(), row.error.end()) <= rounding;
+    return;
+  }
+  row.observed = fit_order(row.r, row.error).order;
+  row.pass = row.at_least ? row.observed >= row.expected - tolerance : std::abs(row.observed - row.expected) <= tolerance;
+}
+
+std::string expected_text(const Run& row) {
+  return row.expected == exact_order ? "exact" : (row.at_least ? ">= " : "") + num(row.expected, 3);
+}
+
+std::string order_text(const Run& row) {
+  if (row.expected == exact_order)
+    return row.pass ? "exact" : "error " + num(*std::max_element(row.error.begin(), row.error.end()), 3);
+  return num(row.observed, 3);
+}
+
+std::string refinement(const std::string& refine) {
+  if (refine == "mesh") return "mesh refinement (red: the P1 field kept)";
+  if (refine == "mesh_sampled") return "mesh refinement (each mesh sampled from the smooth field)";
+  return refine + " refinement";
+}
+
+template <class Rule>
+const char* rule_name() {
+  if constexpr (std::is_same_v<Rule, Marched<Riemann, Riemann>>) return "marched riemann/riemann";
+  else if constexpr (std::is_same_v<Rule, Marched<Trapezoid, Trapezoid>>) return "marched trapezoid/trapezoid";
+  else return Rule::name.data();
+}
+
+}  // namespace
+
+int run_tets(const TetsOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::size_t width = o.quick ? 16 : 32;
+  const MeshTransfer transfer(tau, color);
+  std::vector<Run> rows;
+  const auto add = [&](Run row) {
+    judge(row);
+    std::cout << "  " << row.refine << ", " << row.projection << ", " << row.mesh << ", " << row.integrator << ": expected "
+              << expected_text(row) << ", observed " << order_text(row)
+              << (row.pass ? "" : "  MISSED") << "\n";
+    rows.push_back(std::move(row));
+  };
+  for (const Projection p : {Projection::parallel, Projection::perspective}) {
+    const Camera camera = camera_for(p);
+    for (const MeshKind& kind : mesh_kinds) {
+      const Tetrahedra mesh = mesh_of(kind, 4, 33), coarse = mesh_of(kind, 2, 33);
+      const Image truth = exact_mesh_image(mesh, tau, color, camera, width, width, o.threads);
+      // Step refinement, on the coarse mesh: a piece shorter than d is one step of its own length,
+      // so the order in d shows once nearly all of a ray lies in pieces longer than d.
+      const Image coarse_truth = exact_mesh_image(coarse, tau, color, camera, width, width, o.threads);
+      const auto step_row = [&]<class Rule>(std::type_identity<Rule>, double expected) {
+        Run row(rule_name<Rule>(), "step", to_string(p), kind.name, expected);
+        for (double d = 1.0 / 32; d >= (o.quick ? 1.0 / 128 : 1.0 / 256); d /= 2) {
+          row.r.push_back(d);
+          row.error.push_back(max_error(render_mesh(coarse, transfer, camera, width, width, Rule{d}, o.threads), coarse_truth));
+          row.tets.push_back(coarse.tets().size()), row.width.push_back(width);
+        }
+        add(std::move(row));
+      };
+      step_row(std::type_identity<Marched<Riemann, Riemann>>{}, 1);
+      step_row(std::type_identity<Marched<Trapezoid, Trapezoid>>{}, 2);
+      // Red refinement: one truth for every level, since the field is kept.
+      Run homogeneous("homogeneous", "mesh", to_string(p), kind.name, 1, "mean");
+      Run exact("exact", "mesh", to_string(p), kind.name, exact_order);
+      Tetrahedra level = mesh;
+      for (int k = 0; k < (o.quick ? 3 : 4); ++k) {
+        if (k) level = level.refined();
+        const double h = 0.25 / double(1 << k);
+        homogeneous.r.push_back(h), exact.r.push_back(h);
+        homogeneous.error.push_back(mean_error(render_mesh(level, transfer, camera, width, width, Homogeneous{}, o.threads), truth));
+        exact.error.push_back(max_error(render_mesh(level, transfer, camera, width, width, Exact{}, o.threads), truth));
+        for (Run* r : {&homogeneous, &exact}) r->tets.push_back(level.tets().size()), r->width.push_back(width);
+      }
+      add(std::move(homogeneous));
+      add(std::move(exact));
+      // Meshes sampled from the smooth field, against its own VRI.
+      Scene smooth;
+      smooth.field = field, smooth.box = unit, smooth.tau = tau, smooth.color = {color, color, color};
+      smooth.camera = camera, smooth.width = smooth.height = width, smooth.threads = o.threads;
+      const Image smooth_truth = exact_image(smooth);
+      Run sampled("exact", "mesh_sampled", to_string(p), kind.name, 2);
+      sampled.at_least = true;
+      for (std::size_t cells = 2; cells <= (o.quick ? 8u : 16u); cells *= 2) {
+        const Tetrahedra m = mesh_of(kind, cells, 33 + cells);
+        sampled.r.push_back(1.0 / double(cells));
+        sampled.error.push_back(max_error(render_mesh(m, transfer, camera, width, width, Exact{}, o.threads), smooth_truth));
+        sampled.tets.push_back(m.tets().size()), sampled.width.push_back(width);
+      }
+      add(std::move(sampled));
+      // Pixel refinement, against the truth at the pixels' corners.
+      Run pixel("exact", "pixel", to_string(p), kind.name, 1);
+      for (std::size_t w = 16; w <= (o.quick ? 64u : 128u); w *= 2) {
+        pixel.r.push_back(camera.half_pixel(w));
+        pixel.error.push_back(corner_error(render_mesh(mesh, transfer, camera, w, w, Exact{}, o.threads),
+                                           exact_mesh_corners(mesh, tau, color, camera, w, w, o.threads)));
+        pixel.tets.push_back(mesh.tets().size()), pixel.width.push_back(w);
+      }
+      add(std::move(pixel));
+    }
+  }
+
+  std::vector<studies::Row> table, levels;
+  for (const Run& r : rows) {
+    table.push_back({"vrquad", r.integrator, r.refine, r.projection, r.mesh, expected_text(r),
+                     order_text(r), std::to_string(r.r.size()), r.pass ? "true" : "false", "control", ""});
+    for (std::size_t k = 0; k < r.r.size(); ++k)
+      levels.push_back({r.integrator, r.refine, r.projection, r.mesh, num(r.r[k], 6), num(r.error[k], 6), r.norm,
+                        std::to_string(r.tets[k]), std::to_string(r.width[k])});
+  }
+  std::filesystem::create_directories(o.out);
+  write_csv(o.out / "tets.csv", tets_csv.header(), table);
+  write_csv(o.out / "tets_levels.csv", tets_levels_csv.header(), levels);
+
+  std::vector<Panel> panels;
+  for (const Run& r : rows) {
+    if (r.expected == exact_order) continue;  // at rounding: nothing to draw on a log scale
+    Panel& panel = panel_for(panels, refinement(r.refine), r.refine == "step" ? "d" : r.refine == "pixel" ? "h (half a pixel)" : "h (cell size)",
+                             r.norm + " |I - I_exact|");
+    panel.series.push_back({r.integrator + ", " + r.projection + ", " + r.mesh, r.r, r.error});
+  }
+  plot_png(o.out / "tets.png", "vrquad on tetrahedral meshes: error against the known solution", panels, 2);
+
+  const bool ok = std::all_of(rows.begin(), rows.end(), [](const Run& r) { return r.pass; });
+  // What we found, from the numbers: per rule and refinement, the observed orders' range per mesh.
+  std::string found;
+  for (const Run& first : rows) {
+    const auto same = [&](const Run& r) { return r.integrator == first.integrator && r.refine == first.refine; };
+    if (&*std::find_if(rows.begin(), rows.end(), same) != &first) continue;
+    std::size_t n = 0, passed = 0;
+    double largest = 0;
+    std::string ranges;
+    for (const MeshKind& kind : mesh_kinds) {
+      double lo = HUGE_VAL, hi = -HUGE_VAL;
+      for (const Run& r : rows)
+        if (same(r) && r.mesh == kind.name) {
+          ++n, passed += r.pass;
+          lo = std::min(lo, r.observed), hi = std::max(hi, r.observed);
+          largest = std::max(largest, *std::max_element(r.error.begin(), r.error.end()));
+        }
+      ranges += (ranges.empty() ? "" : ", ") + std::string(kind.name) + " " + num(lo, 3) + (hi > lo ? " to " + num(hi, 3) : "");
+    }
+    found += "- **" + first.integrator + "**, " + refinement(first.refine) + ", " + std::to_string(n) + " runs (both projections): ";
+    if (first.expected == exact_order)
+      found += "the error stayed at rounding at every level, at most " + num(largest, 2) + " (expected at most " + num(rounding, 2) + ")";
+    else
+      found += "observed orders " + ranges + " (expected " + expected_text(first) + ", in the " + first.norm + " over pixels)";
+    found += passed == n ? ": as derived.\n" : ": **" + std::to_string(n - passed) + " missed**.\n";
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::string md = "# vrquad tets: tetrahedral meshes, vrquad's segment rules\n\n";
+  md += "Issue 33's first control: a P1 field on a jittered tetrahedral mesh of the unit box (6 or 5 tetrahedra a cell), the ray's "
+        "pieces found by the walk through face adjacency, and each piece integrated by a segment rule of "
+        "quadrature/segment.hpp. The known solution clips every tetrahedron instead of walking and integrates each piece in closed "
+        "form (raycast/exact/tetrahedra_exact.hpp). The expected orders are derived in studies/tets.cpp's header. " +
+        std::to_string(width) + "^2 pixels" + (o.quick ? " (`--quick`)" : "") + ", " + num(seconds, 3) + " s.\n\n";
+  md += "## What we found\n\n" + found + "\n";
+  md += "![errors](tets.png)\n\n";
+  md += markdown_table(tets_csv.header(), table);
+  write_file(o.out / "tets.md", md);
+  std::cout << "Wrote " << (o.out / "tets.csv").string() << ", tets_levels.csv, tets.png and tets.md (" << num(seconds, 3) << " s)\n";
+  return ok ? 0 : 1;
+}
+
+}  // namespace vrquad::studies
