@@ -137,15 +137,6 @@ void add_stability(CLI::App& app, int& result) {
   cmd->add_option("--threads", o->threads, "Threads for the sweeps (0: all)")->capture_default_str();
 }
 
-void add_tets(CLI::App& app, int& result) {
-  auto [cmd, o] = command<TetsOptions>(app, "tets",
-                                       "Tetrahedral meshes: step, mesh and pixel refinement of vrquad's segment rules (homogeneous, "
-                                       "exact, marched step rules), parallel and perspective",
-                                       result, run_tets);
-  cmd->add_option("--out", o->out, "Directory for tets.csv, tets_levels.csv, tets.png and tets.md")->capture_default_str();
-  cmd->add_flag("--quick", o->quick, "Fewer levels, 8^2 pixels (seconds)");
-  cmd->add_option("--threads", o->threads, "Threads (0: all)")->capture_default_str();
-}
 
 // The flags of the studies that run VTK's mappers through the adapter.
 void vtk_flags(CLI::App* cmd, VtkOptions& o, const std::string& what, const std::vector<std::string>& mappers) {
@@ -168,6 +159,17 @@ void add_vtk(CLI::App& app, int& result) {
                                       "refinement beside vrquad's renderer, their traversal per pixel and their speed",
                                       result, run_vtk);
   vtk_flags(cmd, *o, "vtk.csv, the plots and vtk.md", {"fp", "gpu"});
+}
+
+void add_tets(CLI::App& app, int& result) {
+  auto [cmd, o] = command<TetsOptions>(app, "tets",
+                                       "Tetrahedral meshes: step, mesh and pixel refinement of vrquad's segment rules (homogeneous, "
+                                       "exact, marched step rules), parallel and perspective",
+                                       result, run_tets);
+  std::vector<std::string> paths = vtk_unstructured_paths;
+  paths.push_back("none");
+  vtk_flags(cmd, *o, "tets.csv, tets_levels.csv, the plots and tets.md", paths);
+  cmd->add_option("--threads", o->threads, "Threads for vrquad's renders (0: all)")->capture_default_str();
 }
 
 void add_shading(CLI::App& app, int& result) {

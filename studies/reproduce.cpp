@@ -364,7 +364,7 @@ std::vector<Stage> stages_to_run(const Options& o) {
                             {"stability", "Hard cases: precision floors, stability per precision and policy", 63, 5},
                             {"vtk", "Section 6.3 for VTK 9.1: its volume mappers verified, traversal, speed", 53, 55},
                             {"shading", "The shaded VRI: gradient estimators, lighting, VTK's ShadeOn", 28, 36},
-                            {"tets", "Tetrahedral meshes: vrquad's segment rules under step, mesh and pixel refinement", 10, 2},
+                            {"tets", "Tetrahedral meshes: vrquad's segment rules under step, mesh and pixel refinement; VTK's unstructured mappers", 20, 15},
                             {"certify", "The report card: vrquad, VTK, yt, vispy, vtk.js, NiiVue certified by one battery, and their speed", 207, 110, {"--all"}},
                             {"bench", "What each composition costs per sample, vectorized and one ray at a time", 43, 6}};
   for (const auto& name : o.skip) {

@@ -38,6 +38,24 @@
 //          pixels' corners (verify.hpp, eqs. 31-35): k = 1 for a Lipschitz image.
 // A row passes when its fitted order (eq. 39, least squares over every level) is within 0.1 of
 // the expected one, or, for "exact", when every level's error is at most 1e-11.
+//
+// VTK 9.1's unstructured paths, the subjects (studies/adapters/vtk_unstructured.py; their models
+// as read in VTK's source, studies/README.md): red refinement of kuhn6 from 2^3 cells, 3 levels,
+// both projections. Every model takes tau = opacity / unit distance, which the adapter makes exact.
+//   raycast_homogeneous  tau and C at a piece's near scalar through 1024-entry tables: 1, as
+//                        vrquad's homogeneous rule (the tables' floor lookup adds O(range/1024));
+//   raycast_linear, raycast_partial, raycast_preintegration, zsweep (pre-integration, its choice
+//                        for point data): the linear model integrated between control points,
+//                        exactly (linear), through a 512^2 table of Psi (partial) or a 128 x 128 x
+//                        256 table (pre-integration): nothing falls with h, so 0, the error at
+//                        most the 8-bit image's step 1/255 plus the largest change of the exact
+//                        image between a pixel's centre and its corners (the ray-cast mapper
+//                        casts its rays through pixel corners); tables add their own floor;
+//   projected            Shirley and Tuchman's thick vertex, its colour the mean of the front and
+//                        back ones: O(L) a piece in E, so 1 (tau's mean is exact for tau affine in s).
+// The control points of the linear model are the colour function's nodes and the first opacity
+// node only (VTK's source), so each of those paths runs a second time with the same colour given
+// with nodes at tau's as well: the difference between the two is that defect alone.
 #include "tets.hpp"
 
 #include <algorithm>
@@ -45,6 +63,7 @@
 #include <cmath>
 #include <iostream>
 #include <limits>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -56,6 +75,9 @@
 #include <vrquad/raycast/cast/tetrahedra_ray.hpp>
 #include <vrquad/raycast/exact/exact.hpp>
 #include <vrquad/raycast/exact/tetrahedra_exact.hpp>
+
+#include <vrquad/raycast/external/external.hpp>
+#include <vrquad/raycast/external/process.hpp>
 
 #include "support/output.hpp"
 
@@ -69,6 +91,9 @@ const Box unit{Vec3(0, 0, 0), Vec3(1, 1, 1)};
 const TrilinearPolynomial field{{0.2, 0.5, 0, 0, 0, 0, 0.3, 0.2}};
 const TransferFunction tau = TransferFunction::piecewise_linear({0.3, 0.6, 0.9}, {0.5, 3.0, 1.0});
 const TransferFunction color = TransferFunction::ramp(0.3, 1.1);
+// The same function as `color`, with nodes at tau's as well.
+const TransferFunction color_at_tau_nodes =
+    TransferFunction::piecewise_linear({0.3, 0.6, 0.9, 1.1}, {0.0, 0.375, 0.75, 1.0});
 
 struct MeshKind {
   const char* name;
@@ -107,6 +132,9 @@ struct Run {
   std::string integrator, refine, projection, mesh, norm;
   double expected;
   bool at_least = false;  // the analysis bounds the error, so expected is the least order
+  std::string renderer = "vrquad", role = "control", failure;
+  std::string rays;  // a subject's: which of the pixel's points its rays pass, by its finest image
+  double floor = NAN;  // a subject's expected constant error: at most the 8-bit step and a ray off its pixel's centre
   std::vector<double> r, error;
   std::vector<std::size_t> tets, width;
   double observed = NAN;
@@ -136,16 +164,41 @@ double corner_error(const Image& image, const std::vector<double>& corners) {
   return e;
 }
 
+// Which point of each pixel an image's rays pass: its error against the truth at the centre and
+// at each corner (the same corner in every pixel), the best named.
+std::string ray_points(const Image& image, const Image& centres, const std::vector<double>& corners) {
+  const std::size_t w = image.width;
+  const char* names[4] = {"top left", "top right", "bottom left", "bottom right"};
+  double best = max_error(image, centres);
+  std::string where = "centres";
+  std::string all = "centres " + num(best, 2);
+  for (int k = 0; k < 4; ++k) {
+    double e = 0;
+    for (std::size_t j = 0; j < image.height; ++j)
+      for (std::size_t i = 0; i < w; ++i)
+        e = std::max(e, std::abs(image.at(i, j, 0) - corners[(j + (k >> 1)) * (w + 1) + i + (k & 1)]));
+    all += std::string(", ") + names[k] + " " + num(e, 2);
+    if (e < best) best = e, where = std::string(names[k]) + " corners";
+  }
+  return "closest to the exact values at the pixels' " + where + " (largest differences: " + all + ")";
+}
+
 void judge(Run& row) {
+  if (row.r.size() < 2) {
+    row.pass = false;
+    return;
+  }
   if (row.expected == exact_order) {
     row.pass = *std::max_element(row.error.begin(), row.error.end()) <= rounding;
     return;
   }
   row.observed = fit_order(row.r, row.error).order;
   row.pass = row.at_least ? row.observed >= row.expected - tolerance : std::abs(row.observed - row.expected) <= tolerance;
+  if (std::isfinite(row.floor)) row.pass = row.pass && row.error.back() <= row.floor;
 }
 
 std::string expected_text(const Run& row) {
+  if (std::isfinite(row.floor)) return "0 (error <= " + num(row.floor, 2) + ")";
   return row.expected == exact_order ? "exact" : (row.at_least ? ">= " : "") + num(row.expected, 3);
 }
 
@@ -168,18 +221,51 @@ const char* rule_name() {
   else return Rule::name.data();
 }
 
+// A VTK path's adapter flags: --path and --integrator ("" for the mapper's own choice).
+std::pair<std::string, std::string> vtk_path(const std::string& name) {
+  if (name.starts_with("raycast_")) return {"raycast", name.substr(8)};
+  return {name, ""};
+}
+
+// What each of VTK's models gives under red refinement, which keeps the P1 field (derived from
+// the source read in studies/README.md, "vrquad tets"): the homogeneous integrator freezes tau
+// and C at a piece's near scalar, and projected tetrahedra average C over a tetrahedron's thick
+// part, both O(L) a piece: 1. The linear integrator and the two pre-integrations integrate the
+// linear model: their error does not fall with h (tables, the 8-bit image, where the rays are):
+// 0, the paper's constant error of grid refinement. ZSweep picks pre-integration for point data.
+double vtk_expected_mesh_order(const std::string& name) {
+  return name == "raycast_homogeneous" || name == "projected" ? 1 : 0;
+}
+
+// The paths that integrate VTK's linear model between control points.
+bool vtk_control_points(const std::string& name) { return name != "raycast_homogeneous" && name != "projected"; }
+
+std::string first_line(const std::string& text) { return text.substr(0, text.find('\n')); }
+
+// |a - b| in R, as a grey image.
+Image difference_image(const Image& a, const Image& b) {
+  Image d(a.width, a.height);
+  for (std::size_t j = 0; j < a.height; ++j)
+    for (std::size_t i = 0; i < a.width; ++i) {
+      const double e = std::abs(a.at(i, j, 0) - b.at(i, j, 0));
+      for (int c = 0; c < 3; ++c) d.at(i, j, c) = e;
+      d.at(i, j, 3) = 1;
+    }
+  return d;
+}
+
 }  // namespace
 
 int run_tets(const TetsOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  const std::size_t width = o.quick ? 16 : 32;
+  const std::size_t width = 16;
   const MeshTransfer transfer(tau, color);
   std::vector<Run> rows;
   const auto add = [&](Run row) {
     judge(row);
     std::cout << "  " << row.refine << ", " << row.projection << ", " << row.mesh << ", " << row.integrator << ": expected "
               << expected_text(row) << ", observed " << order_text(row)
-              << (row.pass ? "" : "  MISSED") << "\n";
+              << (row.pass ? "" : row.role == "control" ? "  MISSED" : "  (not as expected)") << "\n";
     rows.push_back(std::move(row));
   };
   for (const Projection p : {Projection::parallel, Projection::perspective}) {
@@ -241,10 +327,78 @@ int run_tets(const TetsOptions& o) {
     }
   }
 
+  // VTK's unstructured paths, the subjects: mesh refinement (red, the field kept) and pixel
+  // refinement on kuhn6, against the same known solutions.
+  std::vector<std::string> paths = o.mappers;
+  std::erase(paths, std::string("none"));
+  std::vector<Tile> maps;
+  if (!paths.empty()) check_vtk_prerequisites(o);
+  // The runs, two at a time (each render is a process of its own, mostly one core's).
+  struct VtkJob {
+    std::string path;
+    Projection projection;
+    bool colour_at_tau_nodes;
+  };
+  std::vector<VtkJob> jobs;
+  for (const std::string& m : paths) {
+    for (const Projection p : {Projection::parallel, Projection::perspective}) jobs.push_back({m, p, false});
+    // The same colour with nodes also at tau's: a control point of the linear model is a colour
+    // node or the first opacity node only (studies/README.md, "vrquad tets"); this tells that apart.
+    if (vtk_control_points(m)) jobs.push_back({m, Projection::parallel, true});
+  }
+  std::vector<std::optional<Run>> vtk_rows(jobs.size());
+  std::vector<std::optional<Tile>> vtk_maps(jobs.size());
+  parallel_for(jobs.size(), 2, [&](std::size_t n) {
+    const std::string& m = jobs[n].path;
+    const Projection p = jobs[n].projection;
+    const auto [path, integrator] = vtk_path(m);
+    const std::string command = shell_quote(o.python) + " " + shell_quote(std::filesystem::absolute(o.adapter).string()) +
+                                " --path " + path + (integrator.empty() ? "" : " --integrator " + integrator) +
+                                " {scene} {volume} {image}";
+    // Mesh refinement from 2^3 cells, 3 levels (pixel refinement would see each integrator's own
+    // mesh error, constant in the pixel size, more than the pixels').
+    const TransferFunction& c = jobs[n].colour_at_tau_nodes ? color_at_tau_nodes : color;
+    const std::string label = jobs[n].colour_at_tau_nodes ? " (colour nodes at tau's)" : "";
+    const Camera camera = camera_for(p);
+    Scene settings;
+    settings.tau = tau, settings.color = {c, c, c}, settings.camera = camera, settings.width = settings.height = width;
+    const std::string name = "vtk " + m + label;
+    Run row(name, "mesh", to_string(p), "kuhn6", vtk_expected_mesh_order(m), m == "raycast_homogeneous" || m == "projected" ? "mean" : "max");
+    row.renderer = "vtk " + m, row.role = "subject";
+    Tetrahedra level = mesh_of(mesh_kinds[0], 2, 33);
+    const Image truth = exact_mesh_image(level, tau, color, camera, width, width, 1);
+    const std::vector<double> corners = exact_mesh_corners(level, tau, color, camera, width, width, 1);
+    if (row.expected == 0) row.floor = 1.0 / 255 + corner_error(truth, corners);
+    const MeshRenderer render = external_mesh_renderer(
+        {command, o.out / "levels" / (m + (label.empty() ? "" : "_nodes") + "_" + to_string(p)), ImageFormat::raw, o.timeout});
+    Image last;
+    for (int k = 0; k < 3; ++k) {
+      if (k) level = level.refined();
+      try {
+        last = render(level, settings);
+      } catch (const RendererFailure& e) {
+        row.failure = first_line(e.what());
+        break;
+      }
+      row.r.push_back(0.5 / double(1 << k));
+      row.error.push_back(row.norm == "mean" ? mean_error(last, truth) : max_error(last, truth));
+      row.tets.push_back(level.tets().size()), row.width.push_back(width);
+    }
+    if (last.width) {
+      vtk_maps[n] = Tile{name + ", " + to_string(p), difference_image(last, truth), 10};
+      row.rays = ray_points(last, truth, corners);
+    }
+    vtk_rows[n] = std::move(row);
+  });
+  for (std::size_t n = 0; n < jobs.size(); ++n) {
+    add(std::move(*vtk_rows[n]));
+    if (vtk_maps[n]) maps.push_back(std::move(*vtk_maps[n]));
+  }
+
   std::vector<studies::Row> table, levels;
   for (const Run& r : rows) {
-    table.push_back({"vrquad", r.integrator, r.refine, r.projection, r.mesh, expected_text(r),
-                     order_text(r), std::to_string(r.r.size()), r.pass ? "true" : "false", "control", ""});
+    table.push_back({r.renderer, r.integrator, r.refine, r.projection, r.mesh, expected_text(r), order_text(r),
+                     std::to_string(r.r.size()), r.pass ? "true" : "false", r.role, r.failure});
     for (std::size_t k = 0; k < r.r.size(); ++k)
       levels.push_back({r.integrator, r.refine, r.projection, r.mesh, num(r.r[k], 6), num(r.error[k], 6), r.norm,
                         std::to_string(r.tets[k]), std::to_string(r.width[k])});
@@ -262,31 +416,43 @@ int run_tets(const TetsOptions& o) {
   }
   plot_png(o.out / "tets.png", "vrquad on tetrahedral meshes: error against the known solution", panels, 2);
 
-  const bool ok = std::all_of(rows.begin(), rows.end(), [](const Run& r) { return r.pass; });
+  if (!maps.empty())
+    image_sheet_png(o.out / "vtk_errors.png", "VTK: |I - exact| x 10 at the finest mesh", maps, 4);
+  const bool ok = std::all_of(rows.begin(), rows.end(), [](const Run& r) { return r.pass || r.role != "control"; });
   // What we found, from the numbers: per rule and refinement, the observed orders' range per mesh.
   std::string found;
   for (const Run& first : rows) {
     const auto same = [&](const Run& r) { return r.integrator == first.integrator && r.refine == first.refine; };
     if (&*std::find_if(rows.begin(), rows.end(), same) != &first) continue;
+    const bool control = first.role == "control";
     std::size_t n = 0, passed = 0;
-    double largest = 0;
-    std::string ranges;
+    double largest = 0, finest = 0;
+    std::string ranges, failures;
     for (const MeshKind& kind : mesh_kinds) {
       double lo = HUGE_VAL, hi = -HUGE_VAL;
       for (const Run& r : rows)
         if (same(r) && r.mesh == kind.name) {
           ++n, passed += r.pass;
+          if (!r.failure.empty()) failures += " " + r.projection + ": " + r.failure + ".";
+          if (r.error.empty()) continue;
           lo = std::min(lo, r.observed), hi = std::max(hi, r.observed);
           largest = std::max(largest, *std::max_element(r.error.begin(), r.error.end()));
+          finest = std::max(finest, r.error.back());
         }
-      ranges += (ranges.empty() ? "" : ", ") + std::string(kind.name) + " " + num(lo, 3) + (hi > lo ? " to " + num(hi, 3) : "");
+      if (lo <= hi)
+        ranges += (ranges.empty() ? "" : ", ") + std::string(kind.name) + " " + num(lo, 3) + (hi > lo ? " to " + num(hi, 3) : "");
     }
     found += "- **" + first.integrator + "**, " + refinement(first.refine) + ", " + std::to_string(n) + " runs (both projections): ";
     if (first.expected == exact_order)
       found += "the error stayed at rounding at every level, at most " + num(largest, 2) + " (expected at most " + num(rounding, 2) + ")";
     else
-      found += "observed orders " + ranges + " (expected " + expected_text(first) + ", in the " + first.norm + " over pixels)";
-    found += passed == n ? ": as derived.\n" : ": **" + std::to_string(n - passed) + " missed**.\n";
+      found += "observed orders " + (ranges.empty() ? std::string("none") : ranges) + " (expected " + expected_text(first) + ", in the " +
+               first.norm + " over pixels)";
+    if (!control && !ranges.empty())
+      found += "; the error at the finest level up to " + num(finest, 3) + ", against the 8-bit image's step 1/255 = 0.0039";
+    if (!control && !first.rays.empty()) found += "; its " + first.projection + " image is " + first.rays;
+    if (control) found += passed == n ? ": as derived.\n" : ": **" + std::to_string(n - passed) + " missed**.\n";
+    else found += passed == n ? ": as expected." + failures + "\n" : ": **not as expected** in " + std::to_string(n - passed) + "." + failures + "\n";
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::string md = "# vrquad tets: tetrahedral meshes, vrquad's segment rules\n\n";
@@ -297,6 +463,7 @@ int run_tets(const TetsOptions& o) {
         std::to_string(width) + "^2 pixels" + (o.quick ? " (`--quick`)" : "") + ", " + num(seconds, 3) + " s.\n\n";
   md += "## What we found\n\n" + found + "\n";
   md += "![errors](tets.png)\n\n";
+  if (!maps.empty()) md += "Where VTK's images differ from the known solution, at the finest mesh (x 10):\n\n![VTK's errors](vtk_errors.png)\n\n";
   md += markdown_table(tets_csv.header(), table);
   write_file(o.out / "tets.md", md);
   std::cout << "Wrote " << (o.out / "tets.csv").string() << ", tets_levels.csv, tets.png and tets.md (" << num(seconds, 3) << " s)\n";

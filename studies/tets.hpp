@@ -2,16 +2,26 @@
 #include <filesystem>
 
 #include "support/output.hpp"
+#include "vtk.hpp"
 
 namespace vrquad::studies {
 
-// `vrquad tets` (flags in main.cpp).
-struct TetsOptions {
-  std::filesystem::path out = "results/tets";
-  bool quick = false;    // fewer levels, smaller images
-  unsigned threads = 0;  // 0: every hardware thread
+// VTK's unstructured paths (studies/adapters/vtk_unstructured.py): the ray-cast mapper with each
+// of its four integrators, the ZSweep mapper (its own choice of integrator) and projected tetrahedra.
+inline const std::vector<std::string> vtk_unstructured_paths{"raycast_homogeneous", "raycast_linear", "raycast_partial",
+                                                             "raycast_preintegration", "zsweep", "projected"};
+
+// `vrquad tets` (flags in main.cpp). mappers: which of VTK's paths, or none.
+struct TetsOptions : VtkOptions {
+  TetsOptions() {
+    out = "results/tets";
+    adapter = default_adapter("vtk_unstructured.py");
+    mappers = vtk_unstructured_paths;
+  }
+  unsigned threads = 0;  // vrquad's renders and known solutions (0: every hardware thread)
 };
-// 0 when every control (vrquad's own segment rules) meets its expected order, 1 otherwise.
+// 0 when every control (vrquad's own segment rules) meets its expected order, 1 otherwise; VTK's
+// rows are findings.
 int run_tets(const TetsOptions& o);
 
 // tets.csv: a row per renderer, segment rule, refinement, projection and mesh. expected_order and

@@ -266,19 +266,23 @@ if(VRQUAD_BUILD_STUDIES)
           "stability.csv=^underflow,double,compensated,exp,.*,yes$"
     ABSENT "stability.csv=,NO," "stability.csv=,NO$" "stability_orders.csv=MISSED" "stability_kernel.csv=MISSED")
   # Tetrahedral meshes (issue 33): every control met (the exit status) in both projections and on
-  # both meshes, each refinement there, the exact rule at rounding under red refinement.
-  study_checks(tets
-    FILES tets.csv tets_levels.csv tets.png tets.md
-    LINES "tets.csv=^renderer,integrator,refine,projection,mesh,expected_order,observed_order,fit_levels,pass,role,failure$"
-          "tets.csv=^vrquad,marched riemann/riemann,step,parallel,kuhn6,1,.*,true,control,"
-          "tets.csv=^vrquad,marched trapezoid/trapezoid,step,perspective,five5,2,.*,true,control,"
-          "tets.csv=^vrquad,homogeneous,mesh,perspective,kuhn6,1,.*,true,control,"
-          "tets.csv=^vrquad,exact,mesh,parallel,five5,exact,exact,3,true,control,"
-          "tets.csv=^vrquad,exact,mesh_sampled,perspective,kuhn6,>= 2,.*,true,control,"
-          "tets.csv=^vrquad,exact,pixel,parallel,kuhn6,1,.*,true,control,"
-          "tets.md=^## What we found"
-    ABSENT "tets.csv=,false,control,")
-  list(APPEND _lines "report.md=^## vrquad tets" "report.md=^- met: tets, vrquad pixel refinement, perspective")
+  # both meshes, each refinement there, the exact rule at rounding under red refinement; every VTK
+  # path rendered (needs `.ci/setup vtk`; not in the sanitizer build, as the VTK study).
+  if(NOT VRQUAD_SANITIZE)
+    study_checks(tets
+      FILES tets.csv tets_levels.csv tets.png tets.md
+      LINES "tets.csv=^renderer,integrator,refine,projection,mesh,expected_order,observed_order,fit_levels,pass,role,failure$"
+            "tets.csv=^vrquad,marched riemann/riemann,step,parallel,kuhn6,1,.*,true,control,"
+            "tets.csv=^vrquad,marched trapezoid/trapezoid,step,perspective,five5,2,.*,true,control,"
+            "tets.csv=^vrquad,homogeneous,mesh,perspective,kuhn6,1,.*,true,control,"
+            "tets.csv=^vrquad,exact,mesh,parallel,five5,exact,exact,3,true,control,"
+            "tets.csv=^vrquad,exact,mesh_sampled,perspective,kuhn6,>= 2,.*,true,control,"
+            "tets.csv=^vrquad,exact,pixel,parallel,kuhn6,1,.*,true,control,"
+            "tets.md=^## What we found" "tets.csv=^vtk raycast_linear,vtk raycast_linear,mesh,parallel,kuhn6,"
+            "tets.csv=^vtk projected,vtk projected,mesh,perspective,kuhn6,1,[0-9.-]+,3,.*,subject,$"
+      ABSENT "tets.csv=,false,control," "tets.csv=,subject,.")
+    list(APPEND _lines "report.md=^## vrquad tets" "report.md=^- met: tets, vrquad pixel refinement, perspective")
+  endif()
   # VTK 9.1's mappers through the external-renderer protocol (needs `.ci/setup vtk`): vrquad's
   # control runs meet their orders and every mapper render succeeds (the study's exit status);
   # both mappers appear in every table, with no renderer failure recorded. The sanitizer build
@@ -293,7 +297,7 @@ if(VRQUAD_BUILD_STUDIES)
   if(VRQUAD_SANITIZE)
     # Sanitized, the refinement study took 111 of the quick reproduce's 161 s, and the reproduce was
     # the whole suite's critical path (2026-12-24): it runs as a test of its own, beside the others.
-    set(_reproduce_flags "--skip=vtk,shading,bench,certify,refinement")
+    set(_reproduce_flags "--skip=vtk,shading,bench,certify,refinement,tets")
     set(_refinement_files "")
     set(_refinement_lines "")
     foreach(kind files lines)
@@ -401,7 +405,7 @@ if(VRQUAD_BUILD_STUDIES)
     foreach(ranks 2)
       add_test(NAME study_reproduce_mpi_${ranks}
                COMMAND ${CMAKE_COMMAND} -DMPIEXEC=${VRQUAD_MPIEXEC} -DRANKS=${ranks} -DVRQUAD=$<TARGET_FILE:vrquad>
-                       "-DFLAGS=${_reproduce_flags},table1,refinement,vtk,shading" -DSKIPPED=table1,refinement,vtk,shading
+                       "-DFLAGS=${_reproduce_flags},table1,refinement,vtk,shading,tets" -DSKIPPED=table1,refinement,vtk,shading,tets
                        -DOUT=${PROJECT_BINARY_DIR}/test-results/reproduce_mpi_${ranks}
                        -DREFERENCE=${PROJECT_BINARY_DIR}/test-results/reproduce -DPYTHON=${VRQUAD_PYTHON}
                        -DCOMPARE=${CMAKE_CURRENT_SOURCE_DIR}/studies/compare_runs.py
