@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <iostream>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 #include <vrquad/raycast/cast/render.hpp>
@@ -14,6 +15,7 @@
 #include <vrquad/raycast/io/scene_file.hpp>
 
 #include "mutations/catalogue.hpp"
+#include "support/mesh_scene.hpp"
 #include "support/verdict.hpp"
 
 namespace vrquad::studies {
@@ -86,10 +88,15 @@ int run_render(const RenderCommand& o) {
   if (ext != ".exr" && ext != ".png" && ext != ".raw")
     throw std::invalid_argument("-o: the output must be an .exr, .png (16-bit) or .raw (float32) file, got " +
                                 o.output.string());
-  Scene scene = load_scene(o.scene);
+  const bool mesh = is_mesh_scene(o.scene);
+  if (mesh && !o.defect.empty()) throw std::invalid_argument("--defect: the defects are a grid caster's; " + o.scene.string() + " is a mesh");
+  std::optional<MeshScene> mesh_scene;
+  if (mesh) mesh_scene = load_mesh_scene(o.scene);
+  Scene scene = mesh ? mesh_scene->settings : load_scene(o.scene);
   if (o.threads) scene.threads = o.threads;
+  if (mesh) mesh_scene->settings.threads = scene.threads;
   const auto t0 = std::chrono::steady_clock::now();
-  const Image image = o.defect.empty() ? render(scene) : mutations::defect(o.defect).render(scene);
+  const Image image = mesh ? render_mesh_scene(*mesh_scene) : o.defect.empty() ? render(scene) : mutations::defect(o.defect).render(scene);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!o.output.parent_path().empty()) fs::create_directories(o.output.parent_path());
   std::string wrote = o.output.string();

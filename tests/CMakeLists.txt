@@ -81,6 +81,15 @@ if(VRQUAD_BUILD_STUDIES)
   # Usage errors exit with status 2, exactly.
   add_test(NAME cli_usage_status COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad>
            -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/usage_status.cmake)
+  # Scenes that name a .vtu mesh (read by VTK's reader, python3-vtk9): the example renders, and
+  # bad meshes exit 2 naming the defect (issue 33).
+  if(EXISTS /usr/lib/python3/dist-packages/vtkmodules)
+    add_test(NAME cli_render_mesh COMMAND vrquad render ${PROJECT_SOURCE_DIR}/studies/scenes/tets.json
+                                          -o ${CMAKE_CURRENT_BINARY_DIR}/mesh_render/tets.exr)
+    add_test(NAME cli_bad_meshes COMMAND ${CMAKE_COMMAND} -DVRQUAD=$<TARGET_FILE:vrquad>
+             -DMESHES=${CMAKE_CURRENT_SOURCE_DIR}/studies/meshes -DOUT=${CMAKE_CURRENT_BINARY_DIR}/bad_meshes
+             -P ${CMAKE_CURRENT_SOURCE_DIR}/studies/bad_meshes.cmake)
+  endif()
 endif()
 
 if(VRQUAD_BUILD_STUDIES)

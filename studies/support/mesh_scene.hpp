@@ -1,0 +1,32 @@
+#pragma once
+// Scenes whose field is a tetrahedral mesh in a .vtu file (issue 33):
+//   "field": {"type": "tetrahedra", "file": "mesh.vtu", "array": "NAME", "rule": "exact"}
+// `file` relative to the scene file, `array` a point-data array, `rule` the segment rule
+// (quadrature/segment.hpp): "exact" (default), "homogeneous", or "marched" (the scene's "rules",
+// riemann or trapezoid paired with itself with exp, at its "step"). The scene's box is the mesh's
+// bounds unless it gives one. The mesh is read by VTK's own XML reader (studies/adapters/read_vtu.py,
+// needs python3-vtk9), cells other than tetrahedra cut into tetrahedra there, and checked by
+// Tetrahedra: a bad mesh (inverted or degenerate tetrahedra, non-manifold faces, indices out of
+// range, values not finite) is a std::invalid_argument naming the defect, exit status 2.
+// One colour channel: R's colour function (G and B must be the same function).
+#include <filesystem>
+#include <string>
+
+#include <vrquad/raycast/problem/image.hpp>
+#include <vrquad/raycast/problem/scene.hpp>
+#include <vrquad/raycast/problem/tetrahedra.hpp>
+
+namespace vrquad::studies {
+
+struct MeshScene {
+  Scene settings;  // everything but the field, which is the mesh
+  Tetrahedra mesh;
+  std::string rule;
+};
+
+// Whether the scene file's field is {"type": "tetrahedra", ...}.
+bool is_mesh_scene(const std::filesystem::path& scene_file);
+MeshScene load_mesh_scene(const std::filesystem::path& scene_file, const std::string& python = "/usr/bin/python3");
+Image render_mesh_scene(const MeshScene& scene);
+
+}  // namespace vrquad::studies

@@ -1,0 +1,25 @@
+# vrquad render on scenes whose .vtu mesh is bad (tests/studies/meshes/, read by VTK's reader):
+# each exits 2 and names its defect. Run as cmake -DVRQUAD=... -DMESHES=... -DOUT=... -P bad_meshes.cmake.
+file(MAKE_DIRECTORY ${OUT})
+foreach(case "inverted=is inverted" "degenerate=is degenerate" "not_finite=the value at point 2 is not finite"
+             "index_out_of_range=names point 7 of 4" "non_manifold=held by 3 tetrahedra"
+             "no_such_file=no such file" "no_such_array=has no point array 'nosuch'")
+  string(REPLACE "=" ";" parts "${case}")
+  list(GET parts 0 name)
+  list(GET parts 1 expected)
+  set(mesh ${MESHES}/${name}.vtu)
+  set(array s)
+  if(name STREQUAL "no_such_array")
+    set(mesh ${MESHES}/inverted.vtu)
+    set(array nosuch)
+  endif()
+  file(WRITE ${OUT}/${name}.json "{\"field\": {\"type\": \"tetrahedra\", \"file\": \"${mesh}\", \"array\": \"${array}\"}}\n")
+  execute_process(COMMAND ${VRQUAD} render ${OUT}/${name}.json -o ${OUT}/${name}.exr RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+  if(NOT rc EQUAL 2)
+    message(FATAL_ERROR "${name}: vrquad render exited with ${rc}, expected 2:\n${err}")
+  endif()
+  string(FIND "${err}" "${expected}" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "${name}: the message does not say '${expected}':\n${err}")
+  endif()
+endforeach()
