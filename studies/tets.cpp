@@ -33,7 +33,7 @@
 //          I err by O(h^2). That is a bound, so k >= 2 is expected: along a ray the interpolation
 //          error is integrated, and where mirrored cells err with opposite signs (five5 mirrors
 //          its pattern cell by cell) the integral cancels to a higher order (five5 was seen at
-//          2.7 to 2.9 over 2^3 .. 8^3 cells, kuhn6, the same pattern in every cell, at 2.0).
+//          2.5 to 2.7, kuhn6, the same pattern in every cell, at 2.1 to 2.2).
 //   pixel  the Exact rule (no step error) at 16^2 .. 128^2 pixels (64^2 with --quick) against the known solution at the
 //          pixels' corners (verify.hpp, eqs. 31-35): k = 1 for a Lipschitz image.
 // A row passes when its fitted order (eq. 39, least squares over every level) is within 0.1 of
@@ -78,6 +78,7 @@
 
 #include <vrquad/raycast/external/external.hpp>
 #include <vrquad/raycast/external/process.hpp>
+#include <vrquad/raycast/verify/verify.hpp>
 
 #include "support/output.hpp"
 
@@ -141,32 +142,16 @@ struct Run {
   bool pass = false;
 };
 
-double max_error(const Image& a, const Image& b) {
-  double e = 0;
-  for (std::size_t j = 0; j < a.height; ++j)
-    for (std::size_t i = 0; i < a.width; ++i) e = std::max(e, std::abs(a.at(i, j, 0) - b.at(i, j, 0)));
-  return e;
-}
+double max_error(const Image& a, const Image& b) { return max_difference(a, b, false); }
 double mean_error(const Image& a, const Image& b) {
   double e = 0;
   for (std::size_t j = 0; j < a.height; ++j)
     for (std::size_t i = 0; i < a.width; ++i) e += std::abs(a.at(i, j, 0) - b.at(i, j, 0));
   return e / double(a.width * a.height);
 }
-// Pixel refinement's error: each pixel's value against the truth at its four corners.
-double corner_error(const Image& image, const std::vector<double>& corners) {
-  double e = 0;
-  const std::size_t w = image.width;
-  for (std::size_t j = 0; j < image.height; ++j)
-    for (std::size_t i = 0; i < w; ++i)
-      for (const std::size_t k : {j * (w + 1) + i, j * (w + 1) + i + 1, (j + 1) * (w + 1) + i, (j + 1) * (w + 1) + i + 1})
-        e = std::max(e, std::abs(image.at(i, j, 0) - corners[k]));
-  return e;
-}
-
 // Which point of each pixel an image's rays pass: its error against the truth at the centre and
 // at each corner (the same corner in every pixel), the best named.
-std::string ray_points(const Image& image, const Image& centres, const std::vector<double>& corners) {
+std::string ray_points(const Image& image, const Image& centres, const Image& corners) {
   const std::size_t w = image.width;
   const char* names[4] = {"top left", "top right", "bottom left", "bottom right"};
   double best = max_error(image, centres);
@@ -176,7 +161,7 @@ std::string ray_points(const Image& image, const Image& centres, const std::vect
     double e = 0;
     for (std::size_t j = 0; j < image.height; ++j)
       for (std::size_t i = 0; i < w; ++i)
-        e = std::max(e, std::abs(image.at(i, j, 0) - corners[(j + (k >> 1)) * (w + 1) + i + (k & 1)]));
+        e = std::max(e, std::abs(image.at(i, j, 0) - corners.at(i + (k & 1), j + (k >> 1), 0)));
     all += std::string(", ") + names[k] + " " + num(e, 2);
     if (e < best) best = e, where = std::string(names[k]) + " corners";
   }
@@ -320,7 +305,7 @@ int run_tets(const TetsOptions& o) {
       for (std::size_t w = 16; w <= (o.quick ? 64u : 128u); w *= 2) {
         pixel.r.push_back(camera.half_pixel(w));
         pixel.error.push_back(corner_error(render_mesh(mesh, transfer, camera, w, w, Exact{}, o.threads),
-                                           exact_mesh_corners(mesh, tau, color, camera, w, w, o.threads)));
+                                           exact_mesh_corners(mesh, tau, color, camera, w, w, o.threads), false));
         pixel.tets.push_back(mesh.tets().size()), pixel.width.push_back(w);
       }
       add(std::move(pixel));
@@ -367,8 +352,8 @@ int run_tets(const TetsOptions& o) {
     row.renderer = "vtk " + m, row.role = "subject";
     Tetrahedra level = mesh_of(mesh_kinds[0], 2, 33);
     const Image truth = exact_mesh_image(level, tau, color, camera, width, width, 1);
-    const std::vector<double> corners = exact_mesh_corners(level, tau, color, camera, width, width, 1);
-    if (row.expected == 0) row.floor = 1.0 / 255 + corner_error(truth, corners);
+    const Image corners = exact_mesh_corners(level, tau, color, camera, width, width, 1);
+    if (row.expected == 0) row.floor = 1.0 / 255 + corner_error(truth, corners, false);
     const MeshRenderer render = external_mesh_renderer(
         {command, o.out / "levels" / (m + (label.empty() ? "" : "_nodes") + "_" + to_string(p)), ImageFormat::raw, o.timeout});
     Image last;

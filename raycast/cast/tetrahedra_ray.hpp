@@ -4,6 +4,7 @@
 // Homogeneous, Exact, Marched<Inner, Outer, Trans>) and composited front to back. Lengths are
 // arc lengths: the direction is scaled to unit length first.
 #include <algorithm>
+#include <utility>
 #include <vector>
 
 #include <vrquad/quadrature/segment.hpp>
@@ -19,9 +20,9 @@ namespace vrquad {
 // One channel's transfer functions as a segment rule sees them, with the kinks of both.
 class MeshTransfer {
  public:
-  MeshTransfer(const TransferFunction& tau, const TransferFunction& color) : tau_(tau), color_(color) {
-    breakpoints_ = tau.breakpoints();
-    for (const double x : color.breakpoints()) breakpoints_.push_back(x);
+  MeshTransfer(TransferFunction tau, TransferFunction color) : tau_(std::move(tau)), color_(std::move(color)) {
+    breakpoints_ = tau_.breakpoints();
+    for (const double x : color_.breakpoints()) breakpoints_.push_back(x);
     std::sort(breakpoints_.begin(), breakpoints_.end());
     breakpoints_.erase(std::unique(breakpoints_.begin(), breakpoints_.end()), breakpoints_.end());
   }
@@ -30,8 +31,7 @@ class MeshTransfer {
   const std::vector<double>& breakpoints() const { return breakpoints_; }
 
  private:
-  const TransferFunction& tau_;
-  const TransferFunction& color_;
+  TransferFunction tau_, color_;
   std::vector<double> breakpoints_;
 };
 

@@ -152,17 +152,15 @@ Image exact_mesh_image(const Tetrahedra& mesh, const TransferFunction& tau, cons
   });
 }
 
-std::vector<double> exact_mesh_corners(const Tetrahedra& mesh, const TransferFunction& tau, const TransferFunction& color,
-                                       const Camera& camera, std::size_t width, std::size_t height, unsigned threads) {
+Image exact_mesh_corners(const Tetrahedra& mesh, const TransferFunction& tau, const TransferFunction& color, const Camera& camera,
+                         std::size_t width, std::size_t height, unsigned threads) {
   camera.validate();
-  std::vector<double> out((width + 1) * (height + 1));
-  const detail::Long du = (detail::Long(camera.u_hi) - camera.u_lo) / width, dv = (detail::Long(camera.v_hi) - camera.v_lo) / height;
-  parallel_for(height + 1, threads, [&](std::size_t j) {
-    for (std::size_t i = 0; i <= width; ++i)
-      out[j * (width + 1) + i] =
-          exact_mesh_ray(mesh, tau, color, detail::reference_ray(camera, camera.u_lo + i * du, camera.v_hi - j * dv)).intensity;
+  using L = detail::Long;
+  const L du = (L(camera.u_hi) - camera.u_lo) / L(width), dv = (L(camera.v_hi) - camera.v_lo) / L(height);
+  return for_each_pixel(width + 1, height + 1, threads, [&](std::size_t i, std::size_t j) {
+    const MeshRayValue v = exact_mesh_ray(mesh, tau, color, detail::reference_ray(camera, camera.u_lo + L(i) * du, camera.v_hi - L(j) * dv));
+    return Rgba{v.intensity, v.intensity, v.intensity, -std::expm1(-v.optical_depth)};
   });
-  return out;
 }
 
 }  // namespace vrquad

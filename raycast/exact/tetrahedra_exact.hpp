@@ -53,9 +53,9 @@ MeshRayValue exact_mesh_ray(const Tetrahedra& mesh, const TransferFunction& tau,
 Image exact_mesh_image(const Tetrahedra& mesh, const TransferFunction& tau, const TransferFunction& color, const Camera& camera,
                        std::size_t width, std::size_t height, unsigned threads = 0);
 
-// The exact I at the pixels' corners, (width + 1) x (height + 1) values, corner (i, j) at
-// k = j (width + 1) + i, at u = u_lo + i du, v = v_hi - j dv: pixel refinement's truth (verify.hpp).
-std::vector<double> exact_mesh_corners(const Tetrahedra& mesh, const TransferFunction& tau, const TransferFunction& color,
-                                       const Camera& camera, std::size_t width, std::size_t height, unsigned threads = 0);
+// The exact values at the pixels' corners, a (width + 1) x (height + 1) image, corner (i, j) at
+// u = u_lo + i du, v = v_hi - j dv: pixel refinement's truth (verify.hpp, corner_error).
+Image exact_mesh_corners(const Tetrahedra& mesh, const TransferFunction& tau, const TransferFunction& color, const Camera& camera,
+                         std::size_t width, std::size_t height, unsigned threads = 0);
 
 }  // namespace vrquad

@@ -5,7 +5,7 @@
 // Writing is ASCII: Points (Float64, 17 significant digits, so a point reads back to the bit),
 // Cells of type VTK_TETRA (10) with connectivity and offsets (Int64), in VTK's point order (which
 // Tetrahedra keeps), and the values as one Float64 point-data array. Reading goes through VTK's
-// own reader (not here yet: issue 33).
+// own reader, in a Python process (studies/adapters/read_vtu.py; studies/support/mesh_scene.hpp).
 #include <filesystem>
 #include <string>
 

@@ -24,6 +24,18 @@ Refine parse_refine(const std::string& s) {
   throw std::invalid_argument("vrquad::parse_refine: expected step, grid or pixel, got '" + s + "'");
 }
 
+double corner_error(const Image& image, const Image& corners, bool all_channels) {
+  if (corners.width != image.width + 1 || corners.height != image.height + 1)
+    throw std::invalid_argument("vrquad::corner_error: the corners must be (width + 1) x (height + 1)");
+  double m = 0;
+  for (std::size_t j = 0; j < image.height; ++j)
+    for (std::size_t i = 0; i < image.width; ++i)
+      for (int c = 0; c < (all_channels ? 4 : 1); ++c)
+        for (std::size_t cj = j; cj <= j + 1; ++cj)
+          for (std::size_t ci = i; ci <= i + 1; ++ci) m = std::max(m, std::abs(corners.at(ci, cj, c) - image.at(i, j, c)));
+  return m;
+}
+
 double max_difference(const Image& a, const Image& b, bool all_channels) {
   if (a.width != b.width || a.height != b.height) throw std::invalid_argument("max_difference: image sizes differ");
   double m = 0;
@@ -62,13 +74,7 @@ double pixel_error_known(const Scene& s, const Image& image, bool all_channels) 
     return exact_ray(s, detail::reference_ray(cam, L(cam.u_lo) + L(i) * (L(cam.u_hi) - L(cam.u_lo)) / L(s.width),
                                               L(cam.v_hi) - L(j) * (L(cam.v_hi) - L(cam.v_lo)) / L(s.height)));
   });
-  double m = 0;
-  for (std::size_t j = 0; j < s.height; ++j)
-    for (std::size_t i = 0; i < s.width; ++i)
-      for (int c = 0; c < (all_channels ? 4 : 1); ++c)
-        for (std::size_t cj = j; cj <= j + 1; ++cj)
-          for (std::size_t ci = i; ci <= i + 1; ++ci) m = std::max(m, std::abs(corners.at(ci, cj, c) - image.at(i, j, c)));
-  return m;
+  return corner_error(image, corners, all_channels);
 }
 
 // Eq. (46) for pixel refinement: each coarse pixel against the 2 x 2 fine pixels it covers.

@@ -138,5 +138,9 @@ VerifyResult verify(const Scene& scene, const VerifyOptions& options, const Rend
 
 // max over pixels (and the checked channels) of |a - b|; images of equal size.
 double max_difference(const Image& a, const Image& b, bool all_channels);
+// Eq. (38) for pixel refinement: max over pixels (and the checked channels) of |image - F| at the
+// pixel's four corners, `corners` the truth at the (width + 1) x (height + 1) corner points,
+// corner (i, j) at u = u_lo + i du, v = v_hi - j dv.
+double corner_error(const Image& image, const Image& corners, bool all_channels);
 
 }  // namespace vrquad

@@ -5,9 +5,9 @@
 
 Writes OUTDIR/points.f64 (x y z per point), OUTDIR/tets.i64 (four point indices per tetrahedron,
 VTK's order), OUTDIR/values.f64 (the point array ARRAY) as little-endian raw arrays, and
-OUTDIR/mesh.json with the counts and what was done. Cells other than tetrahedra are cut into
-tetrahedra first (vtkDataSetTriangleFilter, as VTK's unstructured ray caster asks); 2-D cells
-are refused. The mesh is not checked here: vrquad's Tetrahedra refuses inverted, degenerate and
+OUTDIR/mesh.json with the counts and what was done. 3-D cells other than tetrahedra are cut into
+tetrahedra first (vtkDataSetTriangleFilter, as VTK's unstructured ray caster asks); a mesh with
+0-, 1- or 2-D cells is refused (the filter would drop them without a word). The mesh is not checked here: vrquad's Tetrahedra refuses inverted, degenerate and
 non-manifold ones, naming them. Exit 2 with "read_vtu: refused: REASON" on stderr for a file
 VTK cannot read or an array it lacks.
 """
@@ -38,6 +38,11 @@ def main():
         refuse(f"{path} has no point array {array!r} (its point arrays: {names})")
     if values.GetNumberOfComponents() != 1: refuse(f"the point array {array!r} has {values.GetNumberOfComponents()} components, not 1")
     types = {grid.GetCellType(i) for i in range(grid.GetNumberOfCells())}
+    from vtkmodules.vtkCommonDataModel import vtkGenericCell
+    cell = vtkGenericCell()
+    def dimension(t): cell.SetCellType(t); return cell.GetCellDimension()  # noqa: E306
+    flat = sorted(t for t in types if dimension(t) < 3)
+    if flat: refuse(f"{path} holds cells of fewer than 3 dimensions (VTK cell types {flat}): a volume mesh has 3-D cells only")
     triangulated = False
     if types - {10}:
         from vtkmodules.vtkFiltersGeneral import vtkDataSetTriangleFilter

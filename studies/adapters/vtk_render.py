@@ -58,6 +58,14 @@ def check_scene(sc, jitters=False, centering="node"):
     known = {"field", "box", "tau", "color", "camera", "image", "step", "rules", "compositing", "effects", "shading",
              "exact_rays", "seed", "threads"}
     if set(sc) - known: raise Refusal(f"scene keys this adapter does not know: {sorted(set(sc) - known)}")
+    lo, hi, cam, W, H = vtk_view(sc)
+    d = float(sc.get("step", 0.01))
+    if not d > 0: raise Refusal("step must be > 0")
+    return lo, hi, cam, W, H, d
+
+
+def vtk_view(sc):
+    """The box, the camera (defaults filled in), W and H, refusing what a VTK camera cannot be."""
     box = sc.get("box", {})
     lo, hi = np.array(box.get("lo", [0, 0, 0]), float), np.array(box.get("hi", [1, 1, 1]), float)
     cam = {"projection": "parallel", "center": [0, 0, 0], "right": [1, 0, 0], "up": [0, 1, 0],
@@ -69,9 +77,7 @@ def check_scene(sc, jitters=False, centering="node"):
         raise Refusal("non-square pixels: VTK's projection has one scale for both axes")
     if cam["projection"] == "perspective" and (abs(ulo + uhi) > 1e-9 or abs(vlo + vhi) > 1e-9):
         raise Refusal("off-centre perspective window: VTK's view angle frustum is centred on the view axis")
-    d = float(sc.get("step", 0.01))
-    if not d > 0: raise Refusal("step must be > 0")
-    return lo, hi, cam, W, H, d
+    return lo, hi, cam, W, H
 
 
 def tables(sc, vol, d):

@@ -29,7 +29,7 @@ if __name__ == "__main__":
 import numpy as np  # noqa: E402
 from shared_process import served  # noqa: E402
 from protocol import Refusal, adapter_parser, colors, load_scene, run_adapter, tf_eval, tf_nodes, write_raw  # noqa: E402
-from vtk_render import VtkFailure, apply_camera, camera_setup, read_gpu  # noqa: E402  (the grid adapter's camera and read-back)
+from vtk_render import VtkFailure, apply_camera, camera_setup, read_gpu, vtk_view  # noqa: E402  (the grid adapter's camera and read-back)
 
 INTEGRATORS = {"homogeneous": "vtkUnstructuredGridHomogeneousRayIntegrator", "linear": "vtkUnstructuredGridLinearRayIntegrator",
                "partial": "vtkUnstructuredGridPartialPreIntegration", "preintegration": "vtkUnstructuredGridPreIntegration"}
@@ -44,17 +44,7 @@ def check_scene(sc):
     if any(eff.get(k) for k in ("early_termination", "quantize_bits", "jitter_start")):
         raise Refusal("effects are not modelled by VTK's unstructured mappers")
     if sc.get("shading") is not None: raise Refusal("shading: VTK's unstructured mappers do not shade")
-    box = sc.get("box", {})
-    lo, hi = np.array(box.get("lo", [0, 0, 0]), float), np.array(box.get("hi", [1, 1, 1]), float)
-    cam = {"projection": "parallel", "center": [0, 0, 0], "right": [1, 0, 0], "up": [0, 1, 0],
-           "forward": [0, 0, 1], "window": [0, 1, 0, 1], "focal": 1.0}
-    cam.update(sc.get("camera", {}))
-    W = int(sc["image"]["width"]); H = int(sc["image"].get("height", W))
-    ulo, uhi, vlo, vhi = cam["window"]
-    if abs((uhi - ulo) / W - (vhi - vlo) / H) > 1e-9 * (vhi - vlo) / H:
-        raise Refusal("non-square pixels: VTK's projection has one scale for both axes")
-    if cam["projection"] == "perspective" and (abs(ulo + uhi) > 1e-9 or abs(vlo + vhi) > 1e-9):
-        raise Refusal("off-centre perspective window: VTK's view angle frustum is centred on the view axis")
+    lo, hi, cam, W, H = vtk_view(sc)
     return field, lo, hi, cam, W, H
 
 

@@ -4,6 +4,8 @@
 #include <fstream>
 #include <iterator>
 #include <stdexcept>
+#include <stdlib.h>
+#include <system_error>
 #include <unistd.h>
 
 #include <nlohmann/json.hpp>
@@ -55,29 +57,40 @@ MeshScene load_mesh_scene(const fs::path& scene_file, const std::string& python)
     if (key != "type" && key != "file" && key != "array" && key != "rule") throw std::invalid_argument(where + key + ": unknown key");
   if (!field.contains("file") || !field["file"].is_string()) throw std::invalid_argument(where + "file: expected the .vtu's path");
   if (!field.contains("array") || !field["array"].is_string()) throw std::invalid_argument(where + "array: expected a point array's name");
+  if (field.contains("rule") && !field["rule"].is_string()) throw std::invalid_argument(where + "rule: expected a name");
   const std::string rule = field.value("rule", "exact");
   if (rule != "exact" && rule != "homogeneous" && rule != "marched")
     throw std::invalid_argument(where + "rule: unknown segment rule '" + rule + "' (known: exact, homogeneous, marched)");
   const fs::path vtu = scene_file.parent_path() / field["file"].get<std::string>();
 
-  // VTK's reader, in a process of its own.
-  const fs::path dir = fs::temp_directory_path() / ("vrquad-vtu-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  // VTK's reader, in a process of its own, writing into a directory of this call's own.
+  std::string pattern = (fs::temp_directory_path() / "vrquad-vtu-XXXXXX").string();
+  if (!::mkdtemp(pattern.data())) throw std::runtime_error("cannot make a temporary directory under " + fs::temp_directory_path().string());
+  const fs::path dir = pattern;
+  struct Remove {
+    fs::path dir;
+    ~Remove() {
+      std::error_code ignored;
+      fs::remove_all(dir, ignored);
+    }
+  } remove{dir};
   const auto r = run_process({python, default_adapter("read_vtu.py").string(), vtu.string(), field["array"].get<std::string>(), dir.string()},
                              dir / "out.txt", dir / "err.txt", 600);
   const std::string err = file_tail(dir / "err.txt");
-  if (r.status != 0) {
-    fs::remove_all(dir);
-    if (r.status == 2) throw std::invalid_argument(where + err);
-    throw std::runtime_error(where + "reading " + vtu.string() + " with VTK failed (needs " + python +
-                             " with python3-vtk9; `bash .ci/setup vtk` installs it):\n" + err);
-  }
-  const nlohmann::json counts = read_json(dir / "mesh.json");
+  // Exit 2 with "refused" is the script's verdict on the file; python3 exits 2 on a usage error too.
+  if (r.status == 2 && err.find("read_vtu: refused") != std::string::npos) throw std::invalid_argument(where + err);
+  if (r.timed_out || r.status != 0)
+    throw std::runtime_error(where + "reading " + vtu.string() + " with VTK " +
+                             (r.timed_out ? "ran past 600 s" : "failed (exit " + std::to_string(r.status) + ")") + "; it needs " + python +
+                             " with python3-vtk9 (`bash .ci/setup vtk` installs it):\n" + err);
+  std::ifstream counts_file(dir / "mesh.json");
+  const nlohmann::json counts = nlohmann::json::parse(counts_file, nullptr, false);
+  if (!counts.is_object() || !counts.contains("points") || !counts.contains("tets"))
+    throw std::runtime_error(where + "read_vtu.py wrote no readable mesh.json for " + vtu.string());
   const std::size_t np = counts.at("points"), nt = counts.at("tets");
   const auto xyz = read_raw<double>(dir / "points.f64", 3 * np);
   const auto ids = read_raw<std::int64_t>(dir / "tets.i64", 4 * nt);
   std::vector<double> values = read_raw<double>(dir / "values.f64", np);
-  fs::remove_all(dir);
   std::vector<Vec3> points(np);
   for (std::size_t p = 0; p < np; ++p) points[p] = Vec3(xyz[3 * p], xyz[3 * p + 1], xyz[3 * p + 2]);
   std::vector<Tetrahedra::Tet> tets(nt);
@@ -98,12 +111,20 @@ MeshScene load_mesh_scene(const fs::path& scene_file, const std::string& python)
                 }(),
                 rule};
   // The rest of the scene as any scene's, the field replaced by a placeholder, the box the mesh's bounds unless given.
+  // What a mesh scene does not do yet is refused, not ignored.
+  for (const char* key : {"box", "shading", "effects", "exact_rays", "precision", "compositing"})
+    if (j.contains(key))
+      throw std::invalid_argument(scene_file.string() + ": " + key + ": not for a mesh scene (its volume is the mesh, cast front to back by " +
+                                  "a segment rule, unshaded, in double, without effects)");
+  if (j.contains("rules") && rule != "marched")
+    throw std::invalid_argument(scene_file.string() + ": rules: only a \"marched\" mesh scene has step rules");
   j["field"] = {{"type", "xyz"}};
-  if (!j.contains("box")) {
-    const Box b = out.mesh.bounds();
-    j["box"] = {{"lo", {b.lo.x(), b.lo.y(), b.lo.z()}}, {"hi", {b.hi.x(), b.hi.y(), b.hi.z()}}};
+  try {
+    out.settings = scene_from_json(j, scene_file.parent_path());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(scene_file.string() + ": " + e.what());
   }
-  out.settings = scene_from_json(j, scene_file.parent_path());
+  out.settings.box = out.mesh.bounds();
   const auto& c = out.settings.color;
   if (!(c[0] == c[1]) || !(c[0] == c[2]))
     throw std::invalid_argument(scene_file.string() + ": color: a mesh is rendered in one channel, R's; give G and B the same function");

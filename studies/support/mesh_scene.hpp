@@ -3,8 +3,9 @@
 //   "field": {"type": "tetrahedra", "file": "mesh.vtu", "array": "NAME", "rule": "exact"}
 // `file` relative to the scene file, `array` a point-data array, `rule` the segment rule
 // (quadrature/segment.hpp): "exact" (default), "homogeneous", or "marched" (the scene's "rules",
-// riemann or trapezoid paired with itself with exp, at its "step"). The scene's box is the mesh's
-// bounds unless it gives one. The mesh is read by VTK's own XML reader (studies/adapters/read_vtu.py,
+// riemann or trapezoid paired with itself with exp, at its "step"). The volume is the mesh: its box
+// is the mesh's bounds, and a scene that gives a box, shading, effects, exact rays, float precision
+// or back-to-front compositing is refused (not there yet). The mesh is read by VTK's own XML reader (studies/adapters/read_vtu.py,
 // needs python3-vtk9), cells other than tetrahedra cut into tetrahedra there, and checked by
 // Tetrahedra: a bad mesh (inverted or degenerate tetrahedra, non-manifold faces, indices out of
 // range, values not finite) is a std::invalid_argument naming the defect, exit status 2.

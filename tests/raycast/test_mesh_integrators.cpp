@@ -118,9 +118,12 @@ TEST_CASE("The walk's pieces are the clipped tetrahedra's", "[raycast][tetrahedr
 }
 
 TEST_CASE("The exact segment rule meets the known solution to rounding", "[raycast][tetrahedra]") {
-  // Per piece the rule errs by a few eps (Gauss-Legendre sums and an exp) and the reference by its
-  // Gauss-Kronrod tolerance 1e-15; some 40 pieces a ray and I <= 1: 1e-12 bounds both with room,
-  // and is 1e-9 of the homogeneous rule's error on this mesh.
+  // Per piece the rule errs by a few eps (Gauss-Legendre sums and an exp). The reference is closed
+  // form but for one integral of e^{-quadratic} per part with C affine, by Gauss-Kronrod: asked for
+  // a relative 1e-12 (tetrahedra_exact.cpp, for exact.hpp's reason), its 31 points are at eps
+  // already on these parts of optical depth < 2 (the integrand is entire; the Kronrod rule is
+  // exact for polynomials of degree 46). Some 40 parts a ray and I <= 1: 1e-12 bounds the sum of
+  // both with room, and is 1e-9 of the homogeneous rule's error on this mesh.
   for (const int per_cell : {5, 6}) {
     const Tetrahedra mesh = Tetrahedra::box(smooth, unit, {3, 3, 3}, per_cell, 0.2, 5);
     for (const bool perspective : {false, true}) {
