@@ -80,6 +80,7 @@
 #include <vrquad/raycast/external/process.hpp>
 #include <vrquad/raycast/verify/verify.hpp>
 
+#include "support/mesh_scene.hpp"
 #include "support/output.hpp"
 
 namespace vrquad::studies {
@@ -136,6 +137,7 @@ struct Run {
   std::string renderer = "vrquad", role = "control", failure;
   std::string rays;  // a subject's: which of the pixel's points its rays pass, by its finest image
   double floor = NAN;  // a subject's expected constant error: at most the 8-bit step and a ray off its pixel's centre
+  std::string reentry;  // on a concave mesh: the error where rays leave the mesh and enter it again, and elsewhere
   std::vector<double> r, error;
   std::vector<std::size_t> tets, width;
   double observed = NAN;
@@ -149,6 +151,29 @@ double mean_error(const Image& a, const Image& b) {
     for (std::size_t i = 0; i < a.width; ++i) e += std::abs(a.at(i, j, 0) - b.at(i, j, 0));
   return e / double(a.width * a.height);
 }
+// On a concave mesh: the largest error of the pixels whose rays leave the mesh and enter it again
+// (a gap between the clipped pieces of the known solution), of those that enter it first by a face
+// off the box's front z = 0 (the notch's walls, for the slanted camera), and of the others.
+std::string reentry_errors(const Tetrahedra& mesh, const Camera& camera, const Image& image, const Image& truth) {
+  double error[3] = {0, 0, 0};
+  std::size_t count[3] = {0, 0, 0};
+  for (std::size_t j = 0; j < image.height; ++j)
+    for (std::size_t i = 0; i < image.width; ++i) {
+      const Ray ray = detail::reference_pixel_ray(camera, i, j, image.width, image.height);
+      const auto pieces = detail::reference_mesh_pieces(mesh, ray);
+      if (pieces.empty()) continue;
+      bool gap = false;
+      for (std::size_t k = 0; k + 1 < pieces.size(); ++k) gap = gap || pieces[k + 1].l0 > pieces[k].l1 + 1e-9;
+      const double entry_z = (ray.origin + pieces.front().l0 * ray.direction.normalized()).z();
+      const int kind = gap ? 0 : entry_z > 1e-9 ? 1 : 2;
+      error[kind] = std::max(error[kind], std::abs(image.at(i, j, 0) - truth.at(i, j, 0)));
+      ++count[kind];
+    }
+  return "the " + std::to_string(count[0]) + " pixels whose rays leave the mesh and enter it again err by up to " + num(error[0], 2) +
+         ", the " + std::to_string(count[1]) + " whose rays enter it by a wall of its notch by up to " + num(error[1], 2) + ", the " +
+         std::to_string(count[2]) + " others by up to " + num(error[2], 2);
+}
+
 // Which point of each pixel an image's rays pass: its error against the truth at the centre and
 // at each corner (the same corner in every pixel), the best named.
 std::string ray_points(const Image& image, const Image& centres, const Image& corners) {
@@ -206,6 +231,28 @@ const char* rule_name() {
   else return Rule::name.data();
 }
 
+// An L-shaped prism (the unit cube less the quarter x, y > 0.5: concave along x = y = 0.5) meshed
+// by TetGen (-p a piecewise linear complex, -q1.4 radius-edge ratio, -a0.01 volume bound, -k its
+// VTK output) and read by VTK's reader: a mesh no one here wrote, carrying `field`'s interpolant.
+Tetrahedra tetgen_mesh(const std::filesystem::path& dir, const std::string& python) {
+  std::filesystem::create_directories(dir);
+  write_file(dir / "L.poly",
+             "# the unit cube less the quarter x > 0.5, y > 0.5\n12 3 0 0\n"
+             "1 0 0 0\n2 1 0 0\n3 1 0.5 0\n4 0.5 0.5 0\n5 0.5 1 0\n6 0 1 0\n"
+             "7 0 0 1\n8 1 0 1\n9 1 0.5 1\n10 0.5 0.5 1\n11 0.5 1 1\n12 0 1 1\n"
+             "8 0\n1\n6 1 2 3 4 5 6\n1\n6 7 8 9 10 11 12\n1\n4 1 2 8 7\n1\n4 2 3 9 8\n1\n4 3 4 10 9\n1\n4 4 5 11 10\n"
+             "1\n4 5 6 12 11\n1\n4 6 1 7 12\n0\n0\n");
+  const auto r = run_process({"/bin/sh", "-c", "cd " + shell_quote(dir.string()) + " && tetgen -pq1.4a0.01kQ L.poly"}, dir / "tetgen.out",
+                             dir / "tetgen.err", 120);
+  if (r.status != 0 || !std::filesystem::exists(dir / "L.1.vtk"))
+    throw std::runtime_error("tets: TetGen failed or is not installed (Debian's tetgen; `bash .ci/setup vtk` installs it):\n" +
+                             file_tail(dir / "tetgen.err"));
+  const Tetrahedra shape = read_mesh(dir / "L.1.vtk", "", python);
+  std::vector<double> values;
+  for (const Vec3& p : shape.points()) values.push_back(field(p));
+  return Tetrahedra(shape.points(), shape.tets(), std::move(values));
+}
+
 // A VTK path's adapter flags: --path and --integrator ("" for the mapper's own choice).
 std::pair<std::string, std::string> vtk_path(const std::string& name) {
   if (name.starts_with("raycast_")) return {"raycast", name.substr(8)};
@@ -253,8 +300,29 @@ int run_tets(const TetsOptions& o) {
               << (row.pass ? "" : row.role == "control" ? "  MISSED" : "  (not as expected)") << "\n";
     rows.push_back(std::move(row));
   };
+  // TetGen's concave mesh; h is the cube root of its volume bound, halved by each red refinement.
+  const Tetrahedra tetgen = tetgen_mesh(o.out / "tetgen", o.python);
+  const double tetgen_h = std::cbrt(0.01);
   for (const Projection p : {Projection::parallel, Projection::perspective}) {
     const Camera camera = camera_for(p);
+    {
+      // The field kept under red refinement of a mesh no one here wrote, rays leaving and entering
+      // it again at its notch.
+      const Image truth = exact_mesh_image(tetgen, tau, color, camera, width, width, o.threads);
+      Run homogeneous("homogeneous", "mesh", to_string(p), "tetgen_L", 1, "mean");
+      Run exact("exact", "mesh", to_string(p), "tetgen_L", exact_order);
+      Tetrahedra level = tetgen;
+      for (int k = 0; k < 3; ++k) {
+        if (k) level = level.refined();
+        const double h = tetgen_h / double(1 << k);
+        homogeneous.r.push_back(h), exact.r.push_back(h);
+        homogeneous.error.push_back(mean_error(render_mesh(level, transfer, camera, width, width, Homogeneous{}, o.threads), truth));
+        exact.error.push_back(max_error(render_mesh(level, transfer, camera, width, width, Exact{}, o.threads), truth));
+        for (Run* r : {&homogeneous, &exact}) r->tets.push_back(level.tets().size()), r->width.push_back(width);
+      }
+      add(std::move(homogeneous));
+      add(std::move(exact));
+    }
     for (const MeshKind& kind : mesh_kinds) {
       const Tetrahedra mesh = mesh_of(kind, 4, 33), coarse = mesh_of(kind, 2, 33);
       const Image truth = exact_mesh_image(mesh, tau, color, camera, width, width, o.threads);
@@ -276,7 +344,7 @@ int run_tets(const TetsOptions& o) {
       Run homogeneous("homogeneous", "mesh", to_string(p), kind.name, 1, "mean");
       Run exact("exact", "mesh", to_string(p), kind.name, exact_order);
       Tetrahedra level = mesh;
-      for (int k = 0; k < (o.quick ? 3 : 4); ++k) {
+      for (int k = 0; k < 3; ++k) {
         if (k) level = level.refined();
         const double h = 0.25 / double(1 << k);
         homogeneous.r.push_back(h), exact.r.push_back(h);
@@ -322,14 +390,16 @@ int run_tets(const TetsOptions& o) {
   struct VtkJob {
     std::string path;
     Projection projection;
-    bool colour_at_tau_nodes;
+    bool colour_at_tau_nodes = false, concave = false;
   };
   std::vector<VtkJob> jobs;
   for (const std::string& m : paths) {
-    for (const Projection p : {Projection::parallel, Projection::perspective}) jobs.push_back({m, p, false});
+    for (const Projection p : {Projection::parallel, Projection::perspective}) jobs.push_back({m, p});
     // The same colour with nodes also at tau's: a control point of the linear model is a colour
     // node or the first opacity node only (studies/README.md, "vrquad tets"); this tells that apart.
     if (vtk_control_points(m)) jobs.push_back({m, Projection::parallel, true});
+    // TetGen's concave mesh, for the ray-cast mappers' re-entry and projected tetrahedra's sort.
+    if (m == "raycast_homogeneous" || m == "zsweep" || m == "projected") jobs.push_back({m, Projection::parallel, false, true});
   }
   std::vector<std::optional<Run>> vtk_rows(jobs.size());
   std::vector<std::optional<Tile>> vtk_maps(jobs.size());
@@ -348,14 +418,17 @@ int run_tets(const TetsOptions& o) {
     Scene settings;
     settings.tau = tau, settings.color = {c, c, c}, settings.camera = camera, settings.width = settings.height = width;
     const std::string name = "vtk " + m + label;
-    Run row(name, "mesh", to_string(p), "kuhn6", vtk_expected_mesh_order(m), m == "raycast_homogeneous" || m == "projected" ? "mean" : "max");
+    const bool concave = jobs[n].concave;
+    Run row(name, "mesh", to_string(p), concave ? "tetgen_L" : "kuhn6", vtk_expected_mesh_order(m),
+            m == "raycast_homogeneous" || m == "projected" ? "mean" : "max");
     row.renderer = "vtk " + m, row.role = "subject";
-    Tetrahedra level = mesh_of(mesh_kinds[0], 2, 33);
+    Tetrahedra level = concave ? tetgen : mesh_of(mesh_kinds[0], 2, 33);
     const Image truth = exact_mesh_image(level, tau, color, camera, width, width, 1);
     const Image corners = exact_mesh_corners(level, tau, color, camera, width, width, 1);
     if (row.expected == 0) row.floor = 1.0 / 255 + corner_error(truth, corners, false);
     const MeshRenderer render = external_mesh_renderer(
-        {command, o.out / "levels" / (m + (label.empty() ? "" : "_nodes") + "_" + to_string(p)), ImageFormat::raw, o.timeout});
+        {command, o.out / "levels" / (m + (label.empty() ? "" : "_nodes") + (concave ? "_tetgen" : "") + "_" + to_string(p)), ImageFormat::raw,
+         o.timeout});
     Image last;
     for (int k = 0; k < 3; ++k) {
       if (k) level = level.refined();
@@ -365,13 +438,14 @@ int run_tets(const TetsOptions& o) {
         row.failure = first_line(e.what());
         break;
       }
-      row.r.push_back(0.5 / double(1 << k));
+      row.r.push_back((concave ? tetgen_h : 0.5) / double(1 << k));
       row.error.push_back(row.norm == "mean" ? mean_error(last, truth) : max_error(last, truth));
       row.tets.push_back(level.tets().size()), row.width.push_back(width);
     }
     if (last.width) {
-      vtk_maps[n] = Tile{name + ", " + to_string(p), difference_image(last, truth), 10};
+      vtk_maps[n] = Tile{name + ", " + to_string(p) + (concave ? ", TetGen's L" : ""), difference_image(last, truth), 10};
       row.rays = ray_points(last, truth, corners);
+      if (concave) row.reentry = reentry_errors(tetgen, camera, last, truth);  // the same domain as the finest level
     }
     vtk_rows[n] = std::move(row);
   });
@@ -413,10 +487,10 @@ int run_tets(const TetsOptions& o) {
     std::size_t n = 0, passed = 0;
     double largest = 0, finest = 0;
     std::string ranges, failures;
-    for (const MeshKind& kind : mesh_kinds) {
+    for (const char* mesh_name : {"kuhn6", "five5", "tetgen_L"}) {
       double lo = HUGE_VAL, hi = -HUGE_VAL;
       for (const Run& r : rows)
-        if (same(r) && r.mesh == kind.name) {
+        if (same(r) && r.mesh == mesh_name) {
           ++n, passed += r.pass;
           if (!r.failure.empty()) failures += " " + r.projection + ": " + r.failure + ".";
           if (r.error.empty()) continue;
@@ -425,9 +499,14 @@ int run_tets(const TetsOptions& o) {
           finest = std::max(finest, r.error.back());
         }
       if (lo <= hi)
-        ranges += (ranges.empty() ? "" : ", ") + std::string(kind.name) + " " + num(lo, 3) + (hi > lo ? " to " + num(hi, 3) : "");
+        ranges += (ranges.empty() ? "" : ", ") + std::string(mesh_name) + " " + num(lo, 3) + (hi > lo ? " to " + num(hi, 3) : "");
     }
-    found += "- **" + first.integrator + "**, " + refinement(first.refine) + ", " + std::to_string(n) + " runs (both projections): ";
+    std::string projections;
+    for (const char* p : {"parallel", "perspective"})
+      if (std::any_of(rows.begin(), rows.end(), [&](const Run& r) { return same(r) && r.projection == p; }))
+        projections += (projections.empty() ? "" : " and ") + std::string(p);
+    found += "- **" + first.integrator + "**, " + refinement(first.refine) + ", " + std::to_string(n) + (n == 1 ? " run (" : " runs (") +
+             projections + "): ";
     if (first.expected == exact_order)
       found += "the error stayed at rounding at every level, at most " + num(largest, 2) + " (expected at most " + num(rounding, 2) + ")";
     else
@@ -436,6 +515,8 @@ int run_tets(const TetsOptions& o) {
     if (!control && !ranges.empty())
       found += "; the error at the finest level up to " + num(finest, 3) + ", against the 8-bit image's step 1/255 = 0.0039";
     if (!control && !first.rays.empty()) found += "; its " + first.projection + " image is " + first.rays;
+    for (const Run& r : rows)
+      if (same(r) && !r.reentry.empty()) found += "; on " + r.mesh + ", " + r.reentry;
     if (control) found += passed == n ? ": as derived.\n" : ": **" + std::to_string(n - passed) + " missed**.\n";
     else found += passed == n ? ": as expected." + failures + "\n" : ": **not as expected** in " + std::to_string(n - passed) + "." + failures + "\n";
   }

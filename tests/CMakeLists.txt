@@ -287,6 +287,8 @@ if(VRQUAD_BUILD_STUDIES)
             "tets.csv=^vrquad,exact,mesh,parallel,five5,exact,exact,3,true,control,"
             "tets.csv=^vrquad,exact,mesh_sampled,perspective,kuhn6,>= 2,.*,true,control,"
             "tets.csv=^vrquad,exact,pixel,parallel,kuhn6,1,.*,true,control,"
+            "tets.csv=^vrquad,homogeneous,mesh,perspective,tetgen_L,1,.*,true,control,"
+            "tets.csv=^vtk projected,vtk projected,mesh,parallel,tetgen_L,1,"
             "tets.md=^## What we found" "tets.csv=^vtk raycast_linear,vtk raycast_linear,mesh,parallel,kuhn6,"
             "tets.csv=^vtk projected,vtk projected,mesh,perspective,kuhn6,1,[0-9.-]+,3,.*,subject,$"
       ABSENT "tets.csv=,false,control," "tets.csv=,subject,.")

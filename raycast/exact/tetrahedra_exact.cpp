@@ -54,8 +54,25 @@ std::vector<ReferencePiece> reference_mesh_pieces(const Tetrahedra& mesh, Ray ra
     std::uint32_t tet;
   };
   std::vector<Interval> found;
+  const Vec3 od = ray.origin, ud = ray.direction.normalized();
   for (std::uint32_t k = 0; k < mesh.tets().size(); ++k) {
     const auto& tet = mesh.tets()[k];
+    // A ray that misses the tetrahedron's bounding box, grown by 1e-9 of its size, misses it: the
+    // slab test first, in double, then the planes in long double.
+    Vec3 lo = mesh.points()[tet[0]], hi = lo;
+    for (int i = 1; i < 4; ++i) lo = lo.cwiseMin(mesh.points()[tet[i]]), hi = hi.cwiseMax(mesh.points()[tet[i]]);
+    const double grow = 1e-9 * ((hi - lo).maxCoeff() + 1);
+    double l_in = 0, l_out = HUGE_VAL;
+    for (int a = 0; a < 3 && l_in <= l_out; ++a) {
+      const double lo_a = lo[a] - grow, hi_a = hi[a] + grow;
+      if (ud[a] == 0) {
+        if (od[a] < lo_a || od[a] > hi_a) l_out = -1;
+        continue;
+      }
+      const double t0 = (lo_a - od[a]) / ud[a], t1 = (hi_a - od[a]) / ud[a];
+      l_in = std::max(l_in, std::min(t0, t1)), l_out = std::min(l_out, std::max(t0, t1));
+    }
+    if (!(l_in <= l_out * (1 + 1e-12) + 1e-12)) continue;
     LVec p[4];
     Long size = 0;
     for (int i = 0; i < 4; ++i) p[i] = lvec(mesh.points()[tet[i]]);

@@ -1,8 +1,11 @@
 #!/usr/bin/python3
-"""Read a VTK unstructured grid (.vtu, any encoding VTK writes) with VTK's own XML reader, for vrquad.
+"""Read a VTK unstructured grid with VTK's own readers, for vrquad: .vtu (XML, any encoding VTK
+writes) or .vtk (legacy, as TetGen's -k and Gmsh write).
 
-  /usr/bin/python3 read_vtu.py MESH.vtu ARRAY OUTDIR
+  /usr/bin/python3 read_vtu.py MESH.vtu|MESH.vtk ARRAY OUTDIR
 
+ARRAY "" reads the geometry alone (values.f64 is then zeros), for a mesh whose values the caller
+samples itself.
 Writes OUTDIR/points.f64 (x y z per point), OUTDIR/tets.i64 (four point indices per tetrahedron,
 VTK's order), OUTDIR/values.f64 (the point array ARRAY) as little-endian raw arrays, and
 OUTDIR/mesh.json with the counts and what was done. 3-D cells other than tetrahedra are cut into
@@ -25,18 +28,21 @@ def main():
     if not os.path.isfile(path): refuse(f"no such file {path}")
     import numpy as np
     from vtkmodules.vtkCommonCore import vtkOutputWindow, vtkStringOutputWindow
-    from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
     from vtkmodules.util.numpy_support import vtk_to_numpy
     log = vtkStringOutputWindow(); vtkOutputWindow.SetInstance(log)
-    reader = vtkXMLUnstructuredGridReader(); reader.SetFileName(path); reader.Update()
+    if path.endswith(".vtk"):
+        from vtkmodules.vtkIOLegacy import vtkUnstructuredGridReader as Reader
+    else:
+        from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader as Reader
+    reader = Reader(); reader.SetFileName(path); reader.Update()
     grid = reader.GetOutput()
     if "ERROR" in log.GetOutput() or grid is None or grid.GetNumberOfPoints() == 0:
         refuse(f"VTK cannot read {path} as an unstructured grid: {log.GetOutput().strip()[:400]}")
-    values = grid.GetPointData().GetArray(array)
-    if values is None:
+    values = grid.GetPointData().GetArray(array) if array else None
+    if array and values is None:
         names = [grid.GetPointData().GetArrayName(i) for i in range(grid.GetPointData().GetNumberOfArrays())]
         refuse(f"{path} has no point array {array!r} (its point arrays: {names})")
-    if values.GetNumberOfComponents() != 1: refuse(f"the point array {array!r} has {values.GetNumberOfComponents()} components, not 1")
+    if values is not None and values.GetNumberOfComponents() != 1: refuse(f"the point array {array!r} has {values.GetNumberOfComponents()} components, not 1")
     types = {grid.GetCellType(i) for i in range(grid.GetNumberOfCells())}
     from vtkmodules.vtkCommonDataModel import vtkGenericCell
     cell = vtkGenericCell()
@@ -48,7 +54,7 @@ def main():
         from vtkmodules.vtkFiltersGeneral import vtkDataSetTriangleFilter
         f = vtkDataSetTriangleFilter(); f.SetInputData(grid); f.TetrahedraOnlyOn(); f.Update()
         grid, triangulated = f.GetOutput(), True
-        values = grid.GetPointData().GetArray(array)
+        values = grid.GetPointData().GetArray(array) if array else None
         if grid.GetNumberOfCells() == 0: refuse(f"no 3-D cells in {path} (VTK cell types {sorted(types)})")
     cells = vtk_to_numpy(grid.GetCells().GetConnectivityArray()).astype("<i8")
     offsets = vtk_to_numpy(grid.GetCells().GetOffsetsArray())
@@ -56,7 +62,8 @@ def main():
     os.makedirs(out, exist_ok=True)
     vtk_to_numpy(grid.GetPoints().GetData()).astype("<f8").tofile(os.path.join(out, "points.f64"))
     cells.tofile(os.path.join(out, "tets.i64"))
-    vtk_to_numpy(values).astype("<f8").tofile(os.path.join(out, "values.f64"))
+    (vtk_to_numpy(values).astype("<f8") if values is not None else np.zeros(grid.GetNumberOfPoints(), "<f8")).tofile(
+        os.path.join(out, "values.f64"))
     with open(os.path.join(out, "mesh.json"), "w") as f:
         json.dump({"points": grid.GetNumberOfPoints(), "tets": grid.GetNumberOfCells(), "cell_types": sorted(types),
                    "triangulated": triangulated}, f)

@@ -44,25 +44,8 @@ std::vector<T> read_raw(const fs::path& file, std::size_t count) {
 
 }  // namespace
 
-bool is_mesh_scene(const fs::path& scene_file) {
-  const nlohmann::json j = read_json(scene_file);
-  return j.is_object() && j.contains("field") && j["field"].is_object() && j["field"].value("type", "") == "tetrahedra";
-}
-
-MeshScene load_mesh_scene(const fs::path& scene_file, const std::string& python) {
-  nlohmann::json j = read_json(scene_file);
-  const std::string where = scene_file.string() + ": field: ";
-  nlohmann::json field = j.at("field");
-  for (const auto& [key, value] : field.items())
-    if (key != "type" && key != "file" && key != "array" && key != "rule") throw std::invalid_argument(where + key + ": unknown key");
-  if (!field.contains("file") || !field["file"].is_string()) throw std::invalid_argument(where + "file: expected the .vtu's path");
-  if (!field.contains("array") || !field["array"].is_string()) throw std::invalid_argument(where + "array: expected a point array's name");
-  if (field.contains("rule") && !field["rule"].is_string()) throw std::invalid_argument(where + "rule: expected a name");
-  const std::string rule = field.value("rule", "exact");
-  if (rule != "exact" && rule != "homogeneous" && rule != "marched")
-    throw std::invalid_argument(where + "rule: unknown segment rule '" + rule + "' (known: exact, homogeneous, marched)");
-  const fs::path vtu = scene_file.parent_path() / field["file"].get<std::string>();
-
+Tetrahedra read_mesh(const fs::path& vtu, const std::string& array, const std::string& python) {
+  const std::string where = vtu.string() + ": ";
   // VTK's reader, in a process of its own, writing into a directory of this call's own.
   std::string pattern = (fs::temp_directory_path() / "vrquad-vtu-XXXXXX").string();
   if (!::mkdtemp(pattern.data())) throw std::runtime_error("cannot make a temporary directory under " + fs::temp_directory_path().string());
@@ -74,7 +57,7 @@ MeshScene load_mesh_scene(const fs::path& scene_file, const std::string& python)
       fs::remove_all(dir, ignored);
     }
   } remove{dir};
-  const auto r = run_process({python, default_adapter("read_vtu.py").string(), vtu.string(), field["array"].get<std::string>(), dir.string()},
+  const auto r = run_process({python, default_adapter("read_vtu.py").string(), vtu.string(), array, dir.string()},
                              dir / "out.txt", dir / "err.txt", 600);
   const std::string err = file_tail(dir / "err.txt");
   // Exit 2 with "refused" is the script's verdict on the file; python3 exits 2 on a usage error too.
@@ -102,14 +85,33 @@ MeshScene load_mesh_scene(const fs::path& scene_file, const std::string& python)
                                     std::to_string(np));
       tets[t][k] = std::uint32_t(id);
     }
-  MeshScene out{Scene{}, [&] {
-                  try {
-                    return Tetrahedra(std::move(points), std::move(tets), std::move(values));
-                  } catch (const std::invalid_argument& e) {
-                    throw std::invalid_argument(vtu.string() + ": " + e.what());
-                  }
-                }(),
-                rule};
+  try {
+    return Tetrahedra(std::move(points), std::move(tets), std::move(values));
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(vtu.string() + ": " + e.what());
+  }
+}
+
+bool is_mesh_scene(const fs::path& scene_file) {
+  const nlohmann::json j = read_json(scene_file);
+  return j.is_object() && j.contains("field") && j["field"].is_object() && j["field"].value("type", "") == "tetrahedra";
+}
+
+MeshScene load_mesh_scene(const fs::path& scene_file, const std::string& python) {
+  nlohmann::json j = read_json(scene_file);
+  const std::string where = scene_file.string() + ": field: ";
+  nlohmann::json field = j.at("field");
+  for (const auto& [key, value] : field.items())
+    if (key != "type" && key != "file" && key != "array" && key != "rule") throw std::invalid_argument(where + key + ": unknown key");
+  if (!field.contains("file") || !field["file"].is_string()) throw std::invalid_argument(where + "file: expected the .vtu's path");
+  if (!field.contains("array") || !field["array"].is_string()) throw std::invalid_argument(where + "array: expected a point array's name");
+  if (field.contains("rule") && !field["rule"].is_string()) throw std::invalid_argument(where + "rule: expected a name");
+  const std::string rule = field.value("rule", "exact");
+  if (rule != "exact" && rule != "homogeneous" && rule != "marched")
+    throw std::invalid_argument(where + "rule: unknown segment rule '" + rule + "' (known: exact, homogeneous, marched)");
+  const fs::path vtu = scene_file.parent_path() / field["file"].get<std::string>();
+
+  MeshScene out{Scene{}, read_mesh(vtu, field["array"].get<std::string>(), python), rule};
   // The rest of the scene as any scene's, the field replaced by a placeholder, the box the mesh's bounds unless given.
   // What a mesh scene does not do yet is refused, not ignored.
   for (const char* key : {"box", "shading", "effects", "exact_rays", "precision", "compositing"})

@@ -25,6 +25,10 @@ struct MeshScene {
   std::string rule;
 };
 
+// A mesh file (.vtu, or VTK's legacy .vtk as TetGen and Gmsh write) through VTK's readers, its point
+// array `array` as the values ("" for the geometry alone, values 0). Errors as for scenes.
+Tetrahedra read_mesh(const std::filesystem::path& file, const std::string& array, const std::string& python = "/usr/bin/python3");
+
 // Whether the scene file's field is {"type": "tetrahedra", ...}.
 bool is_mesh_scene(const std::filesystem::path& scene_file);
 MeshScene load_mesh_scene(const std::filesystem::path& scene_file, const std::string& python = "/usr/bin/python3");
