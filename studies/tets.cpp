@@ -22,8 +22,9 @@
 //          O(L^2) a piece, O(1/h) pieces). Measured in the mean over pixels: a ray's error is
 //          beta h only on average over where it cuts the tetrahedra, and the pixel of the largest
 //          error changes between levels (tests/raycast/test_mesh_integrators.cpp found local
-//          orders 1.05, 1.46, 1.08 for the largest, 0.92 to 1.0 for the mean). h = 1/4 .. 1/32
-//          (1/16 with --quick), 196608 tetrahedra at the finest. Exact: the error
+//          orders 1.05, 1.46, 1.08 for the largest, 0.92 to 1.0 for the mean). h = 1/4 .. 1/16,
+//          24576 tetrahedra at the finest; also on TetGen's L-shaped prism (tetgen_mesh, concave at
+//          its notch: rays leave and enter it again), h the cube root of its volume bound. Exact: the error
 //          stays at rounding at every level ("exact": at most 1e-11), the analogue of the paper's
 //          grid refinement (section 5.2), where the error of a renderer that integrates the
 //          field's own interpolant is constant.
@@ -34,14 +35,16 @@
 //          error is integrated, and where mirrored cells err with opposite signs (five5 mirrors
 //          its pattern cell by cell) the integral cancels to a higher order (five5 was seen at
 //          2.5 to 2.7, kuhn6, the same pattern in every cell, at 2.1 to 2.2).
-//   pixel  the Exact rule (no step error) at 16^2 .. 128^2 pixels (64^2 with --quick) against the known solution at the
-//          pixels' corners (verify.hpp, eqs. 31-35): k = 1 for a Lipschitz image.
+//   pixel  the Exact rule (no step error) at 16^2 .. 128^2 pixels (64^2 with --quick) against the
+//          known solution at the pixels' corners (verify.hpp, eqs. 31-35): k = 1 for a Lipschitz
+//          image.
 // A row passes when its fitted order (eq. 39, least squares over every level) is within 0.1 of
 // the expected one, or, for "exact", when every level's error is at most 1e-11.
 //
 // VTK 9.1's unstructured paths, the subjects (studies/adapters/vtk_unstructured.py; their models
 // as read in VTK's source, studies/README.md): red refinement of kuhn6 from 2^3 cells, 3 levels,
-// both projections. Every model takes tau = opacity / unit distance, which the adapter makes exact.
+// both projections, and of TetGen's concave mesh for raycast_homogeneous, zsweep and projected,
+// parallel. Every model takes tau = opacity / unit distance, which the adapter makes exact.
 //   raycast_homogeneous  tau and C at a piece's near scalar through 1024-entry tables: 1, as
 //                        vrquad's homogeneous rule (the tables' floor lookup adds O(range/1024));
 //   raycast_linear, raycast_partial, raycast_preintegration, zsweep (pre-integration, its choice
