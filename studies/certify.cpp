@@ -176,6 +176,15 @@ std::string run_key(const std::string& defect, const Scene& s, const VerifyOptio
   return k.str();
 }
 
+// done[key], computed by compute() the first time the key is met: the battery's shared solutions
+// and the catalogue's results, kept in static maps for the process's life.
+template <class Map, class Compute>
+const typename Map::mapped_type& remembered(Map& done, const std::string& key, const Compute& compute) {
+  auto at = done.find(key);
+  if (at == done.end()) at = done.emplace(key, compute()).first;
+  return at->second;
+}
+
 struct Battery {
   std::vector<Experiment> orders;
   std::vector<Scene> traversals;    // parallel, then perspective
@@ -268,21 +277,16 @@ Battery battery(const Options& o) {
   static std::map<std::string, std::shared_ptr<const Image>> truths;
   static std::map<std::string, std::shared_ptr<const std::vector<Grid>>> chains;  // by the grid (and levels) alone
   for (auto& e : b.orders) {
-    if (e.options.known_solution && e.options.refine != Refine::pixel) {
-      auto& truth = truths[run_key("", e.scene)];
-      if (!truth) truth = std::make_shared<const Image>(exact_image(e.scene));
-      e.options.truth = truth;
-    }
+    if (e.options.known_solution && e.options.refine != Refine::pixel)
+      e.options.truth = remembered(truths, run_key("", e.scene), [&] { return std::make_shared<const Image>(exact_image(e.scene)); });
     if (e.options.refine == Refine::grid) {
       Scene grid_only;
       grid_only.field = e.scene.field;
-      auto& chain = chains[run_key(std::to_string(e.options.levels), grid_only)];
-      if (!chain) {
+      e.options.grids = remembered(chains, run_key(std::to_string(e.options.levels), grid_only), [&] {
         std::vector<Grid> grids{std::get<Grid>(e.scene.field)};
         while (grids.size() < e.options.levels) grids.push_back(grids.back().refined());
-        chain = std::make_shared<const std::vector<Grid>>(std::move(grids));
-      }
-      e.options.grids = chain;
+        return std::make_shared<const std::vector<Grid>>(std::move(grids));
+      });
     }
   }
   return b;
@@ -460,11 +464,6 @@ std::vector<Results> run_catalogue(const Battery& b, const std::vector<mu::Defec
   static std::map<std::string, VerifyResult> orders_done;
   static std::map<std::string, TraversalResult> traversals_done;
   static std::map<std::string, UnitsResult> units_done;
-  // done[key], computed by compute() the first time the key is met.
-  const auto remembered = [](auto& done, const std::string& key, const auto& compute) {
-    if (!done.contains(key)) done[key] = compute();
-    return done[key];
-  };
   std::vector<Results> out(all.size(), Results{b.orders, {}, {}});
   std::vector<Experiment> runs;
   std::vector<std::pair<std::size_t, std::size_t>> at;
