@@ -277,18 +277,6 @@ bool vtk_control_points(const std::string& name) { return name != "raycast_homog
 
 std::string first_line(const std::string& text) { return text.substr(0, text.find('\n')); }
 
-// |a - b| in R, as a grey image.
-Image difference_image(const Image& a, const Image& b) {
-  Image d(a.width, a.height);
-  for (std::size_t j = 0; j < a.height; ++j)
-    for (std::size_t i = 0; i < a.width; ++i) {
-      const double e = std::abs(a.at(i, j, 0) - b.at(i, j, 0));
-      for (int c = 0; c < 3; ++c) d.at(i, j, c) = e;
-      d.at(i, j, 3) = 1;
-    }
-  return d;
-}
-
 }  // namespace
 
 int run_tets(const TetsOptions& o) {
@@ -308,16 +296,15 @@ int run_tets(const TetsOptions& o) {
   const double tetgen_h = std::cbrt(0.01);
   for (const Projection p : {Projection::parallel, Projection::perspective}) {
     const Camera camera = camera_for(p);
-    {
-      // The field kept under red refinement of a mesh no one here wrote, rays leaving and entering
-      // it again at its notch.
-      const Image truth = exact_mesh_image(tetgen, tau, color, camera, width, width, o.threads);
-      Run homogeneous("homogeneous", "mesh", to_string(p), "tetgen_L", 1, "mean");
-      Run exact("exact", "mesh", to_string(p), "tetgen_L", exact_order);
-      Tetrahedra level = tetgen;
+    // Red refinement keeps the field, so one truth serves every level: homogeneous and exact on
+    // `mesh` and its two refinements, h the mesh size at the first.
+    const auto red_rows = [&](const Tetrahedra& mesh, const std::string& name, double h0, const Image& truth) {
+      Run homogeneous("homogeneous", "mesh", to_string(p), name, 1, "mean");
+      Run exact("exact", "mesh", to_string(p), name, exact_order);
+      Tetrahedra level = mesh;
       for (int k = 0; k < 3; ++k) {
         if (k) level = level.refined();
-        const double h = tetgen_h / double(1 << k);
+        const double h = h0 / double(1 << k);
         homogeneous.r.push_back(h), exact.r.push_back(h);
         homogeneous.error.push_back(mean_error(render_mesh(level, transfer, camera, width, width, Homogeneous{}, o.threads), truth));
         exact.error.push_back(max_error(render_mesh(level, transfer, camera, width, width, Exact{}, o.threads), truth));
@@ -325,7 +312,14 @@ int run_tets(const TetsOptions& o) {
       }
       add(std::move(homogeneous));
       add(std::move(exact));
-    }
+    };
+    // A mesh no one here wrote, rays leaving and entering it again at its notch.
+    red_rows(tetgen, "tetgen_L", tetgen_h, exact_mesh_image(tetgen, tau, color, camera, width, width, o.threads));
+    // The smooth field's own VRI, the truth of every mesh sampled from it.
+    Scene smooth;
+    smooth.field = field, smooth.box = unit, smooth.tau = tau, smooth.color = {color, color, color};
+    smooth.camera = camera, smooth.width = smooth.height = width, smooth.threads = o.threads;
+    const Image smooth_truth = exact_image(smooth);
     for (const MeshKind& kind : mesh_kinds) {
       const Tetrahedra mesh = mesh_of(kind, 4, 33), coarse = mesh_of(kind, 2, 33);
       const Image truth = exact_mesh_image(mesh, tau, color, camera, width, width, o.threads);
@@ -343,25 +337,8 @@ int run_tets(const TetsOptions& o) {
       };
       step_row(std::type_identity<Marched<Riemann, Riemann>>{}, 1);
       step_row(std::type_identity<Marched<Trapezoid, Trapezoid>>{}, 2);
-      // Red refinement: one truth for every level, since the field is kept.
-      Run homogeneous("homogeneous", "mesh", to_string(p), kind.name, 1, "mean");
-      Run exact("exact", "mesh", to_string(p), kind.name, exact_order);
-      Tetrahedra level = mesh;
-      for (int k = 0; k < 3; ++k) {
-        if (k) level = level.refined();
-        const double h = 0.25 / double(1 << k);
-        homogeneous.r.push_back(h), exact.r.push_back(h);
-        homogeneous.error.push_back(mean_error(render_mesh(level, transfer, camera, width, width, Homogeneous{}, o.threads), truth));
-        exact.error.push_back(max_error(render_mesh(level, transfer, camera, width, width, Exact{}, o.threads), truth));
-        for (Run* r : {&homogeneous, &exact}) r->tets.push_back(level.tets().size()), r->width.push_back(width);
-      }
-      add(std::move(homogeneous));
-      add(std::move(exact));
+      red_rows(mesh, kind.name, 0.25, truth);
       // Meshes sampled from the smooth field, against its own VRI.
-      Scene smooth;
-      smooth.field = field, smooth.box = unit, smooth.tau = tau, smooth.color = {color, color, color};
-      smooth.camera = camera, smooth.width = smooth.height = width, smooth.threads = o.threads;
-      const Image smooth_truth = exact_image(smooth);
       Run sampled("exact", "mesh_sampled", to_string(p), kind.name, 2);
       sampled.at_least = true;
       for (std::size_t cells = 2; cells <= (o.quick ? 8u : 16u); cells *= 2) {

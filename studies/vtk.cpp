@@ -315,9 +315,7 @@ void write_figures(const Options& o, const std::vector<Run>& runs, const Travers
     const auto& last = r.result.levels.back();
     Scene s = r.scene;
     s.step = last.step;
-    Image err = exact_image(s);
-    for (std::size_t k = 0; k < err.data.size(); ++k) err.data[k] = k % 4 == 3 ? 1 : std::abs(err.data[k] - last.image.data[k]);
-    error_tiles.push_back({r.renderer + " " + r.projection.substr(0, 5) + ". " + r.label, err, 100});
+    error_tiles.push_back({r.renderer + " " + r.projection.substr(0, 5) + ". " + r.label, difference_image(exact_image(s), last.image), 100});
   }
   image_sheet_png(o.out / "errors.png", "|I - exact| at the finest step d = " + num(runs.front().result.levels.back().step, 3) +
                   ", x 100 (white: 0.01 or more)", error_tiles, 4, 200);

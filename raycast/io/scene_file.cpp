@@ -352,15 +352,18 @@ Scene scene_from_json(const json& j, const std::filesystem::path& base_dir, doub
   return s;
 }
 
-Scene load_scene(const std::filesystem::path& file) {
+json read_scene_json(const std::filesystem::path& file) {
   std::ifstream in(file);
   if (!in) throw std::invalid_argument(file.string() + ": cannot open the scene file");
-  json j;
   try {
-    j = json::parse(in);
+    return json::parse(in);
   } catch (const json::parse_error& e) {
     throw std::invalid_argument(file.string() + ": malformed JSON: " + e.what());
   }
+}
+
+Scene load_scene(const std::filesystem::path& file) {
+  const json j = read_scene_json(file);
   try {
     return scene_from_json(j, file.parent_path());
   } catch (const std::invalid_argument& e) {

@@ -23,16 +23,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-nlohmann::json read_json(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw std::invalid_argument("cannot read the scene file " + file.string());
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw std::invalid_argument(file.string() + ": malformed JSON: " + e.what());
-  }
-}
-
 template <class T>
 std::vector<T> read_raw(const fs::path& file, std::size_t count) {
   std::ifstream in(file, std::ios::binary);
@@ -93,12 +83,12 @@ Tetrahedra read_mesh(const fs::path& vtu, const std::string& array, const std::s
 }
 
 bool is_mesh_scene(const fs::path& scene_file) {
-  const nlohmann::json j = read_json(scene_file);
+  const nlohmann::json j = read_scene_json(scene_file);
   return j.is_object() && j.contains("field") && j["field"].is_object() && j["field"].value("type", "") == "tetrahedra";
 }
 
 MeshScene load_mesh_scene(const fs::path& scene_file, const std::string& python) {
-  nlohmann::json j = read_json(scene_file);
+  nlohmann::json j = read_scene_json(scene_file);
   const std::string where = scene_file.string() + ": field: ";
   nlohmann::json field = j.at("field");
   for (const auto& [key, value] : field.items())

@@ -201,6 +201,13 @@ void plot_png(const std::filesystem::path& png, const std::string& title, const 
   run_gnuplot(gp, png);
 }
 
+Image difference_image(const Image& a, const Image& b) {
+  if (a.width != b.width || a.height != b.height) throw std::invalid_argument("difference_image: images of different sizes");
+  Image d(a.width, a.height);
+  for (std::size_t k = 0; k < d.data.size(); ++k) d.data[k] = k % 4 == 3 ? 1 : std::abs(a.data[k] - b.data[k]);
+  return d;
+}
+
 void image_sheet_png(const std::filesystem::path& png, const std::string& title, const std::vector<Tile>& tiles,
                      int columns, int tile_pixels) {
   const auto stem = png.parent_path() / png.stem();

@@ -91,5 +91,7 @@ struct Tile {
 };
 void image_sheet_png(const std::filesystem::path& png, const std::string& title, const std::vector<Tile>& tiles,
                      int columns, int tile_pixels = 160);
+// |a - b| per colour channel, alpha 1: an error map for a Tile. Images of equal size.
+Image difference_image(const Image& a, const Image& b);
 
 }  // namespace vrquad::studies
