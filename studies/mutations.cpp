@@ -47,6 +47,7 @@
 #include <vrquad/quadrature/trapezoid.hpp>
 #include <vrquad/raycast/cast/render.hpp>
 #include <vrquad/raycast/exact/exact.hpp>
+#include <vrquad/raycast/exact/tetrahedra_exact.hpp>
 #include <vrquad/raycast/verify/verify.hpp>
 
 #include "mutations/catalogue.hpp"
@@ -340,6 +341,125 @@ std::string report(const std::vector<Defect>& all, const Tables& t, const std::s
   return md;
 }
 
+// The mesh protocol (issue 33): the walk's defects (mutations/mesh.cpp) in render_mesh with the
+// Exact segment rule, against the known solution that clips every tetrahedron and shares no code
+// with the walk (exact/tetrahedra_exact.hpp). The rule's error is rounding (segment.hpp: ~1e-16 a
+// piece; the tets study's controls stay below 3e-15), so a test detects a defect when its largest
+// error, in I or in t, exceeds 1e-11: there is no order to fit where the truth is reached exactly.
+//   mesh par, mesh persp  distinct_scene's box, cameras and field (its P1 interpolant on 2^3 cells of
+//                         6 tetrahedra, jittered by 0.15 of a cell), tau = s / 10, C its red ramp;
+//                         red refinement twice (48, 384, 3072 tetrahedra), which keeps the field, so
+//                         one truth serves every level;
+//   traversal             the same mesh unjittered, rays through its vertices, along its edges and
+//                         inside its faces, where a walk decides crossings from signs of 0.
+constexpr double mesh_rounding = 1e-11;
+
+struct MeshTest {
+  std::string label;
+  std::function<double(const mu::MeshWalkFunction&)> error;  // the largest error of a walk
+};
+
+std::vector<MeshTest> mesh_protocol(bool quick) {
+  const Scene base = distinct_scene(Projection::parallel, false, quick);
+  const Grid field = std::get<Grid>(base.field);  // one trilinear cell: the polynomial itself
+  const TransferFunction tau = TransferFunction::identity(0.1), color = base.color.rgb[0];
+  const auto mesh = [=](double jitter) {
+    return Tetrahedra::box(field, base.box, {2, 2, 2}, 6, jitter, 50);
+  };
+  std::vector<MeshTest> tests;
+  for (const Projection p : {Projection::parallel, Projection::perspective}) {
+    const Scene view = distinct_scene(p, false, quick);
+    tests.push_back({std::string("mesh ") + (p == Projection::parallel ? "par" : "persp"), [=](const mu::MeshWalkFunction& walk) {
+                       Tetrahedra level = mesh(0.15);
+                       const Image truth = exact_mesh_image(level, tau, color, view.camera, view.width, view.height);
+                       double e = 0;
+                       for (int k = 0; k < 3; ++k, level = level.refined()) {
+                         const Image image = render_mesh(level, MeshTransfer(tau, color), view.camera, view.width, view.height,
+                                                         Exact{}, 0, walk);
+                         e = std::max(e, max_difference(image, truth, true));
+                       }
+                       return e;
+                     }});
+  }
+  tests.push_back({"traversal", [=](const mu::MeshWalkFunction& walk) {
+                     const Tetrahedra grid = mesh(0);  // points at x = 0.5, 1, 1.5 and y, z = 0.25, 0.75, 1.25
+                     const auto ray = [](Vec3 through, Vec3 direction) {
+                       direction.normalize();
+                       return Ray{through - 2 * direction, direction};
+                     };
+                     const Ray rays[] = {
+                         ray(Vec3(1, 0.75, 0.75), Vec3(0, 0, 1)),        // along edges, through vertices
+                         ray(Vec3(1, 0.5, 0.75), Vec3(0, 0, 1)),         // inside the faces x = 1
+                         ray(Vec3(0.7, 0.75, 0.75), Vec3(0.2, 0, 1)),    // inside the faces y = 0.75, across edges
+                         ray(Vec3(1, 0.75, 0.75), Vec3(1, 1, 1)),        // along the cells' diagonals (Kuhn's edges)
+                         ray(Vec3(1, 0.75, 0.75), Vec3(0.3, 0.2, 1)),    // through one vertex, obliquely
+                         ray(Vec3(1.25, 0.75, 0.5), Vec3(0.1, 0.3, 1)),  // through a face diagonal's midpoint
+                     };
+                     double e = 0;
+                     for (const Ray& r : rays) {
+                       const auto cast = cast_mesh_ray(grid, MeshTransfer(tau, color), r, Exact{}, walk);
+                       const MeshRayValue truth = exact_mesh_ray(grid, tau, color, r);
+                       e = std::max({e, std::abs(cast.intensity - truth.intensity), std::abs(cast.optical_depth - truth.optical_depth)});
+                     }
+                     return e;
+                   }});
+  return tests;
+}
+
+struct MeshTables {
+  Row header{"#", "defect"}, csv_header = mesh_mutations_csv.header();
+  std::vector<Row> rows, csv;
+  bool false_alarm = false;
+  std::vector<std::string> misses;
+};
+
+MeshTables run_mesh_protocol(bool quick) {
+  const auto tests = mesh_protocol(quick);
+  const auto all = mu::mesh_defects();
+  MeshTables t;
+  for (const auto& test : tests) {
+    t.header.push_back("error " + test.label);
+    std::string column = "error_" + test.label;
+    std::replace(column.begin(), column.end(), ' ', '_');
+    t.csv_header.push_back(column);
+  }
+  t.header.push_back("detected by");
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const auto& d = all[i];
+    Row r{d.id, d.name}, c{d.id, d.name, d.stage, "", ""};
+    std::string by;
+    for (const auto& test : tests) {
+      const double e = test.error(d.walk);
+      const bool detected = !(e <= mesh_rounding);
+      if (detected) by += (by.empty() ? "" : "; ") + test.label;
+      r.push_back(num(e, 2) + (detected ? "*" : ""));
+      c.push_back(num(e, 3));
+    }
+    const bool control = i == 0;
+    if (control && !by.empty()) t.false_alarm = true;
+    if (!control && by.empty()) t.misses.push_back(d.id);
+    r.push_back(control ? (by.empty() ? "passes every test" : "FALSE ALARM: " + by) : (by.empty() ? "NOT DETECTED" : by));
+    c[3] = control ? (by.empty() ? "" : "false alarm") : (by.empty() ? "no" : "yes");
+    c[4] = by;
+    std::cout << "  mesh protocol, " << (control ? "control " : "defect ") << d.id << ": " << r.back() << "\n";
+    t.rows.push_back(std::move(r));
+    t.csv.push_back(std::move(c));
+  }
+  return t;
+}
+
+std::string mesh_report(const MeshTables& t) {
+  std::string md = "\n## The tetrahedral walk's defects (issue 33)\n\nThe mesh protocol: the Exact segment rule in "
+                   "render_mesh, whose error is rounding, against the known solution that clips every tetrahedron; a "
+                   "test detects a defect when its largest error (in I or t) exceeds " + num(mesh_rounding, 2) +
+                   ". mesh: the full protocol's box, field and cameras on 2^3 cells of 6 jittered tetrahedra, red-refined "
+                   "twice; traversal: the same mesh unjittered, rays through its vertices, along its edges and inside its "
+                   "faces. A `*` marks a detection.\n\n" + markdown_table(t.header, t.rows) + "\nWhat each can hide from:\n\n";
+  for (const auto& d : mu::mesh_defects())
+    if (!d.blind_spot.empty()) md += "- " + d.id + " (" + d.name + "): " + d.blind_spot + ".\n";
+  return md;
+}
+
 int run(const Options& o) {
   const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(o.out);
@@ -352,22 +472,30 @@ int run(const Options& o) {
             << full.size() << " tests); a test detects a defect when |k - k_expected| > " << detection_tolerance << "\n";
   const Outcomes paper_out = run_protocol(paper, all), full_out = run_protocol(full, all);
   const Tables t = tabulate(all, full, paper_out, full_out);
+  std::cout << "\nThe mesh protocol (issue 33): " << mu::mesh_defects().size() - 1 << " defects of the tetrahedral walk\n";
+  const MeshTables mesh = run_mesh_protocol(o.quick);
   const std::string expected = expected_orders(full, paper_out, full_out);
   std::cout << "\nExpected k per test:" << expected << " * = failed (detected).\n";
   print_table(std::cout, t.header, t.rows);
   write_csv(o.out / "mutations.csv", t.csv_header, t.csv);
+  print_table(std::cout, mesh.header, mesh.rows);
+  write_csv(o.out / "mutations_mesh.csv", mesh.csv_header, mesh.csv);
   contact_sheet(o, all);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  write_file(o.out / "mutations.md", report(all, t, expected, paper_out, seconds));
+  write_file(o.out / "mutations.md", report(all, t, expected, paper_out, seconds) + mesh_report(mesh));
 
   std::cout << "\n";
   if (t.false_alarm) std::cout << "FAIL: the correct caster failed a test of the protocol (false alarm)\n";
   for (const auto& id : t.misses) std::cout << "FAIL: defect " << id << " was not detected by vrquad's protocol\n";
+  if (mesh.false_alarm) std::cout << "FAIL: the correct walk failed a test of the mesh protocol (false alarm)\n";
+  for (const auto& id : mesh.misses) std::cout << "FAIL: mesh defect " << id << " was not detected by the mesh protocol\n";
+  if (!mesh.false_alarm && mesh.misses.empty())
+    std::cout << "PASS: the correct walk passes the mesh protocol; its " << mu::mesh_defects().size() - 1 << " defects detected\n";
   if (!t.false_alarm && !t.missed)
     std::cout << "PASS: no false alarm; every one of the " << all.size() - mu::controls << " defects detected by vrquad's protocol\n";
   std::cout << "(" << num(seconds, 3) << " s); wrote " << (o.out / "mutations.csv").string()
-            << ", mutations.md and mutations.png\n";
-  return t.false_alarm || t.missed ? 1 : 0;
+            << ", mutations_mesh.csv, mutations.md and mutations.png\n";
+  return t.false_alarm || t.missed || mesh.false_alarm || !mesh.misses.empty() ? 1 : 0;
 }
 
 }  // namespace

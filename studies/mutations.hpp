@@ -17,4 +17,7 @@ int run_mutations(const MutationsOptions& o);
 inline constexpr auto mutations_csv =
     csv_schema("defect", "name", "stage", "paper_detected", "paper_k", "detected_paper_protocol", "k_paper_protocol",
                "detected", "k_full_protocol", "detected_by");
+// mutations_mesh.csv: a row per walk (the control "walk" first), then one error_TEST per test of
+// the mesh protocol (the largest |I - I_exact| or |t - t_exact|).
+inline constexpr auto mesh_mutations_csv = csv_schema("defect", "name", "stage", "detected", "detected_by");
 }  // namespace vrquad::studies

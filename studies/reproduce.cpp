@@ -235,6 +235,17 @@ void mutation_lines(const fs::path& file, Lines& out) {
   }
 }
 
+void mesh_mutation_lines(const fs::path& file, Lines& out) {
+  constexpr auto& c = mesh_mutations_csv;
+  for (const Row& r : read_csv(file, c)) {
+    const std::string& id = r[c["defect"]];
+    if (id == "walk") out.push_back(met(r[c["detected"]].empty()) + ": mutations, the mesh's own walk passes every test of the mesh protocol");
+    else
+      out.push_back(met(r[c["detected"]] == "yes") + ": mutations, mesh defect " + id + " (" + r[c["name"]] + ") detected" +
+                    (r[c["detected_by"]].empty() ? "" : " by " + r[c["detected_by"]]));
+  }
+}
+
 void stability_order_lines(const fs::path& file, Lines& out) {
   constexpr auto& c = stability_orders_csv;
   for (const Row& r : read_csv(file, c))
@@ -334,7 +345,8 @@ Lines expectations(const fs::path& dir, const std::vector<Stage>& stages) {
     const char *study, *file;
     void (*lines)(const fs::path&, Lines&);
   } sources[] = {{"table1", "table1.csv", table1_lines},       {"refinement", "refinement.csv", refinement_lines},
-                 {"mutations", "mutations.csv", mutation_lines}, {"stability", "stability_orders.csv", stability_order_lines},
+                 {"mutations", "mutations.csv", mutation_lines},
+                 {"mutations", "mutations_mesh.csv", mesh_mutation_lines}, {"stability", "stability_orders.csv", stability_order_lines},
                  {"stability", "stability.csv", stability_lines}, {"stability", "stability_kernel.csv", stability_kernel_lines},
                  {"vtk", "vtk.csv", vtk_lines},
                  {"shading", "shading.csv", shading_lines}, {"tets", "tets.csv", tets_lines},

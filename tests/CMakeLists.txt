@@ -264,7 +264,11 @@ if(VRQUAD_BUILD_STUDIES)
   foreach(id 9 10 11 12 FP RCM ERT DIR EXT)
     list(APPEND _mutation_lines "mutations.csv=^${id},${_missed_by_paper}")
   endforeach()
-  study_checks(mutations FILES mutations.csv mutations.md mutations.png LINES ${_mutation_lines})
+  # The tetrahedral walk's defects (studies/mutations/mesh.cpp), each detected by the mesh protocol,
+  # the edge-stopping walk (TFC) by its traversal test alone.
+  list(APPEND _mutation_lines "mutations_mesh.csv=^walk,[^,]*,,,," "mutations_mesh.csv=^TFC,[^,]*,[^,]*,yes,traversal,"
+       "mutations_mesh.csv=^TBW,[^,]*,[^,]*,yes," "mutations_mesh.csv=^TSL,[^,]*,[^,]*,yes,")
+  study_checks(mutations FILES mutations.csv mutations_mesh.csv mutations.md mutations.png LINES ${_mutation_lines})
   # The hard cases: every policy within its stated criteria, every expected order met, and the
   # precision floors where the analysis puts them (plain float sums and 15-bit fixed point floor early).
   study_checks(stability

@@ -35,20 +35,27 @@ class MeshTransfer {
   std::vector<double> breakpoints_;
 };
 
-template <SegmentRule Rule>
-PiecesResult<double> cast_mesh_ray(const Tetrahedra& mesh, const MeshTransfer& transfer, Ray ray, const Rule& rule = {}) {
+// How a ray's pieces are found: the mesh's own walk. A policy, so that studies/mutations can put a
+// defective walk into the same caster (a missed crossing, the wrong tetrahedron's weights).
+struct MeshWalk {
+  std::vector<TetSegment> operator()(const Tetrahedra& mesh, const Ray& ray) const { return mesh.segments(ray); }
+};
+
+template <SegmentRule Rule, class Walk = MeshWalk>
+PiecesResult<double> cast_mesh_ray(const Tetrahedra& mesh, const MeshTransfer& transfer, Ray ray, const Rule& rule = {},
+                                   const Walk& walk = {}) {
   ray.direction.normalize();
-  return integrate_pieces(rule, transfer, mesh.segments(ray));
+  return integrate_pieces(rule, transfer, walk(mesh, ray));
 }
 
 // The mesh through a camera, each pixel's ray (Camera::pixel_ray) cast by `rule`: R = G = B = I of
 // the one channel, A = 1 - T.
-template <SegmentRule Rule>
+template <SegmentRule Rule, class Walk = MeshWalk>
 Image render_mesh(const Tetrahedra& mesh, const MeshTransfer& transfer, const Camera& camera, std::size_t width,
-                  std::size_t height, const Rule& rule = {}, unsigned threads = 0) {
+                  std::size_t height, const Rule& rule = {}, unsigned threads = 0, const Walk& walk = {}) {
   camera.validate();
   return for_each_pixel(width, height, threads, [&](std::size_t i, std::size_t j) {
-    const auto r = cast_mesh_ray(mesh, transfer, camera.pixel_ray(i, j, width, height), rule);
+    const auto r = cast_mesh_ray(mesh, transfer, camera.pixel_ray(i, j, width, height), rule, walk);
     return Rgba{r.intensity, r.intensity, r.intensity, 1 - r.transmittance};
   });
 }

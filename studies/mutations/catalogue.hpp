@@ -2,6 +2,7 @@
 // The mutation study's catalogue (mutations.cpp): each defect of defects.hpp as a renderer, the
 // templated caster with the defective stages. Its instances are compiled in two units, Table 3's
 // defects (table3.cpp) and the field's (field.cpp): in one, with the study, they took 50 s.
+#include <functional>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -10,6 +11,7 @@
 #include <vrquad/quadrature/riemann.hpp>
 #include <vrquad/quadrature/trapezoid.hpp>
 #include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/cast/tetrahedra_ray.hpp>
 #include <vrquad/raycast/verify/verify.hpp>
 
 #include "defects.hpp"
@@ -64,6 +66,17 @@ std::vector<Defect> jitter_defects();
 inline constexpr std::size_t controls = 2;
 std::vector<Defect> all_defects();
 Defect defect(const std::string& id);
+
+// A tetrahedral mesh's defects (issue 33, mesh.cpp): a walk policy for render_mesh, the walk's
+// pieces as a defective stage makes them. The mesh protocol of mutations.cpp runs them.
+using MeshWalkFunction = std::function<std::vector<TetSegment>(const Tetrahedra&, const Ray&)>;
+struct MeshDefect {
+  std::string id, name, stage;
+  std::string blind_spot;  // which tests cannot see it (the analysis, before the run)
+  MeshWalkFunction walk;
+};
+// The correct walk first (the control, id "walk"), then the defects.
+std::vector<MeshDefect> mesh_defects();
 
 // Whether all_defects()[index] renders `scene`: shading's defects break the shaded emission and
 // render only shaded scenes, the others only unshaded ones (their stages do not shade); the
