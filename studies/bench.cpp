@@ -19,12 +19,16 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include <vrquad/raycast/cast/packet.hpp>
 #include <vrquad/raycast/cast/render.hpp>
+#include <vrquad/raycast/cast/tetrahedra_ray.hpp>
 #include <vrquad/raycast/parallel.hpp>
 #include <vrquad/raycast/verify/verify.hpp>
 
@@ -76,21 +80,33 @@ struct Timed {
 // timed one after the other, the two rates of one ratio saw different speeds (riemann/riemann/exp
 // read 5.3 times the plain loop in one full run and 7.5 in the next, the plain loop having been
 // timed alone at the start).
-std::vector<double> rates_in_turns(const std::vector<Timed>& renders, double seconds) {
-  std::vector<double> fastest(renders.size(), HUGE_VAL), spent(renders.size(), 0);
+// The fastest CPU seconds of each of `runs`, timed in turns until each has had `seconds` (at least
+// one run); on this thread.
+std::vector<double> fastest_in_turns(const std::vector<std::function<void()>>& runs, double seconds) {
+  std::vector<double> fastest(runs.size(), HUGE_VAL), spent(runs.size(), 0);
   for (bool more = true; more;) {
     more = false;
-    for (std::size_t r = 0; r < renders.size(); ++r) {
+    for (std::size_t r = 0; r < runs.size(); ++r) {
       if (spent[r] >= seconds) continue;
       const double t0 = cpu_seconds(CLOCK_THREAD_CPUTIME_ID);
-      Image image = renders[r].render(*renders[r].scene);  // the scene's threads = 1: on this thread
+      runs[r]();
       const double t = cpu_seconds(CLOCK_THREAD_CPUTIME_ID) - t0;
       fastest[r] = std::min(fastest[r], t);
       spent[r] += t;
       more = more || spent[r] < seconds;
-      if (renders[r].last) *renders[r].last = std::move(image);
     }
   }
+  return fastest;
+}
+
+std::vector<double> rates_in_turns(const std::vector<Timed>& renders, double seconds) {
+  std::vector<std::function<void()>> runs;
+  for (const Timed& r : renders)
+    runs.push_back([&r] {
+      Image image = r.render(*r.scene);  // the scene's threads = 1: on this thread
+      if (r.last) *r.last = std::move(image);
+    });
+  const std::vector<double> fastest = fastest_in_turns(runs, seconds);
   std::vector<double> rates;
   for (std::size_t r = 0; r < renders.size(); ++r) rates.push_back(frame_samples(*renders[r].scene) / fastest[r]);
   return rates;
@@ -129,6 +145,7 @@ struct Measured {
   bool wrong = false;          // a vectorized image left packet.hpp's bound
   std::vector<std::string> wrong_images;  // which, printed once the threads are done
   double riemann_parallel = 0;  // riemann/riemann/exp's rate in parallel, for the machine's bound
+  std::vector<Row> mesh_rows;   // a tetrahedral mesh's walk and segment rules
 };
 
 // The rows of one projection: the plain loop, then each composition as render() runs it beside the
@@ -222,6 +239,68 @@ void measure(Projection p, const std::vector<Composition>& compositions, std::si
                            "x the double kernel, the image within " + num(worst, 3) + " of double's");
   }
 }
+// The mesh rows (issue 33): a ray through a tetrahedral mesh, walked face to face
+// (Tetrahedra::segments) and its pieces integrated by a segment rule (tetrahedra_ray.hpp), one ray
+// at a time on this thread. Not in the packet kernel: lanes of one packet leave their tetrahedra by
+// different faces after a few pieces, so each lane's next tetrahedron, its four points and its
+// neighbours are a gather of their own and the lanes' loops run for different counts; the grid
+// kernel's lanes share a step count and read neighbouring cells. The mesh: the unit box in 16^3
+// (and 8^3) cells of 6 tetrahedra, jittered by 0.15 of a cell, s = 0.2 + 0.5 x + 0.3 y z, tau = s,
+// C = 1; 64 x 8 rays (--quick 64 x 2) across the front face, parallel (slanted) and perspective.
+const Row mesh_header{"what", "tetrahedra", "projection", "rays_per_s_core", "pieces_per_s_core", "samples_per_s_core"};
+
+void measure_mesh(Projection p, std::size_t rows, double seconds, Measured& m) {
+  const TrilinearPolynomial field{{0.2, 0.5, 0, 0, 0, 0, 0.3, 0}};
+  const MeshTransfer transfer(TransferFunction::identity(), TransferFunction::constant(1));
+  Camera camera;
+  camera.projection = p;
+  if (p == Projection::parallel) {
+    camera.forward = Vec3(0.11, -0.07, 1).normalized();
+    camera.right = (Vec3(1, 0, 0) - camera.forward.x() * camera.forward).normalized();
+    camera.up = camera.forward.cross(camera.right);
+    camera.center = Vec3(0.5, 0.5, 0.5) - camera.forward;
+  } else {
+    camera.center = Vec3(0.5, 0.5, -0.5);  // the eye 1.5 before the front face
+  }
+  camera.u_lo = camera.v_lo = -0.3, camera.u_hi = camera.v_hi = 0.3;
+  const std::size_t width = 64;
+  std::vector<Ray> rays;
+  for (std::size_t j = 0; j < rows; ++j)
+    for (std::size_t i = 0; i < width; ++i) rays.push_back(camera.pixel_ray(i, j, width, rows));
+  const double step = 1.0 / 1024;
+  for (const std::size_t cells : {8, 16}) {
+    const Tetrahedra mesh = Tetrahedra::box(field, Box{}, {cells, cells, cells}, 6, 0.15, 34);
+    double pieces = 0, samples = 0;
+    for (const Ray& r : rays)
+      for (const TetSegment& piece : mesh.segments(r)) pieces += 1, samples += double(step_count(piece.l1 - piece.l0, step));
+    const auto walk = [&](Tetrahedra::EntrySearch search) {
+      return [&, search] {
+        std::size_t n = 0;
+        for (const Ray& r : rays) n += mesh.segments(r, search).size();
+        if (n != std::size_t(pieces)) throw std::logic_error("bench: the walk's pieces changed between runs");
+      };
+    };
+    const auto cast = [&](const auto& rule) {
+      return [&, rule] { render_mesh(mesh, transfer, camera, width, rows, rule, 1); };
+    };
+    // The entry search in the tree and over every boundary face (the walk before the tree), in turns.
+    std::vector<std::pair<std::string, std::function<void()>>> timed{{"walk", walk(Tetrahedra::EntrySearch::tree)},
+                                                                      {"walk (linear entry search)", walk(Tetrahedra::EntrySearch::linear)}};
+    if (cells == 16)
+      timed.insert(timed.end(), {{"walk + homogeneous", cast(Homogeneous{})}, {"walk + exact", cast(Exact{})},
+                                 {"walk + marched riemann/riemann d = 1/1024", cast(Marched<Riemann, Riemann>{step})}});
+    std::vector<std::function<void()>> runs;
+    for (const auto& t : timed) runs.push_back(t.second);
+    const std::vector<double> fastest = fastest_in_turns(runs, seconds);
+    m.findings.push_back("a mesh's walk, " + std::to_string(mesh.tets().size()) + " tetrahedra, " + std::string(to_string(p)) + ": " +
+                         num(fastest[1] / fastest[0], 3) + "x as fast with the entry search in the tree as over all " +
+                         std::to_string(mesh.boundary_faces()) + " boundary faces");
+    for (std::size_t k = 0; k < timed.size(); ++k)
+      m.mesh_rows.push_back({timed[k].first, std::to_string(mesh.tets().size()), to_string(p), num(double(rays.size()) / fastest[k], 3),
+                             num(pieces / fastest[k], 3), timed[k].first.find("marched") != std::string::npos ? num(samples / fastest[k], 3) : ""});
+  }
+}
+
 const Row float_header{"composition", "projection", "isa", "float_samples_per_s_core", "double_samples_per_s_core",
                        "float_speedup", "max_difference", "rounding_bound"};
 
@@ -298,10 +377,14 @@ int run(const Options& o) {
   // (studies/README, "Two projections at once").
   const Projection projections[] = {Projection::parallel, Projection::perspective};
   Measured by[2];
-  parallel_for(2, o.threads, [&](std::size_t k) { measure(projections[k], compositions, rows, seconds, by[k]); });
+  parallel_for(2, o.threads, [&](std::size_t k) {
+    measure(projections[k], compositions, rows, seconds, by[k]);
+    measure_mesh(projections[k], o.quick ? 2 : 8, seconds, by[k]);
+  });
   Measured m = std::move(by[0]);
   m.rows.insert(m.rows.end(), by[1].rows.begin(), by[1].rows.end());
   m.float_rows.insert(m.float_rows.end(), by[1].float_rows.begin(), by[1].float_rows.end());
+  m.mesh_rows.insert(m.mesh_rows.end(), by[1].mesh_rows.begin(), by[1].mesh_rows.end());
   m.findings.insert(m.findings.end(), by[1].findings.begin(), by[1].findings.end());
   m.wrong = m.wrong || by[1].wrong;
   m.wrong_images.insert(m.wrong_images.end(), by[1].wrong_images.begin(), by[1].wrong_images.end());
@@ -312,6 +395,9 @@ int run(const Options& o) {
   std::cout << "\nThe float32 kernel beside the double one (timed in turns):\n";
   print_table(std::cout, float_header, m.float_rows);
   write_csv(o.out / "bench_float.csv", float_header, m.float_rows);
+  std::cout << "\nA tetrahedral mesh, one ray at a time (the walk and the segment rules):\n";
+  print_table(std::cout, mesh_header, m.mesh_rows);
+  write_csv(o.out / "bench_mesh.csv", mesh_header, m.mesh_rows);
   const MachineRates machine = measure_machine();
   const Scene riemann = bench_scene(Projection::parallel, rows);
   std::vector<Row> bound;
@@ -336,6 +422,11 @@ int run(const Options& o) {
                    "\nThe float32 kernel (scene key \"precision\": \"float\"), timed in turns with the same composition in double; "
                    "max_difference is the largest |float - double| over the image, rounding_bound packet.hpp's first-order bound on it.\n\n" +
                    markdown_table(float_header, m.float_rows) +
+                   "\nA tetrahedral mesh (issue 33): the unit box in 8^3 or 16^3 cells of 6 jittered tetrahedra, tau = s, C = 1, "
+                   "one ray at a time (the walk is not in the packet kernel: studies/README, \"A mesh's rays\"): the walk alone "
+                   "(Tetrahedra::segments), with its entry search in the tree and over every boundary face (the walk before "
+                   "the tree), timed in turns, then with each segment rule; pieces are the rays' pieces in tetrahedra, samples "
+                   "the marched rule's steps.\n\n" + markdown_table(mesh_header, m.mesh_rows) +
                    "\nThe machine's bound on one lane's sample of riemann/riemann/exp in parallel: the kernel's operations per sample "
                    "(counted in studies/README), this core's rates for them (measured now, " + machine.isa + "), and the time each "
                    "takes per sample; the slowest is the bound.\n\n" + (bound.empty() ? std::string("(Not computed here: see the findings.)\n") : markdown_table(bound_header, bound)) +
@@ -346,7 +437,7 @@ int run(const Options& o) {
   std::cout << "\n";
   for (const auto& f : m.findings) std::cout << f << "\n";
   std::cout << (m.wrong ? "FAIL: a vectorized image was wrong" : "every vectorized image within packet.hpp's bound") << " ("
-            << num(run_seconds, 3) << " s); wrote " << (o.out / "bench.csv").string() << ", bench_float.csv, bound.csv and bench.md\n";
+            << num(run_seconds, 3) << " s); wrote " << (o.out / "bench.csv").string() << ", bench_float.csv, bench_mesh.csv, bound.csv and bench.md\n";
   return m.wrong ? 1 : 0;
 }
 

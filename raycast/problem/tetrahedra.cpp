@@ -98,6 +98,7 @@ Tetrahedra::Tetrahedra(std::vector<Vec3> points, std::vector<Tet> tets, std::vec
     }
     i = j;
   }
+  build_entry_tree();
 }
 
 double Tetrahedra::six_volume(std::size_t t) const {
@@ -136,7 +137,56 @@ struct FaceCrossing {
 
 }  // namespace
 
-std::vector<TetSegment> Tetrahedra::segments(const Ray& ray) const {
+// Median splits along the longest axis of the faces' centres, 4 faces a leaf: a depth of at most
+// log2(F / 4) + 2, so the search's stack of 64 holds any mesh of fewer than 2^32 faces.
+void Tetrahedra::build_entry_tree() {
+  const std::size_t n = boundary_.size();
+  std::vector<Box> box(n);
+  std::vector<Vec3> centre(n);
+  for (std::size_t b = 0; b < n; ++b) {
+    const Tet& k = tets_[boundary_[b][0]];
+    const int f = int(boundary_[b][1]);
+    box[b] = Box{points_[k[(f + 1) % 4]], points_[k[(f + 1) % 4]]};
+    centre[b] = Vec3::Zero();
+    for (int i = 1; i < 4; ++i) {
+      const Vec3& p = points_[k[(f + i) % 4]];
+      box[b].lo = box[b].lo.cwiseMin(p), box[b].hi = box[b].hi.cwiseMax(p), centre[b] += p / 3;
+    }
+  }
+  std::vector<std::uint32_t> order(n);
+  for (std::uint32_t b = 0; b < n; ++b) order[b] = b;
+  const double pad = 1e-9 * (bounds_.hi - bounds_.lo).norm();
+  entry_tree_.clear();
+  const auto node = [&](const auto& self, std::uint32_t first, std::uint32_t count) -> void {
+    const std::size_t at = entry_tree_.size();
+    entry_tree_.push_back({});
+    Box b = box[order[first]], centres{centre[order[first]], centre[order[first]]};
+    for (std::uint32_t i = first; i < first + count; ++i) {
+      b.lo = b.lo.cwiseMin(box[order[i]].lo), b.hi = b.hi.cwiseMax(box[order[i]].hi);
+      centres.lo = centres.lo.cwiseMin(centre[order[i]]), centres.hi = centres.hi.cwiseMax(centre[order[i]]);
+    }
+    b.lo.array() -= pad, b.hi.array() += pad;
+    if (count <= 4) {
+      entry_tree_[at] = {b, first, count, 0};
+      return;
+    }
+    int axis = 0;
+    (centres.hi - centres.lo).maxCoeff(&axis);
+    const std::uint32_t half = count / 2;
+    std::nth_element(order.begin() + first, order.begin() + first + half, order.begin() + first + count,
+                     [&](std::uint32_t x, std::uint32_t y) { return centre[x][axis] < centre[y][axis]; });
+    self(self, first, half);
+    const auto right = std::uint32_t(entry_tree_.size());
+    self(self, first + half, count - half);
+    entry_tree_[at] = {b, first, 0, right};
+  };
+  if (n > 0) node(node, 0, std::uint32_t(n));
+  std::vector<std::array<std::uint32_t, 2>> sorted(n);
+  for (std::size_t b = 0; b < n; ++b) sorted[b] = boundary_[order[b]];
+  boundary_ = std::move(sorted);
+}
+
+std::vector<TetSegment> Tetrahedra::segments(const Ray& ray, EntrySearch search) const {
   const Vec3 &o = ray.origin, &d = ray.direction;
   // pi(a, b) = d . ((a - o) x (b - o)), the ray's Plucker product with the edge a -> b, computed
   // from the lower index to the higher whichever way it is asked, and its sign. A product of 0
@@ -203,23 +253,44 @@ std::vector<TetSegment> Tetrahedra::segments(const Ray& ray) const {
       if (inside > best) best = inside, tet = t, s = value(t, o);
     }
   }
-  std::vector<bool> entered(boundary_.size(), false);
+  std::vector<std::size_t> entered;  // the boundary faces the ray came in by
+  const double pad = 1e-9 * extent;    // the tree's boxes' (build_entry_tree)
   // A walk crosses each face once at most, and enters by each boundary face once at most.
   for (std::size_t steps = 0; steps <= 4 * tets_.size() + boundary_.size(); ++steps) {
     if (tet == no_neighbour) {  // outside: the first boundary face ahead that the ray enters
       std::size_t first = boundary_.size();
       std::pair<double, double> where{HUGE_VAL, 0};
-      for (std::size_t b = 0; b < boundary_.size(); ++b) {
-        if (entered[b]) continue;
+      const auto consider = [&](std::size_t b) {
+        if (std::find(entered.begin(), entered.end(), b) != entered.end()) return;
         const FaceCrossing x = at_face(boundary_[b][0], int(boundary_[b][1]));
         // Not a face whose plane holds the ray (products adding up to 0): it is met nowhere.
-        if (x.sign != -1 || !(x.product[0] + x.product[1] + x.product[2] < 0)) continue;
+        if (x.sign != -1 || !(x.product[0] + x.product[1] + x.product[2] < 0)) return;
         // Ahead, or behind by rounding: two faces meeting at an edge or a point compute it apart.
         const auto m = meet(boundary_[b][0], int(boundary_[b][1]), x, l, s);
-        if (m.first >= l - 1e-12 * (l + extent) && m.first < where.first) first = b, where = m;
+        if (m.first >= l - 1e-12 * (l + extent) && (m.first < where.first || (m.first == where.first && b < first)))
+          first = b, where = m;
+      };
+      if (search == EntrySearch::linear) {
+        for (std::size_t b = 0; b < boundary_.size(); ++b) consider(b);
+      } else if (!entry_tree_.empty()) {
+        // A node is passed over when the ray misses its box, leaves it before l (less the
+        // acceptance's rounding and the pad), or reaches it only beyond the nearest entry so far.
+        std::uint32_t stack[64], depth = 0;
+        stack[depth++] = 0;
+        while (depth > 0) {
+          const EntryNode& node = entry_tree_[stack[--depth]];
+          const auto hit = intersect(ray, node.box);
+          if (!hit || hit->exit < l - 1e-12 * (l + extent) - pad || hit->enter > where.first + pad) continue;
+          if (node.count > 0) {
+            for (std::uint32_t b = node.first; b < node.first + node.count; ++b) consider(b);
+          } else {
+            stack[depth++] = node.right;
+            stack[depth++] = std::uint32_t(&node - entry_tree_.data()) + 1;
+          }
+        }
       }
       if (first == boundary_.size()) return out;
-      entered[first] = true;
+      entered.push_back(first);
       tet = boundary_[first][0], entry = int(boundary_[first][1]);
       l = std::max(l, where.first), s = where.second;
     }

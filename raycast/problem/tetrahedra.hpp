@@ -91,9 +91,14 @@ class Tetrahedra {
   // A crossing point is the face's barycentric combination of the products (and s there the
   // face's values combined alike), so the piece that ends there and the one that starts there
   // share l and s to the bit. Pieces of zero length (a ray along a face switching sides) are left
-  // out. The entries into the mesh are searched over all its boundary faces, and the tetrahedron
-  // holding an origin inside the mesh over all tetrahedra: linear in their numbers.
-  std::vector<TetSegment> segments(const Ray& ray) const;
+  // out. The entries into the mesh are searched in a bounding-volume hierarchy of its boundary
+  // faces (EntrySearch::tree: O(log F) a search on a mesh of F boundary faces), or over all of them
+  // (linear: the search before the tree, kept as its check and for vrquad bench's before and
+  // after); both take the nearest face the ray enters ahead, of two equally near the first in
+  // boundary order, so they give the same pieces to the bit. The tetrahedron holding an origin
+  // inside the mesh is searched over all tetrahedra: linear in their number.
+  enum class EntrySearch { tree, linear };
+  std::vector<TetSegment> segments(const Ray& ray, EntrySearch search = EntrySearch::tree) const;
 
  private:
   Tetrahedra() = default;
@@ -105,6 +110,15 @@ class Tetrahedra {
   std::vector<std::array<std::uint32_t, 4>> neighbours_;
   std::vector<std::array<std::uint32_t, 2>> boundary_;  // (tetrahedron, face) of each boundary face
   Box bounds_;
+  // The entry search's hierarchy, boundary_ in the order of its leaves: a node's box holds its
+  // faces' (padded by 1e-9 of the mesh's extent against rounding); a leaf (count > 0) holds
+  // boundary_[first, first + count), an inner node has its children at the next index and `right`.
+  struct EntryNode {
+    Box box;
+    std::uint32_t first, count, right;
+  };
+  std::vector<EntryNode> entry_tree_;
+  void build_entry_tree();
 };
 
 }  // namespace vrquad

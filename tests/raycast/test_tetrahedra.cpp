@@ -128,11 +128,21 @@ namespace {
 
 // The walk's pieces follow one another (gaps only where the ray leaves the mesh), each lies in its
 // tetrahedron (its midpoint's barycentric weights >= 0, to rounding), their lengths add up to
-// `chord`, and with a linear field s at their ends is the field's value there.
+// `chord`, and with a linear field s at their ends is the field's value there. The entry search
+// in the tree gives the linear search's pieces to the bit.
 template <class F>
 void check_walk(const Tetrahedra& m, const Ray& ray, double chord, const F& field, std::size_t gaps = 0) {
   const std::vector<TetSegment> pieces = m.segments(ray);
   REQUIRE(!pieces.empty());
+  const std::vector<TetSegment> linear = m.segments(ray, Tetrahedra::EntrySearch::linear);
+  REQUIRE(linear.size() == pieces.size());
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    CHECK(linear[i].tet == pieces[i].tet);
+    CHECK(linear[i].l0 == pieces[i].l0);
+    CHECK(linear[i].l1 == pieces[i].l1);
+    CHECK(linear[i].s0 == pieces[i].s0);
+    CHECK(linear[i].s1 == pieces[i].s1);
+  }
   double length = 0;
   std::size_t jumps = 0;
   for (std::size_t i = 0; i < pieces.size(); ++i) {
@@ -235,4 +245,46 @@ TEST_CASE("The walk leaves a concave mesh and enters it again, starts inside it,
     check_walk(gap, Ray{Vec3(1.5, 0.3, 0.6), Vec3(1, 0, 0)}, 1.0, linear);
     CHECK(gap.segments(Ray{Vec3(1.5, 0.3, 0.6), Vec3(1, 0, 0)}).front().l0 == 0.5);
   }
+}
+
+TEST_CASE("The entry search's tree gives the linear search's pieces on rays from anywhere", "[raycast][tetrahedra]") {
+  const auto field = [](const Vec3& p) { return p.x() * p.y() + p.z(); };
+  // A jittered box and the box less its middle column of cells (concave: rays leave and enter it
+  // again), from origins around and inside them towards anywhere, hits and misses alike.
+  const Tetrahedra box = Tetrahedra::box(field, Box{}, {6, 5, 4}, 6, 0.2, 11);
+  std::vector<Tetrahedra::Tet> kept;
+  for (std::size_t t = 0; t < box.tets().size(); ++t) {
+    const auto& k = box.tets()[t];
+    Vec3 c = Vec3::Zero();
+    for (const auto i : k) c += box.points()[i] / 4;
+    if (std::abs(c.x() - 0.5) > 1.0 / 6 || std::abs(c.y() - 0.5) > 0.2) kept.push_back(k);
+  }
+  const Tetrahedra holed(box.points(), kept, box.values());
+  Xoshiro256 rng(12);
+  const auto unit = [&] {
+    Vec3 v;
+    do v = Vec3(2 * rng.uniform() - 1, 2 * rng.uniform() - 1, 2 * rng.uniform() - 1);
+    while (v.norm() > 1 || v.norm() < 0.1);
+    return v.normalized();
+  };
+  std::size_t hits = 0, reentries = 0;
+  for (const Tetrahedra* m : {&box, &holed})
+    for (int r = 0; r < 400; ++r) {
+      const Vec3 origin = Vec3(0.5, 0.5, 0.5) + (r % 4 == 0 ? 0.3 : 1.5) * unit();
+      const Ray ray{origin, r % 3 == 0 ? unit() : (Vec3(rng.uniform(), rng.uniform(), rng.uniform()) - origin).normalized()};
+      const auto tree = m->segments(ray), linear = m->segments(ray, Tetrahedra::EntrySearch::linear);
+      REQUIRE(tree.size() == linear.size());
+      for (std::size_t i = 0; i < tree.size(); ++i) {
+        CHECK(tree[i].tet == linear[i].tet);
+        CHECK(tree[i].l0 == linear[i].l0);
+        CHECK(tree[i].l1 == linear[i].l1);
+        CHECK(tree[i].s1 == linear[i].s1);
+        if (i > 0 && tree[i].l0 != tree[i - 1].l1) ++reentries;
+      }
+      hits += !tree.empty();
+    }
+  // The rays were meant to hit and miss, and to leave the holed mesh and enter it again.
+  CHECK(hits > 400);
+  CHECK(hits < 800);
+  CHECK(reentries > 20);
 }
