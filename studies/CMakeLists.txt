@@ -1,6 +1,6 @@
 find_package(CLI11 REQUIRED)
 
-add_executable(vrquad main.cpp certify.cpp report_card.cpp table1.cpp table1_cost.cpp render_verify.cpp refinement.cpp mutations.cpp mutations/table3.cpp mutations/field.cpp mutations/shading.cpp mutations/mesh.cpp stability.cpp tets.cpp vtk.cpp shading.cpp bench.cpp reproduce.cpp support/output.cpp support/report.cpp support/ranks.cpp support/machine.cpp support/mesh_scene.cpp)
+add_executable(vrquad main.cpp certify.cpp report_card.cpp table1.cpp table1_cost.cpp render_verify.cpp refinement.cpp mutations.cpp mutations/table3.cpp mutations/field.cpp mutations/shading.cpp mutations/mesh.cpp stability.cpp tets.cpp tets_class2.cpp vtk.cpp shading.cpp bench.cpp reproduce.cpp support/output.cpp support/report.cpp support/ranks.cpp support/machine.cpp support/mesh_scene.cpp)
 target_include_directories(vrquad PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # vrquad vtk and certify run the adapters of studies/adapters unless --adapter names another: the installed one (share/vrquad,
 # found from the binary's own directory), else the source tree's.

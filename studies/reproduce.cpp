@@ -41,6 +41,7 @@
 #include "table1.hpp"
 #include "shading.hpp"
 #include "tets.hpp"
+#include "tets_class2.hpp"
 #include "certify.hpp"
 #include "vtk.hpp"
 
@@ -323,6 +324,23 @@ void tets_lines(const fs::path& file, Lines& out) {
   }
 }
 
+// Projected tetrahedra's class 2: vrquad's model of the thick vertex against the known solution
+// is an expectation; which model VTK's image follows is a finding.
+void tets_class2_lines(const fs::path& file, Lines& out) {
+  constexpr auto& c = tets_class2_csv;
+  for (const Row& r : read_csv(file, c)) {
+    out.push_back(met(r[c["control_pass"]] == "true") + ": tets, vrquad's model of projected tetrahedra's class-2 thick vertex (as "
+                  "published) within " + r[c["control_bound"]] + " of the known solution (" + r[c["model_published"]] + " against " +
+                  r[c["exact"]] + ")");
+    if (!r[c["failure"]].empty()) continue;
+    const bool published = std::stod(r[c["max_diff_published"]]) <= std::stod(r[c["control_bound"]]);
+    out.push_back("finding (" + std::string(published ? "as expected" : "not as expected") +
+                  "): tets, vtk projected, class 2: the image differs from the published thick vertex by up to " +
+                  r[c["max_diff_published"]] + " and from the source's (alpha for beta on the back edge) by up to " +
+                  r[c["max_diff_alpha_for_beta"]] + "; at the thick vertex " + r[c["vtk"]] + " against the exact " + r[c["exact"]]);
+  }
+}
+
 // The report card: the controls' tests are expectations (vrquad's and the independent numpy
 // caster's: each must certify clean); the other renderers' are findings.
 void certify_lines(const fs::path& file, Lines& out) {
@@ -350,6 +368,7 @@ Lines expectations(const fs::path& dir, const std::vector<Stage>& stages) {
                  {"stability", "stability.csv", stability_lines}, {"stability", "stability_kernel.csv", stability_kernel_lines},
                  {"vtk", "vtk.csv", vtk_lines},
                  {"shading", "shading.csv", shading_lines}, {"tets", "tets.csv", tets_lines},
+                 {"tets", "tets_class2.csv", tets_class2_lines},
                  {"certify", "report_card.csv", certify_lines}};
   Lines out;
   for (const auto& source : sources)

@@ -85,6 +85,7 @@
 
 #include "support/mesh_scene.hpp"
 #include "support/output.hpp"
+#include "tets_class2.hpp"
 
 namespace vrquad::studies {
 namespace {
@@ -383,13 +384,15 @@ int run_tets(const TetsOptions& o) {
   }
   std::vector<std::optional<Run>> vtk_rows(jobs.size());
   std::vector<std::optional<Tile>> vtk_maps(jobs.size());
+  const auto vtk_command = [&](const std::string& m) {
+    const auto [path, integrator] = vtk_path(m);
+    return shell_quote(o.python) + " " + shell_quote(std::filesystem::absolute(o.adapter).string()) + " --path " + path +
+           (integrator.empty() ? "" : " --integrator " + integrator) + " {scene} {volume} {image}";
+  };
   parallel_for(jobs.size(), 2, [&](std::size_t n) {
     const std::string& m = jobs[n].path;
     const Projection p = jobs[n].projection;
-    const auto [path, integrator] = vtk_path(m);
-    const std::string command = shell_quote(o.python) + " " + shell_quote(std::filesystem::absolute(o.adapter).string()) +
-                                " --path " + path + (integrator.empty() ? "" : " --integrator " + integrator) +
-                                " {scene} {volume} {image}";
+    const std::string command = vtk_command(m);
     // Mesh refinement from 2^3 cells, 3 levels (pixel refinement would see each integrator's own
     // mesh error, constant in the pixel size, more than the pixels').
     const TransferFunction& c = jobs[n].colour_at_tau_nodes ? color_at_tau_nodes : color;
@@ -434,6 +437,20 @@ int run_tets(const TetsOptions& o) {
     if (vtk_maps[n]) maps.push_back(std::move(*vtk_maps[n]));
   }
 
+  // Projected tetrahedra's class 2 alone (tets_class2.cpp): its control is vrquad's model of the
+  // thick vertex against the known solution, its finding which model VTK's image follows.
+  std::optional<Class2Result> class2;
+  if (std::ranges::find(paths, std::string("projected")) != paths.end()) {
+    class2 = projected_class2(vtk_command("projected"), o.out / "levels" / "projected_class2", o.timeout);
+    std::cout << "  class 2, one tetrahedron: the published thick vertex " << num(class2->published, 4) << " against the exact "
+              << num(class2->exact, 4) << " (within " << num(class2->bound, 2) << ": " << (class2->control_pass ? "met" : "MISSED")
+              << "); VTK " << num(class2->vtk, 4) << ", the source's alpha for beta " << num(class2->alpha_for_beta, 4) << "\n";
+    write_csv(o.out / "tets_class2.csv", tets_class2_csv.header(),
+              {{num(class2->exact, 6), num(class2->published, 6), num(class2->alpha_for_beta, 6), num(class2->vtk, 6), num(class2->bound, 3),
+                class2->control_pass ? "true" : "false", num(class2->max_diff_published, 4), num(class2->max_diff_alpha_for_beta, 4),
+                std::to_string(class2->interior_pixels), class2->failure}});
+  }
+
   std::vector<studies::Row> table, levels;
   for (const Run& r : rows) {
     table.push_back({r.renderer, r.integrator, r.refine, r.projection, r.mesh, expected_text(r), order_text(r),
@@ -457,7 +474,8 @@ int run_tets(const TetsOptions& o) {
 
   if (!maps.empty())
     image_sheet_png(o.out / "vtk_errors.png", "VTK: |I - exact| x 10 at the finest mesh", maps, 4);
-  const bool ok = std::all_of(rows.begin(), rows.end(), [](const Run& r) { return r.pass || r.role != "control"; });
+  const bool ok = std::all_of(rows.begin(), rows.end(), [](const Run& r) { return r.pass || r.role != "control"; }) &&
+                  (!class2 || class2->control_pass);
   // What we found, from the numbers: per rule and refinement, the observed orders' range per mesh.
   std::string found;
   for (const Run& first : rows) {
@@ -508,11 +526,34 @@ int run_tets(const TetsOptions& o) {
         "form (raycast/exact/tetrahedra_exact.hpp). The expected orders are derived in studies/tets.cpp's header. " +
         std::to_string(width) + "^2 pixels" + (o.quick ? " (`--quick`)" : "") + ", " + num(seconds, 3) + " s.\n\n";
   md += "## What we found\n\n" + found + "\n";
+  if (class2) {
+    const Class2Result& c = *class2;
+    const bool source_fits = c.max_diff_alpha_for_beta < c.max_diff_published;
+    md += "## Projected tetrahedra's class 2, alone\n\nOne tetrahedron whose front and back edges cross in the image at "
+          "alpha = 0.25 along the front edge and beta = 0.75 along the back one, s from 0 to 1 along the back edge, tau = 3 s, C = 1, "
+          "64^2 pixels, the crossing at a pixel's centre (studies/tets_class2.cpp derives what follows). At the thick vertex:\n\n"
+          "- the known solution: I = " + num(c.exact, 4) + ";\n"
+          "- Shirley and Tuchman's thick vertex as published (the back edge at beta), with VTK's 8-bit opacities: " + num(c.published, 4) +
+          ", within " + num(std::abs(c.published - c.exact), 2) + " of it (bound " + num(c.bound, 2) + "; " +
+          (c.control_pass ? "met" : "**missed**") + ": tau affine in s makes the mean of the two edge points' tau exact);\n"
+          "- the same with the back edge at alpha, as vtkOpenGLProjectedTetrahedraMapper.cxx interpolates the thick vertex's opacity "
+          "in class 2 (its colour takes beta, and class 1's opacity too): " + num(c.alpha_for_beta, 4) + ";\n";
+    if (c.failure.empty())
+      md += "- VTK 9.1's image: " + num(c.vtk, 4) + ". Over the " + std::to_string(c.interior_pixels) +
+            " pixels at least 1.5 pixels inside the outline, it differs from the published model by up to " + num(c.max_diff_published, 3) +
+            " and from the source's by up to " + num(c.max_diff_alpha_for_beta, 3) + ".\n\nFound: VTK's class-2 image follows " +
+            (source_fits ? "the source's interpolation, alpha for beta on the back edge, and errs by " +
+                               num(std::abs(c.vtk - c.exact), 3) + " at the thick vertex, where the published rule is exact but for 8-bit rounding"
+                         : "the published thick vertex") +
+            ".\n\n";
+    else
+      md += "- VTK's adapter failed: " + c.failure + "\n\n";
+  }
   md += "![errors](tets.png)\n\n";
   if (!maps.empty()) md += "Where VTK's images differ from the known solution, at the finest mesh (x 10):\n\n![VTK's errors](vtk_errors.png)\n\n";
   md += markdown_table(tets_csv.header(), table);
   write_file(o.out / "tets.md", md);
-  std::cout << "Wrote " << (o.out / "tets.csv").string() << ", tets_levels.csv, tets.png and tets.md (" << num(seconds, 3) << " s)\n";
+  std::cout << "Wrote " << (o.out / "tets.csv").string() << ", tets_levels.csv, " << (class2 ? "tets_class2.csv, " : "") << "tets.png and tets.md (" << num(seconds, 3) << " s)\n";
   return ok ? 0 : 1;
 }
 

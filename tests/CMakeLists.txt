@@ -283,7 +283,7 @@ if(VRQUAD_BUILD_STUDIES)
   # path rendered (needs `.ci/setup vtk`; not in the sanitizer build, as the VTK study).
   if(NOT VRQUAD_SANITIZE)
     study_checks(tets
-      FILES tets.csv tets_levels.csv tets.png tets.md
+      FILES tets.csv tets_levels.csv tets_class2.csv tets.png tets.md
       LINES "tets.csv=^renderer,integrator,refine,projection,mesh,expected_order,observed_order,fit_levels,pass,role,failure$"
             "tets.csv=^vrquad,marched riemann/riemann,step,parallel,kuhn6,1,.*,true,control,"
             "tets.csv=^vrquad,marched trapezoid/trapezoid,step,perspective,five5,2,.*,true,control,"
@@ -295,8 +295,11 @@ if(VRQUAD_BUILD_STUDIES)
             "tets.csv=^vtk projected,vtk projected,mesh,parallel,tetgen_L,1,"
             "tets.md=^## What we found" "tets.csv=^vtk raycast_linear,vtk raycast_linear,mesh,parallel,kuhn6,"
             "tets.csv=^vtk projected,vtk projected,mesh,perspective,kuhn6,1,[0-9.-]+,3,.*,subject,$"
+            "tets_class2.csv=^[0-9.]+,[0-9.]+,[0-9.]+,[0-9.]+,[0-9.e-]+,true,[0-9.e-]+,[0-9.e-]+,[1-9][0-9]*,$"
+            "tets.md=^## Projected tetrahedra's class 2, alone"
       ABSENT "tets.csv=,false,control," "tets.csv=,subject,.")
-    list(APPEND _lines "report.md=^## vrquad tets" "report.md=^- met: tets, vrquad pixel refinement, perspective")
+    list(APPEND _lines "report.md=^## vrquad tets" "report.md=^- met: tets, vrquad pixel refinement, perspective"
+                       "report.md=^- met: tets, vrquad's model of projected tetrahedra's class-2 thick vertex")
   endif()
   # VTK 9.1's mappers through the external-renderer protocol (needs `.ci/setup vtk`): vrquad's
   # control runs meet their orders and every mapper render succeeds (the study's exit status);
