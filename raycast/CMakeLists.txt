@@ -11,7 +11,7 @@ find_package(hwy 1.0 REQUIRED CONFIG)  # Google Highway: the packet kernel per i
 
 # The file formats alone (scenes, volumes, images): all the fuzz targets link, so the fuzz build
 # compiles three units instead of the casters' thirty.
-add_library(vrquad_raycast_files OBJECT io/image_io.cpp io/volume_io.cpp io/mesh_io.cpp io/scene_file.cpp problem/scene.cpp
+add_library(vrquad_raycast_files OBJECT io/image_io.cpp io/volume_io.cpp io/mesh_io.cpp io/scene_file.cpp problem/field.cpp problem/scene.cpp
             problem/tetrahedra.cpp)
 target_include_directories(vrquad_raycast_files PUBLIC $<BUILD_INTERFACE:${VRQUAD_BUILD_INCLUDE}>)
 target_link_libraries(vrquad_raycast_files

@@ -105,7 +105,7 @@ class CentralDifferences {
     const std::size_t stride = k == 0 ? 1 : k == 1 ? n[0] : n[0] * n[1], m = n[k];
     const double h = g.cell_size()[k];
     const auto& s = g.values();
-    std::vector<double> d(s.size());
+    std::vector<double> d = detail::sample_buffer(s.size());
     for (std::size_t at = 0; at < s.size(); ++at) {
       const std::size_t i = (at / stride) % m;
       const auto v = [&](std::ptrdiff_t offset) { return s[std::size_t(std::ptrdiff_t(at) + offset * std::ptrdiff_t(stride))]; };

@@ -153,6 +153,22 @@ BENCHMARK_CAPTURE(BM_packet, , product(issue)) VRQUAD_FRAME("packet/product_tran
 BENCHMARK_CAPTURE(BM_scalar_reference, , perspective(issue)) VRQUAD_FRAME("scalar_reference/perspective");
 BENCHMARK_CAPTURE(BM_packet, , perspective(issue)) VRQUAD_FRAME("packet/perspective");
 
+// Grid refinement (the paper's section 4.2, Grid::refined): a random 129^3 node grid to 257^3, axis
+// by axis as refined() does it, beside the same samples looked up cell by cell (Grid::sample of
+// the grid, what refined() did before); both give the same values to the bit
+// (tests/raycast/test_fields.cpp). samples/s counts the new grid's samples.
+void BM_GridRefined(benchmark::State& state, bool by_axis) {
+  static const Grid g = Grid::random(Box{}, {129, 129, 129}, 1);
+  const auto to = Grid::refined_sizes(g.sizes(), g.centering());
+  for (auto _ : state) {
+    const Grid r = by_axis ? g.refined() : Grid::sample(g, g.box(), to, g.centering());
+    benchmark::DoNotOptimize(r.values().data());
+  }
+  state.counters["samples/s"] = benchmark::Counter(double(to[0] * to[1] * to[2]) * double(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK_CAPTURE(BM_GridRefined, by_axis, true)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_GridRefined, cell_by_cell, false)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 }  // namespace
 
 int main(int argc, char** argv) {

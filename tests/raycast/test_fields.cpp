@@ -226,6 +226,23 @@ TEST_CASE("Grid refined() holds the same function at every level", "[raycast][fi
   }
 }
 
+TEST_CASE("Grid refined() is the grid sampled at the new layout, to the bit", "[raycast][fields]") {
+  // refined() computes the sampling axis by axis (field.hpp); Grid::sample of the grid itself
+  // looks every new sample up in its cell. Node and cell centring, anisotropic sizes, two levels.
+  for (const Centering centering : {Centering::node, Centering::cell}) {
+    Grid g = Grid::random(Box{Vec3(0, -1, 0.25), Vec3(1, 1, 2)}, {2, 3, 4}, 7, -1, 2, centering);
+    for (int level = 0; level < 2; ++level) {
+      const Grid sampled = Grid::sample(g, g.box(), Grid::refined_sizes(g.sizes(), centering), centering);
+      g = g.refined();
+      INFO("centering " << to_string(centering) << ", level " << level + 1);
+      REQUIRE(g.sizes() == sampled.sizes());
+      std::size_t differ = 0;
+      for (std::size_t i = 0; i < g.values().size(); ++i) differ += g.values()[i] != sampled.values()[i];
+      CHECK(differ == 0);
+    }
+  }
+}
+
 TEST_CASE("The refinement test can fail: a cell grid refined by 2 is a different function", "[raycast][fields]") {
   // The reason refined() uses 3 for cell-centred data: resampling at 2n centres moves the kinks.
   const Grid g0 = Grid::random(Box{}, {3, 3, 3}, 5, 0, 1, Centering::cell);
