@@ -38,8 +38,14 @@
 //   pixel  the Exact rule (no step error) at 16^2 .. 128^2 pixels (64^2 with --quick) against the
 //          known solution at the pixels' corners (verify.hpp, eqs. 31-35): k = 1 for a Lipschitz
 //          image.
+//   traversal  one image, no refinement: the unjittered kuhn6 cube of 2^3 cells seen along z, so
+//          that rays lie in the cells' face planes and along their edges, with tau = C = 1: a
+//          constant medium, on which every segment rule and every model of VTK's is exact, A = 1 -
+//          e^{-1} on each chord of length 1. vrquad's Exact rule at rounding (the walk's signs of 0,
+//          tetrahedra.hpp); VTK's paths within 2 / 255, the 8-bit rounding of I and of A.
 // A row passes when its fitted order (eq. 39, least squares over every level) is within 0.1 of
-// the expected one, or, for "exact", when every level's error is at most 1e-11.
+// the expected one, or, for "exact", when every level's error is at most 1e-11 (2 / 255 for VTK's
+// traversal rows).
 //
 // VTK 9.1's unstructured paths, the subjects (studies/adapters/vtk_unstructured.py; their models
 // as read in VTK's source, studies/README.md): red refinement of kuhn6 from 2^3 cells, 3 levels,
@@ -198,12 +204,12 @@ std::string ray_points(const Image& image, const Image& centres, const Image& co
 }
 
 void judge(Run& row) {
-  if (row.r.size() < 2) {
+  if (row.r.size() < (row.expected == exact_order ? 1u : 2u)) {
     row.pass = false;
     return;
   }
   if (row.expected == exact_order) {
-    row.pass = *std::max_element(row.error.begin(), row.error.end()) <= rounding;
+    row.pass = *std::max_element(row.error.begin(), row.error.end()) <= (std::isfinite(row.floor) ? row.floor : rounding);
     return;
   }
   row.observed = fit_order(row.r, row.error).order;
@@ -212,11 +218,12 @@ void judge(Run& row) {
 }
 
 std::string expected_text(const Run& row) {
-  if (std::isfinite(row.floor)) return "0 (error <= " + num(row.floor, 2) + ")";
+  if (std::isfinite(row.floor)) return (row.expected == exact_order ? "exact" : "0") + std::string(" (error <= ") + num(row.floor, 2) + ")";
   return row.expected == exact_order ? "exact" : (row.at_least ? ">= " : "") + num(row.expected, 3);
 }
 
 std::string order_text(const Run& row) {
+  if (row.error.empty()) return "none";  // the renderer failed (row.failure)
   if (row.expected == exact_order)
     return row.pass ? "exact" : "error " + num(*std::max_element(row.error.begin(), row.error.end()), 3);
   return num(row.observed, 3);
@@ -225,6 +232,7 @@ std::string order_text(const Run& row) {
 std::string refinement(const std::string& refine) {
   if (refine == "mesh") return "mesh refinement (red: the P1 field kept)";
   if (refine == "mesh_sampled") return "mesh refinement (each mesh sampled from the smooth field)";
+  if (refine == "traversal") return "traversal (one image, no refinement)";
   return refine + " refinement";
 }
 
@@ -437,6 +445,55 @@ int run_tets(const TetsOptions& o) {
     if (vtk_maps[n]) maps.push_back(std::move(*vtk_maps[n]));
   }
 
+  // Traversal: rays in the mesh's face planes and along its edges. The unjittered kuhn6 cube of
+  // 2^3 cells seen along z, tau = 1 and C = 1 constant: every path's model is exact on a ray of a
+  // constant medium, A = 1 - e^{-1} on every chord of length 1, so the error is the 8-bit step at
+  // most (2 / 255 with the rounding of both I and A); the border pixels are left out. The rays at
+  // the pixels' corners (the ray-cast mapper's) lie in the planes x, y = 0.5 of the cells' faces,
+  // the centres of the diagonal pixels in the cells' diagonal faces. vrquad's Exact rule is the
+  // control, at rounding.
+  {
+    const Tetrahedra cube = Tetrahedra::box(field, unit, {2, 2, 2}, 6);
+    const TransferFunction one = TransferFunction::constant(1);
+    Camera along_z;
+    along_z.u_lo = along_z.v_lo = 0, along_z.u_hi = along_z.v_hi = 1, along_z.center = Vec3(0, 0, -1);
+    const Image truth = exact_mesh_image(cube, one, one, along_z, width, width, o.threads);
+    const auto interior_error = [&](const Image& image) {
+      double e = 0;
+      for (std::size_t j = 1; j + 1 < width; ++j)
+        for (std::size_t i = 1; i + 1 < width; ++i) e = std::max(e, std::abs(image.at(i, j, 0) - truth.at(i, j, 0)));
+      return e;
+    };
+    const auto traversal_row = [&](const std::string& integrator, const std::string& renderer) {
+      Run row(integrator, "traversal", "parallel", "kuhn6_axis", exact_order);
+      row.renderer = renderer;
+      return row;
+    };
+    // The row's one level: h the cells' size.
+    const auto measured = [&](Run& row, double error) { row.r = {0.5}, row.error = {error}, row.tets = {cube.tets().size()}, row.width = {width}; };
+    Run control = traversal_row("exact", "vrquad");
+    measured(control, interior_error(render_mesh(cube, MeshTransfer(one, one), along_z, width, width, Exact{}, o.threads)));
+    add(std::move(control));
+    std::vector<std::optional<Run>> traversal(paths.size());
+    parallel_for(paths.size(), 2, [&](std::size_t n) {
+      Run row = traversal_row("vtk " + paths[n], "vtk " + paths[n]);
+      row.role = "subject", row.floor = 2.0 / 255;
+      Scene settings;
+      settings.tau = one, settings.color = {one, one, one}, settings.camera = along_z, settings.width = settings.height = width;
+      try {
+        measured(row, interior_error(external_mesh_renderer(
+                          {vtk_command(paths[n]), o.out / "levels" / (paths[n] + "_traversal"), ImageFormat::raw, o.timeout})(cube, settings)));
+      } catch (const RendererFailure& e) {
+        // The status, and the adapter's word on a crash (vtk_unstructured.py: "VTK crashed (signal N)").
+        const std::string what = e.what();
+        const std::size_t crash = what.find("VTK crashed");
+        row.failure = first_line(what) + (crash == std::string::npos ? "" : ": " + first_line(what.substr(crash)));
+      }
+      traversal[n] = std::move(row);
+    });
+    for (auto& row : traversal) add(std::move(*row));
+  }
+
   // Projected tetrahedra's class 2 alone (tets_class2.cpp): its control is vrquad's model of the
   // thick vertex against the known solution, its finding which model VTK's image follows.
   std::optional<Class2Result> class2;
@@ -485,7 +542,7 @@ int run_tets(const TetsOptions& o) {
     std::size_t n = 0, passed = 0;
     double largest = 0, finest = 0;
     std::string ranges, failures;
-    for (const char* mesh_name : {"kuhn6", "five5", "tetgen_L"}) {
+    for (const char* mesh_name : {"kuhn6", "five5", "tetgen_L", "kuhn6_axis"}) {
       double lo = HUGE_VAL, hi = -HUGE_VAL;
       for (const Run& r : rows)
         if (same(r) && r.mesh == mesh_name) {
@@ -505,7 +562,13 @@ int run_tets(const TetsOptions& o) {
         projections += (projections.empty() ? "" : " and ") + std::string(p);
     found += "- **" + first.integrator + "**, " + refinement(first.refine) + ", " + std::to_string(n) + (n == 1 ? " run (" : " runs (") +
              projections + "): ";
-    if (first.expected == exact_order)
+    if (first.refine == "traversal" && first.error.empty())
+      found += "on rays in the unjittered cube's face planes and along its edges (seen along z, a constant medium), no image";
+    else if (first.refine == "traversal")
+      found += "on rays in the unjittered cube's face planes and along its edges (seen along z, a constant medium), the largest error "
+               "over the interior pixels " + num(largest, 3) + " (expected at most " +
+               num(std::isfinite(first.floor) ? first.floor : rounding, 2) + ")";
+    else if (first.expected == exact_order)
       found += "the error stayed at rounding at every level, at most " + num(largest, 2) + " (expected at most " + num(rounding, 2) + ")";
     else
       found += "observed orders " + (ranges.empty() ? std::string("none") : ranges) + " (expected " + expected_text(first) + ", in the " +

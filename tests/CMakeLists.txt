@@ -297,7 +297,11 @@ if(VRQUAD_BUILD_STUDIES)
             "tets.csv=^vtk projected,vtk projected,mesh,perspective,kuhn6,1,[0-9.-]+,3,.*,subject,$"
             "tets_class2.csv=^[0-9.]+,[0-9.]+,[0-9.]+,[0-9.]+,[0-9.e-]+,true,[0-9.e-]+,[0-9.e-]+,[1-9][0-9]*,$"
             "tets.md=^## Projected tetrahedra's class 2, alone"
-      ABSENT "tets.csv=,false,control," "tets.csv=,subject,.")
+            "tets.csv=^vrquad,exact,traversal,parallel,kuhn6_axis,exact,exact,1,true,control,$"
+            "tets.csv=^vtk projected,vtk projected,traversal,parallel,kuhn6_axis,"
+      # Every VTK render of the mesh rows worked (the traversal rows' rays along faces crash one
+      # path, a finding).
+      ABSENT "tets.csv=,false,control," "tets.csv=^[^,]*,[^,]*,mesh,.*,subject,.")
     list(APPEND _lines "report.md=^## vrquad tets" "report.md=^- met: tets, vrquad pixel refinement, perspective"
                        "report.md=^- met: tets, vrquad's model of projected tetrahedra's class-2 thick vertex")
   endif()
@@ -437,6 +441,9 @@ if(VRQUAD_BUILD_STUDIES)
   find_program(VRQUAD_XVFB Xvfb)
   if(VRQUAD_PYTHON AND VRQUAD_XVFB AND EXISTS /usr/lib/python3/dist-packages/vtkmodules AND NOT VRQUAD_SANITIZE)
     add_test(NAME vtk_gpu_jitter COMMAND ${VRQUAD_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/studies/test_vtk_jitter.py)
+    # VTK's unstructured paths on a tiny mesh that VTK wrote (tests/studies/test_vtk_unstructured.py).
+    add_test(NAME vtk_unstructured_adapter
+             COMMAND ${VRQUAD_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/studies/test_vtk_unstructured.py)
   endif()
   # The X server VTK's adapter renders on: a cookie of its own, and gone with its process
   # (tests/studies/test_x_server.py).
