@@ -252,14 +252,10 @@ const Row mesh_header{"what", "tetrahedra", "projection", "rays_per_s_core", "pi
 void measure_mesh(Projection p, std::size_t rows, double seconds, Measured& m) {
   const TrilinearPolynomial field{{0.2, 0.5, 0, 0, 0, 0, 0.3, 0}};
   const MeshTransfer transfer(TransferFunction::identity(), TransferFunction::constant(1));
-  Camera camera;
-  camera.projection = p;
-  if (p == Projection::parallel) {
-    camera.forward = Vec3(0.11, -0.07, 1).normalized();
-    camera.right = (Vec3(1, 0, 0) - camera.forward.x() * camera.forward).normalized();
-    camera.up = camera.forward.cross(camera.right);
-    camera.center = Vec3(0.5, 0.5, 0.5) - camera.forward;
-  } else {
+  Camera camera = Camera::parallel_along(Vec3(0.11, -0.07, 1), Vec3(0.5, 0.5, 0.5));
+  if (p == Projection::perspective) {
+    camera = Camera{};
+    camera.projection = p;
     camera.center = Vec3(0.5, 0.5, -0.5);  // the eye 1.5 before the front face
   }
   camera.u_lo = camera.v_lo = -0.3, camera.u_hi = camera.v_hi = 0.3;

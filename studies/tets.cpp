@@ -123,10 +123,7 @@ Camera camera_for(Projection p) {
   if (p == Projection::parallel) {
     // Oblique, so that the pixels' rays do not line up with the cells' rows (along z they did, and
     // a ray's pieces then repeat with the pixel spacing).
-    c.forward = Vec3(0.13, -0.21, 1).normalized();
-    c.right = (Vec3(1, 0, 0) - c.forward.x() * c.forward).normalized();
-    c.up = c.forward.cross(c.right);
-    c.center = Vec3(0.5, 0.5, 0.5) - c.forward;
+    c = Camera::parallel_along(Vec3(0.13, -0.21, 1), Vec3(0.5, 0.5, 0.5));
     c.u_lo = c.v_lo = -0.3, c.u_hi = c.v_hi = 0.3;  // every ray enters by the front face, leaves by the back
   } else {
     // Eye at (0.5, 0.5, -1.5), the plane at z = -0.5: the front face spans |u| <= 1/3 there.

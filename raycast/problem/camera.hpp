@@ -40,6 +40,19 @@ struct Camera {
 
   Vec3 eye() const { return center - focal * forward; }
 
+  // A parallel camera looking along `forward` (normalized here), its image plane's (0, 0) at
+  // target - forward, so that the ray at (0, 0) passes through `target`: right is the x axis made
+  // orthogonal to forward, up = forward x right (a right-handed frame, as the default's). Slanted
+  // directions keep a mesh's or a grid's faces off the rays. forward must not lie along x.
+  static Camera parallel_along(Vec3 forward, const Vec3& target) {
+    Camera c;
+    c.forward = forward.normalized();
+    c.right = (Vec3(1, 0, 0) - c.forward.x() * c.forward).normalized();
+    c.up = c.forward.cross(c.right);
+    c.center = target - c.forward;
+    return c;
+  }
+
   // The ray through the image-plane point (u, v).
   Ray ray(double u, double v) const {
     const Vec3 p = center + u * right + v * up;
