@@ -587,7 +587,7 @@ std::vector<Row> test_rows(const Results& r, const std::vector<std::string>& nam
                            : "-",
                     num(traversal_tolerance, 3),
                     tr.ran ? num(traversal_tolerance - tr.worst, 3) : "-", tr.pass() ? "true" : "false",
-                    tr.failure.substr(0, tr.failure.find('\n'))});
+                    first_line(tr.failure)});
   }
   for (std::size_t t = 0; t < r.units.size(); ++t) {
     const auto& u = r.units[t];
@@ -600,7 +600,7 @@ std::vector<Row> test_rows(const Results& r, const std::vector<std::string>& nam
                         : "means over the seeds: |I' - I| <= 2 E(d) + 5 sqrt(2 / N) sigma, the step test's error and spread at its finest d",
                     u.ran ? "max " + num(worst, 3) + " (scaled " + num(u.scaled, 3) + "; resampled " + num(u.resampled, 3) + ")" : "-",
                     num(u.tolerance, 3), u.ran ? num(u.tolerance - worst, 3) : "-", u.pass() ? "true" : "false",
-                    u.not_judged.empty() ? u.failure.substr(0, u.failure.find('\n')) : u.not_judged});
+                    u.not_judged.empty() ? first_line(u.failure) : u.not_judged});
   }
   return rows;
 }

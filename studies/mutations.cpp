@@ -345,7 +345,9 @@ std::string report(const std::vector<Defect>& all, const Tables& t, const std::s
 // Exact segment rule, against the known solution that clips every tetrahedron and shares no code
 // with the walk (exact/tetrahedra_exact.hpp). The rule's error is rounding (segment.hpp: ~1e-16 a
 // piece; the tets study's controls stay below 3e-15), so a test detects a defect when its largest
-// error, in I or in t, exceeds 1e-11: there is no order to fit where the truth is reached exactly.
+// error exceeds 1e-11 (the mesh tests: every channel of the image, I and A = 1 - T; traversal: I
+// and t): there is no order to fit where the truth is reached exactly. 1e-11 is a threshold, not a
+// derived bound: four orders above what the controls reach, far below any defect's O(h) error.
 //   mesh par, mesh persp  distinct_scene's box, cameras and field (its P1 interpolant on 2^3 cells of
 //                         6 tetrahedra, jittered by 0.15 of a cell), tau = s / 10, C its red ramp;
 //                         red refinement twice (48, 384, 3072 tetrahedra), which keeps the field, so
@@ -451,7 +453,8 @@ MeshTables run_mesh_protocol(bool quick) {
 std::string mesh_report(const MeshTables& t) {
   std::string md = "\n## The tetrahedral walk's defects (issue 33)\n\nThe mesh protocol: the Exact segment rule in "
                    "render_mesh, whose error is rounding, against the known solution that clips every tetrahedron; a "
-                   "test detects a defect when its largest error (in I or t) exceeds " + num(mesh_rounding, 2) +
+                   "test detects a defect when its largest error (in I and A, or I and t on the traversal rays) exceeds " +
+                   num(mesh_rounding, 2) +
                    ". mesh: the full protocol's box, field and cameras on 2^3 cells of 6 jittered tetrahedra, red-refined "
                    "twice; traversal: the same mesh unjittered, rays through its vertices, along its edges and inside its "
                    "faces. A `*` marks a detection.\n\n" + markdown_table(t.header, t.rows) + "\nWhat each can hide from:\n\n";

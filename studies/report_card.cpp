@@ -186,7 +186,7 @@ double render_seconds(const CertifyOptions& o, const Entrant& e, const Scene& s,
   try {
     external_renderer({e.command + e.timed + " {scene} {volume} {image}", work, ImageFormat::raw, o.timeout}, s)(s);
   } catch (const RendererFailure& failure) {
-    why = std::string(failure.what()).substr(0, std::string(failure.what()).find('\n'));
+    why = first_line(failure.what());
     return NAN;
   }
   const double seconds = adapter_render_seconds(work / "level_0");

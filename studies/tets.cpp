@@ -281,8 +281,6 @@ double vtk_expected_mesh_order(const std::string& name) {
 // The paths that integrate VTK's linear model between control points.
 bool vtk_control_points(const std::string& name) { return name != "raycast_homogeneous" && name != "projected"; }
 
-std::string first_line(const std::string& text) { return text.substr(0, text.find('\n')); }
-
 }  // namespace
 
 int run_tets(const TetsOptions& o) {

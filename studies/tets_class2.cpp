@@ -93,7 +93,7 @@ Model mapper_model(const Setup& s, bool alpha_for_beta, double unit) {
       for (int k = 0; k < 4; ++k) {
         const Vec3 &v = p[outline[k]], &w = p[outline[k + 1]];
         const double area = cross(thick, v, w), lt = cross(q, v, w) / area, lv = cross(thick, q, w) / area, lw = 1 - lt - lv;
-        if (std::min({lt, lv, lw}) < 0) continue;
+        if (std::min({lt, lv, lw}) < -1e-12) continue;  // the thick vertex is every triangle's corner: its weights round
         const double a = lt * a_thick + lv * opacity[outline[k]] + lw * opacity[outline[k + 1]], d = lt * depth;
         const double value = 1 - std::exp(-a * d / unit);
         for (int c = 0; c < 4; ++c) m.image.at(i, j, c) = value;  // C = 1: I is the opacity, premultiplied
@@ -144,7 +144,7 @@ Class2Result projected_class2(const std::string& command, const std::filesystem:
         r.max_diff_alpha_for_beta = std::max(r.max_diff_alpha_for_beta, std::abs(vtk.at(i, j, 0) - source.image.at(i, j, 0)));
       }
   } catch (const RendererFailure& e) {
-    r.failure = std::string(e.what()).substr(0, std::string(e.what()).find('\n'));
+    r.failure = first_line(e.what());
   }
   return r;
 }

@@ -12,6 +12,8 @@
 #include <cstddef>
 #include <stdexcept>
 
+#include <Eigen/Geometry>
+
 #include "geometry.hpp"
 
 namespace vrquad {
@@ -47,6 +49,8 @@ struct Camera {
   static Camera parallel_along(Vec3 forward, const Vec3& target) {
     Camera c;
     c.forward = forward.normalized();
+    if (!forward.allFinite() || !(forward.norm() > 0) || !(std::abs(c.forward.x()) < 1 - 1e-9))
+      throw std::invalid_argument("vrquad::Camera::parallel_along: the direction must not lie along x (nor be zero or not finite)");
     c.right = (Vec3(1, 0, 0) - c.forward.x() * c.forward).normalized();
     c.up = c.forward.cross(c.right);
     c.center = target - c.forward;

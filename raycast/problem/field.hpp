@@ -188,7 +188,9 @@ class Grid {
   // along y on its result and one along z compute every new sample with the same operations in the
   // same order, to the bit (tests/raycast/test_fields.cpp), at two reads a sample a pass instead
   // of a cell lookup a sample (vrquad_bench_caster's BM_GridRefined: 4.4x on 129^3 -> 257^3, and
-  // 8.7x with the huge pages of detail::sample_buffer, 2026-12-25).
+  // 8.3 to 8.7x with the huge pages of detail::sample_buffer, 2026-12-25). It holds the last
+  // two passes at once: at most 1.5 times the memory of sampling (the source, 4 n^3 and 8 n^3
+  // samples at the last pass, against n^3 and 8 n^3).
   Grid refined() const {
     const Sizes to = refined_sizes(sizes_, centering_);
     std::vector<double> v;

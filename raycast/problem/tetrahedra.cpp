@@ -275,12 +275,14 @@ std::vector<TetSegment> Tetrahedra::segments(const Ray& ray, EntrySearch search)
       } else if (!entry_tree_.empty()) {
         // A node is passed over when the ray misses its box, leaves it before l (less the
         // acceptance's rounding and the pad), or reaches it only beyond the nearest entry so far.
+        // The slack grows with the origin's distance, as the rounding of l and of the slab test does.
+        const double slack = pad + 1e-12 * (l + extent + (o - (bounds_.lo + bounds_.hi) / 2).norm());
         std::uint32_t stack[64], depth = 0;
         stack[depth++] = 0;
         while (depth > 0) {
           const EntryNode& node = entry_tree_[stack[--depth]];
           const auto hit = intersect(ray, node.box);
-          if (!hit || hit->exit < l - 1e-12 * (l + extent) - pad || hit->enter > where.first + pad) continue;
+          if (!hit || hit->exit < l - slack || hit->enter > where.first + slack) continue;
           if (node.count > 0) {
             for (std::uint32_t b = node.first; b < node.first + node.count; ++b) consider(b);
           } else {

@@ -92,10 +92,11 @@ class Tetrahedra {
   // face's values combined alike), so the piece that ends there and the one that starts there
   // share l and s to the bit. Pieces of zero length (a ray along a face switching sides) are left
   // out. The entries into the mesh are searched in a bounding-volume hierarchy of its boundary
-  // faces (EntrySearch::tree: O(log F) a search on a mesh of F boundary faces), or over all of them
-  // (linear: the search before the tree, kept as its check and for vrquad bench's before and
-  // after); both take the nearest face the ray enters ahead, of two equally near the first in
-  // boundary order, so they give the same pieces to the bit. The tetrahedron holding an origin
+  // faces (EntrySearch::tree: only the faces of the nodes whose boxes the ray meets before the
+  // nearest entry found so far), or by testing every boundary face (linear, as the walk did before
+  // the tree: kept as its check and for vrquad bench's before and after); both take the nearest
+  // face the ray enters ahead, of two equally near the first in boundary order, so they give the
+  // same pieces to the bit. The tetrahedron holding an origin
   // inside the mesh is searched over all tetrahedra: linear in their number.
   enum class EntrySearch { tree, linear };
   std::vector<TetSegment> segments(const Ray& ray, EntrySearch search = EntrySearch::tree) const;

@@ -10,9 +10,6 @@
 namespace vrquad::studies::mutations {
 namespace {
 
-// x(l) on the walk's ray (its direction is unit length: cast_mesh_ray scales it).
-Vec3 at(const Ray& ray, double l) { return ray.origin + l * ray.direction; }
-
 // Whether the crossing at the end of piece k continues into the next piece (no gap: a concave
 // mesh's re-entry is no crossing).
 bool crossing(const std::vector<TetSegment>& p, std::size_t k) { return k + 1 < p.size() && p[k + 1].l0 == p[k].l1; }
@@ -25,7 +22,7 @@ std::vector<TetSegment> stops_at_edges(const Tetrahedra& mesh, const Ray& ray) {
   std::vector<TetSegment> p = mesh.segments(ray);
   for (std::size_t k = 0; k < p.size(); ++k)
     if (crossing(p, k)) {
-      const auto w = mesh.barycentric(p[k].tet, at(ray, p[k].l1));
+      const auto w = mesh.barycentric(p[k].tet, ray.at(p[k].l1));
       if (std::count_if(w.begin(), w.end(), [](double x) { return std::abs(x) <= 1e-9; }) >= 2) {
         p.resize(k + 1);
         break;
@@ -39,7 +36,7 @@ std::vector<TetSegment> stops_at_edges(const Tetrahedra& mesh, const Ray& ray) {
 std::vector<TetSegment> previous_weights(const Tetrahedra& mesh, const Ray& ray) {
   std::vector<TetSegment> p = mesh.segments(ray);
   for (std::size_t k = p.size(); k-- > 1;)
-    if (crossing(p, k - 1)) p[k].s1 = mesh.value(p[k - 1].tet, at(ray, p[k].l1));
+    if (crossing(p, k - 1)) p[k].s1 = mesh.value(p[k - 1].tet, ray.at(p[k].l1));
   return p;
 }
 
@@ -49,7 +46,7 @@ std::vector<TetSegment> previous_weights(const Tetrahedra& mesh, const Ray& ray)
 std::vector<TetSegment> wrong_face_length(const Tetrahedra& mesh, const Ray& ray) {
   std::vector<TetSegment> p = mesh.segments(ray);
   for (auto& piece : p) {
-    const auto w0 = mesh.barycentric(piece.tet, at(ray, piece.l0)), w1 = mesh.barycentric(piece.tet, at(ray, piece.l1));
+    const auto w0 = mesh.barycentric(piece.tet, ray.at(piece.l0)), w1 = mesh.barycentric(piece.tet, ray.at(piece.l1));
     const int exit = int(std::min_element(w1.begin(), w1.end()) - w1.begin()), wrong = (exit + 1) % 4;
     // The weight of the wrong face's opposite point is affine in l: 0 where the ray meets its plane.
     const double fall = w0[wrong] - w1[wrong];
@@ -70,8 +67,8 @@ std::vector<MeshDefect> mesh_defects() {
        "children of one parent under red refinement",
        previous_weights},
       {"TSL", "A piece's length to the plane of the wrong face (face indices off by one)", "segment length",
-       "where the ray does not approach the wrong face's plane the length is kept (seen in the first run: the traversal "
-       "test's rays, along the axes and the cells' diagonals, never do)",
+       "where the ray does not approach the wrong face's plane the length is kept (seen in the first run: none of the "
+       "traversal test's six rays does)",
        wrong_face_length},
   };
 }

@@ -17,6 +17,8 @@ using Row = std::vector<std::string>;
 
 // Formats a number for tables and CSV: %.*g, with "" for NaN.
 std::string num(double v, int digits = 4);
+// A message's first line (a failure's summary; the rest is its log).
+inline std::string first_line(const std::string& text) { return text.substr(0, text.find('\n')); }
 
 void print_table(std::ostream& os, const Row& header, const std::vector<Row>& rows);
 

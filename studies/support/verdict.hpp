@@ -21,7 +21,7 @@ inline std::string fit_levels_text(const VerifyResult& v) {
   return v.fit_count ? std::to_string(v.fit_first) + ".." + std::to_string(v.fit_first + v.fit_count - 1) : "";
 }
 // The first line of a renderer's failure, "" when it ran.
-inline std::string failure_line(const VerifyResult& v) { return v.failure.substr(0, v.failure.find('\n')); }
+inline std::string failure_line(const VerifyResult& v) { return first_line(v.failure); }
 
 // The log-log panel of one refinement ("step", "grid" or "pixel", as to_string(Refine) names it).
 inline Panel refinement_panel(const std::string& refine) {

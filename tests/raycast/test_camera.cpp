@@ -1,6 +1,8 @@
 // Cameras, ray-box intersection and step counts: the geometry every pixel starts from.
 #include <catch2/catch.hpp>
 
+#include <Eigen/Geometry>
+
 #include <vrquad/raycast/cast/render.hpp>
 #include <vrquad/raycast/problem/camera.hpp>
 #include <vrquad/raycast/problem/geometry.hpp>
@@ -281,4 +283,15 @@ TEST_CASE("A perspective ray is traversed over its clipped length", "[raycast][c
   const double D = std::sqrt(6.0) / 2, n = double(step_count(D, 0.1)), dp = D / n;
   CHECK(n == 13.0);
   CHECK(v[0] == Approx((1 - std::exp(-2 * D)) * 2 * dp / (1 - std::exp(-2 * dp))).epsilon(64 * eps));
+}
+
+TEST_CASE("Camera::parallel_along looks along its direction through its target, and refuses x", "[raycast][camera]") {
+  const Camera c = Camera::parallel_along(Vec3(0.13, -0.21, 1), Vec3(0.5, 0.5, 0.5));
+  c.validate();  // orthonormal
+  CHECK((c.forward - Vec3(0.13, -0.21, 1).normalized()).norm() < 1e-15);
+  const Ray r = c.ray(0, 0);
+  CHECK((r.origin + 1.0 * r.direction - Vec3(0.5, 0.5, 0.5)).norm() < 1e-15);
+  CHECK(c.right.cross(c.up).dot(c.forward) == Approx(1));  // right-handed, as the default frame
+  CHECK_THROWS_AS(Camera::parallel_along(Vec3(-2, 0, 0), Vec3::Zero()), std::invalid_argument);
+  CHECK_THROWS_AS(Camera::parallel_along(Vec3::Zero(), Vec3::Zero()), std::invalid_argument);
 }

@@ -278,11 +278,32 @@ TEST_CASE("The entry search's tree gives the linear search's pieces on rays from
         CHECK(tree[i].tet == linear[i].tet);
         CHECK(tree[i].l0 == linear[i].l0);
         CHECK(tree[i].l1 == linear[i].l1);
+        CHECK(tree[i].s0 == linear[i].s0);
         CHECK(tree[i].s1 == linear[i].s1);
         if (i > 0 && tree[i].l0 != tree[i - 1].l1) ++reentries;
       }
       hits += !tree.empty();
     }
+  // Rays in the box's own face planes, along its edges and through its corners, where boundary
+  // faces meet at one entry point (ties the two searches break alike), and from far away. The
+  // simulation of simplicity moves an origin by (e, e^2, e^3): a ray in the plane x = 0 is inside
+  // the box, one in x = 1 outside (it misses), along the edge x = y = 0 inside.
+  const Tetrahedra plain = Tetrahedra::box(field, Box{}, {3, 2, 2}, 6);
+  for (const auto& [ray, misses] : {std::pair{Ray{Vec3(0, 0.3, -1), Vec3(0, 0, 1)}, false}, std::pair{Ray{Vec3(1, 0.5, -1), Vec3(0, 0, 1)}, true},
+                                    std::pair{Ray{Vec3(0, 0, -1), Vec3(0, 0, 1)}, false},
+                                    std::pair{Ray{Vec3(-1, -1, -1), Vec3(1, 1, 1).normalized()}, false},
+                                    std::pair{Ray{Vec3(1.0 / 3, 0.5, -1), Vec3(0, 0, 1)}, false},
+                                    std::pair{Ray{Vec3(0.5, 0.5, -1e6), Vec3(1e-7, 2e-7, 1).normalized()}, false}}) {
+    const auto tree = plain.segments(ray), linear = plain.segments(ray, Tetrahedra::EntrySearch::linear);
+    REQUIRE(tree.size() == linear.size());
+    for (std::size_t i = 0; i < tree.size(); ++i) {
+      CHECK(tree[i].tet == linear[i].tet);
+      CHECK(tree[i].l0 == linear[i].l0);
+      CHECK(tree[i].l1 == linear[i].l1);
+      CHECK(tree[i].s0 == linear[i].s0);
+    }
+    CHECK(tree.empty() == misses);
+  }
   // The rays were meant to hit and miss, and to leave the holed mesh and enter it again.
   CHECK(hits > 400);
   CHECK(hits < 800);
