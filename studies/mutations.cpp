@@ -222,6 +222,14 @@ Outcomes run_protocol(const std::vector<Experiment>& tests, const std::vector<De
   return out;
 }
 
+// A test's column in the terminal's table ("k step par R") and the CSV's ("k_step_par_R").
+void add_test_column(Row& header, Row& csv_header, const std::string& quantity, const std::string& label) {
+  header.push_back(quantity + " " + label);
+  std::string column = quantity + "_" + label;
+  std::replace(column.begin(), column.end(), ' ', '_');
+  csv_header.push_back(column);
+}
+
 // The table: one row per defect, Table 3's columns beside both protocols, for the terminal (and the
 // report) and for the CSV; and the verdicts.
 struct Tables {
@@ -234,12 +242,7 @@ struct Tables {
 
 Tables tabulate(const std::vector<Defect>& all, const std::vector<Experiment>& full, const Outcomes& paper_out, const Outcomes& full_out) {
   Tables t;
-  for (const auto& spec : full) {
-    t.header.push_back("k " + spec.label);
-    std::string column = "k_" + spec.label;
-    std::replace(column.begin(), column.end(), ' ', '_');
-    t.csv_header.push_back(column);
-  }
+  for (const auto& spec : full) add_test_column(t.header, t.csv_header, "k", spec.label);
   t.header.push_back("detected by");
   for (std::size_t i = 0; i < all.size(); ++i) {
     const auto& d = all[i];
@@ -365,43 +368,45 @@ std::vector<MeshTest> mesh_protocol(bool quick) {
   const Scene base = distinct_scene(Projection::parallel, false, quick);
   const Grid field = std::get<Grid>(base.field);  // one trilinear cell: the polynomial itself
   const TransferFunction tau = TransferFunction::identity(0.1), color = base.color.rgb[0];
-  const auto mesh = [=](double jitter) {
-    return Tetrahedra::box(field, base.box, {2, 2, 2}, 6, jitter, 50);
-  };
+  const auto mesh = [&](double jitter) { return Tetrahedra::box(field, base.box, {2, 2, 2}, 6, jitter, 50); };
+  // What every walk's run of a test shares, made once: the levels, and the truth of all three.
+  auto levels = std::make_shared<std::vector<Tetrahedra>>(1, mesh(0.15));
+  for (int k = 1; k < 3; ++k) levels->push_back(levels->back().refined());
   std::vector<MeshTest> tests;
   for (const Projection p : {Projection::parallel, Projection::perspective}) {
     const Scene view = distinct_scene(p, false, quick);
+    const auto truth = std::make_shared<const Image>(exact_mesh_image(levels->front(), tau, color, view.camera, view.width, view.height));
     tests.push_back({std::string("mesh ") + (p == Projection::parallel ? "par" : "persp"), [=](const mu::MeshWalkFunction& walk) {
-                       Tetrahedra level = mesh(0.15);
-                       const Image truth = exact_mesh_image(level, tau, color, view.camera, view.width, view.height);
                        double e = 0;
-                       for (int k = 0; k < 3; ++k, level = level.refined()) {
+                       for (const Tetrahedra& level : *levels) {
                          const Image image = render_mesh(level, MeshTransfer(tau, color), view.camera, view.width, view.height,
                                                          Exact{}, 0, walk);
-                         e = std::max(e, max_difference(image, truth, true));
+                         e = std::max(e, max_difference(image, *truth, true));
                        }
                        return e;
                      }});
   }
+  const auto grid = std::make_shared<const Tetrahedra>(mesh(0));  // points at x = 0.5, 1, 1.5 and y, z = 0.25, 0.75, 1.25
+  const auto ray = [](Vec3 through, Vec3 direction) {
+    direction.normalize();
+    return Ray{through - 2 * direction, direction};
+  };
+  const std::vector<Ray> rays{
+      ray(Vec3(1, 0.75, 0.75), Vec3(0, 0, 1)),        // along edges, through vertices
+      ray(Vec3(1, 0.5, 0.75), Vec3(0, 0, 1)),         // inside the faces x = 1
+      ray(Vec3(0.7, 0.75, 0.75), Vec3(0.2, 0, 1)),    // inside the faces y = 0.75, across edges
+      ray(Vec3(1, 0.75, 0.75), Vec3(1, 1, 1)),        // along the cells' diagonals (Kuhn's edges)
+      ray(Vec3(1, 0.75, 0.75), Vec3(0.3, 0.2, 1)),    // through one vertex, obliquely
+      ray(Vec3(1.25, 0.75, 0.5), Vec3(0.1, 0.3, 1)),  // through a face diagonal's midpoint
+  };
+  std::vector<MeshRayValue> truths;
+  for (const Ray& r : rays) truths.push_back(exact_mesh_ray(*grid, tau, color, r));
   tests.push_back({"traversal", [=](const mu::MeshWalkFunction& walk) {
-                     const Tetrahedra grid = mesh(0);  // points at x = 0.5, 1, 1.5 and y, z = 0.25, 0.75, 1.25
-                     const auto ray = [](Vec3 through, Vec3 direction) {
-                       direction.normalize();
-                       return Ray{through - 2 * direction, direction};
-                     };
-                     const Ray rays[] = {
-                         ray(Vec3(1, 0.75, 0.75), Vec3(0, 0, 1)),        // along edges, through vertices
-                         ray(Vec3(1, 0.5, 0.75), Vec3(0, 0, 1)),         // inside the faces x = 1
-                         ray(Vec3(0.7, 0.75, 0.75), Vec3(0.2, 0, 1)),    // inside the faces y = 0.75, across edges
-                         ray(Vec3(1, 0.75, 0.75), Vec3(1, 1, 1)),        // along the cells' diagonals (Kuhn's edges)
-                         ray(Vec3(1, 0.75, 0.75), Vec3(0.3, 0.2, 1)),    // through one vertex, obliquely
-                         ray(Vec3(1.25, 0.75, 0.5), Vec3(0.1, 0.3, 1)),  // through a face diagonal's midpoint
-                     };
                      double e = 0;
-                     for (const Ray& r : rays) {
-                       const auto cast = cast_mesh_ray(grid, MeshTransfer(tau, color), r, Exact{}, walk);
-                       const MeshRayValue truth = exact_mesh_ray(grid, tau, color, r);
-                       e = std::max({e, std::abs(cast.intensity - truth.intensity), std::abs(cast.optical_depth - truth.optical_depth)});
+                     for (std::size_t k = 0; k < rays.size(); ++k) {
+                       const auto cast = cast_mesh_ray(*grid, MeshTransfer(tau, color), rays[k], Exact{}, walk);
+                       e = std::max({e, std::abs(cast.intensity - truths[k].intensity),
+                                     std::abs(cast.optical_depth - truths[k].optical_depth)});
                      }
                      return e;
                    }});
@@ -419,12 +424,7 @@ MeshTables run_mesh_protocol(bool quick) {
   const auto tests = mesh_protocol(quick);
   const auto all = mu::mesh_defects();
   MeshTables t;
-  for (const auto& test : tests) {
-    t.header.push_back("error " + test.label);
-    std::string column = "error_" + test.label;
-    std::replace(column.begin(), column.end(), ' ', '_');
-    t.csv_header.push_back(column);
-  }
+  for (const auto& test : tests) add_test_column(t.header, t.csv_header, "error", test.label);
   t.header.push_back("detected by");
   for (std::size_t i = 0; i < all.size(); ++i) {
     const auto& d = all[i];

@@ -421,7 +421,7 @@ int run_tets(const TetsOptions& o) {
       try {
         last = render(level, settings);
       } catch (const RendererFailure& e) {
-        row.failure = first_line(e.what());
+        row.failure = failure_summary(e.what());
         break;
       }
       row.r.push_back((concave ? tetgen_h : 0.5) / double(1 << k));
@@ -479,10 +479,7 @@ int run_tets(const TetsOptions& o) {
         measured(row, interior_error(external_mesh_renderer(
                           {vtk_command(paths[n]), o.out / "levels" / (paths[n] + "_traversal"), ImageFormat::raw, o.timeout})(cube, settings)));
       } catch (const RendererFailure& e) {
-        // The status, and the adapter's word on a crash (vtk_unstructured.py: "VTK crashed (signal N)").
-        const std::string what = e.what();
-        const std::size_t crash = what.find("VTK crashed");
-        row.failure = first_line(what) + (crash == std::string::npos ? "" : ": " + first_line(what.substr(crash)));
+        row.failure = failure_summary(e.what());
       }
       traversal[n] = std::move(row);
     });

@@ -144,7 +144,7 @@ Class2Result projected_class2(const std::string& command, const std::filesystem:
         r.max_diff_alpha_for_beta = std::max(r.max_diff_alpha_for_beta, std::abs(vtk.at(i, j, 0) - source.image.at(i, j, 0)));
       }
   } catch (const RendererFailure& e) {
-    r.failure = first_line(e.what());
+    r.failure = failure_summary(e.what());
   }
   return r;
 }

@@ -19,6 +19,13 @@ using Row = std::vector<std::string>;
 std::string num(double v, int digits = 4);
 // A message's first line (a failure's summary; the rest is its log).
 inline std::string first_line(const std::string& text) { return text.substr(0, text.find('\n')); }
+// A renderer's failure in one line: the message's first line, and the line of its log that says
+// what crashed where there is one (the VTK adapters: "VTK crashed (signal N)").
+inline std::string failure_summary(const std::string& text) {
+  const std::size_t crash = text.find("crashed"), first_end = text.find('\n');
+  if (crash == std::string::npos || first_end == std::string::npos || crash < first_end) return first_line(text);
+  return first_line(text) + ": " + first_line(text.substr(text.rfind('\n', crash) + 1));
+}
 
 void print_table(std::ostream& os, const Row& header, const std::vector<Row>& rows);
 

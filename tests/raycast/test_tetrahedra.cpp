@@ -126,23 +126,29 @@ TEST_CASE("A bad mesh is refused, naming what is wrong", "[raycast][tetrahedra]"
 
 namespace {
 
+// The walk's pieces with the entry search in the tree, after checking that they are the linear
+// search's to the bit.
+std::vector<TetSegment> same_pieces_either_search(const Tetrahedra& m, const Ray& ray) {
+  const std::vector<TetSegment> tree = m.segments(ray), linear = m.segments(ray, Tetrahedra::EntrySearch::linear);
+  REQUIRE(linear.size() == tree.size());
+  for (std::size_t i = 0; i < tree.size(); ++i) {
+    CHECK(linear[i].tet == tree[i].tet);
+    CHECK(linear[i].l0 == tree[i].l0);
+    CHECK(linear[i].l1 == tree[i].l1);
+    CHECK(linear[i].s0 == tree[i].s0);
+    CHECK(linear[i].s1 == tree[i].s1);
+  }
+  return tree;
+}
+
 // The walk's pieces follow one another (gaps only where the ray leaves the mesh), each lies in its
 // tetrahedron (its midpoint's barycentric weights >= 0, to rounding), their lengths add up to
 // `chord`, and with a linear field s at their ends is the field's value there. The entry search
 // in the tree gives the linear search's pieces to the bit.
 template <class F>
 void check_walk(const Tetrahedra& m, const Ray& ray, double chord, const F& field, std::size_t gaps = 0) {
-  const std::vector<TetSegment> pieces = m.segments(ray);
+  const std::vector<TetSegment> pieces = same_pieces_either_search(m, ray);
   REQUIRE(!pieces.empty());
-  const std::vector<TetSegment> linear = m.segments(ray, Tetrahedra::EntrySearch::linear);
-  REQUIRE(linear.size() == pieces.size());
-  for (std::size_t i = 0; i < pieces.size(); ++i) {
-    CHECK(linear[i].tet == pieces[i].tet);
-    CHECK(linear[i].l0 == pieces[i].l0);
-    CHECK(linear[i].l1 == pieces[i].l1);
-    CHECK(linear[i].s0 == pieces[i].s0);
-    CHECK(linear[i].s1 == pieces[i].s1);
-  }
   double length = 0;
   std::size_t jumps = 0;
   for (std::size_t i = 0; i < pieces.size(); ++i) {
@@ -272,16 +278,8 @@ TEST_CASE("The entry search's tree gives the linear search's pieces on rays from
     for (int r = 0; r < 400; ++r) {
       const Vec3 origin = Vec3(0.5, 0.5, 0.5) + (r % 4 == 0 ? 0.3 : 1.5) * unit();
       const Ray ray{origin, r % 3 == 0 ? unit() : (Vec3(rng.uniform(), rng.uniform(), rng.uniform()) - origin).normalized()};
-      const auto tree = m->segments(ray), linear = m->segments(ray, Tetrahedra::EntrySearch::linear);
-      REQUIRE(tree.size() == linear.size());
-      for (std::size_t i = 0; i < tree.size(); ++i) {
-        CHECK(tree[i].tet == linear[i].tet);
-        CHECK(tree[i].l0 == linear[i].l0);
-        CHECK(tree[i].l1 == linear[i].l1);
-        CHECK(tree[i].s0 == linear[i].s0);
-        CHECK(tree[i].s1 == linear[i].s1);
-        if (i > 0 && tree[i].l0 != tree[i - 1].l1) ++reentries;
-      }
+      const auto tree = same_pieces_either_search(*m, ray);
+      for (std::size_t i = 1; i < tree.size(); ++i) reentries += tree[i].l0 != tree[i - 1].l1;
       hits += !tree.empty();
     }
   // Rays in the box's own face planes, along its edges and through its corners, where boundary
@@ -294,15 +292,7 @@ TEST_CASE("The entry search's tree gives the linear search's pieces on rays from
                                     std::pair{Ray{Vec3(-1, -1, -1), Vec3(1, 1, 1).normalized()}, false},
                                     std::pair{Ray{Vec3(1.0 / 3, 0.5, -1), Vec3(0, 0, 1)}, false},
                                     std::pair{Ray{Vec3(0.5, 0.5, -1e6), Vec3(1e-7, 2e-7, 1).normalized()}, false}}) {
-    const auto tree = plain.segments(ray), linear = plain.segments(ray, Tetrahedra::EntrySearch::linear);
-    REQUIRE(tree.size() == linear.size());
-    for (std::size_t i = 0; i < tree.size(); ++i) {
-      CHECK(tree[i].tet == linear[i].tet);
-      CHECK(tree[i].l0 == linear[i].l0);
-      CHECK(tree[i].l1 == linear[i].l1);
-      CHECK(tree[i].s0 == linear[i].s0);
-    }
-    CHECK(tree.empty() == misses);
+    CHECK(same_pieces_either_search(plain, ray).empty() == misses);
   }
   // The rays were meant to hit and miss, and to leave the holed mesh and enter it again.
   CHECK(hits > 400);
